@@ -1,0 +1,17 @@
+"""neoflyby: near-Earth-asteroid flybys from Sun-Earth L1/L2.
+
+Layering (imports point down only):
+
+* ``constants``, ``timescales``, ``io``, ``elements``, ``moid`` - bottom.
+* ``ephem`` (DE421 via spiceypy) and ``frames``.
+* ``dynamics`` - compiled right-hand sides and integrators.
+* stage packages: ``catalog`` (ingest), ...
+* ``cli`` on top.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("neoflyby")
+except PackageNotFoundError:  # running from a source tree without install
+    __version__ = "0.0.0+unknown"

@@ -1,0 +1,1 @@
+"""Ingest stage: MPC catalogue, close approaches, targets, ephemerides, covariances, live clients."""

@@ -1,0 +1,108 @@
+"""A priori orbit covariance modelled from the observational record (offline).
+
+Method ``modelled:astrometric-information-v1`` (02 section 3.4 spirit, for
+when no NEODyS/SBDB covariance can be fetched):
+
+1. The observed arc is [t_last - arc_days, t_last], t_last the date of the
+   last observation in the MPC solution (the catalogue epoch if absent);
+   clipped to DE421's coverage.
+2. Candidate epochs uniformly over the arc; those where the asteroid's
+   solar elongation seen from the geocentre is >= ``min_elongation_deg``
+   (observable at night) are kept; ``n_sim`` of them evenly chosen
+   (all candidates when fewer than 3 are observable).
+3. Each simulated observation is geocentric right ascension and
+   declination (J2000 equatorial, no light-time, geometry from the
+   propagated orbit and DE421 Earth) with independent noise sigma = the
+   catalogue r.m.s. residual (``default_rms_arcsec`` when blank) on each
+   on-sky coordinate (cos(dec) dRA and dDec). The catalogue's n_obs
+   observations are represented by weighting each simulated one by
+   n_obs / n_sim.
+4. Information J = sum w H^T H / sigma^2 with H = d(angles)/d(state at the
+   catalogue epoch) = d(angles)/d(r) * Phi_r(t_i, t_0) from the n-body STM;
+   a weak prior (``prior_sigma_pos_km``, ``prior_sigma_vel_kms``, default
+   0.1 au and 1 km/s, far looser than any fitted orbit) keeps very short
+   arcs invertible. P0 = J^-1 in scaled units (au, au/day) for conditioning.
+5. P(t_ca) = Phi(t_ca, t_0) P0 Phi^T (linear mapping, 02 Eq. 5).
+
+Outputs: 6x6 heliocentric ECLIPJ2000 Cartesian covariance, km^2, km^2/s,
+km^2/s^2, at the close-approach epoch (TDB). Choices 2-3 treat observations
+as uncorrelated and perfectly debiased; real astrometry has night-to-night
+correlations, so this is optimistic by a factor of about sqrt(obs per night)
+in sigma for well-observed objects: recorded, not hidden.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import AU_KM, DAY_S
+from ..ephem.de421 import helio_ecl_state
+from ..frames import ECL_FROM_EQ
+from .ephemerides import sample_orbit
+
+METHOD = "modelled:astrometric-information-v1"
+ARCSEC = np.pi / (180.0 * 3600.0)
+
+
+def _angle_partials(rho_ecl: np.ndarray) -> np.ndarray:
+    """(k, 2, 3) partials of (cos(dec) RA, dec) w.r.t. the ECLIPJ2000 geocentric vector."""
+    rho = rho_ecl @ ECL_FROM_EQ  # ecl -> eq: v_eq = R^T v_ecl ; row form v @ R
+    x, y, z = rho[:, 0], rho[:, 1], rho[:, 2]
+    rxy2 = x * x + y * y
+    rxy = np.sqrt(rxy2)
+    r2 = rxy2 + z * z
+    cosd = rxy / np.sqrt(r2)
+    dra = np.stack([-y / rxy2, x / rxy2, np.zeros_like(x)], axis=1) * cosd[:, None]
+    ddec = np.stack([-x * z / (r2 * rxy), -y * z / (r2 * rxy), rxy / r2], axis=1)
+    D_eq = np.stack([dra, ddec], axis=1)  # (k, 2, 3) w.r.t. equatorial
+    return D_eq @ ECL_FROM_EQ.T  # chain rule: d/d ecl = d/d eq * R^T ... (R maps ecl<-eq)
+
+
+def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, arc_days: float, n_obs: int | None,
+                        rms_arcsec: float | None, last_obs_et_s: float | None, *, n_sim: int = 120,
+                        min_elongation_deg: float = 60.0, default_rms_arcsec: float = 0.5,
+                        prior_sigma_pos_km: float = 0.1 * AU_KM, prior_sigma_vel_kms: float = 1.0,
+                        et_min_s: float = -3.1e9):
+    """Covariance (6, 6) at et_ca and a diagnostics dict. See the module docstring."""
+    t_end = float(last_obs_et_s) if last_obs_et_s is not None and np.isfinite(last_obs_et_s) else float(et0_s)
+    t_start = max(t_end - max(float(arc_days), 1.0) * DAY_S, et_min_s)
+    n_cand = 4 * n_sim
+    cand = np.linspace(t_start, t_end, n_cand)
+    Y = sample_orbit(ctx, et0_s, state0, cand, stm=True)
+    earth = helio_ecl_state(399, cand)
+    rho = Y[:, :3] - earth[:, :3]
+    to_sun = -earth[:, :3]
+    cos_el = np.einsum("ij,ij->i", rho, to_sun) / (np.linalg.norm(rho, axis=1) * np.linalg.norm(to_sun, axis=1))
+    elong = np.degrees(np.arccos(np.clip(cos_el, -1, 1)))
+    ok = np.nonzero(elong >= min_elongation_deg)[0]
+    if ok.size < 3:
+        ok = np.arange(n_cand)
+    pick = ok[np.unique(np.linspace(0, ok.size - 1, min(n_sim, ok.size)).round().astype(int))]
+    nobs = int(n_obs) if n_obs is not None and n_obs > 0 else pick.size
+    rms = float(rms_arcsec) if rms_arcsec is not None and np.isfinite(rms_arcsec) and rms_arcsec > 0 else default_rms_arcsec
+    sigma = rms * ARCSEC
+    w = nobs / pick.size
+    D = _angle_partials(rho[pick])  # (k, 2, 3)
+    Phi = Y[pick, 6:].reshape(-1, 6, 6)
+    H = np.einsum("kij,kjl->kil", D, Phi[:, :3, :])  # (k, 2, 6)
+    J = w * np.einsum("kil,kim->lm", H, H) / sigma**2
+    S = np.diag([AU_KM] * 3 + [AU_KM / DAY_S] * 3)  # scaled state = S^-1 x
+    Js = S @ J @ S
+    prior = np.diag([(AU_KM / prior_sigma_pos_km) ** 2] * 3 + [((AU_KM / DAY_S) / prior_sigma_vel_kms) ** 2] * 3)
+    Ps = np.linalg.inv(Js + prior)
+    Ps = 0.5 * (Ps + Ps.T)
+    P0 = S @ Ps @ S
+    from ..dynamics.nbody import propagate_state
+
+    _, Phi_ca = propagate_state(ctx, et0_s, state0, et_ca_s, stm=True)
+    P = Phi_ca @ P0 @ Phi_ca.T
+    P = 0.5 * (P + P.T)
+    diag = {"n_sim_obs": int(pick.size), "arc_start_et_s": t_start, "arc_end_et_s": t_end,
+            "rms_used_arcsec": rms, "weight": w}
+    return P, diag
+
+
+def sigma3_position_km(P: np.ndarray) -> float:
+    """Largest 3-sigma semi-axis of the position block."""
+    ev = np.linalg.eigvalsh(P[:3, :3])
+    return float(3.0 * np.sqrt(max(ev.max(), 0.0)))

@@ -1,0 +1,1 @@
+"""Compiled dynamics: integrator core, n-body and CR3BP right-hand sides."""

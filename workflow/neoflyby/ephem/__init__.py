@@ -1,0 +1,1 @@
+"""Planetary ephemeris (DE421) access: SPICE kernel location and a compiled evaluator."""

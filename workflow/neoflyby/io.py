@@ -1,0 +1,98 @@
+"""Parquet artifacts with provenance, written atomically.
+
+Every artifact carries, in its Parquet key-value metadata under the key
+``neoflyby``, a JSON document with: the artifact name, package version, a
+sha256 of the config subset that produced it, the input identities (file
+sha256 or service + query + retrieval time), the units of its columns, and
+free-form counts (e.g. skipped records with reasons).
+
+Writes go to a temporary file in the same directory and are renamed into
+place, so an interrupted or failed run never leaves a half-written artifact.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+META_KEY = b"neoflyby"
+
+
+def file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def config_hash(subset: Any) -> str:
+    """sha256 of a JSON-serialisable config subset (keys sorted)."""
+    return hashlib.sha256(json.dumps(subset, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units: dict[str, str],
+               **extra: Any) -> dict:
+    from . import __version__
+
+    return {
+        "artifact": artifact,
+        "package_version": __version__,
+        "config_sha256": config_hash(config_subset),
+        "config": config_subset,
+        "inputs": inputs,
+        "units": units,
+        **extra,
+    }
+
+
+def _atomic_target(path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def write_parquet(df: pd.DataFrame, path: str | Path, meta: dict) -> None:
+    """Write ``df`` to ``path`` atomically with provenance ``meta``."""
+    path = Path(path)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    md = dict(table.schema.metadata or {})
+    md[META_KEY] = json.dumps(meta, sort_keys=True, default=str).encode()
+    table = table.replace_schema_metadata(md)
+    tmp = _atomic_target(path)
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_parquet(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    return pd.read_parquet(path, columns=columns)
+
+
+def read_meta(path: str | Path) -> dict:
+    md = pq.read_schema(path).metadata or {}
+    raw = md.get(META_KEY)
+    return json.loads(raw) if raw else {}
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    path = Path(path)
+    tmp = _atomic_target(path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

@@ -1,0 +1,43 @@
+"""Time scales. Inside the package every epoch is TDB.
+
+Two internal representations: TDB Julian date (``*_tdb_jd``) and seconds past
+J2000 TDB (``*_et_s``, SPICE's ephemeris time). UTC appears only at the edges
+(config dates, report calendar dates) and is converted with astropy, which
+applies leap seconds and the TT-TDB periodic terms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from astropy.time import Time
+
+from .constants import DAY_S, J2000_JD
+
+
+def jd_to_et(tdb_jd):
+    """TDB Julian date -> seconds past J2000 TDB."""
+    return (np.asarray(tdb_jd, dtype=float) - J2000_JD) * DAY_S
+
+
+def et_to_jd(et_s):
+    """Seconds past J2000 TDB -> TDB Julian date."""
+    return J2000_JD + np.asarray(et_s, dtype=float) / DAY_S
+
+
+def utc_to_tdb_jd(utc) -> np.ndarray | float:
+    """UTC calendar string(s) (ISO, e.g. '2019-01-01' or '2029-04-13T21:46') -> TDB JD."""
+    t = Time(utc, scale="utc")
+    return t.tdb.jd1 + t.tdb.jd2
+
+
+def tdb_jd_to_utc_iso(tdb_jd, precision: int = 0):
+    """TDB JD(s) -> ISO UTC string(s) 'YYYY-MM-DDTHH:MM:SS'."""
+    t = Time(np.asarray(tdb_jd, dtype=float), format="jd", scale="tdb")
+    t.precision = precision
+    return t.utc.isot
+
+
+def tt_jd_to_tdb_jd(tt_jd):
+    """TT Julian date(s) -> TDB Julian date(s) (the MPC's epochs are TT)."""
+    t = Time(np.asarray(tt_jd, dtype=float), format="jd", scale="tt")
+    return t.tdb.jd1 + t.tdb.jd2
