@@ -1,0 +1,20 @@
+# neoflyby - main workflow. Stages live in workflow/rules/<stage>.smk.
+from neoflyby.config import validate_config
+
+
+configfile: "config/config.yaml"
+
+
+# stop at start-up with a message naming every bad key (unknown keys, wrong types)
+validate_config(config)
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/ingest.smk"
+
+
+rule all:
+    input:
+        rules.covariances.output,
+        rules.ephemerides.output,
+    default_target: True

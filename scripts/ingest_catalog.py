@@ -1,0 +1,27 @@
+"""Rule `catalog`: parse the MPC orbit file into results/ingest/catalog.parquet."""
+from neoflyby.catalog import mpc
+from neoflyby.catalog import live
+from neoflyby.io import file_sha256, provenance, write_parquet
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = sm.params
+with rule_logging(sm.log[0], "catalog") as log:
+    if p.source == "live":
+        path, ident = live.MpcClient(p.cache_dir, p.timeout_s).nea_txt()
+    else:
+        path = p.catalog_path
+        ident = {"file": str(path), "sha256": file_sha256(path)}
+    log.info("reading %s", path)
+    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction)
+    for b in bad:
+        log.warning("skipped record %s", b)
+    log.info("parsed %d records, skipped %d malformed", len(df), len(bad))
+    meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source},
+                      {"catalog": ident},
+                      {"a_au": "au", "i_deg": "deg", "epoch_tdb_jd": "TDB Julian date", "arc_days": "day",
+                       "rms_arcsec": "arcsec"},
+                      counts={"records": len(df), "skipped": len(bad)},
+                      skipped=[str(b) for b in bad[:1000]])
+    write_parquet(df, sm.output[0], meta)
+    log.info("wrote %s", sm.output[0])

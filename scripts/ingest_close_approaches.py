@@ -1,0 +1,36 @@
+"""Rule `close_approaches_batch`: Earth encounters of one catalogue batch."""
+import numba
+
+from neoflyby.catalog import live, stages
+from neoflyby.catalog.rulectx import de421_identity, model_context, window_tdb_jd
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = sm.params
+with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
+    numba.set_num_threads(sm.threads)
+    cat = read_parquet(sm.input.catalog)
+    part = cat.iloc[stages.batch_slice(len(cat), p.n_batches, p.batch)]
+    log.info("read %s: %d orbits in batch %d/%d", sm.input.catalog, len(part), p.batch, p.n_batches)
+    start, end = window_tdb_jd(p.start_utc, p.end_utc)
+    if p.source == "live":
+        ca, ident = live.CneosClient(p.cache_dir, p.timeout_s).close_approaches(
+            p.start_utc, p.end_utc, p.dist_max_au, designations=list(part["designation"]))
+        ca = live.attach_catalog_columns(ca, part, p.albedo_default)
+        failed = []
+        inputs = {"cneos_cad": ident}
+    else:
+        ctx = model_context(p.propagator)
+        ca, failed = stages.close_approaches(part, ctx, start, end, p.dist_max_au, p.propagator["rtol"],
+                                             albedo_default=p.albedo_default)
+        inputs = {"catalog": read_meta(sm.input.catalog).get("inputs", {}).get("catalog"), "de421": de421_identity()}
+    log.info("found %d encounters below %.3f au; %d propagations failed", len(ca), p.dist_max_au, len(failed))
+    cfg = {k: getattr(p, k) for k in ("start_utc", "end_utc", "dist_max_au", "propagator", "source")}
+    meta = provenance("close_approaches", cfg, inputs,
+                      {"ca_tdb_jd": "TDB Julian date", "ca_dist_au": "au", "ca_dist_km": "km", "v_rel_kms": "km/s",
+                       "diameter_m": "m", "x_km": "km (heliocentric ECLIPJ2000)", "vx_kms": "km/s"},
+                      counts={"orbits": len(part), "encounters": len(ca), "failed": len(failed)},
+                      failed=failed, batch=p.batch, n_batches=p.n_batches)
+    write_parquet(ca, sm.output[0], meta)
+    log.info("wrote %s", sm.output[0])

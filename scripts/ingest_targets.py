@@ -1,0 +1,18 @@
+"""Rule `targets`: encounters of asteroids with H <= h_max, with diameters."""
+from neoflyby.catalog import stages
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = sm.params
+with rule_logging(sm.log[0], "targets") as log:
+    ca = read_parquet(sm.input.close_approaches)
+    log.info("read %s: %d encounters", sm.input.close_approaches, len(ca))
+    t, counts = stages.select_targets(ca, p.h_max, p.albedo_default)
+    log.info("kept %d encounters of %d asteroids (H <= %.2f); %d above H max, %d without H (left out)",
+             len(t), t["designation"].nunique(), p.h_max, counts["h_above_max"], counts["h_missing"])
+    up = read_meta(sm.input.close_approaches)
+    meta = provenance("targets", {"h_max": p.h_max, "albedo_default": p.albedo_default, "upstream": up.get("config")},
+                      up.get("inputs", {}), {**up.get("units", {}), "albedo": "geometric albedo"}, counts=counts)
+    write_parquet(t, sm.output[0], meta)
+    log.info("wrote %s", sm.output[0])

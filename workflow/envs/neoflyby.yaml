@@ -1,0 +1,9 @@
+# Software environment of every rule (used with --use-conda / --sdm conda).
+# The project installs with pip from pyproject.toml; this env wraps that.
+channels:
+  - conda-forge
+dependencies:
+  - python=3.11
+  - pip
+  - pip:
+      - -e ../..

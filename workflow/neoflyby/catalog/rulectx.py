@@ -1,0 +1,25 @@
+"""Helpers shared by the ingest rule scripts: model context and provenance inputs."""
+
+from __future__ import annotations
+
+from .. import timescales as ts
+from ..dynamics import nbody
+from ..ephem import de421
+
+
+def model_context(propagator: dict):
+    return nbody.make_context(bodies=propagator["bodies"], gr=propagator["gr"])
+
+
+def window_tdb_jd(start_utc: str, end_utc: str) -> tuple[float, float]:
+    a, b = ts.utc_to_tdb_jd([start_utc, end_utc])
+    if not b > a:
+        raise ValueError(f"window.end_utc ({end_utc}) must be after window.start_utc ({start_utc})")
+    lo, hi = de421.coverage_tdb_jd()
+    if a < lo or b > hi:
+        raise ValueError(f"window {start_utc}..{end_utc} outside DE421 coverage")
+    return float(a), float(b)
+
+
+def de421_identity() -> dict:
+    return {"file": str(de421.kernel_path().name), "sha256": de421.kernel_sha256(), "package": "skyfield-data"}
