@@ -322,3 +322,29 @@ def propagate_events(rhs, ctx, event, t0, y0, t1, rtol, atol, hmax, max_steps,
         h = direction * min(abs(hn), hmax)
         steps += 1
     return te[:ne], ye[:ne], y, t, steps, OK
+
+
+@njit(cache=True)
+def propagate_fixed(rhs, ctx, t0, y0, t1, n_steps):
+    """n_steps equal DOP853 steps from t0 to t1, no error control.
+
+    The derivative of this discrete map with respect to y0 is exactly what
+    the same steps give for the variational equations (explicit Runge-Kutta
+    methods commute with linearisation), so finite differences of it test a
+    variational right-hand side free of step-selection noise.
+    """
+    n = y0.size
+    h = (t1 - t0) / n_steps
+    y = y0.copy()
+    f = np.empty(n)
+    K = np.empty((N_STAGES + 1, n))
+    ynew = np.empty(n)
+    fnew = np.empty(n)
+    ytmp = np.empty(n)
+    ones = np.ones(n)
+    rhs(t0, y, f, ctx)
+    for k in range(n_steps):
+        dop_step(rhs, ctx, t0 + k * h, y, f, h, K, ynew, fnew, 1.0, ones, ytmp, _A, _B, _C, _E3, _E5)
+        y[:] = ynew
+        f[:] = fnew
+    return y

@@ -1,0 +1,47 @@
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neoflyby.config import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+warnings.filterwarnings("ignore", message=".*dubious year.*")
+
+
+def catalog_path() -> Path:
+    cfg = load_config()
+    p = Path(cfg["data"]["catalog_path"])
+    return p if p.is_absolute() else (ROOT / p)
+
+
+@pytest.fixture(scope="session")
+def catalog():
+    from neoflyby.catalog.mpc import parse_catalog
+
+    df, bad = parse_catalog(catalog_path())
+    assert not bad
+    return df
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    from neoflyby.dynamics import nbody
+
+    return nbody.make_context()
+
+
+def state_of(catalog, query):
+    from neoflyby.catalog.mpc import find_asteroid
+    from neoflyby.catalog.stages import epoch_states
+
+    row = find_asteroid(catalog, query)
+    et0, S = epoch_states(catalog[catalog["designation"] == row["designation"]])
+    return float(et0[0]), S[0], row
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
