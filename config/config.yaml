@@ -13,6 +13,7 @@ ingest:
 
 catalog:
   max_bad_fraction: 0.01    # more malformed records than this share stops the run
+  select: []                # designations/names/numbers to keep; empty = whole catalogue
 
 window:
   start_utc: "2019-01-01"

@@ -17,11 +17,15 @@ with rule_logging(sm.log[0], "catalog") as log:
     for b in bad:
         log.warning("skipped record %s", b)
     log.info("parsed %d records, skipped %d malformed", len(df), len(bad))
-    meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source},
+    n_parsed = len(df)
+    if p.select:
+        df = mpc.select_asteroids(df, list(p.select))
+        log.info("catalog.select keeps %d of %d asteroids", len(df), n_parsed)
+    meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source, "select": list(p.select)},
                       {"catalog": ident},
                       {"a_au": "au", "i_deg": "deg", "epoch_tdb_jd": "TDB Julian date", "arc_days": "day",
                        "rms_arcsec": "arcsec"},
-                      counts={"records": len(df), "skipped": len(bad)},
+                      counts={"records": n_parsed, "skipped": len(bad), "kept": len(df)},
                       skipped=[str(b) for b in bad[:1000]])
     write_parquet(df, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

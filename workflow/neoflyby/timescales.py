@@ -4,12 +4,21 @@ Two internal representations: TDB Julian date (``*_tdb_jd``) and seconds past
 J2000 TDB (``*_et_s``, SPICE's ephemeris time). UTC appears only at the edges
 (config dates, report calendar dates) and is converted with astropy, which
 applies leap seconds and the TT-TDB periodic terms.
+
+UTC epochs after the end of astropy's leap-second table (future dates) are
+converted assuming no further leap seconds; ERFA's "dubious year" warning
+for them is silenced here, once, rather than repeated for every call.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from astropy.time import Time
+from erfa import ErfaWarning
+
+warnings.filterwarnings("ignore", category=ErfaWarning, message=".*dubious year.*")
 
 from .constants import DAY_S, J2000_JD
 

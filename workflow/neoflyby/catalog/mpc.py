@@ -240,6 +240,22 @@ def parse_catalog(path: str | Path, max_bad_fraction: float = 0.01) -> tuple[pd.
     return df[COLUMNS].reset_index(drop=True), bad
 
 
+def select_asteroids(catalog: pd.DataFrame, queries: list[str]) -> pd.DataFrame:
+    """Rows matching each query (see :func:`find_asteroid`), in catalogue order; unknown ones raise."""
+    if not queries:
+        return catalog
+    missing = []
+    keep = set()
+    for q in queries:
+        try:
+            keep.add(find_asteroid(catalog, q)["designation"])
+        except KeyError:
+            missing.append(q)
+    if missing:
+        raise KeyError(f"catalog.select: not in the catalogue: {missing}")
+    return catalog[catalog["designation"].isin(keep)].reset_index(drop=True)
+
+
 def find_asteroid(catalog: pd.DataFrame, query: str) -> pd.Series:
     """Look up one asteroid by readable designation, number, name or provisional designation."""
     q = str(query).strip().lower().strip("()")

@@ -1,0 +1,35 @@
+# Small end-to-end configuration: a handful of real asteroids from the offline
+# catalogue, two batches. Used by tests/test_workflow.py (and CI).
+data:
+  catalog_path: ../shared/data/mpc/NEA_epoch2019-07-02.txt
+ingest:
+  source: snapshot
+  cache_dir: resources/cache
+  n_batches: 2
+  timeout_s: 60
+catalog:
+  max_bad_fraction: 0.01
+  select: ["Apophis", "1997 XF11", "2011 GA", "2017 XC62", "2019 AV2", "Eros"]
+window:
+  start_utc: "2019-01-01"
+  end_utc: "2030-12-31"
+propagator:
+  bodies: [mercury, venus, earth, moon, mars, jupiter, saturn, uranus, neptune]
+  gr: true
+  rtol: 1.0e-11
+close_approaches:
+  dist_max_au: 0.1
+targets:
+  h_max: 22.5
+  albedo_default: 0.154
+ephemerides:
+  half_window_days: 120
+  step_hours: 6
+covariances:
+  n_sim_obs: 60
+  min_elongation_deg: 60
+  default_rms_arcsec: 0.5
+  prior_sigma_pos_au: 0.1
+  prior_sigma_vel_kms: 1.0
+cr3bp:
+  mu: 3.0404234e-6
