@@ -79,22 +79,22 @@ def test_stm_matches_central_differences_through_earth_encounter(ctx, catalog):
     """
     from conftest import state_of
     from neoflyby import timescales as ts
-    from neoflyby.dynamics import dop853
+    from neoflyby.dynamics import dop853, models
 
     et0, s0, _ = state_of(catalog, "Apophis")
     t_a = float(ts.jd_to_et(ts.utc_to_tdb_jd("2029-04-10")))
     t_b = float(ts.jd_to_et(ts.utc_to_tdb_jd("2029-04-16")))
     sa = nbody.propagate_state(ctx, et0, s0, t_a)
     n = 2000
-    y = dop853.propagate_fixed(nbody.rhs_stm, ctx, t_a, np.concatenate([sa, np.eye(6).ravel()]), t_b, n)
+    y = dop853.propagate_fixed(models.NBODY_STM, ctx, t_a, np.concatenate([sa, np.eye(6).ravel()]), t_b, n)
     Phi = y[6:].reshape(6, 6)
     assert np.abs(Phi).max() > 10.0  # the encounter really stretches the flow
     F = np.empty((6, 6))
     for k in range(6):
         d = np.zeros(6)
         d[k] = 1.0 if k < 3 else 1e-6
-        F[:, k] = (dop853.propagate_fixed(nbody.rhs, ctx, t_a, sa + d, t_b, n)
-                   - dop853.propagate_fixed(nbody.rhs, ctx, t_a, sa - d, t_b, n)) / (2 * d[k])
+        F[:, k] = (dop853.propagate_fixed(models.NBODY, ctx, t_a, sa + d, t_b, n)
+                   - dop853.propagate_fixed(models.NBODY, ctx, t_a, sa - d, t_b, n)) / (2 * d[k])
     assert _rel_err(Phi, F) < 1e-6
     # and the adaptive propagator's STM agrees with the fixed-step one
     _, Phi_adaptive = nbody.propagate_state(ctx, t_a, sa, t_b, rtol=1e-13, stm=True)

@@ -24,13 +24,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..dynamics import dop853, nbody
+from ..dynamics import dop853, models, nbody_kernels
 
 MAX_EVENTS_PER_ORBIT = 64
 
 
 @njit(cache=True, parallel=True)
-def _encounter_batch(rhs, event, ctx, et0, states, et_start, et_end, dist_max_km, rtol, atol, hmax, max_steps, t_tol):
+def _encounter_batch(model, ev, ctx, et0, states, et_start, et_end, dist_max_km, rtol, atol, hmax, max_steps, t_tol):
     m = et0.size
     K = MAX_EVENTS_PER_ORBIT
     out_t = np.full((m, K), np.nan)
@@ -45,11 +45,11 @@ def _encounter_batch(rhs, event, ctx, et0, states, et_start, et_end, dist_max_km
         for leg in range(2):
             t1 = et_start if leg == 0 else et_end
             te, ye, yf, tf, ns, st = dop853.propagate_events(
-                rhs, ctx, event, et0[i], states[i], t1, rtol, atol, hmax, max_steps, 1, K, False, t_tol)
+                model, ctx, ev, et0[i], states[i], t1, rtol, atol, hmax, max_steps, 1, K, False, t_tol)
             if st != 0:
                 status[i] = st
             for j in range(te.size):
-                nbody.body_state(ctx, 399, te[j], e)
+                nbody_kernels.body_state(ctx, 399, te[j], e)
                 dx = ye[j, 0] - e[0]
                 dy = ye[j, 1] - e[1]
                 dz = ye[j, 2] - e[2]
@@ -80,7 +80,7 @@ def find_encounters(ctx, et0_s, states_km, et_start_s: float, et_end_s: float, d
     Y = np.ascontiguousarray(states_km, dtype=np.float64)
     atol = np.array([1e-4, 1e-4, 1e-4, 1e-10, 1e-10, 1e-10])
     t, d, v, s, count, status = _encounter_batch(
-        nbody.rhs, nbody.earth_range_rate, ctx, et0, Y, float(et_start_s), float(et_end_s),
+        models.NBODY, models.EV_EARTH_RANGE_RATE, ctx, et0, Y, float(et_start_s), float(et_end_s),
         float(dist_max_km), float(rtol), atol, 20 * 86400.0, 2_000_000, float(t_tol_s))
     mask = np.isfinite(t)
     idx = np.nonzero(mask)[0]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dynamics import dop853, nbody
+from ..dynamics import dop853, models, nbody
 
 
 def encounter_grid(ca_et_s: float, dist_km: float, v_rel_kms: float, half_window_days: float,
@@ -48,7 +48,7 @@ def sample_orbit(ctx, et0_s: float, state0, times_s, rtol: float = 1e-12, stm: b
     y0 = np.asarray(state0, dtype=np.float64)
     if stm:
         y0 = np.concatenate([y0[:6], np.eye(6).ravel()])
-    f = nbody.rhs_stm if stm else nbody.rhs
+    f = models.NBODY_STM if stm else models.NBODY
     atol = nbody.default_atol(y0.size)
     out = np.empty((times.size, y0.size))
     order = np.argsort(times)

@@ -7,18 +7,18 @@ from :mod:`scipy.integrate._ivp.dop853_coefficients` (Hairer's DOP853); the
 step-size controller and the 5th/3rd-order combined error norm follow
 Hairer, Norsett & Wanner, *Solving ODEs I*, sec. II.10.
 
-Right-hand sides are numba functions with the signature
-``rhs(t, y, dydt_out, ctx)``; ``ctx`` is any numba-typable object (usually a
-tuple of arrays) carrying the model's parameters. The drivers below take the
-rhs as an argument: numba compiles (and caches on disk) one specialisation
-per right-hand side, so nothing is rebuilt per call or per process.
+Right-hand sides and event functions are selected by integer ids from
+:mod:`.models` (the ``model`` and ``ev`` arguments) and share one context
+type, so every driver here is an ordinary function compiled once and cached
+on disk: nothing is rebuilt per call or per process (:mod:`.models` says
+why ids rather than function arguments).
 
 Dense output is not used. States at grid times and at events are obtained by
 one extra DOP853 step from the start of the accepted step that brackets them,
 with a step no longer than the accepted one, so they carry the integrator's
 own local accuracy rather than an interpolant's.
 
-Units are whatever the rhs uses; ``atol`` is a per-component array.
+Units are whatever the model uses; ``atol`` is a per-component array.
 Status codes: 0 ok, 1 max_steps reached, 2 step size underflow.
 """
 
@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dc
+
+from . import models
 
 N_STAGES = 12
 _A = np.ascontiguousarray(_dc.A[:N_STAGES, :N_STAGES], dtype=np.float64)
@@ -43,7 +45,7 @@ OK, MAX_STEPS, UNDERFLOW = 0, 1, 2
 
 
 @njit(cache=True)
-def dop_step(rhs, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5):
+def dop_step(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5):
     """One DOP853 step of size h from (t, y) with f0 = f(t, y).
 
     Fills ynew, fnew = f(t+h, ynew) and returns the scaled error norm
@@ -58,13 +60,13 @@ def dop_step(rhs, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3
             for j in range(s):
                 acc += A[s, j] * K[j, i]
             ytmp[i] = y[i] + h * acc
-        rhs(t + C[s] * h, ytmp, K[s], ctx)
+        models.rhs(model, t + C[s] * h, ytmp, K[s], ctx)
     for i in range(n):
         acc = 0.0
         for j in range(N_STAGES):
             acc += B[j] * K[j, i]
         ynew[i] = y[i] + h * acc
-    rhs(t + h, ynew, fnew, ctx)
+    models.rhs(model, t + h, ynew, fnew, ctx)
     for i in range(n):
         K[N_STAGES, i] = fnew[i]
     e5 = 0.0
@@ -85,7 +87,7 @@ def dop_step(rhs, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3
 
 
 @njit(cache=True)
-def initial_step(rhs, ctx, t0, y0, f0, direction, rtol, atol, hmax):
+def initial_step(model, ctx, t0, y0, f0, direction, rtol, atol, hmax):
     """Hairer's starting step-size heuristic (order 8)."""
     n = y0.size
     d0 = 0.0
@@ -103,7 +105,7 @@ def initial_step(rhs, ctx, t0, y0, f0, direction, rtol, atol, hmax):
     h0 = min(h0, hmax)
     y1 = y0 + direction * h0 * f0
     f1 = np.empty(n)
-    rhs(t0 + direction * h0, y1, f1, ctx)
+    models.rhs(model, t0 + direction * h0, y1, f1, ctx)
     d2 = 0.0
     for i in range(n):
         sc = atol[i] + rtol * abs(y0[i])
@@ -117,12 +119,12 @@ def initial_step(rhs, ctx, t0, y0, f0, direction, rtol, atol, hmax):
 
 
 @njit(cache=True)
-def _attempt(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t_end):
+def _attempt(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t_end):
     """Take one accepted step (shrinking h as needed). Returns (h_used, h_next, status)."""
     while True:
         if direction * (t + h - t_end) > 0.0:
             h = t_end - t
-        err = dop_step(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
+        err = dop_step(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
         if err <= 1.0:
             if err == 0.0:
                 fac = MAX_FACTOR
@@ -136,7 +138,7 @@ def _attempt(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t
 
 
 @njit(cache=True)
-def propagate(rhs, ctx, t0, y0, t1, rtol, atol, hmax, max_steps):
+def propagate(model, ctx, t0, y0, t1, rtol, atol, hmax, max_steps):
     """Integrate from t0 to t1. Returns (y1, n_steps, status)."""
     n = y0.size
     y = y0.copy()
@@ -144,8 +146,8 @@ def propagate(rhs, ctx, t0, y0, t1, rtol, atol, hmax, max_steps):
         return y, 0, OK
     direction = 1.0 if t1 > t0 else -1.0
     f = np.empty(n)
-    rhs(t0, y, f, ctx)
-    h = direction * initial_step(rhs, ctx, t0, y, f, direction, rtol, atol, hmax)
+    models.rhs(model, t0, y, f, ctx)
+    h = direction * initial_step(model, ctx, t0, y, f, direction, rtol, atol, hmax)
     K = np.empty((N_STAGES + 1, n))
     ynew = np.empty(n)
     fnew = np.empty(n)
@@ -155,7 +157,7 @@ def propagate(rhs, ctx, t0, y0, t1, rtol, atol, hmax, max_steps):
     while direction * (t1 - t) > 0.0:
         if steps >= max_steps:
             return y, steps, MAX_STEPS
-        hu, hn, st = _attempt(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
+        hu, hn, st = _attempt(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
         if st != OK:
             return y, steps, st
         t = t1 if direction * (t + hu - t1) >= 0.0 else t + hu
@@ -167,7 +169,7 @@ def propagate(rhs, ctx, t0, y0, t1, rtol, atol, hmax, max_steps):
 
 
 @njit(cache=True)
-def propagate_grid(rhs, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
+def propagate_grid(model, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
     """States at the monotone times ``t_grid`` (all on one side of t0).
 
     Returns (Y[m, n], n_steps, status). Grid points equal to t0 get y0.
@@ -182,14 +184,14 @@ def propagate_grid(rhs, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
     direction = 1.0 if t1 >= t0 else -1.0
     y = y0.copy()
     f = np.empty(n)
-    rhs(t0, y, f, ctx)
+    models.rhs(model, t0, y, f, ctx)
     k = 0
     while k < m and t_grid[k] == t0:
         Y[k] = y0
         k += 1
     if k == m:
         return Y, 0, OK
-    h = direction * initial_step(rhs, ctx, t0, y, f, direction, rtol, atol, hmax)
+    h = direction * initial_step(model, ctx, t0, y, f, direction, rtol, atol, hmax)
     K = np.empty((N_STAGES + 1, n))
     K2 = np.empty((N_STAGES + 1, n))
     ynew = np.empty(n)
@@ -202,7 +204,7 @@ def propagate_grid(rhs, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
     while k < m:
         if steps >= max_steps:
             return Y, steps, MAX_STEPS
-        hu, hn, st = _attempt(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
+        hu, hn, st = _attempt(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
         if st != OK:
             return Y, steps, st
         tn = t + hu
@@ -210,7 +212,7 @@ def propagate_grid(rhs, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
             tn = t1
         while k < m and direction * (t_grid[k] - tn) < 0.0:
             dt = t_grid[k] - t
-            dop_step(rhs, ctx, t, y, f, dt, K2, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
+            dop_step(model, ctx, t, y, f, dt, K2, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
             Y[k] = ysub
             k += 1
         while k < m and t_grid[k] == tn:
@@ -225,7 +227,7 @@ def propagate_grid(rhs, ctx, t0, y0, t_grid, rtol, atol, hmax, max_steps):
 
 
 @njit(cache=True)
-def _locate(rhs, ctx, event, t, y, f, h, g0, g1, K, ysub, fsub, rtol, atol, ytmp, t_tol):
+def _locate(model, ctx, ev, t, y, f, h, g0, g1, K, ysub, fsub, rtol, atol, ytmp, t_tol):
     """Root of the event function inside the step [t, t+h] (Illinois method).
 
     The state at a trial time t+s is one DOP853 step of size s from (t, y).
@@ -239,8 +241,8 @@ def _locate(rhs, ctx, event, t, y, f, h, g0, g1, K, ysub, fsub, rtol, atol, ytmp
     s = b
     for _ in range(60):
         s = (a * gb - b * ga) / (gb - ga)
-        dop_step(rhs, ctx, t, y, f, s, K, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
-        gs = event(t + s, ysub, ctx)
+        dop_step(model, ctx, t, y, f, s, K, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
+        gs = models.event(ev, t + s, ysub, ctx)
         if abs(b - a) < t_tol or gs == 0.0:
             break
         if gs * gb > 0.0:
@@ -257,15 +259,15 @@ def _locate(rhs, ctx, event, t, y, f, h, g0, g1, K, ysub, fsub, rtol, atol, ytmp
             side = 1
         if abs(b - a) < t_tol:
             s = 0.5 * (a + b)
-            dop_step(rhs, ctx, t, y, f, s, K, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
+            dop_step(model, ctx, t, y, f, s, K, ysub, fsub, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
             break
     return s
 
 
 @njit(cache=True)
-def propagate_events(rhs, ctx, event, t0, y0, t1, rtol, atol, hmax, max_steps,
+def propagate_events(model, ctx, ev, t0, y0, t1, rtol, atol, hmax, max_steps,
                      direction_filter, max_events, terminal, t_tol):
-    """Integrate t0 -> t1 and locate zeros of ``event(t, y, ctx)``.
+    """Integrate t0 -> t1 and locate zeros of ``models.event(ev, t, y, ctx)``.
 
     direction_filter: +1 keeps only increasing crossings, -1 decreasing,
     0 both. Integration stops at the first event when ``terminal``.
@@ -278,10 +280,10 @@ def propagate_events(rhs, ctx, event, t0, y0, t1, rtol, atol, hmax, max_steps,
     y = y0.copy()
     direction = 1.0 if t1 > t0 else -1.0
     f = np.empty(n)
-    rhs(t0, y, f, ctx)
+    models.rhs(model, t0, y, f, ctx)
     if t1 == t0:
         return te[:0], ye[:0], y, t0, 0, OK
-    h = direction * initial_step(rhs, ctx, t0, y, f, direction, rtol, atol, hmax)
+    h = direction * initial_step(model, ctx, t0, y, f, direction, rtol, atol, hmax)
     K = np.empty((N_STAGES + 1, n))
     K2 = np.empty((N_STAGES + 1, n))
     ynew = np.empty(n)
@@ -290,26 +292,26 @@ def propagate_events(rhs, ctx, event, t0, y0, t1, rtol, atol, hmax, max_steps,
     ysub = np.empty(n)
     fsub = np.empty(n)
     t = t0
-    g = event(t, y, ctx)
+    g = models.event(ev, t, y, ctx)
     steps = 0
     while direction * (t1 - t) > 0.0:
         if steps >= max_steps:
             return te[:ne], ye[:ne], y, t, steps, MAX_STEPS
-        hu, hn, st = _attempt(rhs, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
+        hu, hn, st = _attempt(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction, t1)
         if st != OK:
             return te[:ne], ye[:ne], y, t, steps, st
         tn = t + hu
         if direction * (tn - t1) >= 0.0:
             tn = t1
             hu = t1 - t
-        gn = event(tn, ynew, ctx)
+        gn = models.event(ev, tn, ynew, ctx)
         crossed = (g < 0.0 and gn >= 0.0) or (g > 0.0 and gn <= 0.0)
         if crossed:
             # sign of the crossing in the direction of integration time
             inc = (gn - g) * direction > 0.0
             keep = direction_filter == 0 or (direction_filter > 0 and inc) or (direction_filter < 0 and not inc)
             if keep and ne < max_events:
-                s = _locate(rhs, ctx, event, t, y, f, hu, g, gn, K2, ysub, fsub, rtol, atol, ytmp, t_tol)
+                s = _locate(model, ctx, ev, t, y, f, hu, g, gn, K2, ysub, fsub, rtol, atol, ytmp, t_tol)
                 te[ne] = t + s
                 ye[ne] = ysub
                 ne += 1
@@ -325,7 +327,7 @@ def propagate_events(rhs, ctx, event, t0, y0, t1, rtol, atol, hmax, max_steps,
 
 
 @njit(cache=True)
-def propagate_fixed(rhs, ctx, t0, y0, t1, n_steps):
+def propagate_fixed(model, ctx, t0, y0, t1, n_steps):
     """n_steps equal DOP853 steps from t0 to t1, no error control.
 
     The derivative of this discrete map with respect to y0 is exactly what
@@ -342,9 +344,9 @@ def propagate_fixed(rhs, ctx, t0, y0, t1, n_steps):
     fnew = np.empty(n)
     ytmp = np.empty(n)
     ones = np.ones(n)
-    rhs(t0, y, f, ctx)
+    models.rhs(model, t0, y, f, ctx)
     for k in range(n_steps):
-        dop_step(rhs, ctx, t0 + k * h, y, f, h, K, ynew, fnew, 1.0, ones, ytmp, _A, _B, _C, _E3, _E5)
+        dop_step(model, ctx, t0 + k * h, y, f, h, K, ynew, fnew, 1.0, ones, ytmp, _A, _B, _C, _E3, _E5)
         y[:] = ynew
         f[:] = fnew
     return y

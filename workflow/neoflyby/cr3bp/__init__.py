@@ -1,0 +1,1 @@
+"""Three-body stage: halo orbits, departure points, approximated unstable manifolds."""
