@@ -11,10 +11,13 @@ validate_config(config)
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/ingest.smk"
+include: "workflow/rules/cr3bp.smk"
+include: "workflow/rules/prune.smk"
 
 
 rule all:
     input:
         rules.covariances.output,
         rules.ephemerides.output,
+        rules.prune.output,
     default_target: True

@@ -45,3 +45,22 @@ covariances:
 
 cr3bp:
   mu: 3.0404234e-6          # Sun-EMB mass parameter from DE421 GMs (stated once, here)
+  length_unit_km: 149597870.7   # CR3BP length unit: the Sun-EMB distance (1 au)
+
+halo:
+  lpoints: [L1, L2]
+  family: northern          # departures and manifolds use this family; both are in halo.parquet
+  extents_km: [500000, 1500000, 800000]   # x, y, z ranges; matched in the least-squares sense
+  n_samples: 2001           # dense samples over one period
+
+departures:
+  n_points: 9               # equally spaced in time over one period
+
+manifolds:
+  dv_ms: [80]               # impulse(s) along the unstable direction; add smaller ones for a tube
+  duration_days: 150
+  sample_days: 0.25
+
+prune:
+  threshold_au: 0.02        # keep (asteroid, L-point, departure point) within this of a manifold
+  moid_grid: 96             # grid points of the MOID search (per revolution of orbit 1)

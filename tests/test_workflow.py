@@ -23,6 +23,14 @@ CONTRACT = {
     "covariances": ["designation", "epoch_tdb_jd"] + [f"cov_{i}{j}" for i in range(6) for j in range(6)]
                    + ["sigma3_pos_km", "source"],
 }
+CONTRACT_CR3BP = {
+    "cr3bp/halo": ["lpoint", "family", "period_days", "extent_x_km", "extent_y_km", "extent_z_km", "jacobi",
+                   "stability_index", "closure_err"],
+    "cr3bp/departures": ["lpoint", "departure_index", "phase", "x", "y", "z", "vx", "vy", "vz"]
+                        + [f"unstable_dir_{c}" for c in ("x", "y", "z", "vx", "vy", "vz")],
+    "prune/candidates": ["designation", "ca_tdb_jd", "lpoint", "departure_index", "min_dist_au", "closest_tdb_jd",
+                         "moid_earth_au", "moid_flag"],
+}
 
 
 def _smk(workdir, cfg, *args):
@@ -58,6 +66,12 @@ def test_contract_columns_and_content(run):
     assert len(cov) == len(t) and cov["source"].str.startswith("modelled:").all()
     assert read_meta(wd / "results/ingest/catalog.parquet")["inputs"]["catalog"]["sha256"] == \
         "3917729062b464f0263379323e01b545045aa99b68062f963afa760351948866"
+    for name, cols in CONTRACT_CR3BP.items():
+        df = pd.read_parquet(wd / "results" / f"{name}.parquet")
+        assert set(cols) <= set(df.columns), (name, set(cols) - set(df.columns))
+    cand = pd.read_parquet(wd / "results/prune/candidates.parquet")
+    assert "2017 XC62" in set(cand["designation"]) and set(cand["lpoint"]) == {"L2"}
+    assert (wd / "results/cr3bp/manifolds_xy.png").stat().st_size > 10000
     logs = (wd / "logs" / "ingest" / "targets.log").read_text()
     assert "read " in logs and "wrote " in logs and "finished in" in logs
 
@@ -75,7 +89,7 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     p2.write_text(yaml.safe_dump(cfg))
     r = _smk(wd, p2, "-n")
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
-                                                   "covariances_batch", "covariances", "all"}
+                                                   "covariances_batch", "covariances", "prune", "all"}
 
 
 def _planned_rules(out: str) -> set[str]:

@@ -33,3 +33,22 @@ covariances:
   prior_sigma_vel_kms: 1.0
 cr3bp:
   mu: 3.0404234e-6
+  length_unit_km: 149597870.7
+
+halo:
+  lpoints: [L2]
+  family: northern          # departures and manifolds use this family; both are in halo.parquet
+  extents_km: [500000, 1500000, 800000]   # x, y, z ranges; matched in the least-squares sense
+  n_samples: 2001           # dense samples over one period
+
+departures:
+  n_points: 3
+
+manifolds:
+  dv_ms: [80]               # impulse(s) along the unstable direction; add smaller ones for a tube
+  duration_days: 150
+  sample_days: 0.25
+
+prune:
+  threshold_au: 0.02        # keep (asteroid, L-point, departure point) within this of a manifold
+  moid_grid: 96             # grid points of the MOID search (per revolution of orbit 1)

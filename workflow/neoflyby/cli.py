@@ -10,6 +10,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 
 def _cmd_propagate(a) -> dict:
     from . import timescales as ts
@@ -55,6 +57,32 @@ def _cmd_info(a) -> dict:
     }
 
 
+def _cmd_halo(a) -> dict:
+    from .config import load_config
+    from .cr3bp import halo as halo_mod
+    from .cr3bp.stage import units
+
+    cfg = load_config(a.config)
+    mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    if a.az_km is not None:
+        h = halo_mod.halo_for_extents(a.lpoint, mu, L, (np.nan, np.nan, a.az_km), a.family, weights=(0, 0, 1))
+    else:
+        ext = a.extents_km or cfg["halo"]["extents_km"]
+        h = halo_mod.halo_for_extents(a.lpoint, mu, L, ext, a.family)
+    u = units(L)
+    return {"lpoint": a.lpoint, "family": h.family, "mu": mu, "frame": "Sun-EMB synodic, non-dimensional",
+            "state0": [float(x) for x in h.state0], "period_nd": h.period, "period_days": h.period * u["T_days"],
+            "extents_km": [float(x) for x in h.extents_nd * L], "jacobi": h.jacobi,
+            "stability_index": h.stability_index, "closure_err": h.closure_err}
+
+
+def _cmd_moid(a) -> dict:
+    from .moid import moid
+
+    d, flag = moid(a.elements[0], a.elements[1], degrees=True)
+    return {"moid_au": d, "moid_flag": flag, "elements": a.elements, "units": "a in au, angles in deg"}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -70,6 +98,19 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--rtol", type=float, default=1e-12)
     pr.add_argument("--stm", action="store_true", help="also print the 6x6 state-transition matrix")
     pr.set_defaults(func=_cmd_propagate)
+    ha = sub.add_parser("halo", help="corrected halo orbit about Sun-EMB L1/L2 (JSON)")
+    ha.add_argument("--lpoint", choices=["L1", "L2"], required=True)
+    g = ha.add_mutually_exclusive_group()
+    g.add_argument("--az-km", type=float, help="z range of the orbit (km)")
+    g.add_argument("--extents-km", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help="x, y, z ranges (km), matched in the least-squares sense (default: config)")
+    ha.add_argument("--family", choices=["northern", "southern"], default="northern")
+    ha.add_argument("--config", default=None)
+    ha.set_defaults(func=_cmd_halo)
+    mo = sub.add_parser("moid", help="minimum orbit intersection distance of two orbits (au)")
+    mo.add_argument("--elements", type=float, nargs=5, action="append", required=True,
+                    metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"), help="give twice")
+    mo.set_defaults(func=_cmd_moid)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -78,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command == "moid" and len(args.elements) != 2:
+        print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
+        return 2
     try:
         out = args.func(args)
     except (ValueError, KeyError, RuntimeError, FileNotFoundError) as exc:

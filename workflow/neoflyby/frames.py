@@ -107,3 +107,34 @@ def inertial_to_synodic(s_km: np.ndarray, emb_helio: np.ndarray, gm_sun: float, 
     pos = rr @ C.T / d
     vel = (vv - ddot * pos @ C - d * pos @ Cdot) @ C.T / (d * omega)
     return np.concatenate([pos, vel], axis=-1)
+
+
+def inertial_to_synodic_many(states_km: np.ndarray, emb_helio: np.ndarray, gm_sun: float, gm_emb: float) -> np.ndarray:
+    """Vectorised :func:`inertial_to_synodic`: row k of ``states_km`` with row k of ``emb_helio``.
+
+    states_km, emb_helio: (m, 6) heliocentric ECLIPJ2000 km, km/s at the same epochs.
+    Returns (m, 6) non-dimensional pulsating synodic states (velocity per
+    non-dimensional time, i.e. divided by the instantaneous angular rate).
+    """
+    r = emb_helio[:, :3]
+    v = emb_helio[:, 3:]
+    d = np.linalg.norm(r, axis=1)
+    h = np.cross(r, v)
+    hn = np.linalg.norm(h, axis=1)
+    ex = r / d[:, None]
+    ez = h / hn[:, None]
+    ey = np.cross(ez, ex)
+    omega = hn / d**2
+    ddot = np.einsum("ij,ij->i", r, v) / d
+    exdot = (v - ddot[:, None] * ex) / d[:, None]
+    eydot = np.cross(ez, exdot)
+    k = gm_emb / (gm_sun + gm_emb)
+    rr = states_km[:, :3] - k * r
+    vv = states_km[:, 3:] - k * v
+    C = np.stack([ex, ey, ez], axis=1)  # (m, 3, 3) rows = unit vectors
+    Cdot = np.stack([exdot, eydot, np.zeros_like(ez)], axis=1)
+    pos = np.einsum("mij,mj->mi", C, rr) / d[:, None]
+    # vv = ddot C^T pos + d Cdot^T pos + d omega C^T vel
+    rest = vv - ddot[:, None] * np.einsum("mji,mj->mi", C, pos) - d[:, None] * np.einsum("mji,mj->mi", Cdot, pos)
+    vel = np.einsum("mij,mj->mi", C, rest) / (d * omega)[:, None]
+    return np.concatenate([pos, vel], axis=1)

@@ -159,11 +159,15 @@ def analyse(lpoint, state0, half_period, mu, iterations, n_samples=2001) -> Halo
                 jacobi_drift=float(np.max(np.abs(C - C[0]))), samples=X, sample_times=t)
 
 
-def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, family: str = "northern"):
+def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, family: str = "northern",
+                     weights=(1.0, 1.0, 1.0)):
     """Corrected halo whose extents best match ``extents_km`` = (x, y, z) ranges, in km.
 
-    See the module docstring for the matching criterion. Returns :class:`Halo`.
+    See the module docstring for the matching criterion; ``weights`` weigh the
+    three squared relative errors, so (0, 0, 1) matches the z range alone
+    (then x and y may be NaN). Returns :class:`Halo`.
     """
+    w = np.asarray(weights, dtype=float)
     from scipy.optimize import minimize_scalar
 
     target = np.asarray(extents_km, dtype=float) / length_unit_km
@@ -194,7 +198,8 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
 
     def cost(z0):
         ext = solve(z0)[3]
-        return float(np.sum((ext / target - 1.0) ** 2))
+        rel = np.where(w > 0, ext / np.where(w > 0, target, 1.0) - 1.0, 0.0)
+        return float(np.sum(w * rel**2))
 
     z_start = s[2]
     lo, hi = sorted((0.6 * z_start, 1.4 * z_start))

@@ -37,11 +37,11 @@ def collinear_point(lpoint: str, mu: float) -> tuple[float, float]:
 
     if lpoint == "L1":
         f = lambda g: g**5 - (3 - mu) * g**4 + (3 - 2 * mu) * g**3 - mu * g**2 + 2 * mu * g - mu  # noqa: E731
-        g = brentq(f, 1e-6, 0.5)
+        g = brentq(f, 1e-6, 0.5, xtol=1e-16, rtol=1e-15)
         return 1 - mu - g, g
     if lpoint == "L2":
         f = lambda g: g**5 + (3 - mu) * g**4 + (3 - 2 * mu) * g**3 - mu * g**2 - 2 * mu * g - mu  # noqa: E731
-        g = brentq(f, 1e-6, 0.5)
+        g = brentq(f, 1e-6, 0.5, xtol=1e-16, rtol=1e-15)
         return 1 - mu + g, g
     raise ValueError(f"lpoint must be 'L1' or 'L2', not {lpoint!r}")
 

@@ -1,0 +1,149 @@
+"""Pruning of targets against the approximated unstable manifolds, and Earth MOIDs.
+
+For each target encounter the asteroid's heliocentric states (the ingest
+ephemerides, DE421-consistent) are expressed at every epoch in the
+Sun-EMB pulsating synodic frame built from the DE421 Sun and EMB states at
+that epoch (:func:`neoflyby.frames.inertial_to_synodic_many`). In the
+time-independent CR3BP the manifold shape is fixed in that frame and the
+departure epoch is free, so the distance between asteroid and manifold is
+the minimum over asteroid epoch t and manifold time tau of
+|A(t) - M(tau)|: the geometric distance between the two curves. The
+departure epoch implied by a closest pair is t - tau.
+
+Algorithm: a k-d tree of every manifold sample per (L-point, departure
+point, dv) finds the nearest sample to every asteroid sample; around the
+best pair both curves are re-sampled densely (asteroid by the ephemeris
+Hermite interpolant, manifold by cubic Hermite in tau using its synodic
+velocities) and the minimum of the dense local distance matrix is taken.
+Distances convert from non-dimensional units with the instantaneous
+Sun-EMB distance at the asteroid epoch (pulsating frame).
+
+Candidates are kept when the distance is <= ``threshold_au`` and the
+implied departure epoch lies in the departure window.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from . import timescales as ts
+from .catalog.ephemerides import HermiteEphemeris
+from .constants import AU_KM, GM_KM3_S2
+from .ephem.de421 import helio_ecl_state
+from .frames import inertial_to_synodic_many
+from .runlog import Progress
+
+log = logging.getLogger("neoflyby")
+STATE_COLS = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
+
+
+def to_synodic(t_tdb_jd: np.ndarray, states_km: np.ndarray):
+    """Synodic non-dimensional states and Sun-EMB distance (km) at the given epochs."""
+    ets = ts.jd_to_et(t_tdb_jd)
+    emb = helio_ecl_state(3, ets)
+    syn = inertial_to_synodic_many(states_km, emb, GM_KM3_S2[10], GM_KM3_S2[3])
+    return syn, np.linalg.norm(emb[:, :3], axis=1)
+
+
+def _hermite_nd(t, X, V, tq):
+    k = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, t.size - 2)
+    h = (t[k + 1] - t[k])[:, None]
+    u = ((tq - t[k])[:, None]) / h
+    h00 = 2 * u**3 - 3 * u**2 + 1
+    h10 = u**3 - 2 * u**2 + u
+    h01 = -2 * u**3 + 3 * u**2
+    h11 = u**3 - u**2
+    return h00 * X[k] + h10 * h * V[k] + h01 * X[k + 1] + h11 * h * V[k + 1]
+
+
+class ManifoldSet:
+    """All manifold curves, indexed by (lpoint, departure_index, dv_ms)."""
+
+    def __init__(self, manifolds: pd.DataFrame, time_unit_days: float):
+        self.curves = {}
+        for key, g in manifolds.groupby(["lpoint", "departure_index", "dv_ms"], sort=True):
+            g = g.sort_values("t_days")
+            X = g[["x", "y", "z"]].to_numpy()
+            V = g[["vx", "vy", "vz"]].to_numpy() / time_unit_days  # per day
+            t = g["t_days"].to_numpy()
+            self.curves[key] = (t, X, V, cKDTree(X))
+
+    def nearest(self, key, A_pos, A_t_jd, eph: HermiteEphemeris, d_emb_km):
+        """Closest approach of the asteroid track to one manifold curve."""
+        t, X, V, tree = self.curves[key]
+        dist, j = tree.query(A_pos, k=1)
+        i = int(np.argmin(dist))
+        # dense local re-sampling around the best pair
+        ia, ib = max(i - 1, 0), min(i + 1, A_t_jd.size - 1)
+        ja, jb = max(j[i] - 1, 0), min(j[i] + 1, t.size - 1)
+        tq = np.linspace(A_t_jd[ia], A_t_jd[ib], 241)
+        sq = eph(ts.jd_to_et(tq))
+        syn, dkm = to_synodic(tq, sq)
+        tau = np.linspace(t[ja], t[jb], 241)
+        M = _hermite_nd(t, X, V, tau)
+        D = np.linalg.norm(syn[:, None, :3] - M[None, :, :], axis=2)
+        a, b = np.unravel_index(np.argmin(D), D.shape)
+        return {"min_dist_au": float(D[a, b] * dkm[a] / AU_KM), "closest_tdb_jd": float(tq[a]),
+                "tau_days": float(tau[b]), "ast_syn": syn[a, :3], "man_syn": M[b]}
+
+
+def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFrame, time_unit_days: float,
+          threshold_au: float, window_tdb_jd: tuple[float, float]) -> pd.DataFrame:
+    """Candidate (asteroid, L-point, departure point) rows; see the module docstring."""
+    ms = ManifoldSet(manifolds, time_unit_days)
+    rows = []
+    eph_groups = dict(tuple(ephemerides.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    prog = Progress(log, len(targets), "targets pruned")
+    for _, tg in targets.iterrows():
+        key_t = (tg["designation"], tg["ca_tdb_jd"])
+        if key_t not in eph_groups:
+            raise KeyError(f"no ephemeris for target {key_t[0]} at TDB JD {key_t[1]}")
+        e = eph_groups[key_t].sort_values("tdb_jd")
+        tj = e["tdb_jd"].to_numpy()
+        S = e[STATE_COLS].to_numpy()
+        eph = HermiteEphemeris(ts.jd_to_et(tj), S)
+        syn, dkm = to_synodic(tj, S)
+        for key in ms.curves:
+            r = ms.nearest(key, syn[:, :3], tj, eph, dkm)
+            dep = r["closest_tdb_jd"] - r["tau_days"]
+            rows.append({
+                "designation": tg["designation"], "ca_tdb_jd": tg["ca_tdb_jd"], "lpoint": key[0],
+                "departure_index": int(key[1]), "dv_ms": float(key[2]), "min_dist_au": r["min_dist_au"],
+                "closest_tdb_jd": r["closest_tdb_jd"], "tau_days": r["tau_days"], "departure_tdb_jd": dep,
+                "ast_x": r["ast_syn"][0], "ast_y": r["ast_syn"][1], "ast_z": r["ast_syn"][2],
+                "man_x": r["man_syn"][0], "man_y": r["man_syn"][1], "man_z": r["man_syn"][2],
+                "H": tg["H"], "diameter_m": tg["diameter_m"],
+            })
+        prog.update()
+    allpairs = pd.DataFrame(rows)
+    if allpairs.empty:
+        return allpairs, allpairs
+    # one row per (asteroid encounter, L-point, departure point): the closest over the dv family
+    best = allpairs.sort_values("min_dist_au").drop_duplicates(["designation", "ca_tdb_jd", "lpoint", "departure_index"])
+    keep = (best["min_dist_au"] <= threshold_au) & (best["departure_tdb_jd"] >= window_tdb_jd[0]) & \
+           (best["departure_tdb_jd"] <= window_tdb_jd[1])
+    cand = best[keep].sort_values(["lpoint", "ca_tdb_jd", "designation", "departure_index"]).reset_index(drop=True)
+    return cand, allpairs
+
+
+def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96) -> tuple[np.ndarray, np.ndarray]:
+    """MOID (au) of catalogue orbits against the EMB's osculating orbit at each orbit's epoch.
+
+    The Earth-Moon barycentre's heliocentric osculating elements (mu = GM_Sun
+    + GM_EMB) from DE421 at the catalogue epoch stand for "the Earth's orbit".
+    """
+    from .elements import cartesian_to_kepler
+    from .moid import moid_many
+
+    ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())
+    emb = helio_ecl_state(3, ets)
+    k = cartesian_to_kepler(emb, GM_KM3_S2[10] + GM_KM3_S2[3])
+    el_e = np.column_stack([k["a_km"] / AU_KM, k["e"], np.radians(k["i_deg"]), np.radians(k["node_deg"]),
+                            np.radians(k["peri_deg"])])
+    el_a = np.column_stack([catalog_rows["a_au"], catalog_rows["e"], np.radians(catalog_rows["i_deg"]),
+                            np.radians(catalog_rows["node_deg"]), np.radians(catalog_rows["peri_deg"])])
+    return moid_many(np.ascontiguousarray(el_a, dtype=float), np.ascontiguousarray(el_e, dtype=float), n_grid)

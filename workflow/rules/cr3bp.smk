@@ -1,0 +1,58 @@
+# Three-body stage: halo orbits, departure points, approximated unstable manifolds.
+
+
+rule halo:
+    output:
+        halo="results/cr3bp/halo.parquet",
+        samples="results/cr3bp/halo_samples.parquet",
+    params:
+        mu=config["cr3bp"]["mu"],
+        length_unit_km=config["cr3bp"]["length_unit_km"],
+        lpoints=config["halo"]["lpoints"],
+        family=config["halo"]["family"],
+        extents_km=config["halo"]["extents_km"],
+        n_samples=config["halo"]["n_samples"],
+    conda:
+        "../envs/neoflyby.yaml"
+    log:
+        "logs/cr3bp/halo.log",
+    script:
+        "../../scripts/cr3bp_halo.py"
+
+
+rule departures:
+    input:
+        halo="results/cr3bp/halo.parquet",
+    output:
+        "results/cr3bp/departures.parquet",
+    params:
+        family=config["halo"]["family"],
+        n_points=config["departures"]["n_points"],
+        length_unit_km=config["cr3bp"]["length_unit_km"],
+    conda:
+        "../envs/neoflyby.yaml"
+    log:
+        "logs/cr3bp/departures.log",
+    script:
+        "../../scripts/cr3bp_departures.py"
+
+
+rule manifolds:
+    input:
+        departures="results/cr3bp/departures.parquet",
+        halo_samples="results/cr3bp/halo_samples.parquet",
+    output:
+        manifolds="results/cr3bp/manifolds.parquet",
+        plot=report("results/cr3bp/manifolds_xy.png", caption="../report/manifolds_xy.rst", category="Three-body"),
+    params:
+        mu=config["cr3bp"]["mu"],
+        length_unit_km=config["cr3bp"]["length_unit_km"],
+        dv_ms=config["manifolds"]["dv_ms"],
+        duration_days=config["manifolds"]["duration_days"],
+        sample_days=config["manifolds"]["sample_days"],
+    conda:
+        "../envs/neoflyby.yaml"
+    log:
+        "logs/cr3bp/manifolds.log",
+    script:
+        "../../scripts/cr3bp_manifolds.py"
