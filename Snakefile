@@ -13,6 +13,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"
+include: "workflow/rules/impulsive.smk"
 
 
 rule all:
@@ -20,4 +21,5 @@ rule all:
         rules.covariances.output,
         rules.ephemerides.output,
         rules.prune.output,
+        rules.impulsive_ephemeris.output,
     default_target: True

@@ -64,3 +64,21 @@ manifolds:
 prune:
   threshold_au: 0.02        # keep (asteroid, L-point, departure point) within this of a manifold
   moid_grid: 96             # grid points of the MOID search (per revolution of orbit 1)
+
+impulsive:
+  dv_max_ms: 80
+  tof_max_days: 150
+  miss_max_km: 1.0          # a feasible row's re-propagated miss must be below this
+  ga_pop_size: 20           # NSGA-II over (t_dv2, |dv1|, |dv2|)
+  ga_n_gen: 10
+  one_impulse_step_ms: 2.0  # scan step of the one-impulse minimum (then bisection)
+  polish: true              # SLSQP on the continuous problem from the best solutions
+  seed: 20190101            # per-candidate seeds derive from this and the candidate key
+  n_batches: 8
+
+ephemeris_model:
+  # design bodies of the ephemeris model (Sun is the central body), DE421
+  bodies: [emb, mars, jupiter, saturn]
+  gr: false
+  ga_pop_size: 12
+  ga_n_gen: 5

@@ -1,0 +1,31 @@
+"""Rule `impulsive_cr3bp_batch`: one- or two-impulse CR3BP flybys for one batch of candidates."""
+from neoflyby.catalog.rulectx import window_tdb_jd
+from neoflyby.catalog.stages import batch_slice
+from neoflyby.design import stage
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = sm.params
+with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
+    cand = read_parquet(sm.input.candidates).sort_values(stage.KEY).reset_index(drop=True)
+    part = cand.iloc[batch_slice(len(cand), p.n_batches, p.batch)]
+    dep = read_parquet(sm.input.departures)
+    eph = read_parquet(sm.input.ephemerides)
+    eph = eph[eph["designation"].isin(set(part["designation"]))]
+    log.info("read %s: %d candidates in batch %d/%d", sm.input.candidates, len(part), p.batch, p.n_batches)
+    out = stage.design_cr3bp(part, dep, eph, dict(p.settings), p.mu, p.length_unit_km,
+                             window_tdb_jd(p.start_utc, p.end_utc))
+    n_ok = int(out["feasible"].sum()) if len(out) else 0
+    for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
+        log.info("infeasible: %d x %s", n, reason)
+    log.info("%d of %d candidates feasible; polish improved %d", n_ok, len(out),
+             int((out.get("polish_gain_ms", 0) > 0).sum()) if len(out) else 0)
+    cfg = {"settings": dict(p.settings), "mu": p.mu, "length_unit_km": p.length_unit_km,
+           "window": [p.start_utc, p.end_utc], "upstream": read_meta(sm.input.candidates).get("config")}
+    units = {"dv_total_ms": "m/s", "tof_days": "day", "departure_tdb_jd": "TDB Julian date", "miss_km": "km",
+             "v_flyby_kms": "km/s", "dv1_syn_x_ms": "m/s, synodic axes", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes"}
+    write_parquet(out, sm.output[0], provenance("impulsive_cr3bp", cfg, read_meta(sm.input.candidates).get("inputs", {}),
+                                                units, counts={"candidates": len(out), "feasible": n_ok},
+                                                batch=p.batch, n_batches=p.n_batches))
+    log.info("wrote %s", sm.output[0])

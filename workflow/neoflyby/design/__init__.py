@@ -1,0 +1,1 @@
+"""Flyby design: differential correctors, impulsive design, catalogue."""

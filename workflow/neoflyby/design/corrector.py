@@ -1,0 +1,268 @@
+"""STM differential correctors for one- and two-impulse flybys (01 section 4.1, Eqs. 4-6).
+
+Unknowns corrected here (the genetic algorithm of :mod:`.impulsive` fixes the
+rest): the directions of the impulses as elevation/azimuth pairs
+(eps, theta) in the propagation frame, and the time of flight. Impulse
+magnitudes and the time of the second impulse are held fixed.
+
+Impulse vector: dv = |dv| (cos eps cos theta, cos eps sin theta, sin eps).
+
+Residual: F = r_sc(TOF) - P (3 equations), with 5 unknowns (two impulses)
+or 3 (one impulse); the minimum-norm Newton step dz = -J^T (J J^T)^-1 F with
+J = [Phi_rv(TOF,0) d dv1/d(eps1,theta1), Phi_rv(TOF,t2) d dv2/d(eps2,theta2),
+v_sc(TOF)] (Eq. 4 with the chain rule of Eq. 5).
+
+CR3BP (departure epoch free): P is a point of the asteroid's track in the
+synodic frame. For the first ``reselect_iters`` iterations it is
+re-selected as the asteroid point closest to the whole current spacecraft
+trajectory (01: "selected as the point on the trajectory of the asteroid
+closest to trajectory of the CubeSat in the previous iteration") and the
+TOF is reset to the spacecraft time at that closest approach; afterwards P
+is held so that Newton converges quadratically. The encounter time is the
+asteroid epoch of P.
+
+Ephemeris model (departure epoch fixed): P = r_ast(t_dep + TOF), so the
+TOF column of J becomes v_sc - v_ast; no re-selection.
+
+All in the units of the model: non-dimensional synodic for the CR3BP, km,
+km/s, s for the n-body model. The asteroid track is given as samples
+(time, position, velocity) in the same frame and units, interpolated by
+cubic Hermite.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..dynamics import dop853, models
+
+
+@njit(cache=True)
+def dv_vector(mag, eps, th):
+    ce = np.cos(eps)
+    return np.array([mag * ce * np.cos(th), mag * ce * np.sin(th), mag * np.sin(eps)])
+
+
+@njit(cache=True)
+def dv_partials(mag, eps, th):
+    ce, se, ct, st = np.cos(eps), np.sin(eps), np.cos(th), np.sin(th)
+    de = np.array([-mag * se * ct, -mag * se * st, mag * ce])
+    dt = np.array([-mag * ce * st, mag * ce * ct, 0.0])
+    return de, dt
+
+
+@njit(cache=True)
+def angles_of(v):
+    n = np.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+    return np.arcsin(v[2] / n), np.arctan2(v[1], v[0])
+
+
+@njit(cache=True)
+def hermite(ts, X, V, t):
+    """Cubic Hermite interpolation of a sampled curve at t (clamped to the span)."""
+    m = ts.size
+    if t <= ts[0]:
+        k = 0
+    elif t >= ts[m - 1]:
+        k = m - 2
+    else:
+        k = np.searchsorted(ts, t) - 1
+        if k < 0:
+            k = 0
+        if k > m - 2:
+            k = m - 2
+    h = ts[k + 1] - ts[k]
+    u = (t - ts[k]) / h
+    h00 = 2 * u**3 - 3 * u**2 + 1
+    h10 = u**3 - 2 * u**2 + u
+    h01 = -2 * u**3 + 3 * u**2
+    h11 = u**3 - u**2
+    d00 = (6 * u**2 - 6 * u) / h
+    d10 = 3 * u**2 - 4 * u + 1
+    d01 = (-6 * u**2 + 6 * u) / h
+    d11 = 3 * u**2 - 2 * u
+    p = np.empty(3)
+    v = np.empty(3)
+    for c in range(3):
+        p[c] = h00 * X[k, c] + h10 * h * V[k, c] + h01 * X[k + 1, c] + h11 * h * V[k + 1, c]
+        v[c] = d00 * X[k, c] + d10 * V[k, c] + d01 * X[k + 1, c] + d11 * V[k + 1, c]
+    return p, v
+
+
+@njit(cache=True)
+def fly(model, ctx, t0, s0, dv1, t2, dv2, two, t_end, rtol, atol, want_stm):
+    """Propagate: dv1 at t0, dv2 at t2 (if two and t0 < t2 < t_end), to t_end.
+
+    Returns (state at t_end, Phi(t_end, t0), Phi(t_end, t2), state just before t2, status).
+    """
+    n = 42 if want_stm else 6
+    mstm = models.CR3BP_STM if model == models.CR3BP else models.NBODY_STM
+    mod = mstm if want_stm else model
+    y = np.zeros(n)
+    y[:6] = s0
+    y[3:6] += dv1
+    if want_stm:
+        for i in range(6):
+            y[6 + i * 6 + i] = 1.0
+    PhiA = np.eye(6)
+    PhiB = np.eye(6)
+    pre = np.zeros(6)
+    hmax = abs(t_end - t0)
+    status = 0
+    if two and (t2 - t0) * (t_end - t2) > 0.0:
+        ya, _, st = dop853.propagate(mod, ctx, t0, y, t2, rtol, atol, hmax, 5_000_000)
+        status = max(status, st)
+        pre[:] = ya[:6]
+        if want_stm:
+            PhiA = ya[6:].copy().reshape(6, 6)
+        y = np.zeros(n)
+        y[:6] = ya[:6]
+        y[3:6] += dv2
+        if want_stm:
+            for i in range(6):
+                y[6 + i * 6 + i] = 1.0
+        yb, _, st = dop853.propagate(mod, ctx, t2, y, t_end, rtol, atol, hmax, 5_000_000)
+        status = max(status, st)
+        if want_stm:
+            PhiB = yb[6:].copy().reshape(6, 6)
+        return yb[:6].copy(), PhiB @ PhiA, PhiB, pre, status
+    yb, _, st = dop853.propagate(mod, ctx, t0, y, t_end, rtol, atol, hmax, 5_000_000)
+    if want_stm:
+        PhiB = yb[6:].copy().reshape(6, 6)
+    return yb[:6].copy(), PhiB, np.eye(6), pre, st
+
+
+@njit(cache=True)
+def closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t_max, n_sc, ast_t, ast_X, ast_V, rtol, atol):
+    """Closest (spacecraft time, asteroid time) between the trajectory over [t0, t_max] and the asteroid track."""
+    grid = np.linspace(t0, t_max, n_sc)
+    y = np.zeros(6)
+    y[:] = s0
+    y[3:6] += dv1
+    if two and t0 < t2 < t_max:
+        k2 = 0
+        while k2 < n_sc and grid[k2] < t2:
+            k2 += 1
+        Ya, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid[:k2].copy(), rtol, atol, abs(t_max - t0), 5_000_000)
+        ya, _, _ = dop853.propagate(model, ctx, t0, y, t2, rtol, atol, abs(t_max - t0), 5_000_000)
+        ya[3:6] += dv2
+        Yb, _, _ = dop853.propagate_grid(model, ctx, t2, ya, grid[k2:].copy(), rtol, atol, abs(t_max - t0), 5_000_000)
+        Y = np.empty((n_sc, 6))
+        Y[:k2] = Ya
+        Y[k2:] = Yb
+    else:
+        Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, abs(t_max - t0), 5_000_000)
+    # coarse: every spacecraft sample against every asteroid sample
+    best = np.inf
+    bi = 0
+    bj = 0
+    for i in range(n_sc):
+        for j in range(ast_t.size):
+            d = (Y[i, 0] - ast_X[j, 0]) ** 2 + (Y[i, 1] - ast_X[j, 1]) ** 2 + (Y[i, 2] - ast_X[j, 2]) ** 2
+            if d < best:
+                best = d
+                bi = i
+                bj = j
+    # local refinement: spacecraft position linear in its samples is too coarse, so re-sample
+    # the asteroid densely around bj against the spacecraft chord around bi
+    ja = max(bj - 1, 0)
+    jb = min(bj + 1, ast_t.size - 1)
+    ia = max(bi - 1, 0)
+    ib = min(bi + 1, n_sc - 1)
+    best = np.inf
+    tsc = grid[bi]
+    tast = ast_t[bj]
+    for a in range(33):
+        ta = ast_t[ja] + (ast_t[jb] - ast_t[ja]) * a / 32.0
+        p, _ = hermite(ast_t, ast_X, ast_V, ta)
+        for b in range(33):
+            f = b / 32.0
+            if ib == ia:
+                q = Y[bi, :3]
+            else:
+                pos = ia + (ib - ia) * f
+                k = int(pos)
+                if k >= ib:
+                    k = ib - 1
+                w = pos - k
+                q = (1 - w) * Y[k, :3] + w * Y[k + 1, :3]
+            d = (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 + (q[2] - p[2]) ** 2
+            if d < best:
+                best = d
+                tast = ta
+                tsc = grid[ia] + (grid[ib] - grid[ia]) * f
+    return tsc, tast, np.sqrt(best)
+
+
+@njit(cache=True)
+def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_dep_fixed, ast_t, ast_X, ast_V,
+            free_epoch, time_scale, tof_max, max_iter, reselect_iters, tol, rtol, atol, n_sc):
+    """Differential correction; see the module docstring.
+
+    time_scale converts the model's time to the asteroid track's time
+    (CR3BP: days per non-dimensional unit; n-body: 1). With ``free_epoch``
+    the encounter point is re-selected; otherwise the asteroid time is
+    t_dep_fixed + tof * time_scale.
+    Returns (ok, e1, th1, e2, th2, tof, t_enc, miss, iterations).
+    """
+    nu = 5 if two else 3
+    t_enc = 0.0
+    P = np.zeros(3)
+    Va = np.zeros(3)
+    miss = np.inf
+    for it in range(max_iter):
+        dv1 = dv_vector(mag1, e1, th1)
+        dv2 = dv_vector(mag2, e2, th2) if two else np.zeros(3)
+        if free_epoch and it < reselect_iters:
+            tsc, tast, dmin = closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t0 + tof_max, n_sc,
+                                               ast_t, ast_X, ast_V, rtol, atol)
+            tof = tsc - t0
+            t_enc = tast
+            P, Va = hermite(ast_t, ast_X, ast_V, t_enc)
+        if tof <= 0.0 or tof > tof_max * 1.0000001 or (two and tof <= t2 - t0):
+            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+        if not free_epoch:
+            t_enc = t_dep_fixed + tof * time_scale
+            if t_enc < ast_t[0] or t_enc > ast_t[ast_t.size - 1]:
+                return False, e1, th1, e2, th2, tof, t_enc, miss, it
+            P, Va = hermite(ast_t, ast_X, ast_V, t_enc)
+        sf, Phi0, Phi2, pre, st = fly(model, ctx, t0, s0, dv1, t2, dv2, two, t0 + tof, rtol, atol, True)
+        if st != 0:
+            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+        F = sf[:3] - P
+        miss = np.sqrt(F[0] ** 2 + F[1] ** 2 + F[2] ** 2)
+        if not np.isfinite(miss):
+            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+        if miss < tol and (not free_epoch or it >= reselect_iters):
+            return True, e1, th1, e2, th2, tof, t_enc, miss, it
+        J = np.zeros((3, nu))
+        d1e, d1t = dv_partials(mag1, e1, th1)
+        Jr1 = Phi0[:3, 3:6]
+        J[:, 0] = Jr1 @ d1e
+        J[:, 1] = Jr1 @ d1t
+        col = 2
+        if two:
+            d2e, d2t = dv_partials(mag2, e2, th2)
+            Jr2 = Phi2[:3, 3:6]
+            J[:, 2] = Jr2 @ d2e
+            J[:, 3] = Jr2 @ d2t
+            col = 4
+        for c in range(3):
+            J[c, col] = sf[3 + c] - (0.0 if free_epoch else Va[c] * time_scale)
+        # minimum-norm step by SVD (rank-deficient geometry fails cleanly instead of raising)
+        U, S, Vt = np.linalg.svd(J, full_matrices=False)
+        if not np.all(np.isfinite(S)) or S[0] <= 0.0 or S[S.size - 1] < 1e-12 * S[0]:
+            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+        dz = -(Vt.T @ ((U.T @ F) / S))
+        # damp large steps (angles in rad, tof in model units)
+        big = np.max(np.abs(dz[: col]))
+        if big > 0.3:
+            dz *= 0.3 / big
+        e1 += dz[0]
+        th1 += dz[1]
+        if two:
+            e2 += dz[2]
+            th2 += dz[3]
+        tof += dz[col]
+    return False, e1, th1, e2, th2, tof, t_enc, miss, max_iter

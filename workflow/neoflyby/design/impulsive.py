@@ -1,0 +1,300 @@
+"""Impulsive flyby design (01 section 4.1) in the CR3BP and in the ephemeris model.
+
+Per candidate (asteroid encounter, L-point, departure point):
+
+1. Genetic algorithm: pymoo's NSGA-II over (t_dv2, |dv1|, |dv2|), minimising
+   |dv1| + |dv2| with |dv1| + |dv2| <= dv_max; every individual is completed
+   by the STM differential corrector of :mod:`.corrector` (directions, TOF,
+   encounter point). Initial guess of the corrector: dv1 along the velocity
+   part of the departure point's unstable direction, dv2 along the
+   spacecraft velocity at t_dv2, TOF = tof_max (150 days). An individual
+   whose corrector fails scores 2 dv_max + (normalised miss) so the search
+   is still guided towards the feasible region.
+2. One impulse: the smallest |dv1| for which the one-impulse corrector
+   converges, by a scan in ``one_impulse_step_ms`` and bisection; used
+   when it is cheaper than the best two-impulse individual.
+3. Polish (the study notes the GA can miss the global minimum): SLSQP on
+   the continuous problem from the best solution - variables dv1 (3),
+   t_dv2, dv2 (3), TOF and, in the CR3BP, the encounter epoch - with the
+   flyby constraint r_sc(TOF) = r_ast(t_enc) and its exact Jacobian from
+   the STMs (d/d t_dv2 through the jump of the vector field across the
+   impulse). Kept only if it lowers the total and still passes the 1 km
+   re-propagation check; the gain is recorded (``polish_gain_ms``).
+
+Feasible rows satisfy: total dV <= dv_max, TOF <= tof_max, miss < miss_max_km
+after re-propagation of the stored solution.
+
+CR3BP: non-dimensional synodic dynamics, departure epoch free (the
+asteroid track is the DE421 synodic track of the ingest ephemerides).
+Ephemeris model: heliocentric ECLIPJ2000 n-body (configured bodies),
+departure epoch t_dep = t_enc - TOF_CR3BP and departure state the CR3BP
+halo state at the departure point mapped to inertial at t_dep; only the
+impulses, t_dv2 and TOF are free.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dynamics import models
+from . import corrector as dc
+
+
+@dataclass
+class Setup:
+    """Everything the corrector needs, in the model's own units."""
+
+    model: int
+    ctx: tuple
+    t0: float                 # departure time (model units)
+    s0: np.ndarray            # departure state (before dv1)
+    v_unstable: np.ndarray    # 3-vector: initial dv1 direction
+    ast_t: np.ndarray         # asteroid track time (days for CR3BP, s for n-body)
+    ast_X: np.ndarray
+    ast_V: np.ndarray         # per asteroid-time unit
+    free_epoch: bool
+    time_scale: float         # asteroid time units per model time unit
+    t_dep_fixed: float        # asteroid-time of departure (ephemeris model)
+    tof_max: float            # model units
+    dv_unit: float            # model velocity units per m/s
+    dv_max_ms: float
+    rtol: float
+    atol: np.ndarray
+    tol: float                # corrector tolerance on the miss, model length units
+    n_sc: int = 301
+    max_iter: int = 40
+    reselect_iters: int = 4
+
+
+@dataclass
+class Solution:
+    ok: bool
+    two: bool
+    mag1_ms: float
+    mag2_ms: float
+    t2: float                  # model time of dv2 (absolute)
+    dv1: np.ndarray            # model units
+    dv2: np.ndarray
+    tof: float                 # model units
+    t_enc: float               # asteroid-time units
+    miss: float                # model length units
+    iterations: int
+    source: str = "ga"
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def total_ms(self):
+        return self.mag1_ms + self.mag2_ms
+
+
+def _vel_at(st: Setup, dv1, t2):
+    s, _, _, pre, status = dc.fly(st.model, st.ctx, st.t0, st.s0, dv1, t2, np.zeros(3), False, t2, st.rtol,
+                                  st.atol[:6], False)
+    return s[3:]
+
+
+def solve_fixed(st: Setup, mag1_ms, two, t2_rel, mag2_ms, guess=None) -> Solution:
+    """Corrector with fixed magnitudes and t_dv2 (t2_rel: model time after departure)."""
+    m1 = mag1_ms * st.dv_unit
+    m2 = mag2_ms * st.dv_unit
+    if guess is None:
+        e1, th1 = dc.angles_of(st.v_unstable)
+        t2 = st.t0 + t2_rel
+        if two:
+            v2 = _vel_at(st, dc.dv_vector(m1, e1, th1), t2)
+            e2, th2 = dc.angles_of(v2)
+        else:
+            e2 = th2 = 0.0
+        tof = st.tof_max
+    else:
+        e1, th1, e2, th2, tof = guess
+        t2 = st.t0 + t2_rel
+    ok, e1, th1, e2, th2, tof, t_enc, miss, it = dc.correct(
+        st.model, st.ctx, st.t0, st.s0, m1, e1, th1, two, t2, m2, e2, th2, tof, st.t_dep_fixed, st.ast_t,
+        st.ast_X, st.ast_V, st.free_epoch, st.time_scale, st.tof_max, st.max_iter, st.reselect_iters, st.tol,
+        st.rtol, st.atol, st.n_sc)
+    return Solution(bool(ok), two, mag1_ms, mag2_ms if two else 0.0, t2, dc.dv_vector(m1, e1, th1),
+                    dc.dv_vector(m2, e2, th2) if two else np.zeros(3), tof, t_enc, miss, int(it),
+                    extra={"angles": (e1, th1, e2, th2)})
+
+
+def ga_search(st: Setup, pop_size: int, n_gen: int, seed: int, seeds=None):
+    """NSGA-II over (t_dv2, |dv1|, |dv2|). Returns (best Solution or None, n_evaluations)."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import ElementwiseProblem
+    from pymoo.optimize import minimize
+
+    best = {"sol": None}
+    count = {"n": 0}
+
+    class Flyby(ElementwiseProblem):
+        def __init__(self):
+            super().__init__(n_var=3, n_obj=1, n_ieq_constr=1,
+                             xl=np.array([0.02 * st.tof_max, 0.0, 0.0]),
+                             xu=np.array([0.98 * st.tof_max, st.dv_max_ms, st.dv_max_ms]))
+
+        def _evaluate(self, x, out, *args, **kwargs):
+            count["n"] += 1
+            t2, m1, m2 = float(x[0]), float(x[1]), float(x[2])
+            sol = solve_fixed(st, m1, True, t2, m2)
+            if sol.ok:
+                out["F"] = [m1 + m2]
+                within = m1 + m2 <= st.dv_max_ms
+                if within and (best["sol"] is None or sol.total_ms < best["sol"].total_ms):
+                    best["sol"] = sol
+            else:
+                out["F"] = [2 * st.dv_max_ms + min(sol.miss / max(st.tol, 1e-300), 1e6) ** 0.1]
+            out["G"] = [m1 + m2 - st.dv_max_ms]
+
+    kw = {}
+    if seeds is not None:
+        from pymoo.core.population import Population
+
+        rng = np.random.default_rng(seed)
+        X = np.column_stack([rng.uniform(0.02, 0.98, pop_size) * st.tof_max,
+                             rng.uniform(0, st.dv_max_ms, pop_size), rng.uniform(0, st.dv_max_ms, pop_size)])
+        X[: len(seeds)] = np.asarray(seeds)[:pop_size]
+        kw["sampling"] = Population.new(X=X)
+    alg = NSGA2(pop_size=pop_size, **kw)
+    minimize(Flyby(), alg, ("n_gen", n_gen), seed=seed, verbose=False)
+    return best["sol"], count["n"]
+
+
+def one_impulse_min(st: Setup, step_ms: float, tol_ms: float = 0.05):
+    """Smallest |dv1| with a converged one-impulse flyby (scan + bisection), or None."""
+    prev_fail = 0.0
+    found = None
+    m = step_ms
+    while m <= st.dv_max_ms + 1e-9:
+        s = solve_fixed(st, m, False, 0.0, 0.0)
+        if s.ok:
+            found = s
+            break
+        prev_fail = m
+        m += step_ms
+    if found is None:
+        return None
+    lo, hi = prev_fail, found.mag1_ms
+    while hi - lo > tol_ms:
+        mid = 0.5 * (lo + hi)
+        s = solve_fixed(st, mid, False, 0.0, 0.0)
+        if s.ok:
+            found, hi = s, mid
+        else:
+            lo = mid
+    return found
+
+
+def _constraint(st: Setup, z, two, fixed_epoch):
+    """r_sc(TOF) - r_ast(t_enc) and its Jacobian w.r.t. z (see :func:`polish`)."""
+    dv1 = z[0:3]
+    t2 = st.t0 + z[3]
+    dv2 = z[4:7]
+    tof = z[7]
+    t_enc = st.t_dep_fixed + tof * st.time_scale if fixed_epoch else z[8]
+    sf, Phi0, Phi2, pre, status = dc.fly(st.model, st.ctx, st.t0, st.s0, dv1, t2, dv2, two, st.t0 + tof, st.rtol,
+                                         st.atol, True)
+    P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, t_enc)
+    c = sf[:3] - P
+    J = np.zeros((3, z.size))
+    J[:, 0:3] = Phi0[:3, 3:6]
+    if two:
+        J[:, 4:7] = Phi2[:3, 3:6]
+        post = pre.copy()
+        post[3:] += dv2
+        fa = np.empty(6)
+        fb = np.empty(6)
+        models.rhs(st.model, t2, pre, fa, st.ctx)
+        models.rhs(st.model, t2, post, fb, st.ctx)
+        J[:, 3] = Phi2[:3, :] @ (fa - fb)
+    J[:, 7] = sf[3:6] - (Va * st.time_scale if fixed_epoch else 0.0)
+    if not fixed_epoch:
+        J[:, 8] = -Va
+    return c, J, status
+
+
+def polish(st: Setup, sol: Solution, max_iter: int = 60):
+    """SLSQP refinement of a converged solution. Returns a Solution (source 'polish') or None."""
+    from scipy.optimize import minimize
+
+    two = sol.two
+    fixed = not st.free_epoch
+    z0 = np.concatenate([sol.dv1, [sol.t2 - st.t0], sol.dv2, [sol.tof]] + ([] if fixed else [[sol.t_enc]]))
+    scale = np.concatenate([np.full(3, st.dv_unit), [st.tof_max], np.full(3, st.dv_unit), [st.tof_max]]
+                           + ([] if fixed else [[st.tof_max * st.time_scale]]))
+    eps = 1e-3 * st.dv_unit
+
+    def obj(y):
+        z = y * scale
+        return (np.sqrt(z[0:3] @ z[0:3] + eps**2) + (np.sqrt(z[4:7] @ z[4:7] + eps**2) if two else 0.0)) / st.dv_unit
+
+    def obj_grad(y):
+        z = y * scale
+        g = np.zeros_like(z)
+        g[0:3] = z[0:3] / np.sqrt(z[0:3] @ z[0:3] + eps**2)
+        if two:
+            g[4:7] = z[4:7] / np.sqrt(z[4:7] @ z[4:7] + eps**2)
+        return g * scale / st.dv_unit
+
+    def con(y):
+        c, _, _ = _constraint(st, y * scale, two, fixed)
+        return c / st.tol
+
+    def con_jac(y):
+        _, J, _ = _constraint(st, y * scale, two, fixed)
+        return J * scale[None, :] / st.tol
+
+    lo = np.full(z0.size, -np.inf)
+    hi = np.full(z0.size, np.inf)
+    lo[3], hi[3] = (0.02 * st.tof_max, 0.98 * st.tof_max) if two else (z0[3], z0[3])
+    lo[7], hi[7] = 0.01 * st.tof_max, st.tof_max
+    if not two:
+        lo[4:7] = hi[4:7] = 0.0
+    if not fixed:
+        lo[8], hi[8] = st.ast_t[0], st.ast_t[-1]
+    y0 = z0 / scale
+    try:
+        res = minimize(obj, y0, jac=obj_grad, method="SLSQP", bounds=list(zip(lo / scale, hi / scale)),
+                       constraints=[{"type": "eq", "fun": con, "jac": con_jac}],
+                       options={"maxiter": max_iter, "ftol": 1e-10})
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    z = res.x * scale
+    c, _, status = _constraint(st, z, two, fixed)
+    miss = float(np.linalg.norm(c))
+    m1 = float(np.linalg.norm(z[0:3]) / st.dv_unit)
+    m2 = float(np.linalg.norm(z[4:7]) / st.dv_unit) if two else 0.0
+    if status != 0 or miss > st.tol * 10 or m1 + m2 > st.dv_max_ms or not np.all(np.isfinite(z)):
+        return None
+    t_enc = st.t_dep_fixed + z[7] * st.time_scale if fixed else z[8]
+    return Solution(True, two, m1, m2, st.t0 + z[3], z[0:3].copy(), z[4:7].copy() if two else np.zeros(3), z[7],
+                    t_enc, miss, int(res.nit), source="polish")
+
+
+def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float, do_polish: bool = True,
+           seeds=None):
+    """Full per-candidate search. Returns (best Solution or None, info dict)."""
+    t0 = _time.perf_counter()
+    ga, n_eval = ga_search(st, pop_size, n_gen, seed, seeds)
+    one = one_impulse_min(st, one_impulse_step_ms)
+    cands = [s for s in (ga, one) if s is not None]
+    info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0}
+    if not cands:
+        info["solve_s"] = _time.perf_counter() - t0
+        return None, info
+    best = min(cands, key=lambda s: s.total_ms)
+    if one is not None and best is not one and one.total_ms <= best.total_ms:
+        best = one
+    if do_polish:
+        pol = [p for p in (polish(st, s) for s in cands) if p is not None]
+        if pol:
+            p = min(pol, key=lambda s: s.total_ms)
+            if p.total_ms < best.total_ms - 1e-6:
+                info["polish_gain_ms"] = best.total_ms - p.total_ms
+                best = p
+    info["solve_s"] = _time.perf_counter() - t0
+    return best, info

@@ -1,0 +1,205 @@
+"""Impulsive-design stage tables (no I/O): CR3BP and ephemeris-model rows per candidate.
+
+Row contract (both models): designation, ca_tdb_jd, lpoint, departure_index,
+feasible, reason, dv_total_ms, dv1_ms, dv2_ms, t_dv2_days (after
+departure), tof_days, departure_tdb_jd, encounter_tdb_jd, miss_km,
+v_flyby_kms; plus impulse vectors in m/s (``dv{1,2}_syn_*``: synodic axes;
+``dv{1,2}_in_*``: ECLIPJ2000 axes at the impulse epoch), UTC strings,
+corrector iterations, search diagnostics, and - for the ephemeris model -
+the inertial departure state (km, km/s) used.
+
+Every solution is re-propagated from its stored departure state and
+impulses with a fresh propagation (not the corrector's) and compared with
+the asteroid at the stored encounter epoch; only rows that pass within
+``miss_max_km`` are feasible.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+
+import numpy as np
+import pandas as pd
+
+from .. import timescales as ts
+from ..cr3bp.stage import ND, units
+from ..dynamics import cr3bp, nbody
+from ..runlog import Progress
+from . import corrector as dc
+from . import impulsive, problem
+
+log = logging.getLogger("neoflyby")
+KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+
+
+def candidate_seed(base: int, row) -> int:
+    h = hashlib.sha256(f"{base}|{row['designation']}|{row['ca_tdb_jd']:.6f}|{row['lpoint']}|{int(row['departure_index'])}"
+                       .encode()).hexdigest()
+    return int(h[:8], 16)
+
+
+def _blank(row, reason):
+    rec = {k: row[k] for k in KEY}
+    rec.update({"feasible": False, "reason": reason})
+    return rec
+
+
+def _vec_cols(prefix, v):
+    return {f"{prefix}_{c}_ms": float(x) for c, x in zip("xyz", v)}
+
+
+def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu, P):
+    """Independent re-propagation in the CR3BP (plain wrappers, not the corrector's fly)."""
+    s = np.array(s0, dtype=float)
+    s[3:] += dv1_nd
+    if np.linalg.norm(dv2_nd) > 0 and 0 < t2_nd < tof_nd:
+        s = cr3bp.propagate(s, t2_nd, mu)
+        s[3:] += dv2_nd
+        s = cr3bp.propagate(s, tof_nd - t2_nd, mu)
+    else:
+        s = cr3bp.propagate(s, tof_nd, mu)
+    return s, float(np.linalg.norm(s[:3] - P))
+
+
+def reprop_miss_nbody(ctx, t0, s0, dv1, t2, dv2, tof, P):
+    s = np.array(s0, dtype=float)
+    s[3:] += dv1
+    if np.linalg.norm(dv2) > 0 and t0 < t2 < t0 + tof:
+        s = nbody.propagate_state(ctx, t0, s, t2)
+        s[3:] += dv2
+        s = nbody.propagate_state(ctx, t2, s, t0 + tof)
+    else:
+        s = nbody.propagate_state(ctx, t0, s, t0 + tof)
+    return s, float(np.linalg.norm(s[:3] - P))
+
+
+def _eph_block(eph_groups, row):
+    key = (row["designation"], row["ca_tdb_jd"])
+    if key not in eph_groups:
+        raise KeyError(f"no ephemeris for {key[0]} at TDB JD {key[1]}")
+    return eph_groups[key]
+
+
+def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
+                 length_unit_km: float, window_tdb_jd) -> pd.DataFrame:
+    u = units(length_unit_km)
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    deps = departures.set_index(["lpoint", "departure_index"])
+    rows = []
+    prog = Progress(log, len(cands), "CR3BP candidates designed")
+    for _, c in cands.iterrows():
+        d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
+        d = pd.Series(d, index=d.index)
+        e = _eph_block(groups, c)
+        st = problem.cr3bp_setup(d, e, mu, length_unit_km, p["dv_max_ms"], p["tof_max_days"])
+        best, info = impulsive.design(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
+                                      p["one_impulse_step_ms"], p["polish"])
+        prog.update()
+        if best is None:
+            rec = _blank(c, "no converged trajectory within the dV budget and TOF limit")
+            rec.update({k: info.get(k) for k in ("n_eval", "solve_s")})
+            rows.append(rec)
+            continue
+        P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+        sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
+        miss_km = miss_nd * length_unit_km
+        tof_days = best.tof * u["T_days"]
+        t_dep = best.t_enc - tof_days
+        vrel = (sf[3:] - Va * u["T_days"]) * u["V_kms"]
+        dv1_ms = best.dv1 / st.dv_unit
+        dv2_ms = best.dv2 / st.dv_unit
+        reason = ""
+        if miss_km >= p["miss_max_km"]:
+            reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
+        elif best.total_ms > p["dv_max_ms"] + 1e-9 or tof_days > p["tof_max_days"] + 1e-6:
+            reason = "dV or TOF above limit"
+        elif not (window_tdb_jd[0] <= t_dep <= window_tdb_jd[1]):
+            reason = "departure epoch outside the window"
+        rec = {k: c[k] for k in KEY}
+        rec.update({
+            "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
+            "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
+            "t_dv2_days": (best.t2 - st.t0) * u["T_days"] if best.mag2_ms > 0 else np.nan,
+            "tof_days": tof_days, "departure_tdb_jd": t_dep, "encounter_tdb_jd": best.t_enc, "miss_km": miss_km,
+            "v_flyby_kms": float(np.linalg.norm(vrel)), "dc_iterations": best.iterations, "source": best.source,
+            **_vec_cols("dv1_syn", dv1_ms), **_vec_cols("dv2_syn", dv2_ms),
+            **_vec_cols("dv1_in", problem.synodic_vector_to_inertial(dv1_ms, t_dep)),
+            **_vec_cols("dv2_in", problem.synodic_vector_to_inertial(
+                dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
+            "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
+            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_s": info["solve_s"],
+        })
+        rows.append(rec)
+    return _finish(rows)
+
+
+def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, pe: dict) -> pd.DataFrame:
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    deps = departures.set_index(["lpoint", "departure_index"])
+    rows = []
+    feas = cr[cr["feasible"]]
+    prog = Progress(log, len(feas), "ephemeris-model candidates designed")
+    ctx = nbody.make_context(bodies=pe["bodies"], gr=pe["gr"])
+    for _, c in feas.iterrows():
+        d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
+        d = pd.Series(d, index=d.index)
+        e = _eph_block(groups, c)
+        t_dep = float(c["departure_tdb_jd"])
+        dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
+        st = problem.ephemeris_setup(d, e, t_dep, pe["bodies"], pe["gr"], p["dv_max_ms"], p["tof_max_days"],
+                                     cr3bp_dv1_dir_syn=dv1_dir)
+        t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
+        seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
+        best, info = impulsive.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
+                                      p["one_impulse_step_ms"], p["polish"], seeds=seeds)
+        prog.update()
+        if best is None:
+            rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
+            rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_s": info.get("solve_s")})
+            rows.append(rec)
+            continue
+        P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+        sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
+        reason = ""
+        if miss_km >= p["miss_max_km"]:
+            reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
+        elif best.total_ms > p["dv_max_ms"] + 1e-9 or best.tof / 86400.0 > p["tof_max_days"] + 1e-6:
+            reason = "dV or TOF above limit"
+        rec = {k: c[k] for k in KEY}
+        rec.update({
+            "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
+            "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
+            "t_dv2_days": (best.t2 - st.t0) / 86400.0 if best.mag2_ms > 0 else np.nan,
+            "tof_days": best.tof / 86400.0, "departure_tdb_jd": t_dep,
+            "encounter_tdb_jd": float(ts.et_to_jd(best.t_enc)), "miss_km": miss_km,
+            "v_flyby_kms": float(np.linalg.norm(sf[3:] - Va)), "dc_iterations": best.iterations,
+            "source": best.source, **_vec_cols("dv1_in", best.dv1 * 1e3), **_vec_cols("dv2_in", best.dv2 * 1e3),
+            **{f"dep_{k}": float(v) for k, v in zip(problem.STATE_COLS, st.s0)},
+            "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
+            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_s": info["solve_s"],
+            "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],
+        })
+        rows.append(rec)
+    return _finish(rows)
+
+
+COLUMNS = KEY + ["feasible", "reason", "dv_total_ms", "dv1_ms", "dv2_ms", "n_impulses", "t_dv2_days", "tof_days",
+                 "departure_tdb_jd", "departure_utc", "encounter_tdb_jd", "encounter_utc", "miss_km", "v_flyby_kms",
+                 "dc_iterations", "source"]
+
+
+def _finish(rows) -> pd.DataFrame:
+    df = pd.DataFrame(rows)
+    for c in COLUMNS:
+        if c not in df.columns:
+            df[c] = np.nan
+    for c, src in (("departure_utc", "departure_tdb_jd"), ("encounter_utc", "encounter_tdb_jd")):
+        ok = df[src].notna()
+        df[c] = pd.Series([None] * len(df), dtype="string")
+        if ok.any():
+            df.loc[ok, c] = ts.tdb_jd_to_utc_iso(df.loc[ok, src].to_numpy(dtype=float))
+    df["feasible"] = df["feasible"].astype(bool)
+    df["reason"] = df["reason"].fillna("").astype("string")
+    rest = [c for c in df.columns if c not in COLUMNS]
+    return df[COLUMNS + rest]
