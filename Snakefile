@@ -21,5 +21,5 @@ rule all:
         rules.covariances.output,
         rules.ephemerides.output,
         rules.prune.output,
-        rules.impulsive_ephemeris.output,
+        rules.catalogue.output,
     default_target: True

@@ -76,6 +76,77 @@ def test_contract_columns_and_content(run):
     assert "read " in logs and "wrote " in logs and "finished in" in logs
 
 
+IMPULSIVE_COLS = ["designation", "ca_tdb_jd", "lpoint", "departure_index", "feasible", "reason", "dv_total_ms",
+                  "dv1_ms", "dv2_ms", "t_dv2_days", "tof_days", "departure_tdb_jd", "encounter_tdb_jd", "miss_km",
+                  "v_flyby_kms"]
+
+
+def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
+    """Every feasible row, re-propagated from its stored state and impulses, passes within 1 km."""
+    import numpy as np
+
+    from neoflyby import timescales as ts
+    from neoflyby.catalog.ephemerides import HermiteEphemeris
+    from neoflyby.cr3bp.stage import ND, units
+    from neoflyby.design.problem import synodic_track
+    from neoflyby.dynamics import cr3bp, nbody
+
+    wd, _, cfg = run
+    cr = pd.read_parquet(wd / "results/impulsive/cr3bp.parquet")
+    ep = pd.read_parquet(wd / "results/impulsive/ephemeris.parquet")
+    dep = pd.read_parquet(wd / "results/cr3bp/departures.parquet")
+    eph = pd.read_parquet(wd / "results/ingest/ephemerides.parquet")
+    for df in (cr, ep):
+        assert set(IMPULSIVE_COLS) <= set(df.columns)
+        assert (df.loc[df.feasible, "dv_total_ms"] <= 80.0 + 1e-9).all()
+        assert (df.loc[df.feasible, "tof_days"] <= 150.0 + 1e-6).all()
+    assert cr["feasible"].sum() >= 1 and ep["feasible"].sum() >= 1
+    mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    u = units(L)
+    for _, r in cr[cr.feasible].iterrows():
+        d = dep[(dep.lpoint == r.lpoint) & (dep.departure_index == r.departure_index)].iloc[0]
+        s = d[ND].to_numpy(dtype=float)
+        s[3:] += np.array([r.dv1_syn_x_ms, r.dv1_syn_y_ms, r.dv1_syn_z_ms]) * 1e-3 / u["V_kms"]
+        tof = r.tof_days / u["T_days"]
+        if r.n_impulses == 2:
+            t2 = r.t_dv2_days / u["T_days"]
+            s = cr3bp.propagate(s, t2, mu)
+            s[3:] += np.array([r.dv2_syn_x_ms, r.dv2_syn_y_ms, r.dv2_syn_z_ms]) * 1e-3 / u["V_kms"]
+            s = cr3bp.propagate(s, tof - t2, mu)
+        else:
+            s = cr3bp.propagate(s, tof, mu)
+        e = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)]
+        t, X, V = synodic_track(e)
+        k = np.searchsorted(t, r.encounter_tdb_jd)
+        # asteroid synodic position at the encounter epoch by cubic Hermite on the synodic track
+        from neoflyby.design.corrector import hermite
+
+        P, _ = hermite(t, X, V, r.encounter_tdb_jd)
+        assert np.linalg.norm(s[:3] - P) * L < 1.0, (r.designation, r.departure_index)
+        assert 0 < k < t.size
+    ctx = nbody.make_context(bodies=cfg["ephemeris_model"]["bodies"], gr=cfg["ephemeris_model"]["gr"])
+    for _, r in ep[ep.feasible].iterrows():
+        t0 = float(ts.jd_to_et(r.departure_tdb_jd))
+        s = np.array([r[f"dep_{c}"] for c in ("x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms")])
+        s[3:] += np.array([r.dv1_in_x_ms, r.dv1_in_y_ms, r.dv1_in_z_ms]) * 1e-3
+        t1 = t0 + r.tof_days * 86400.0
+        if r.n_impulses == 2:
+            t2 = t0 + r.t_dv2_days * 86400.0
+            s = nbody.propagate_state(ctx, t0, s, t2)
+            s[3:] += np.array([r.dv2_in_x_ms, r.dv2_in_y_ms, r.dv2_in_z_ms]) * 1e-3
+            s = nbody.propagate_state(ctx, t2, s, t1)
+        else:
+            s = nbody.propagate_state(ctx, t0, s, t1)
+        e = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)].sort_values("tdb_jd")
+        he = HermiteEphemeris(ts.jd_to_et(e.tdb_jd.to_numpy()), e[["x_km", "y_km", "z_km", "vx_kms", "vy_kms",
+                                                                   "vz_kms"]].to_numpy())
+        assert abs(ts.jd_to_et(r.encounter_tdb_jd) - t1) < 1e-3
+        assert np.linalg.norm(s[:3] - he(t1)[:3]) < 1.0, (r.designation, r.departure_index)
+    for f in ("per_asteroid.csv", "per_year.csv", "cumulative.csv", "likelihood.csv", "agreement.json",
+              "phasing.csv", "reachable_per_year.png"):
+        assert (wd / "results/catalogue" / f).exists(), f
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")
@@ -89,7 +160,9 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     p2.write_text(yaml.safe_dump(cfg))
     r = _smk(wd, p2, "-n")
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
-                                                   "covariances_batch", "covariances", "prune", "all"}
+                                                   "covariances_batch", "covariances", "prune", "impulsive_cr3bp_batch",
+                                                   "impulsive_cr3bp", "impulsive_ephemeris_batch",
+                                                   "impulsive_ephemeris", "catalogue", "all"}
 
 
 def _planned_rules(out: str) -> set[str]:

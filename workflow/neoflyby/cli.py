@@ -83,6 +83,52 @@ def _cmd_moid(a) -> dict:
     return {"moid_au": d, "moid_flag": flag, "elements": a.elements, "units": "a in au, angles in deg"}
 
 
+def _cmd_design(a) -> dict:
+    """One candidate, computed from the catalogue alone (no results/ needed)."""
+    import pandas as pd
+
+    from . import timescales as ts
+    from .catalog import stages
+    from .catalog.mpc import parse_catalog, select_asteroids
+    from .catalog.rulectx import model_context, window_tdb_jd
+    from .config import load_config
+    from .cr3bp import stage as cstage
+    from .design import stage as dstage
+
+    cfg = load_config(a.config)
+    cat, _ = parse_catalog(cfg["data"]["catalog_path"], cfg["catalog"]["max_bad_fraction"])
+    one = select_asteroids(cat, [a.asteroid])
+    win = window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"])
+    ctx = model_context(cfg["propagator"])
+    ca, _ = stages.close_approaches(one, ctx, *win, cfg["close_approaches"]["dist_max_au"], cfg["propagator"]["rtol"])
+    if a.encounter:
+        ca = ca[ca["ca_utc"].str.startswith(a.encounter)]
+    if ca.empty:
+        raise ValueError(f"{a.asteroid}: no Earth encounter below {cfg['close_approaches']['dist_max_au']} au "
+                         f"in the window{' on ' + a.encounter if a.encounter else ''}")
+    enc = ca.iloc[[0]]
+    eph = stages.ephemerides(enc, one, ctx, cfg["ephemerides"]["half_window_days"], cfg["ephemerides"]["step_hours"],
+                             cfg["propagator"]["rtol"])
+    mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    H, _, _ = cstage.compute_halos([a.lpoint], cfg["halo"]["family"], cfg["halo"]["extents_km"], mu, L, 501)
+    dep = cstage.compute_departures(H, cfg["halo"]["family"], cfg["departures"]["n_points"], L)
+    if not 0 <= a.departure < len(dep):
+        raise ValueError(f"--departure must be in 0..{len(dep) - 1}")
+    cand = pd.DataFrame([{"designation": enc["designation"].iloc[0], "ca_tdb_jd": enc["ca_tdb_jd"].iloc[0],
+                          "lpoint": a.lpoint, "departure_index": a.departure}])
+    out = dstage.design_cr3bp(cand, dep, eph, cfg["impulsive"], mu, L, win)
+    if a.model == "ephemeris":
+        out = dstage.design_ephemeris(out, dep, eph, cfg["impulsive"], cfg["ephemeris_model"])
+        if out.empty:
+            raise ValueError("no feasible CR3BP solution to carry into the ephemeris model")
+    row = out.iloc[0].to_dict()
+    res = {k: (None if isinstance(v, float) and np.isnan(v) else (v.item() if hasattr(v, "item") else v))
+           for k, v in row.items()}
+    res["model"] = a.model
+    res["encounter_utc_catalogue"] = ts.tdb_jd_to_utc_iso(float(enc["ca_tdb_jd"].iloc[0]))
+    return res
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -111,6 +157,14 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--elements", type=float, nargs=5, action="append", required=True,
                     metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"), help="give twice")
     mo.set_defaults(func=_cmd_moid)
+    de = sub.add_parser("design", help="impulsive flyby of one asteroid from one departure point (JSON)")
+    de.add_argument("--asteroid", required=True, help="designation, name or number")
+    de.add_argument("--lpoint", choices=["L1", "L2"], required=True)
+    de.add_argument("--departure", type=int, required=True, help="departure point index")
+    de.add_argument("--model", choices=["cr3bp", "ephemeris"], default="cr3bp")
+    de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: first)")
+    de.add_argument("--config", default=None)
+    de.set_defaults(func=_cmd_design)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)

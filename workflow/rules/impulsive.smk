@@ -78,3 +78,43 @@ rule impulsive_ephemeris:
         "logs/impulsive/ephemeris.log",
     script:
         "../../scripts/gather_shards.py"
+
+
+rule catalogue:
+    input:
+        cr3bp="results/impulsive/cr3bp.parquet",
+        ephemeris="results/impulsive/ephemeris.parquet",
+        targets="results/ingest/targets.parquet",
+        halo="results/cr3bp/halo.parquet",
+    output:
+        per_asteroid="results/catalogue/per_asteroid.parquet",
+        per_asteroid_csv="results/catalogue/per_asteroid.csv",
+        per_year="results/catalogue/per_year.csv",
+        cumulative="results/catalogue/cumulative.csv",
+        likelihood="results/catalogue/likelihood.csv",
+        agreement="results/catalogue/agreement.json",
+        phasing="results/catalogue/phasing.csv",
+        per_year_png=report("results/catalogue/reachable_per_year.png", caption="../report/reachable_per_year.rst",
+                            category="Flyby catalogue"),
+        cum_dv_png=report("results/catalogue/cumulative_vs_dv_ms.png", caption="../report/cumulative.rst",
+                          category="Flyby catalogue"),
+        cum_tof_png=report("results/catalogue/cumulative_vs_tof_days.png", caption="../report/cumulative.rst",
+                           category="Flyby catalogue"),
+        dv_diff_png=report("results/catalogue/dv_difference.png", caption="../report/dv_difference.rst",
+                           category="Flyby catalogue"),
+        polar=directory("results/catalogue/polar"),
+    params:
+        start_utc=config["window"]["start_utc"],
+        end_utc=config["window"]["end_utc"],
+        n_points=config["departures"]["n_points"],
+        family=config["halo"]["family"],
+        mu=config["cr3bp"]["mu"],
+        length_unit_km=config["cr3bp"]["length_unit_km"],
+        dv_max_ms=config["impulsive"]["dv_max_ms"],
+        tof_max_days=config["impulsive"]["tof_max_days"],
+    conda:
+        "../envs/neoflyby.yaml"
+    log:
+        "logs/impulsive/catalogue.log",
+    script:
+        "../../scripts/impulsive_catalogue.py"

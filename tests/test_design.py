@@ -1,0 +1,83 @@
+"""Impulsive design: corrector on a constructed flyby, polish Jacobian vs finite differences, polish feasibility."""
+import numpy as np
+import pytest
+
+from neoflyby.cr3bp import stage
+from neoflyby.design import corrector as dc
+from neoflyby.design import impulsive
+from neoflyby.design.stage import reprop_miss_cr3bp
+from neoflyby.dynamics import cr3bp, models
+
+MU, L = 3.0404234e-6, 149597870.7
+U = stage.units(L)
+
+
+@pytest.fixture(scope="module")
+def departure():
+    H, _, _ = stage.compute_halos(["L2"], "northern", (500000, 1500000, 800000), MU, L, 201)
+    return stage.compute_departures(H, "northern", 9, L).iloc[2]
+
+
+def _constructed(departure, dv_ms=30.0, off_rad=0.08, tof_days=110.0):
+    """A flyby that exists by construction: a straight asteroid track through a propagated point."""
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    dv = dc.dv_vector(dv_ms * 1e-3 / U["V_kms"], e + off_rad, th - off_rad)
+    s = s0.copy()
+    s[3:] += dv
+    P = cr3bp.propagate(s, tof_days / U["T_days"], MU)[:3]
+    w = np.array([3e-4, -2e-4, 1e-4])  # nd per day, ~50 km/s: a fast crossing
+    t = 2460000.0 + np.linspace(-60, 60, 481)
+    X = P + np.outer(t - 2460000.0, w)
+    V = np.tile(w, (t.size, 1))
+    st = impulsive.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
+                         ast_t=t, ast_X=np.ascontiguousarray(X), ast_V=np.ascontiguousarray(V), free_epoch=True,
+                         time_scale=U["T_days"], t_dep_fixed=0.0, tof_max=150.0 / U["T_days"],
+                         dv_unit=1e-3 / U["V_kms"], dv_max_ms=80.0, rtol=1e-12, atol=np.full(42, 1e-14),
+                         tol=0.1 / L)
+    return st, P
+
+
+def test_corrector_converges_on_constructed_flyby(departure):
+    st, P = _constructed(departure)
+    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    assert sol.ok, sol.miss * L
+    # independent re-propagation reaches the asteroid track point at the encounter epoch
+    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, MU, Pt)
+    assert miss * L < 1.0
+    assert abs(np.linalg.norm(sol.dv1) / st.dv_unit - 30.0) < 1e-9  # the magnitude is held
+
+
+def test_two_impulse_corrector_converges(departure):
+    st, P = _constructed(departure)
+    sol = impulsive.solve_fixed(st, 28.0, True, 20.0 / U["T_days"], 5.0)
+    assert sol.ok
+    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, Pt)
+    assert miss * L < 1.0
+
+
+def test_polish_constraint_jacobian_matches_finite_differences(departure):
+    st, P = _constructed(departure)
+    z = np.concatenate([dc.dv_vector(20e-3 / U["V_kms"], 0.1, 0.5), [50.0 / U["T_days"]],
+                        dc.dv_vector(8e-3 / U["V_kms"], -0.2, 1.0), [100.0 / U["T_days"]], [2460010.0]])
+    c, J, st_ = impulsive._constraint(st, z, True, False)
+    h = np.abs(z) * 1e-6 + 1e-9
+    for k in range(z.size):
+        dz = np.zeros_like(z)
+        dz[k] = h[k]
+        fd = (impulsive._constraint(st, z + dz, True, False)[0] - impulsive._constraint(st, z - dz, True, False)[0]) / (2 * h[k])
+        assert np.linalg.norm(J[:, k] - fd) <= 1e-5 * max(np.linalg.norm(fd), 1e-12), k
+
+
+def test_polish_is_feasible_and_not_worse(departure):
+    st, P = _constructed(departure)
+    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    pol = impulsive.polish(st, sol)
+    assert pol is not None
+    assert pol.total_ms <= sol.total_ms + 1e-9
+    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, pol.t_enc)
+    _, miss = reprop_miss_cr3bp(st.s0, pol.dv1, pol.t2, pol.dv2, pol.tof, MU, Pt)
+    assert miss * L < 1.0 and pol.tof <= st.tof_max * (1 + 1e-9)
