@@ -15,3 +15,7 @@ try:
     __version__ = version("neoflyby")
 except PackageNotFoundError:  # running from a source tree without install
     __version__ = "0.0.0+unknown"
+
+from . import _numba_cache as _nc
+
+_nc.ensure_consistent()

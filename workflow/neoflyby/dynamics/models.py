@@ -20,11 +20,14 @@ from numba import njit
 
 from . import cr3bp_kernels as ck
 from . import nbody_kernels as nk
+from . import thrust_kernels as tk
 
 NBODY, NBODY_STM, CR3BP, CR3BP_STM = 0, 1, 2, 3
+NBODY_THRUST, NBODY_THRUST_STM, CR3BP_THRUST, CR3BP_THRUST_STM = 4, 5, 6, 7
 EV_EARTH_RANGE_RATE, EV_Y_ZERO = 0, 1
 
-STATE_SIZE = {NBODY: 6, NBODY_STM: 42, CR3BP: 6, CR3BP_STM: 42}
+STATE_SIZE = {NBODY: 6, NBODY_STM: 42, CR3BP: 6, CR3BP_STM: 42, NBODY_THRUST: 10, NBODY_THRUST_STM: 110,
+              CR3BP_THRUST: 10, CR3BP_THRUST_STM: 110}
 
 
 @njit(cache=True)
@@ -37,6 +40,14 @@ def rhs(model, t, y, out, ctx):
         ck.rhs(t, y, out, ctx[6])
     elif model == CR3BP_STM:
         ck.rhs_stm(t, y, out, ctx[6])
+    elif model == CR3BP_THRUST:
+        tk.rhs_cr3bp(t, y, out, ctx[6], False)
+    elif model == CR3BP_THRUST_STM:
+        tk.rhs_cr3bp(t, y, out, ctx[6], True)
+    elif model == NBODY_THRUST:
+        tk.rhs_nbody(t, y, out, ctx, False)
+    elif model == NBODY_THRUST_STM:
+        tk.rhs_nbody(t, y, out, ctx, True)
     else:
         raise ValueError("unknown dynamical model id")
 

@@ -1,0 +1,95 @@
+"""Thrust-augmented dynamics (01 Eqs. 7-8): constant thrust vector, mass flow, augmented STM.
+
+Augmented state x_A = [r (3), v (3), m, Tx, Ty, Tz] (10 components);
+r' = v, v' = a_cruise(r, v) + c_acc T / m, m' = -c_mdot |T|, T' = 0.
+With the STM the state carries a 10x10 matrix (row-major) after x_A, and
+Phi' = A Phi with the Jacobian
+
+    A = [[0, I, 0, 0], [da/dr, da/dv, -c_acc T/m^2, c_acc I/m],
+         [0, 0, 0, -c_mdot T^T/|T|], [0, 0, 0, 0]].
+
+Units through two scale factors in the parameter vector: thrust in N and
+mass in kg everywhere; c_acc converts N/kg to the model's acceleration unit
+and c_mdot = (model time unit in s) / (Isp g0) gives kg per model time per N.
+CR3BP params: [mu, c_acc, c_mdot]; n-body params: [mu_c, gr, gm_sun, c_acc, c_mdot].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import cr3bp_kernels as ck
+from . import nbody_kernels as nk
+
+N_AUG = 10
+
+
+@njit(cache=True)
+def _thrust_terms(y, out, c_acc, c_mdot):
+    m = y[6]
+    Tn = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+    for i in range(3):
+        out[3 + i] += c_acc * y[7 + i] / m
+    out[6] = -c_mdot * Tn
+    out[7] = 0.0
+    out[8] = 0.0
+    out[9] = 0.0
+    return m, Tn
+
+
+@njit(cache=True)
+def _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot):
+    """Phi' = A Phi for the 10x10 block; J6 is the 3x6 cruise acceleration Jacobian."""
+    A = np.zeros((10, 10))
+    for i in range(3):
+        A[i, 3 + i] = 1.0
+        for k in range(6):
+            A[3 + i, k] = J6[i, k]
+        A[3 + i, 6] = -c_acc * y[7 + i] / (m * m)
+        A[3 + i, 7 + i] = c_acc / m
+        if Tn > 0.0:
+            A[6, 7 + i] = -c_mdot * y[7 + i] / Tn
+    for r in range(10):
+        for c in range(10):
+            acc = 0.0
+            for k in range(10):
+                acc += A[r, k] * y[10 + k * 10 + c]
+            out[10 + r * 10 + c] = acc
+
+
+@njit(cache=True)
+def rhs_cr3bp(t, y, out, params, want_stm):
+    mu = params[0]
+    c_acc = params[1]
+    c_mdot = params[2]
+    ck.rhs(t, y, out, params)  # fills out[0:6] from y[0:6]
+    m, Tn = _thrust_terms(y, out, c_acc, c_mdot)
+    if want_stm:
+        U = ck.jacobian(mu, y[0], y[1], y[2])
+        J6 = np.zeros((3, 6))
+        for i in range(3):
+            for k in range(3):
+                J6[i, k] = U[i, k]
+        J6[0, 4] = 2.0
+        J6[1, 3] = -2.0
+        _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot)
+
+
+@njit(cache=True)
+def rhs_nbody(t, y, out, ctx, want_stm):
+    params = ctx[6]
+    c_acc = params[3]
+    c_mdot = params[4]
+    a = np.empty(3)
+    J6 = np.empty((3, 6))
+    nk._accel(ctx, t, y, a, J6, want_stm)
+    out[0] = y[3]
+    out[1] = y[4]
+    out[2] = y[5]
+    out[3] = a[0]
+    out[4] = a[1]
+    out[5] = a[2]
+    m, Tn = _thrust_terms(y, out, c_acc, c_mdot)
+    if want_stm:
+        _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot)
