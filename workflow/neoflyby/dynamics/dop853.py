@@ -19,7 +19,7 @@ with a step no longer than the accepted one, so they carry the integrator's
 own local accuracy rather than an interpolant's.
 
 Units are whatever the model uses; ``atol`` is a per-component array.
-Status codes: 0 ok, 1 max_steps reached, 2 step size underflow.
+Status codes: 0 ok, 1 max_steps reached, 2 step size underflow, 3 non-finite state or error estimate.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
-OK, MAX_STEPS, UNDERFLOW = 0, 1, 2
+OK, MAX_STEPS, UNDERFLOW, NONFINITE = 0, 1, 2, 3
 
 
 @njit(cache=True)
@@ -125,6 +125,9 @@ def _attempt(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, direction,
         if direction * (t + h - t_end) > 0.0:
             h = t_end - t
         err = dop_step(model, ctx, t, y, f, h, K, ynew, fnew, rtol, atol, ytmp, _A, _B, _C, _E3, _E5)
+        if not np.isfinite(err):
+            # NaN/inf from the model (e.g. negative mass): shrinking the step cannot help
+            return h, h, NONFINITE
         if err <= 1.0:
             if err == 0.0:
                 fac = MAX_FACTOR

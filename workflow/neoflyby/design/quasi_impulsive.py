@@ -1,0 +1,300 @@
+"""Intermediate (multiple-impulse) and quasi-impulsive models (01 section 4.2 and Appendix 2).
+
+Intermediate model: each reference impulse dV is split into ceil(|dV| / cap)
+impulses of at most ``cap_ms`` (1.5 m/s: 20 minutes of 5 mN on 4 kg),
+``spacing_s`` apart (40 minutes: 20 on, 20 off); the first manoeuvre's
+impulses start at its reference time, the second's are centred on it (half
+before, half after). Directions and sizes come from the linear
+minimum-energy multiple-impulse solution of Appendix 2 (Eqs. 10-16), with
+the final *position* as the constraint (a flyby needs no final velocity):
+
+    lambda = (sum_i Phi_i Phi_i^T / k_i)^-1 (-dr_f),   dv_i += Phi_i^T lambda / k_i,
+
+Phi_i = d r(t_f) / d v(t_i), iterated on the nonlinear trajectory until the
+miss is below ``tol``. The same encounter point and epoch as the reference
+trajectory are targeted (so in the ephemeris model the TOF is the same).
+Impulses above the cap get their weights k_i multiplied by
+(|dv_i| / cap)^2 and the problem is re-solved; if the cap still cannot be
+met an extra impulse is appended to the group (at most ``max_extra``).
+When the 40-minute spacing does not converge from the reference impulses,
+the continuation of section 4.2 is used: spacings of 5, 10, 20 and 40
+minutes, each solution the initial guess of the next.
+
+Quasi-impulsive model: a thrust arc of ``arc_s`` (20 minutes) starts at each
+intermediate impulse's epoch, constant thrust vector, direction fixed in the
+propagation frame, found by an augmented-STM differential corrector (Eq. 8
+with the chain rule of Eq. 5) towards the same encounter point. Unknowns
+per arc: elevation, azimuth and the thrust magnitude, bounded by
+``thrust_max_n`` (5 mN) - the initial magnitude gives the impulse's dV by
+the rocket equation. (Choice: with magnitudes fixed the Jacobian has rank
+2, because rotating nearly parallel arcs cannot change the final position
+along the thrust direction to first order; the study fixes only the bound.)
+Minimum-norm Newton steps, magnitudes clipped to the bound. Mass follows the mass-flow equation (Isp).
+
+Units: the model's (non-dimensional synodic for the CR3BP, km/s for the
+n-body model); ``dv_unit`` converts m/s to model velocity units and
+``time_unit_s`` model time to seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import dop853, models, thrust
+from . import corrector as dc
+
+
+@dataclass
+class Impulses:
+    t: np.ndarray        # (n,) model time
+    dv: np.ndarray       # (n, 3) model velocity units
+    group: np.ndarray    # (n,) 1 or 2: which reference manoeuvre
+
+
+def _stm_model(model):
+    return models.CR3BP_STM if model == models.CR3BP else models.NBODY_STM
+
+
+def fly_impulses(model, ctx, t0, s0, imp: Impulses, tf, rtol, atol, want_stm=True):
+    """Propagate with impulses; returns (final state, list of Phi_r/v(tf, t_i) (3x3))."""
+    order = np.argsort(imp.t)
+    ts_ = imp.t[order]
+    dvs = imp.dv[order]
+    mstm = _stm_model(model)
+    s = np.array(s0, dtype=float)
+    t = t0
+    Phis = []  # Phi(t_{k+1}, t_k) segment matrices
+    seg_starts = []
+    for k in range(ts_.size):
+        if ts_[k] > t:
+            y = np.concatenate([s, np.eye(6).ravel()])
+            y1, _, st = dop853.propagate(mstm, ctx, t, y, ts_[k], rtol, atol, abs(ts_[k] - t) + 1e-30, 5_000_000)
+            if st != 0:
+                raise RuntimeError("propagation failed")
+            s = y1[:6].copy()
+            Phis.append(y1[6:].reshape(6, 6))
+            seg_starts.append(k)
+            t = ts_[k]
+        s[3:] += dvs[k]
+    y = np.concatenate([s, np.eye(6).ravel()])
+    y1, _, st = dop853.propagate(mstm, ctx, t, y, tf, rtol, atol, abs(tf - t) + 1e-30, 5_000_000)
+    if st != 0:
+        raise RuntimeError("propagation failed")
+    sf = y1[:6].copy()
+    # Phi(tf, t_k) for each impulse: product of the segments after it
+    Phi_after = y1[6:].reshape(6, 6)
+    out = [None] * ts_.size
+    seg = len(Phis) - 1
+    acc = Phi_after
+    for k in range(ts_.size - 1, -1, -1):
+        out[k] = acc[:3, 3:6].copy()
+        # moving back past impulse k to the previous impulse epoch multiplies by that segment
+        if seg >= 0 and seg_starts[seg] == k:
+            acc = acc @ Phis[seg]
+            seg -= 1
+    res = [None] * ts_.size
+    for j, k in enumerate(order):
+        res[k] = out[j]
+    return sf, res
+
+
+def split_reference(t0, t2, dv1, dv2, cap, spacing):
+    """Impulse times/sizes of the intermediate model from the reference impulses (model units)."""
+    ts_, dvs, grp = [], [], []
+    for g, (tr, dv) in enumerate(((t0, dv1), (t2, dv2)), start=1):
+        mag = np.linalg.norm(dv)
+        if mag <= 0:
+            continue
+        n = int(np.ceil(mag / cap - 1e-9))
+        offs = np.arange(n) * spacing if g == 1 else (np.arange(n) - (n - 1) / 2.0) * spacing
+        for o in offs:
+            ts_.append(tr + o)
+            dvs.append(dv / n)
+            grp.append(g)
+    return Impulses(np.array(ts_), np.array(dvs).reshape(-1, 3), np.array(grp))
+
+
+def min_energy(model, ctx, t0, s0, imp: Impulses, tf, P, cap, rtol, atol, tol, max_iter=30):
+    """Appendix 2 iteration with cap re-weighting. Returns (ok, Impulses, miss, iterations).
+
+    Each iteration solves the minimum of sum k_i |v_i|^2 over the *total*
+    impulses subject to the linearised flyby constraint
+    sum_i Phi_i v_i = sum_i Phi_i v_i,current - dr_f, i.e. Eqs. 14-16 with
+    the current trajectory as the nominal one; the weights then redistribute
+    the whole dV away from impulses above the cap.
+    """
+    k = np.ones(imp.t.size)
+    dv = imp.dv.copy()
+    miss = np.inf
+    for it in range(max_iter):
+        sf, Phis = fly_impulses(model, ctx, t0, s0, Impulses(imp.t, dv, imp.group), tf, rtol, atol)
+        dr = sf[:3] - P
+        miss = float(np.linalg.norm(dr))
+        mags = np.linalg.norm(dv, axis=1)
+        over = mags > cap * (1 + 1e-6)
+        if miss < tol and not over.any():
+            return True, Impulses(imp.t, dv, imp.group), miss, it
+        if over.any():
+            k[over] *= (mags[over] / cap) ** 2
+        M = sum(Phi @ Phi.T / ki for Phi, ki in zip(Phis, k))
+        b = sum(Phi @ v for Phi, v in zip(Phis, dv)) - dr
+        try:
+            lam = np.linalg.solve(M, b)
+        except np.linalg.LinAlgError:
+            return False, Impulses(imp.t, dv, imp.group), miss, it
+        dv = np.array([Phi.T @ lam / ki for Phi, ki in zip(Phis, k)])
+        if not np.all(np.isfinite(dv)):
+            return False, Impulses(imp.t, dv, imp.group), miss, it
+    return False, Impulses(imp.t, dv, imp.group), miss, max_iter
+
+
+def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol, tol, max_extra=4,
+                 continuation=(300.0, 600.0, 1200.0), time_unit_s=1.0):
+    """Intermediate-model solution. Returns (ok, Impulses, miss, info)."""
+    info = {"continuation": False, "extra_impulses": 0}
+
+    def attempt(sp, guess=None):
+        imp = split_reference(t0, t2, dv1, dv2, cap, sp) if guess is None else guess
+        for extra in range(max_extra + 1):
+            ok, sol, miss, it = min_energy(model, ctx, t0, s0, imp, tf, P, cap, rtol, atol, tol)
+            if ok:
+                return ok, sol, miss, extra
+            # append one impulse after the last of the group holding the largest impulse
+            mags = np.linalg.norm(sol.dv, axis=1)
+            g = sol.group[np.argmax(mags)]
+            tl = sol.t[sol.group == g].max() + sp
+            imp = Impulses(np.append(sol.t, tl), np.vstack([sol.dv, sol.dv[np.argmax(mags)] * 0.5]),
+                           np.append(sol.group, g))
+        return False, sol, miss, max_extra
+
+    ok, sol, miss, extra = attempt(spacing)
+    if not ok and continuation:
+        info["continuation"] = True
+        guess = None
+        for sp in tuple(s / time_unit_s for s in continuation) + (spacing,):
+            if guess is not None:
+                # stretch the previous solution's timing to the new spacing, keep the impulses
+                tt = guess.t.copy()
+                for g, tr in ((1, t0), (2, t2)):
+                    m = guess.group == g
+                    n = int(m.sum())
+                    if n:
+                        offs = np.arange(n) * sp if g == 1 else (np.arange(n) - (n - 1) / 2.0) * sp
+                        tt[m] = tr + offs
+                guess = Impulses(tt, guess.dv, guess.group)
+            ok, sol, miss, extra = attempt(sp, guess)
+            if not ok:
+                break
+            guess = sol
+    info["extra_impulses"] = int(extra) if ok else 0
+    return ok, sol, miss, info
+
+
+def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P, mass0_kg, thrust_max_n, arc_model,
+                    dv_unit, tol, rtol=1e-12, max_iter=30):
+    """20-minute constant-thrust arcs at the impulse epochs; directions by the augmented-STM corrector.
+
+    arc_model: arc duration in model time units. Returns (ok, arcs dict, miss, iterations).
+    """
+    order = np.argsort(imp.t)
+    ts_ = imp.t[order]
+    dvs = imp.dv[order]
+    n = ts_.size
+    # initial thrust magnitudes from the rocket equation, directions from the impulses
+    c_mdot = ctx_thrust[6][-1]  # kg per model time per N
+    c_acc = ctx_thrust[6][-2]
+    mags = np.empty(n)
+    ang = np.empty((n, 2))
+    m = mass0_kg
+    for i in range(n):
+        dv_model = np.linalg.norm(dvs[i])
+        # dv = (c_acc/c_mdot) ln(m0 / (m0 - c_mdot T tau))  -> solve for T
+        ve = c_acc / c_mdot
+        T = (1.0 - np.exp(-dv_model / ve)) * m / (c_mdot * arc_model)
+        mags[i] = min(T, thrust_max_n)
+        m -= c_mdot * mags[i] * arc_model
+        ang[i] = dc.angles_of(dvs[i])
+    miss = np.inf
+    for it in range(max_iter):
+        F, J, mf, st = arcs_residual(cr3bp_model, ctx_thrust, t0, s0, ts_, mags, ang, tf, P, mass0_kg, arc_model, rtol)
+        miss = float(np.linalg.norm(F))
+        if st != 0 or not np.isfinite(miss) or mf <= 0:
+            return False, {}, miss, it
+        if miss < tol:
+            T_all = np.array([dc.dv_vector(mags[i], ang[i, 0], ang[i, 1]) for i in range(n)])
+            dur = np.array([min(arc_model, (ts_[i + 1] if i + 1 < n else tf) - ts_[i]) for i in range(n)])
+            return True, {"t_start": ts_, "duration": dur, "thrust_n": T_all, "mass_final_kg": float(mf)}, miss, it
+        # magnitudes scaled by the bound so all unknowns are O(1)
+        Js = J.copy()
+        Js[:, 2::3] *= thrust_max_n
+        U, S, Vt = np.linalg.svd(Js, full_matrices=False)
+        if S[-1] < 1e-14 * S[0]:
+            return False, {}, miss, it
+        dz = -(Vt.T @ ((U.T @ F) / S))
+        big = np.max(np.abs(dz))
+        if big > 0.2:
+            dz *= 0.2 / big
+        dz = dz.reshape(n, 3)
+        ang = ang + dz[:, :2]
+        mags = np.clip(mags + dz[:, 2] * thrust_max_n, 0.0, thrust_max_n)
+    return False, {}, miss, max_iter
+
+
+def arcs_residual(cr3bp_model, ctx_thrust, t0, s0, ts_, mags, ang, tf, P, mass0_kg, arc_model, rtol=1e-12):
+    """Final-position residual of the arc sequence and its Jacobian (3 x 3n): per arc d/d elevation,
+    d/d azimuth (rad) and d/d thrust magnitude (N)."""
+    n = ts_.size
+    stm_id = models.CR3BP_THRUST_STM if cr3bp_model else models.NBODY_THRUST_STM
+    atol = _atol(cr3bp_model, 110)
+    y = np.concatenate([np.asarray(s0, float), [mass0_kg], np.zeros(3), np.eye(10).ravel()])
+    t = t0
+    segs = []
+    status = 0
+
+    def run(y, t, t1):
+        y1, _, st = dop853.propagate(stm_id, ctx_thrust, t, y, t1, rtol, atol, abs(t1 - t) + 1e-30, 5_000_000)
+        return y1, st
+
+    for i in range(n):
+        if ts_[i] > t:
+            y[7:10] = 0.0
+            y1, st = run(y, t, ts_[i])
+            status = max(status, st)
+            segs.append(("coast", -1, y1[10:].reshape(10, 10).copy()))
+            y = y1.copy()
+            y[10:] = np.eye(10).ravel()
+            t = ts_[i]
+        y[7:10] = dc.dv_vector(mags[i], ang[i, 0], ang[i, 1])
+        t_end = min(ts_[i] + arc_model, ts_[i + 1] if i + 1 < n else tf)
+        y1, st = run(y, t, t_end)
+        status = max(status, st)
+        segs.append(("arc", i, y1[10:].reshape(10, 10).copy()))
+        y = y1.copy()
+        y[10:] = np.eye(10).ravel()
+        t = t_end
+    y[7:10] = 0.0
+    y1, st = run(y, t, tf)
+    status = max(status, st)
+    segs.append(("coast", -1, y1[10:].reshape(10, 10).copy()))
+    F = y1[:3] - P
+    J = np.zeros((3, 3 * n))
+    acc = np.eye(10)
+    for kind, i, Phi in reversed(segs):
+        if kind == "arc":
+            G = (acc @ Phi)[:3, 7:10]
+            de, dt = dc.dv_partials(mags[i], ang[i, 0], ang[i, 1])
+            J[:, 3 * i] = G @ de
+            J[:, 3 * i + 1] = G @ dt
+            J[:, 3 * i + 2] = G @ dc.dv_vector(1.0, ang[i, 0], ang[i, 1])  # d/d|T_i| (N)
+        acc = acc @ Phi
+        acc[:, 7:10] = 0.0  # the thrust is re-set at the start of this segment
+    return F, J, y1[6], status
+
+
+def _atol(cr3bp_model, n):
+    a = np.full(n, 1e-14 if cr3bp_model else 1e-9)
+    if not cr3bp_model:
+        a[:3] = 1e-6
+    return a
