@@ -14,6 +14,7 @@ include: "workflow/rules/ingest.smk"
 include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"
 include: "workflow/rules/impulsive.smk"
+include: "workflow/rules/refine.smk"
 
 
 rule all:
@@ -22,4 +23,5 @@ rule all:
         rules.ephemerides.output,
         rules.prune.output,
         rules.catalogue.output,
+        expand("results/refine/quasi_impulsive_{model}.parquet", model=["cr3bp", "ephemeris"]),
     default_target: True

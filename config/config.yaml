@@ -82,3 +82,13 @@ ephemeris_model:
   gr: false
   ga_pop_size: 12
   ga_n_gen: 5
+
+refine:
+  # high-impulse thruster (intermediate and quasi-impulsive models)
+  impulse_cap_ms: 1.5       # largest intermediate impulse: 20 min of 5 mN on 4 kg
+  spacing_min: 40           # 20 min on / 20 min off
+  arc_min: 20
+  thrust_max_mn: 5.0
+  mass_kg: 4.0
+  isp_s: 70
+  miss_max_km: 1.0

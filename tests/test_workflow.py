@@ -147,6 +147,79 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
         assert (wd / "results/catalogue" / f).exists(), f
 
 
+def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(run):
+    import numpy as np
+
+    from neoflyby import timescales as ts
+    from neoflyby.cr3bp.stage import ND, units
+    from neoflyby.design.corrector import hermite
+    from neoflyby.design.problem import synodic_track
+    from neoflyby.dynamics import thrust
+
+    wd, _, cfg = run
+    rc = cfg["refine"]
+    mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    u = units(L)
+    m_dry = rc["mass_kg"] * np.exp(-cfg["impulsive"]["dv_max_ms"] / (rc["isp_s"] * thrust.G0))
+    dep = pd.read_parquet(wd / "results/cr3bp/departures.parquet")
+    eph = pd.read_parquet(wd / "results/ingest/ephemerides.parquet")
+    n_checked = 0
+    for model in ("cr3bp", "ephemeris"):
+        mi = pd.read_parquet(wd / f"results/refine/multi_impulse_{model}.parquet")
+        qi = pd.read_parquet(wd / f"results/refine/quasi_impulsive_{model}.parquet")
+        for _, r in mi[mi.feasible].iterrows():
+            mags = np.linalg.norm(np.column_stack([np.asarray(r[f"imp_dv_{c}_ms"]) for c in "xyz"]), axis=1)
+            assert mags.max() <= rc["impulse_cap_ms"] * (1 + 1e-6)
+            for g in (1, 2):
+                t = np.sort(np.asarray(r["imp_t_days"])[np.asarray(r["imp_group"]) == g]) * 1440.0
+                assert np.all(np.diff(t) >= rc["spacing_min"] - 1e-6)
+            assert r.miss_km < 1.0
+        for _, r in qi[qi.feasible].iterrows():
+            Tm = np.linalg.norm(np.column_stack([np.asarray(r[f"arc_T_{c}_mN"]) for c in "xyz"]), axis=1)
+            assert Tm.max() <= rc["thrust_max_mn"] * (1 + 1e-9)
+            dur = np.asarray(r["arc_dur_min"])
+            assert dur.max() <= rc["arc_min"] + 1e-6
+            starts = np.sort(np.asarray(r["arc_t_days"])) * 1440.0
+            assert np.all(np.diff(starts) >= dur[np.argsort(np.asarray(r["arc_t_days"]))][:-1] + rc["arc_min"] - 1e-6)
+            assert r.m_final_kg >= m_dry
+            # independent re-propagation of the stored arcs with the thrust wrappers
+            cr3 = model == "cr3bp"
+            if cr3:
+                d = dep[(dep.lpoint == r.lpoint) & (dep.departure_index == r.departure_index)].iloc[0]
+                s, t0, scale = d[ND].to_numpy(dtype=float), 0.0, u["T_s"]
+                ctx = thrust.cr3bp_ctx(mu, L, u["T_s"], rc["isp_s"])
+            else:
+                imp = pd.read_parquet(wd / "results/impulsive/ephemeris.parquet")
+                ir = imp[(imp.designation == r.designation) & (imp.departure_index == r.departure_index)
+                         & (imp.lpoint == r.lpoint)].iloc[0]
+                s = np.array([ir[f"dep_{c}"] for c in ("x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms")])
+                t0, scale = float(ts.jd_to_et(r.departure_tdb_jd)), 1.0
+                ctx = thrust.nbody_ctx(cfg["ephemeris_model"]["bodies"], cfg["ephemeris_model"]["gr"], rc["isp_s"])
+            m, t = rc["mass_kg"], t0
+            for ta, da, Tx, Ty, Tz in zip(r.arc_t_days, r.arc_dur_min, r.arc_T_x_mN, r.arc_T_y_mN, r.arc_T_z_mN):
+                ta = t0 + ta * 86400.0 / scale
+                s, m = thrust.arc(False, cr3, ctx, t, s, m, np.zeros(3), ta)
+                s, m = thrust.arc(False, cr3, ctx, ta, s, m, np.array([Tx, Ty, Tz]) * 1e-3, ta + da * 60.0 / scale)
+                t = ta + da * 60.0 / scale
+            tf = t0 + r.tof_days * 86400.0 / scale
+            s, m = thrust.arc(False, cr3, ctx, t, s, m, np.zeros(3), tf)
+            e = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)]
+            if cr3:
+                tt, X, V = synodic_track(e)
+                P, _ = hermite(tt, X, V, r.encounter_tdb_jd)
+                miss = np.linalg.norm(s[:3] - P) * L
+            else:
+                e = e.sort_values("tdb_jd")
+                Sx = e[["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]].to_numpy()
+                P, _ = hermite(ts.jd_to_et(e.tdb_jd.to_numpy()), np.ascontiguousarray(Sx[:, :3]),
+                               np.ascontiguousarray(Sx[:, 3:]), tf)
+                miss = np.linalg.norm(s[:3] - P)
+            assert miss < 1.0, (model, r.designation, miss)
+            assert abs(m - r.m_final_kg) < 1e-9
+            n_checked += 1
+    assert n_checked >= 1
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")
@@ -162,7 +235,8 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
                                                    "covariances_batch", "covariances", "prune", "impulsive_cr3bp_batch",
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
-                                                   "impulsive_ephemeris", "catalogue", "all"}
+                                                   "impulsive_ephemeris", "catalogue", "multi_impulse",
+                                                   "quasi_impulsive", "all"}
 
 
 def _planned_rules(out: str) -> set[str]:

@@ -1,0 +1,31 @@
+"""Rule `quasi_impulsive`: 20-min 5 mN thrust arcs at the intermediate impulses' epochs."""
+import numpy as np
+
+from neoflyby.design import refine_stage
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = sm.params
+model = sm.wildcards.model
+with rule_logging(sm.log[0], f"quasi_impulsive {model}") as log:
+    multi = read_parquet(sm.input.multi)
+    imp = read_parquet(sm.input.impulsive)
+    dep = read_parquet(sm.input.departures)
+    eph = read_parquet(sm.input.ephemerides)
+    eph = eph[eph["designation"].isin(set(multi.loc[multi["feasible"], "designation"]))] if len(multi) else eph
+    log.info("read %s: %d feasible intermediate rows", sm.input.multi, int(multi["feasible"].sum()) if len(multi) else 0)
+    out = refine_stage.quasi_impulsive_rows(multi, imp, model, dep, eph, p.mu, p.length_unit_km, dict(p.settings),
+                                            dict(p.ephemeris_model)) if len(multi) else multi
+    n_ok = int(out["feasible"].sum()) if len(out) else 0
+    if n_ok:
+        d = (out.loc[out.feasible, "dv_total_ms"] - out.loc[out.feasible, "dv_intermediate_ms"]).to_numpy()
+        log.info("%d of %d feasible; dV - intermediate dV: median %.3f, p90 %.3f, max %.3f m/s", n_ok, len(out),
+                 np.median(d), np.percentile(d, 90), d.max())
+    cfg = {"settings": dict(p.settings), "model": model, "upstream": read_meta(sm.input.multi).get("config_sha256")}
+    write_parquet(out, sm.output[0], provenance(f"quasi_impulsive_{model}", cfg, {"multi_impulse": sm.input.multi},
+                                                {"dv_total_ms": "m/s (rocket equation on the mass used)",
+                                                 "arc_t_days": "day after departure", "arc_dur_min": "min",
+                                                 "arc_T_x_mN": "mN, propagation-frame axes", "m_final_kg": "kg"},
+                                                counts={"rows": len(out), "feasible": n_ok}))
+    log.info("wrote %s", sm.output[0])

@@ -1,0 +1,178 @@
+"""Refinement-stage tables: intermediate (multi-impulse) and quasi-impulsive rows from impulsive rows.
+
+Both models. Key and result columns as the impulsive artifacts; controls
+are stored as list columns so every solution can be re-propagated:
+intermediate - ``imp_t_days`` (after departure), ``imp_dv_{x,y,z}_ms``
+(propagation-frame axes: synodic for the CR3BP, ECLIPJ2000 for the
+ephemeris model); quasi-impulsive - ``arc_t_days``, ``arc_dur_min``,
+``arc_T_{x,y,z}_mN``, with ``m_final_kg``. Departure state as in the
+impulsive artifacts (CR3BP: the departures artifact; ephemeris: ``dep_*``).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pandas as pd
+
+from .. import timescales as ts
+from ..cr3bp.stage import ND, units
+from ..dynamics import models, nbody, thrust
+from ..runlog import Progress
+from . import corrector as dc
+from . import problem
+from . import quasi_impulsive as qi
+from .stage import KEY, _finish
+
+log = logging.getLogger("neoflyby")
+
+
+def _setup_rows(row, model, dep, eph_block, mu, L, pe, p):
+    """Model time origin, departure state, reference impulses, encounter target, scales."""
+    if model == "cr3bp":
+        u = units(L)
+        d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
+        s0 = pd.Series(d, index=d.index)[ND].to_numpy(dtype=float)
+        t, X, V = problem.synodic_track(eph_block)
+        P, Va = dc.hermite(t, X, V, float(row["encounter_tdb_jd"]))
+        dv_unit = 1e-3 / u["V_kms"]
+        dv1 = np.array([row[f"dv1_syn_{c}_ms"] for c in "xyz"]) * dv_unit
+        dv2 = np.array([row[f"dv2_syn_{c}_ms"] for c in "xyz"]) * dv_unit
+        t2 = (row["t_dv2_days"] / u["T_days"]) if row["n_impulses"] == 2 else 0.0
+        return dict(model=models.CR3BP, ctx=models.make_ctx(params=[mu]), t0=0.0, s0=s0, dv1=dv1, dv2=dv2, t2=t2,
+                    tf=row["tof_days"] / u["T_days"], P=P, Va_model=Va * u["T_days"], dv_unit=dv_unit,
+                    time_unit_s=u["T_s"], L=L, V_kms=u["V_kms"], atol=np.full(42, 1e-14),
+                    ctx_thrust=thrust.cr3bp_ctx(mu, L, u["T_s"], p["isp_s"]), cr3bp=True)
+    e = eph_block.sort_values("tdb_jd")
+    tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
+    S = e[problem.STATE_COLS].to_numpy()
+    t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
+    tf = t0 + row["tof_days"] * 86400.0
+    P, Va = dc.hermite(tt, np.ascontiguousarray(S[:, :3]), np.ascontiguousarray(S[:, 3:]), tf)
+    s0 = np.array([row[f"dep_{c}"] for c in problem.STATE_COLS])
+    dv1 = np.array([row[f"dv1_in_{c}_ms"] for c in "xyz"]) * 1e-3
+    dv2 = np.array([row[f"dv2_in_{c}_ms"] for c in "xyz"]) * 1e-3
+    t2 = t0 + row["t_dv2_days"] * 86400.0 if row["n_impulses"] == 2 else t0
+    atol = np.empty(42)
+    atol[:3], atol[3:6], atol[6:] = 1e-6, 1e-12, 1e-12
+    return dict(model=models.NBODY, ctx=nbody.make_context(bodies=pe["bodies"], gr=pe["gr"]), t0=t0, s0=s0, dv1=dv1,
+                dv2=dv2, t2=t2, tf=tf, P=P, Va_model=Va, dv_unit=1e-3, time_unit_s=1.0, L=1.0, V_kms=1.0, atol=atol,
+                ctx_thrust=thrust.nbody_ctx(pe["bodies"], pe["gr"], p["isp_s"]), cr3bp=False)
+
+
+def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
+                  p: dict, pe: dict) -> pd.DataFrame:
+    """Intermediate-model rows for the feasible impulsive rows of one model."""
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    dep = departures.set_index(["lpoint", "departure_index"])
+    feas = imp[imp["feasible"]]
+    mrows = []
+    prog = Progress(log, len(feas), f"{model} refinements")
+    for _, r in feas.iterrows():
+        S = _setup_rows(r, model, dep, groups[(r["designation"], r["ca_tdb_jd"])], mu, L, pe, p)
+        cap = p["impulse_cap_ms"] * S["dv_unit"]
+        spacing = p["spacing_min"] * 60.0 / S["time_unit_s"]
+        tol = 0.1 / S["L"]
+        base = {k: r[k] for k in KEY}
+        base.update({"departure_tdb_jd": r["departure_tdb_jd"], "encounter_tdb_jd": r["encounter_tdb_jd"],
+                     "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
+        try:
+            ok, imps, miss, info = qi.intermediate(S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"],
+                                                   S["tf"], S["P"], cap, spacing, 1e-12, S["atol"], tol,
+                                                   time_unit_s=S["time_unit_s"])
+        except RuntimeError as exc:
+            ok, info, miss = False, {"error": str(exc)}, np.inf
+        prog.update()
+        if not ok:
+            mrows.append({**base, "feasible": False, "reason": "intermediate model did not converge"})
+            continue
+        mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
+        sf, _ = qi.fly_impulses(S["model"], S["ctx"], S["t0"], S["s0"], imps, S["tf"], 1e-12, S["atol"], False)
+        miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
+        t_rel_days = (imps.t - S["t0"]) * S["time_unit_s"] / 86400.0
+        mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
+                f"re-propagated miss {miss_km:.3g} km", "dv_total_ms": float(mags.sum()), "dv1_ms": float(mags[imps.group == 1].sum()),
+                "dv2_ms": float(mags[imps.group == 2].sum()), "n_impulses": int(mags.size),
+                "extra_impulses": info["extra_impulses"], "continuation": info["continuation"], "miss_km": miss_km,
+                "v_flyby_kms": float(np.linalg.norm(sf[3:] - S["Va_model"]) * S["V_kms"]),
+                "imp_t_days": list(t_rel_days), "imp_group": list(imps.group.astype(int)),
+                **{f"imp_dv_{c}_ms": list(imps.dv[:, k] / S["dv_unit"]) for k, c in enumerate("xyz")}}
+        mrows.append(mrow)
+    return _refine_finish(mrows)
+
+
+def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, departures: pd.DataFrame,
+                         eph: pd.DataFrame, mu: float, L: float, p: dict, pe: dict) -> pd.DataFrame:
+    """Quasi-impulsive rows from the feasible intermediate-model rows (stored impulses)."""
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    dep = departures.set_index(["lpoint", "departure_index"])
+    ref = imp.set_index(KEY)
+    qrows = []
+    feas = multi[multi["feasible"]]
+    prog = Progress(log, len(feas), f"{model} quasi-impulsive")
+    for _, m in feas.iterrows():
+        r = ref.loc[tuple(m[k] for k in KEY)]
+        r = pd.Series(r, index=r.index)
+        for k in KEY:
+            r[k] = m[k]
+        S = _setup_rows(r, model, dep, groups[(m["designation"], m["ca_tdb_jd"])], mu, L, pe, p)
+        tol = 0.1 / S["L"]
+        base = {k: m[k] for k in KEY}
+        base.update({"departure_tdb_jd": m["departure_tdb_jd"], "encounter_tdb_jd": m["encounter_tdb_jd"],
+                     "tof_days": m["tof_days"], "dv_impulsive_ms": m["dv_impulsive_ms"]})
+        t_model = S["t0"] + np.asarray(m["imp_t_days"], dtype=float) * 86400.0 / S["time_unit_s"]
+        dv_model = np.column_stack([np.asarray(m[f"imp_dv_{c}_ms"], dtype=float) for c in "xyz"]) * S["dv_unit"]
+        imps = qi.Impulses(t_model, dv_model, np.asarray(m["imp_group"], dtype=int))
+        mags = np.linalg.norm(dv_model, axis=1) / S["dv_unit"]
+        prog.update()
+        okq, arcs, missq, itq = qi.quasi_impulsive(S["cr3bp"], S["ctx_thrust"], S["t0"], S["s0"], imps, S["tf"], S["P"],
+                                                   p["mass_kg"], p["thrust_max_mn"] * 1e-3,
+                                                   p["arc_min"] * 60.0 / S["time_unit_s"], S["dv_unit"], tol)
+        if not okq:
+            qrows.append({**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "
+                                                               f"(miss {missq * S['L']:.3g} km)"})
+            continue
+        # independent re-propagation of the stored arcs (state only)
+        y = np.concatenate([S["s0"], [p["mass_kg"]], np.zeros(3)])
+        t = S["t0"]
+        coast = models.CR3BP_THRUST if S["cr3bp"] else models.NBODY_THRUST
+        from ..dynamics import dop853
+
+        atol10 = qi._atol(S["cr3bp"], 10)
+        for ts_i, dur, T in zip(arcs["t_start"], arcs["duration"], arcs["thrust_n"]):
+            y[7:10] = 0.0
+            y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, ts_i, 1e-12, atol10, abs(ts_i - t) + 1e-30, 5_000_000)
+            y = y.copy()
+            y[7:10] = T
+            y, _, _ = dop853.propagate(coast, S["ctx_thrust"], ts_i, y, ts_i + dur, 1e-12, atol10, dur + 1e-30, 5_000_000)
+            y = y.copy()
+            t = ts_i + dur
+        y[7:10] = 0.0
+        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, S["tf"], 1e-12, atol10, abs(S["tf"] - t) + 1e-30, 5_000_000)
+        miss_q = float(np.linalg.norm(y[:3] - S["P"]) * S["L"])
+        Tmag = np.linalg.norm(arcs["thrust_n"], axis=1)
+        dur_s = arcs["duration"] * S["time_unit_s"]
+        dv_q = float(p["isp_s"] * thrust.G0 * np.log(p["mass_kg"] / y[6]))
+        qrows.append({**base, "feasible": miss_q < p["miss_max_km"], "reason": "" if miss_q < p["miss_max_km"] else
+                      f"re-propagated miss {miss_q:.3g} km", "dv_total_ms": dv_q, "n_arcs": int(Tmag.size),
+                      "thrust_on_days": float(dur_s.sum() / 86400.0), "m_final_kg": float(y[6]), "miss_km": miss_q,
+                      "v_flyby_kms": float(np.linalg.norm(y[3:6] - S["Va_model"]) * S["V_kms"]),
+                      "dv_intermediate_ms": float(mags.sum()), "corrector_iterations": int(itq),
+                      "arc_t_days": list((arcs["t_start"] - S["t0"]) * S["time_unit_s"] / 86400.0),
+                      "arc_dur_min": list(dur_s / 60.0),
+                      **{f"arc_T_{c}_mN": list(arcs["thrust_n"][:, k] * 1e3) for k, c in enumerate("xyz")}})
+    return _refine_finish(qrows)
+
+
+def _refine_finish(rows):
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    for c in df.columns:
+        if c.startswith(("imp_", "arc_")):
+            df[c] = [v if isinstance(v, list) else [] for v in df[c]]
+    for c in ("dv_total_ms", "miss_km", "v_flyby_kms", "dv1_ms", "dv2_ms", "t_dv2_days"):
+        if c not in df.columns:
+            df[c] = np.nan
+    return _finish(df.to_dict("records"))
