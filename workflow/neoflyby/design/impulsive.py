@@ -201,7 +201,8 @@ def _constraint(st: Setup, z, two, fixed_epoch):
     c = sf[:3] - P
     J = np.zeros((3, z.size))
     J[:, 0:3] = Phi0[:3, 3:6]
-    if two:
+    inside = (t2 - st.t0) * (st.t0 + tof - t2) > 0.0  # the second impulse really happens on the arc
+    if two and inside:
         J[:, 4:7] = Phi2[:3, 3:6]
         post = pre.copy()
         post[3:] += dv2
@@ -260,10 +261,13 @@ def polish(st: Setup, sol: Solution, max_iter: int = 60):
         res = minimize(obj, y0, jac=obj_grad, method="SLSQP", bounds=list(zip(lo / scale, hi / scale)),
                        constraints=[{"type": "eq", "fun": con, "jac": con_jac}],
                        options={"maxiter": max_iter, "ftol": 1e-10})
-    except (ValueError, np.linalg.LinAlgError):
+    except (ValueError, np.linalg.LinAlgError, ZeroDivisionError, FloatingPointError):
         return None
     z = res.x * scale
-    c, _, status = _constraint(st, z, two, fixed)
+    try:
+        c, _, status = _constraint(st, z, two, fixed)
+    except ZeroDivisionError:
+        return None
     miss = float(np.linalg.norm(c))
     m1 = float(np.linalg.norm(z[0:3]) / st.dv_unit)
     m2 = float(np.linalg.norm(z[4:7]) / st.dv_unit) if two else 0.0

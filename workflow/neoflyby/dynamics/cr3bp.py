@@ -54,15 +54,20 @@ def _ctx(mu):
     return models.make_ctx(params=[mu])
 
 
+def _initial(state, stm):
+    """(initial vector, model id): the 6-state, with the identity STM appended when ``stm``."""
+    y0 = np.asarray(state, dtype=np.float64)[:6]
+    if stm:
+        return np.concatenate([y0, np.eye(6).ravel()]), models.CR3BP_STM
+    return y0.copy(), models.CR3BP
+
+
 def propagate(state, t, mu, stm=False, rtol=RTOL):
     """Propagate a synodic state by non-dimensional time t. Returns state or (state, Phi)."""
     from . import dop853
 
     ctx = _ctx(mu)
-    y0 = np.asarray(state, dtype=np.float64)[:6]
-    if stm:
-        y0 = np.concatenate([y0, np.eye(6).ravel()])
-    f = models.CR3BP_STM if stm else models.CR3BP
+    y0, f = _initial(state, stm)
     y1, n, st = dop853.propagate(f, ctx, 0.0, y0, float(t), rtol, ATOL[: y0.size], 1.0, 10_000_000)
     if st != 0:
         raise RuntimeError(f"CR3BP propagation failed (status {st})")
@@ -74,10 +79,7 @@ def sample(state, times, mu, stm=False, rtol=RTOL):
     from . import dop853
 
     ctx = _ctx(mu)
-    y0 = np.asarray(state, dtype=np.float64)[:6]
-    if stm:
-        y0 = np.concatenate([y0, np.eye(6).ravel()])
-    f = models.CR3BP_STM if stm else models.CR3BP
+    y0, f = _initial(state, stm)
     Y, n, st = dop853.propagate_grid(f, ctx, 0.0, y0, np.asarray(times, dtype=np.float64), rtol,
                                      ATOL[: y0.size], 1.0, 10_000_000)
     if st != 0:
@@ -90,10 +92,7 @@ def next_crossing(state, mu, t_min=0.1, t_max=10.0, stm=False, rtol=RTOL):
     from . import dop853
 
     ctx = _ctx(mu)
-    y0 = np.asarray(state, dtype=np.float64)[:6]
-    if stm:
-        y0 = np.concatenate([y0, np.eye(6).ravel()])
-    f = models.CR3BP_STM if stm else models.CR3BP
+    y0, f = _initial(state, stm)
     atol = ATOL[: y0.size]
     # step past the start (which may sit on y = 0) before looking for the crossing
     y_a, _, st = dop853.propagate(f, ctx, 0.0, y0, t_min, rtol, atol, 1.0, 10_000_000)

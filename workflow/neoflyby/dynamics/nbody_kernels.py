@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from ..constants import C_KMS
-from ..ephem.de421 import _seg_state
+from ..ephem.de421 import _seg_state, record
 
 C2 = C_KMS * C_KMS
 
@@ -19,19 +19,7 @@ C2 = C_KMS * C_KMS
 @njit(cache=True)
 def _seg_pos(meta, coef, iseg, et, out, k0):
     """Position-only Chebyshev evaluation (faster than the full state)."""
-    init = meta[iseg, 2]
-    intlen = meta[iseg, 3]
-    rsize = int(meta[iseg, 4])
-    nrec = int(meta[iseg, 5])
-    off = int(meta[iseg, 6])
-    idx = int((et - init) // intlen)
-    if idx < 0:
-        idx = 0
-    elif idx >= nrec:
-        idx = nrec - 1
-    rec = off + idx * rsize
-    tau = (et - coef[rec]) / coef[rec + 1]
-    ncf = (rsize - 2) // 3
+    rec, tau, rad, ncf = record(meta, coef, iseg, et)
     tt = 2.0 * tau
     for c in range(3):
         base = rec + 2 + c * ncf

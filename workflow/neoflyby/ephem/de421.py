@@ -119,6 +119,21 @@ def load_tables() -> De421Tables:
     return De421Tables(meta, np.concatenate(chunks), seg_of, float(et_min), float(et_max))
 
 
+@njit(cache=True)
+def record(meta, coef, iseg, et):
+    """(offset of the Chebyshev record covering et, normalised time tau, radius, coefficients per axis)."""
+    rsize = int(meta[iseg, 4])
+    nrec = int(meta[iseg, 5])
+    idx = int((et - meta[iseg, 2]) // meta[iseg, 3])
+    if idx < 0:
+        idx = 0
+    elif idx >= nrec:
+        idx = nrec - 1
+    rec = int(meta[iseg, 6]) + idx * rsize
+    rad = coef[rec + 1]
+    return rec, (et - coef[rec]) / rad, rad, (rsize - 2) // 3
+
+
 @njit(cache=True, fastmath=False)
 def _seg_state(meta, coef, iseg, et, out, k0):
     """State of segment ``iseg`` (target w.r.t. its centre) at ``et``.
@@ -126,21 +141,7 @@ def _seg_state(meta, coef, iseg, et, out, k0):
     Writes position (km) to out[k0:k0+3] and velocity (km/s) to out[k0+3:k0+6],
     J2000 equatorial.
     """
-    init = meta[iseg, 2]
-    intlen = meta[iseg, 3]
-    rsize = int(meta[iseg, 4])
-    nrec = int(meta[iseg, 5])
-    off = int(meta[iseg, 6])
-    idx = int((et - init) // intlen)
-    if idx < 0:
-        idx = 0
-    elif idx >= nrec:
-        idx = nrec - 1
-    rec = off + idx * rsize
-    mid = coef[rec]
-    rad = coef[rec + 1]
-    tau = (et - mid) / rad
-    ncf = (rsize - 2) // 3
+    rec, tau, rad, ncf = record(meta, coef, iseg, et)
     for c in range(3):
         base = rec + 2 + c * ncf
         # Chebyshev T_k(tau) and derivative via recurrences
