@@ -7,7 +7,6 @@ from neoflyby.catalog import covariance
 from neoflyby.catalog.encounters import find_encounters
 from neoflyby.catalog.ephemerides import HermiteEphemeris, encounter_grid, sample_orbit
 from neoflyby.constants import AU_KM
-from neoflyby.dynamics import nbody
 
 WINDOW = ts.jd_to_et(ts.utc_to_tdb_jd(["2019-01-01", "2030-12-31"]))
 

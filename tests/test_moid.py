@@ -89,7 +89,6 @@ def _random_pairs(rng, n):
             W = w / np.linalg.norm(w)
             if W[2] < 0:
                 W = -W
-            Qv = np.cross(W, Pv)
             inc = np.arccos(np.clip(W[2], -1, 1))
             node = np.arctan2(W[0], -W[1])
             nvec = np.array([np.cos(node), np.sin(node), 0.0])

@@ -1,6 +1,5 @@
 """Pruning: each candidate's geometry re-derived independently, and minima vs a dense brute-force scan."""
 import numpy as np
-import pandas as pd
 import pytest
 
 from neoflyby import prune, timescales as ts

@@ -16,7 +16,6 @@ import pandas as pd
 from .. import elements
 from .. import timescales as ts
 from ..constants import AU_KM, GM_SUN
-from ..dynamics import nbody
 from ..runlog import Progress
 from . import covariance as cov
 from .encounters import find_encounters

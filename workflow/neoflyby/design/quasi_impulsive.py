@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics import dop853, models, thrust
+from ..dynamics import dop853, models
 from . import corrector as dc
 
 

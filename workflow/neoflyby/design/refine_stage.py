@@ -82,7 +82,7 @@ def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: 
                                                    S["tf"], S["P"], cap, spacing, 1e-12, S["atol"], tol,
                                                    time_unit_s=S["time_unit_s"])
         except RuntimeError as exc:
-            ok, info, miss = False, {"error": str(exc)}, np.inf
+            ok, info = False, {"error": str(exc)}
         prog.update()
         if not ok:
             mrows.append({**base, "feasible": False, "reason": "intermediate model did not converge"})

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..cr3bp.stage import ND, units
+from ..cr3bp.stage import units
 from ..dynamics import cr3bp, nbody
 from ..runlog import Progress
 from . import corrector as dc
