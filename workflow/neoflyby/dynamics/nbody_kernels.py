@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from ..constants import C_KMS
-from ..ephem.de421 import _seg_state, record
+from ..ephem.de421 import record, ssb_state_eq
 
 C2 = C_KMS * C_KMS
 
@@ -67,19 +67,8 @@ def body_state(ctx, code, et, out):
     meta, coef, seg_of, rot, codes, gms, params = ctx
     sun = np.empty(6)
     b = np.empty(6)
-    tmp = np.empty(6)
-    for s in range(2):
-        cc = 10 if s == 0 else code
-        tgt = sun if s == 0 else b
-        for k in range(6):
-            tgt[k] = 0.0
-        c = cc
-        while c != 0:
-            iseg = int(seg_of[c])
-            _seg_state(meta, coef, iseg, et, tmp, 0)
-            for k in range(6):
-                tgt[k] += tmp[k]
-            c = int(meta[iseg, 1])
+    ssb_state_eq(meta, coef, seg_of, 10, et, sun)
+    ssb_state_eq(meta, coef, seg_of, code, et, b)
     for k in range(6):
         b[k] -= sun[k]
     for r in range(3):
