@@ -98,15 +98,11 @@ def synodic_to_inertial(x_nd: np.ndarray, emb_helio: np.ndarray, gm_sun: float, 
 
 
 def inertial_to_synodic(s_km: np.ndarray, emb_helio: np.ndarray, gm_sun: float, gm_emb: float) -> np.ndarray:
-    """Inverse of :func:`synodic_to_inertial` (same units and conventions)."""
-    C, Cdot, d, omega, bary = synodic_basis(emb_helio, gm_sun, gm_emb)
-    ddot = np.dot(emb_helio[:3], emb_helio[3:]) / d
+    """Inverse of :func:`synodic_to_inertial` (same units and conventions): (..., 6) states, one epoch."""
     s = np.asarray(s_km, dtype=float)
-    rr = s[..., :3] - bary[:3]
-    vv = s[..., 3:] - bary[3:]
-    pos = rr @ C.T / d
-    vel = (vv - ddot * pos @ C - d * pos @ Cdot) @ C.T / (d * omega)
-    return np.concatenate([pos, vel], axis=-1)
+    flat = s.reshape(-1, 6)
+    emb = np.broadcast_to(np.asarray(emb_helio, dtype=float), flat.shape)
+    return inertial_to_synodic_many(flat, emb, gm_sun, gm_emb).reshape(s.shape)
 
 
 def inertial_to_synodic_many(states_km: np.ndarray, emb_helio: np.ndarray, gm_sun: float, gm_emb: float) -> np.ndarray:

@@ -72,7 +72,7 @@ class ManifoldSet:
             t = g["t_days"].to_numpy()
             self.curves[key] = (t, X, V, cKDTree(X))
 
-    def nearest(self, key, A_pos, A_t_jd, eph: HermiteEphemeris, d_emb_km):
+    def nearest(self, key, A_pos, A_t_jd, eph: HermiteEphemeris):
         """Closest approach of the asteroid track to one manifold curve."""
         t, X, V, tree = self.curves[key]
         dist, j = tree.query(A_pos, k=1)
@@ -106,9 +106,9 @@ def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFr
         tj = e["tdb_jd"].to_numpy()
         S = e[STATE_COLS].to_numpy()
         eph = HermiteEphemeris(ts.jd_to_et(tj), S)
-        syn, dkm = to_synodic(tj, S)
+        syn, _ = to_synodic(tj, S)
         for key in ms.curves:
-            r = ms.nearest(key, syn[:, :3], tj, eph, dkm)
+            r = ms.nearest(key, syn[:, :3], tj, eph)
             dep = r["closest_tdb_jd"] - r["tau_days"]
             rows.append({
                 "designation": tg["designation"], "ca_tdb_jd": tg["ca_tdb_jd"], "lpoint": key[0],

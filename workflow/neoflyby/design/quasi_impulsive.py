@@ -31,9 +31,9 @@ the rocket equation. (Choice: with magnitudes fixed the Jacobian has rank
 along the thrust direction to first order; the study fixes only the bound.)
 Minimum-norm Newton steps, magnitudes clipped to the bound. Mass follows the mass-flow equation (Isp).
 
-Units: the model's (non-dimensional synodic for the CR3BP, km/s for the
-n-body model); ``dv_unit`` converts m/s to model velocity units and
-``time_unit_s`` model time to seconds.
+Units: the model's (non-dimensional synodic for the CR3BP, km, km/s, s for
+the n-body model): impulse caps, spacings and arc durations are passed in
+model units; ``time_unit_s`` converts model time to seconds.
 """
 
 from __future__ import annotations
@@ -193,7 +193,7 @@ def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, at
 
 
 def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P, mass0_kg, thrust_max_n, arc_model,
-                    dv_unit, tol, rtol=1e-12, max_iter=30):
+                    tol, rtol=1e-12, max_iter=30):
     """20-minute constant-thrust arcs at the impulse epochs; directions by the augmented-STM corrector.
 
     arc_model: arc duration in model time units. Returns (ok, arcs dict, miss, iterations).

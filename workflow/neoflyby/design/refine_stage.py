@@ -128,7 +128,7 @@ def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, dep
         prog.update()
         okq, arcs, missq, itq = qi.quasi_impulsive(S["cr3bp"], S["ctx_thrust"], S["t0"], S["s0"], imps, S["tf"], S["P"],
                                                    p["mass_kg"], p["thrust_max_mn"] * 1e-3,
-                                                   p["arc_min"] * 60.0 / S["time_unit_s"], S["dv_unit"], tol)
+                                                   p["arc_min"] * 60.0 / S["time_unit_s"], tol)
         if not okq:
             qrows.append({**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "
                                                                f"(miss {missq * S['L']:.3g} km)"})

@@ -153,31 +153,27 @@ def _accel(ctx, et, y, a, jac, want_jac):
 
 
 @njit(cache=True)
-def rhs(t, y, out, ctx):
-    """Right-hand side for one particle, y = [r (km), v (km/s)]."""
+def state_derivative(ctx, t, y, out, want_jac):
+    """out[0:6] = (v, a) for y[0:6]; returns the 3x6 acceleration Jacobian (filled when want_jac)."""
     a = np.empty(3)
     jac = np.empty((3, 6))
-    _accel(ctx, t, y, a, jac, False)
-    out[0] = y[3]
-    out[1] = y[4]
-    out[2] = y[5]
-    out[3] = a[0]
-    out[4] = a[1]
-    out[5] = a[2]
+    _accel(ctx, t, y, a, jac, want_jac)
+    for k in range(3):
+        out[k] = y[3 + k]
+        out[3 + k] = a[k]
+    return jac
+
+
+@njit(cache=True)
+def rhs(t, y, out, ctx):
+    """Right-hand side for one particle, y = [r (km), v (km/s)]."""
+    state_derivative(ctx, t, y, out, False)
 
 
 @njit(cache=True)
 def rhs_stm(t, y, out, ctx):
     """Right-hand side with variational equations: y = [r, v, Phi (36, row-major)]."""
-    a = np.empty(3)
-    jac = np.empty((3, 6))
-    _accel(ctx, t, y, a, jac, True)
-    out[0] = y[3]
-    out[1] = y[4]
-    out[2] = y[5]
-    out[3] = a[0]
-    out[4] = a[1]
-    out[5] = a[2]
+    jac = state_derivative(ctx, t, y, out, True)
     # Phi' = F Phi with F = [[0, I], [jac_r, jac_v]]
     for c in range(6):
         for i in range(3):

@@ -81,15 +81,7 @@ def rhs_nbody(t, y, out, ctx, want_stm):
     params = ctx[6]
     c_acc = params[3]
     c_mdot = params[4]
-    a = np.empty(3)
-    J6 = np.empty((3, 6))
-    nk._accel(ctx, t, y, a, J6, want_stm)
-    out[0] = y[3]
-    out[1] = y[4]
-    out[2] = y[5]
-    out[3] = a[0]
-    out[4] = a[1]
-    out[5] = a[2]
+    J6 = nk.state_derivative(ctx, t, y, out, want_stm)
     m, Tn = _thrust_terms(y, out, c_acc, c_mdot)
     if want_stm:
         _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot)
