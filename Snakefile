@@ -23,5 +23,5 @@ rule all:
         rules.ephemerides.output,
         rules.prune.output,
         rules.catalogue.output,
-        expand("results/refine/quasi_impulsive_{model}.parquet", model=["cr3bp", "ephemeris"]),
+        rules.refine_summary.output,
     default_target: True

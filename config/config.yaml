@@ -92,3 +92,22 @@ refine:
   mass_kg: 4.0
   isp_s: 70
   miss_max_km: 1.0
+
+low_thrust:
+  # electrospray thruster (Busek BET-100) on the same 4-kg CubeSat (01 section 5)
+  thrust_max_un: 100        # arc magnitude of the suboptimal guess; control bound of the collocation
+  isp_s: 2300
+  mass_kg: 4.0
+  dv_budget_ms: 80          # propellant = what gives this dV at isp_s: m_dry = m0 exp(-dV / (Isp g0))
+  tof_max_days: 150
+  miss_max_km: 1.0
+  ga_pop: 16                # NSGA-II over (arc-1 duration, arc-2 duration, arc-2 start)
+  ga_gen: 8
+  seed: 20190505            # per-candidate seeds derive from this and the candidate key
+  linear_direction: true    # retry with linearly varying directions when fixed directions fail
+  sweep_piece_days: 1.0     # linear-direction arcs are flown as constant pieces of at most this
+  collocation_intervals: 100  # Hermite-Simpson intervals over the flight
+  arc_mesh_share: 0.4       # share of the intervals placed on the guess's thrust arcs
+  ipopt_max_iter: 500
+  ipopt_tol: 1.0e-9
+  n_batches: 4

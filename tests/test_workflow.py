@@ -220,6 +220,118 @@ def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(r
     assert n_checked >= 1
 
 
+def _cr3bp_thrust_rhs(mu, c_acc, c_mdot, seg):
+    """Independent CR3BP + piecewise-linear thrust right-hand side (plain numpy, for scipy's solve_ivp)."""
+    import numpy as np
+
+    def f(t, y):
+        x, yy, z, vx, vy, vz, m = y
+        d1 = ((x + mu) ** 2 + yy**2 + z**2) ** 1.5
+        d2 = ((x - 1 + mu) ** 2 + yy**2 + z**2) ** 1.5
+        T = np.zeros(3)
+        k = np.nonzero((seg[0] <= t) & (seg[1] > t))[0]
+        if k.size:
+            k = k[0]
+            T = seg[2][k] + (t - seg[0][k]) / (seg[1][k] - seg[0][k]) * (seg[3][k] - seg[2][k])
+        return [vx, vy, vz,
+                2 * vy + x - (1 - mu) * (x + mu) / d1 - mu * (x - 1 + mu) / d2 + c_acc * T[0] / m,
+                -2 * vx + yy - (1 - mu) * yy / d1 - mu * yy / d2 + c_acc * T[1] / m,
+                -(1 - mu) * z / d1 - mu * z / d2 + c_acc * T[2] / m, -c_mdot * np.linalg.norm(T)]
+    return f
+
+
+def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
+    """Every stored low-thrust profile (suboptimal and optimal): thrust <= bound at every piece end, propellant
+    within the budget, and the profile re-propagated independently reaches the encounter point within 1 km
+    (CR3BP: scipy's DOP853 on a plain-numpy right-hand side; ephemeris model: the compiled n-body model)."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from neoflyby import timescales as ts
+    from neoflyby.cr3bp.stage import ND, units
+    from neoflyby.design.corrector import hermite
+    from neoflyby.design.problem import synodic_track
+    from neoflyby.dynamics import dop853, models, thrust
+
+    wd, _, cfg = run
+    lc = cfg["low_thrust"]
+    mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    u = units(L)
+    m_dry = lc["mass_kg"] * np.exp(-lc["dv_budget_ms"] / (lc["isp_s"] * thrust.G0))
+    dep = pd.read_parquet(wd / "results/cr3bp/departures.parquet")
+    eph = pd.read_parquet(wd / "results/ingest/ephemerides.parquet")
+    n_checked = 0
+    for model in ("cr3bp", "ephemeris"):
+        lt = pd.read_parquet(wd / f"results/refine/low_thrust_{model}.parquet")
+        imp = pd.read_parquet(wd / f"results/impulsive/{model}.parquet")
+        assert len(lt) == int(imp.feasible.sum())
+        for _, r in lt.iterrows():
+            for pre, ok in (("sub", r.subopt_feasible), ("opt", r.feasible)):
+                if not ok:
+                    continue
+                t0d = np.asarray(r[f"{pre}_seg_t0_days"], float)
+                t1d = np.asarray(r[f"{pre}_seg_t1_days"], float)
+                T0 = np.column_stack([np.asarray(r[f"{pre}_seg_T0_{c}_uN"], float) for c in "xyz"]) * 1e-6
+                T1 = np.column_stack([np.asarray(r[f"{pre}_seg_T1_{c}_uN"], float) for c in "xyz"]) * 1e-6
+                assert np.linalg.norm(T0, axis=1).max() <= lc["thrust_max_un"] * 1e-6 * (1 + 1e-9)
+                assert np.linalg.norm(T1, axis=1).max() <= lc["thrust_max_un"] * 1e-6 * (1 + 1e-9)
+                assert np.all(t1d > t0d) and np.all(t0d[1:] >= t1d[:-1] - 1e-9) and t1d.max() <= r.tof_days + 1e-9
+                e = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)]
+                if model == "cr3bp":
+                    d = dep[(dep.lpoint == r.lpoint) & (dep.departure_index == r.departure_index)].iloc[0]
+                    s0 = d[ND].to_numpy(dtype=float)
+                    ctx = thrust.cr3bp_ctx(mu, L, u["T_s"], lc["isp_s"])
+                    c_acc, c_mdot = ctx[6][1], ctx[6][2]
+                    f = _cr3bp_thrust_rhs(mu, c_acc, c_mdot, (t0d / u["T_days"], t1d / u["T_days"], T0, T1))
+                    tf = r.tof_days / u["T_days"]
+                    knots = np.unique(np.concatenate([[0.0, tf], t0d / u["T_days"], t1d / u["T_days"]]))
+                    y = np.concatenate([s0, [lc["mass_kg"]]])
+                    for a, b in zip(knots[:-1], knots[1:]):
+                        y = solve_ivp(f, (a, b), y, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+                    tt, X, V = synodic_track(e)
+                    P, _ = hermite(tt, X, V, r.encounter_tdb_jd)
+                    miss = np.linalg.norm(y[:3] - P) * L
+                    m_f = y[6]
+                else:
+                    ir = imp[(imp.designation == r.designation) & (imp.departure_index == r.departure_index)
+                             & (imp.lpoint == r.lpoint) & (imp.ca_tdb_jd == r.ca_tdb_jd)].iloc[0]
+                    s0 = np.array([ir[f"dep_{c}"] for c in ("x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms")])
+                    t0 = float(ts.jd_to_et(r.departure_tdb_jd))
+                    ctx = thrust.nbody_ctx(cfg["ephemeris_model"]["bodies"], cfg["ephemeris_model"]["gr"],
+                                           lc["isp_s"])
+                    y = np.concatenate([s0, [lc["mass_kg"]], np.zeros(3)])
+                    t = t0
+                    atol = np.full(10, 1e-9)
+                    atol[:3] = 1e-6
+                    tf = t0 + r.tof_days * 86400.0
+                    for a, b, Ta, Tb in zip(t0 + t0d * 86400.0, t0 + t1d * 86400.0, T0, T1):
+                        y[7:] = 0.0
+                        y, _, _ = dop853.propagate(models.NBODY_THRUST, ctx, t, y, a, 1e-12, atol, 1e7, 10**7)
+                        y = y.copy()
+                        y[7:] = Ta
+                        cr = thrust.with_rate(ctx, False, (Tb - Ta) / (b - a))
+                        y, _, _ = dop853.propagate(models.NBODY_THRUST, cr, a, y, b, 1e-12, atol, 1e7, 10**7)
+                        y = y.copy()
+                        t = b
+                    y[7:] = 0.0
+                    y, _, _ = dop853.propagate(models.NBODY_THRUST, ctx, t, y, tf, 1e-12, atol, 1e7, 10**7)
+                    e = e.sort_values("tdb_jd")
+                    Sx = e[["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]].to_numpy()
+                    P, _ = hermite(ts.jd_to_et(e.tdb_jd.to_numpy()), np.ascontiguousarray(Sx[:, :3]),
+                                   np.ascontiguousarray(Sx[:, 3:]), tf)
+                    miss = np.linalg.norm(y[:3] - P)
+                    m_f = y[6]
+                assert miss < 1.0, (model, pre, r.designation, miss)
+                assert m_f >= m_dry - 1e-12
+                stored = r.m_final_kg if pre == "opt" else r.subopt_m_final_kg
+                assert abs(m_f - stored) < 1e-9
+                n_checked += 1
+        comp = pd.read_csv(wd / "results/refine/comparisons.csv")
+        got = comp[(comp.model == model) & (comp.comparison == "lt_suboptimal_vs_impulsive")].iloc[0]
+        assert got.n_computed == int(lt.subopt_feasible.sum())
+    assert n_checked >= 1
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")
@@ -236,7 +348,8 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
                                                    "covariances_batch", "covariances", "prune", "impulsive_cr3bp_batch",
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
                                                    "impulsive_ephemeris", "catalogue", "multi_impulse",
-                                                   "quasi_impulsive", "all"}
+                                                   "quasi_impulsive", "low_thrust_batch", "low_thrust",
+                                                   "refine_summary", "all"}
 
 
 def _planned_rules(out: str) -> set[str]:

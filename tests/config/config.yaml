@@ -80,3 +80,21 @@ refine:
   mass_kg: 4.0
   isp_s: 70
   miss_max_km: 1.0
+
+low_thrust:
+  thrust_max_un: 100
+  isp_s: 2300
+  mass_kg: 4.0
+  dv_budget_ms: 80
+  tof_max_days: 150
+  miss_max_km: 1.0
+  ga_pop: 8
+  ga_gen: 3
+  seed: 20190505
+  linear_direction: true
+  sweep_piece_days: 1.0
+  collocation_intervals: 40
+  arc_mesh_share: 0.4
+  ipopt_max_iter: 300
+  ipopt_tol: 1.0e-9
+  n_batches: 2

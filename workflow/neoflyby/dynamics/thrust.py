@@ -46,3 +46,10 @@ def arc(model_stm: bool, cr3bp: bool, ctx, t0, state6, mass_kg, thrust_n, t1, rt
     if model_stm:
         return y1[:6], y1[6], y1[10:].reshape(10, 10)
     return y1[:6], y1[6]
+
+
+def with_rate(ctx, cr3bp: bool, rate_n_per_time):
+    """The thrust context with a constant thrust rate (N per model time unit) appended to its parameters."""
+    base = 3 if cr3bp else 5
+    params = np.concatenate([ctx[6][:base], np.asarray(rate_n_per_time, dtype=np.float64)])
+    return ctx[:6] + (params,)

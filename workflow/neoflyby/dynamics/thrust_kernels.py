@@ -1,7 +1,12 @@
 """Thrust-augmented dynamics (01 Eqs. 7-8): constant thrust vector, mass flow, augmented STM.
 
 Augmented state x_A = [r (3), v (3), m, Tx, Ty, Tz] (10 components);
-r' = v, v' = a_cruise(r, v) + c_acc T / m, m' = -c_mdot |T|, T' = 0.
+r' = v, v' = a_cruise(r, v) + c_acc T / m, m' = -c_mdot |T|, T' = Tdot, where
+Tdot is a constant thrust rate (N per model time unit) read from the
+parameter vector when present (zero otherwise): piecewise-linear thrust
+profiles - the interpolated controls of a collocation solution - are then
+propagated exactly, one linear piece per call. The STM columns with
+respect to T are a uniform shift of the thrust over the piece.
 With the STM the state carries a 10x10 matrix (row-major) after x_A, and
 Phi' = A Phi with the Jacobian
 
@@ -11,7 +16,8 @@ Phi' = A Phi with the Jacobian
 Units through two scale factors in the parameter vector: thrust in N and
 mass in kg everywhere; c_acc converts N/kg to the model's acceleration unit
 and c_mdot = (model time unit in s) / (Isp g0) gives kg per model time per N.
-CR3BP params: [mu, c_acc, c_mdot]; n-body params: [mu_c, gr, gm_sun, c_acc, c_mdot].
+CR3BP params: [mu, c_acc, c_mdot(, Tdot_x, Tdot_y, Tdot_z)];
+n-body params: [mu_c, gr, gm_sun, c_acc, c_mdot(, Tdot_x, Tdot_y, Tdot_z)].
 """
 
 from __future__ import annotations
@@ -26,15 +32,15 @@ N_AUG = 10
 
 
 @njit(cache=True)
-def _thrust_terms(y, out, c_acc, c_mdot):
+def _thrust_terms(y, out, c_acc, c_mdot, params, i_rate):
     m = y[6]
     Tn = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
     for i in range(3):
         out[3 + i] += c_acc * y[7 + i] / m
     out[6] = -c_mdot * Tn
-    out[7] = 0.0
-    out[8] = 0.0
-    out[9] = 0.0
+    has_rate = params.size >= i_rate + 3
+    for i in range(3):
+        out[7 + i] = params[i_rate + i] if has_rate else 0.0
     return m, Tn
 
 
@@ -64,7 +70,7 @@ def rhs_cr3bp(t, y, out, params, want_stm):
     c_acc = params[1]
     c_mdot = params[2]
     ck.rhs(t, y, out, params)  # fills out[0:6] from y[0:6]
-    m, Tn = _thrust_terms(y, out, c_acc, c_mdot)
+    m, Tn = _thrust_terms(y, out, c_acc, c_mdot, params, 3)
     if want_stm:
         U = ck.jacobian(mu, y[0], y[1], y[2])
         J6 = np.zeros((3, 6))
@@ -82,6 +88,6 @@ def rhs_nbody(t, y, out, ctx, want_stm):
     c_acc = params[3]
     c_mdot = params[4]
     J6 = nk.state_derivative(ctx, t, y, out, want_stm)
-    m, Tn = _thrust_terms(y, out, c_acc, c_mdot)
+    m, Tn = _thrust_terms(y, out, c_acc, c_mdot, params, 5)
     if want_stm:
         _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot)

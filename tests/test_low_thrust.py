@@ -1,0 +1,158 @@
+"""Low-thrust numerics: piecewise-linear thrust propagation, sensitivities, corrector, collocation, trim."""
+import numpy as np
+import pytest
+
+from neoflyby.cr3bp import halo as halo_mod
+from neoflyby.cr3bp.stage import units
+from neoflyby.design import collocation as col
+from neoflyby.design import low_thrust as lt
+from neoflyby.dynamics import dop853, models, thrust
+
+MU = 3.0404234e-6
+L_KM = 149597870.7
+U = units(L_KM)
+TN = 100e-6
+
+
+def _problem(target_seg, tf, tol_km=0.1):
+    """A CR3BP problem whose 'asteroid' sits (fixed in the synodic frame) where ``target_seg`` ends."""
+    h = halo_mod.halo_for_extents("L2", MU, L_KM, (500_000, 1_500_000, 800_000), "northern")
+    s0 = h.state0.copy()
+    ctx = thrust.cr3bp_ctx(MU, L_KM, U["T_s"], 2300.0)
+    m_dry = 4.0 * np.exp(-80.0 / (2300.0 * thrust.G0))
+    pr = lt.Problem(True, ctx, 0.0, s0, 4.0, m_dry, TN, 150 / U["T_days"], np.array([0.0, 1e6]),
+                    np.zeros((2, 3)), np.zeros((2, 3)), 10.0, U["T_days"], 1 / U["T_days"], tol_km / L_KM)
+    y, _ = lt.fly(pr, target_seg, tf)
+    pr.ast_X = np.ascontiguousarray(np.vstack([y[:3], y[:3]]))
+    pr.ast_V = np.zeros((2, 3))
+    return pr, y
+
+
+def _two_arc_profile():
+    day = 1 / U["T_days"]
+    T1 = thrust_vec(0.3, 1.0)
+    T2 = thrust_vec(-0.2, 2.5)
+    return lt.Segments(np.array([0.0, 40 * day]), np.array([6 * day, 45 * day]), np.array([T1, T2]),
+                       np.array([T1, T2])), 120 * day
+
+
+def thrust_vec(e, th):
+    return TN * np.array([np.cos(e) * np.cos(th), np.cos(e) * np.sin(th), np.sin(e)])
+
+
+def test_linear_thrust_ramp_uses_the_analytic_propellant():
+    """m' = -|T| / (Isp g0) with |T| linear in time: m(t1) = m0 - (T0 + T1) / 2 * dt / (Isp g0)."""
+    ctx = thrust.cr3bp_ctx(MU, L_KM, U["T_s"], 2300.0)
+    dur = 10 / U["T_days"]
+    Ta, Tb = np.array([20e-6, 0, 0]), np.array([100e-6, 0, 0])
+    cr = thrust.with_rate(ctx, True, (Tb - Ta) / dur)
+    y = np.concatenate([[1.01, 0, 0.001, 0, 0.01, 0], [4.0], Ta])
+    y1, _, st = dop853.propagate(models.CR3BP_THRUST, cr, 0.0, y, dur, 1e-12, np.full(10, 1e-14), dur, 10**6)
+    assert st == 0
+    np.testing.assert_allclose(y1[7:10], Tb, rtol=1e-12)
+    dm = 0.5 * (20e-6 + 100e-6) * 10 * 86400.0 / (2300.0 * thrust.G0)
+    assert abs((4.0 - y1[6]) - dm) < 1e-12
+
+
+def test_piece_sensitivities_match_finite_differences():
+    seg, tf = _two_arc_profile()
+    pr, _ = _problem(seg, tf)
+    y, G = lt.fly(pr, seg, tf, stm=True)
+    for k in range(seg.n):
+        for j in range(3):
+            h = 1e-4 * TN
+            sp = lt.Segments(seg.t0, seg.t1, seg.T0.copy(), seg.T1.copy())
+            sm = lt.Segments(seg.t0, seg.t1, seg.T0.copy(), seg.T1.copy())
+            for s, sgn in ((sp, 1), (sm, -1)):
+                s.T0[k, j] += sgn * h
+                s.T1[k, j] += sgn * h
+            fd = (lt.fly(pr, sp, tf)[0][:3] - lt.fly(pr, sm, tf)[0][:3]) / (2 * h)
+            np.testing.assert_allclose(G[k][:, j], fd, rtol=1e-5, atol=1e-7 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("linear", [False, True])
+def test_corrector_recovers_a_known_two_arc_flyby(linear):
+    """Aim at the end point of a known two-arc profile from directions 3 deg off and a TOF 2 days off."""
+    seg, tf = _two_arc_profile()
+    pr, _ = _problem(seg, tf)
+    day = pr.day
+    arcs = [(0.0, 6 * day), (40 * day, 5 * day)]
+    ang0 = np.array([0.3 + 0.05, 1.0 - 0.05, -0.2 + 0.05, 2.5 + 0.05])
+    if linear:
+        ang0 = np.array([0.35, 0.95, 0.0, 0.0, -0.15, 2.55, 0.0, 0.0])
+    sol = lt.correct_arcs(pr, arcs, ang0, tf + 2 * day, 10.0, linear)
+    assert sol.ok, sol.miss * L_KM
+    y, _ = lt.fly(pr, sol.segments, pr.t0 + sol.tof)
+    assert np.linalg.norm(y[:3] - pr.ast_X[0]) * L_KM < 0.1
+    assert np.all(np.linalg.norm(sol.segments.T0, axis=1) <= TN * (1 + 1e-12))
+
+
+def test_casadi_dynamics_match_the_compiled_kernels():
+    """The NLP's right-hand sides (CR3BP and heliocentric n-body) against the numba kernels at random states."""
+    import casadi as ca
+
+    from neoflyby.dynamics import nbody_kernels as nk
+
+    rng = np.random.default_rng(3)
+    ctx = thrust.cr3bp_ctx(MU, L_KM, U["T_s"], 2300.0)
+    Lk, TU, acc, mdot = col._scales(lt.Problem(True, ctx, 0, np.zeros(6), 4.0, 3.9, TN, 1, np.zeros(2),
+                                                np.zeros((2, 3)), np.zeros((2, 3)), 0, 1, 1, 1))
+    for _ in range(5):
+        x = np.concatenate([[1.01, 0.0, 0.002] + rng.normal(0, 1e-3, 3), rng.normal(0, 1e-2, 3), [0.999]])
+        uu = rng.uniform(-0.6, 0.6, 3)
+        f = np.asarray(ca.DM(col._rhs_cr3bp(ca, ca.DM(x), ca.DM(uu), np.linalg.norm(uu), MU, acc, mdot))).ravel()
+        y = np.concatenate([x[:6], [4.0 * x[6]], uu * TN])
+        out = np.zeros(10)
+        from neoflyby.dynamics import thrust_kernels as tk
+
+        tk.rhs_cr3bp(0.0, y, out, ctx[6], False)
+        np.testing.assert_allclose(f[:6], out[:6], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(f[6] * 4.0, out[6], rtol=1e-12)
+    nctx = thrust.nbody_ctx(["emb", "mars", "jupiter"], False, 2300.0)
+    pr = lt.Problem(False, nctx, 0, np.zeros(6), 4.0, 3.9, TN, 1, np.zeros(2), np.zeros((2, 3)), np.zeros((2, 3)),
+                    0, 1, 86400, 1)
+    Lk, TU, acc, mdot = col._scales(pr)
+    et = 7.0e8
+    B = np.empty((3, 3))
+    nk.perturber_positions(nctx, et, B)
+    from neoflyby.constants import GM_SUN
+
+    for _ in range(3):
+        r = B[0] + rng.normal(0, 2e6, 3)
+        v = rng.normal(0, 30, 3)
+        uu = rng.uniform(-0.6, 0.6, 3)
+        xs = np.concatenate([r / Lk, v * TU / Lk, [1.0]])
+        f = np.asarray(ca.DM(col._rhs_nbody(ca, ca.DM(xs), ca.DM(uu), 0.0, nctx[6][0] / GM_SUN,
+                                            list(nctx[5] / GM_SUN), ca.DM((B / Lk).ravel()), acc, mdot))).ravel()
+        y = np.concatenate([r, v, [4.0], uu * TN])
+        out = np.zeros(10)
+        from neoflyby.dynamics import thrust_kernels as tk
+
+        tk.rhs_nbody(et, y, out, nctx, False)
+        np.testing.assert_allclose(f[3:6] * Lk / TU**2, out[3:6], rtol=1e-10)
+
+
+def test_mesh_puts_the_requested_share_on_the_arcs():
+    nodes = col.mesh(0.0, 100.0, [(10.0, 20.0)], 100, arc_share=0.5, margin=0.5)
+    assert nodes[0] == 0.0 and nodes[-1] == 100.0 and np.all(np.diff(nodes) > 0)
+    inside = np.sum((nodes[1:] <= 25.0 + 1e-9) & (nodes[:-1] >= 5.0 - 1e-9))
+    # 50 intervals on the 20-day window plus the uniform share of it (0.5 * 20 % of 100)
+    assert abs(inside - 60) <= 2
+
+
+def test_collocation_improves_on_a_guess_and_the_trim_meets_every_bound():
+    """From a feasible two-arc guess: IPOPT converges, the flown (interpolated, trimmed) profile reaches the
+    target within tolerance, never exceeds the thrust bound, uses no more propellant than the guess
+    (within the discretisation) and is mostly bang-bang."""
+    seg, tf = _two_arc_profile()
+    pr, y_guess = _problem(seg, tf)
+    res = col.optimise(pr, seg, tf, pr.ast_X[0], n_intervals=60, max_iter=400)
+    assert res.ok, res.status
+    tr = col.validate_and_trim(pr, res.segments, tf, pr.ast_X[0], pr.tol)
+    assert tr.ok
+    y, _ = lt.fly(pr, tr.segments, tf)
+    assert np.linalg.norm(y[:3] - pr.ast_X[0]) * L_KM < 0.1
+    peak = max(np.linalg.norm(tr.segments.T0, axis=1).max(), np.linalg.norm(tr.segments.T1, axis=1).max())
+    assert peak <= TN * (1 + 1e-9)
+    assert y[6] >= y_guess[6] - 2e-6  # kg; the guess's propellant is 1.7e-2 kg
+    assert res.bangbang_share > 0.8

@@ -1,0 +1,192 @@
+"""Low-thrust stage rows (01 section 5): suboptimal guess, collocation, validation; both models.
+
+For every feasible impulsive row: the problem is posed from the same
+departure state and epoch convention as the impulsive artifact (CR3BP:
+the departure point of the departures artifact, epoch free; ephemeris: the
+row's inertial departure state ``dep_*`` at ``departure_tdb_jd``), with the
+impulsive solution's directions, TOF and encounter as the corrector's first
+guess and its impulse sizes as the GA seeds.
+
+Propellant: m_dry = m0 exp(-dv_budget / (Isp g0)) - the propellant that
+gives ``dv_budget_ms`` (80 m/s) at the BET-100's Isp (2300 s) on 4 kg.
+
+Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
+optimal solution after validation): ``subopt_*`` for step 1 (feasible,
+variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
+encounter, GA evaluations, seconds), ``ipopt_iterations``, ``ipopt_status``,
+``solve_s`` (IPOPT wall time), ``bangbang_share`` (share of collocation
+points with throttle <= 1 % or >= 99 %), ``collocation_miss_km`` (forward
+propagation of the interpolated controls before the trim),
+``trim_iterations``; profiles as list columns ``{sub,opt}_seg_t0_days``,
+``{sub,opt}_seg_t1_days`` (after departure), ``{sub,opt}_seg_T0_{x,y,z}_uN``,
+``{sub,opt}_seg_T1_{x,y,z}_uN`` (propagation-frame axes).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pandas as pd
+
+from .. import timescales as ts
+from ..cr3bp.stage import ND, units
+from ..dynamics import nbody, thrust
+from ..runlog import Progress
+from . import collocation as col
+from . import low_thrust as lt
+from . import problem
+from .stage import KEY, _finish
+
+log = logging.getLogger("neoflyby")
+
+
+def m_dry_kg(p: dict) -> float:
+    return float(p["mass_kg"] * np.exp(-p["dv_budget_ms"] / (p["isp_s"] * thrust.G0)))
+
+
+def build_problem(row, model: str, dep, eph_block, mu: float, L: float, pe: dict, p: dict):
+    """(Problem, reference dict) for one impulsive row."""
+    thrust_n = p["thrust_max_un"] * 1e-6
+    tol_km = p["miss_max_km"] * 0.1
+    if model == "cr3bp":
+        u = units(L)
+        d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
+        s0 = pd.Series(d, index=d.index)[ND].to_numpy(dtype=float)
+        t, X, V = problem.synodic_track(eph_block)
+        pr = lt.Problem(True, thrust.cr3bp_ctx(mu, L, u["T_s"], p["isp_s"]), 0.0, s0, p["mass_kg"], m_dry_kg(p),
+                        thrust_n, p["tof_max_days"] / u["T_days"], t, X, V, float(row["encounter_tdb_jd"]),
+                        u["T_days"], 1.0 / u["T_days"], tol_km / L, sweep_piece_days=p["sweep_piece_days"])
+        dirs = [np.array([row[f"dv{k}_syn_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
+        ref = dict(L=L, time_unit_s=u["T_s"], V_kms=u["V_kms"], tof0=row["tof_days"] / u["T_days"],
+                   t_enc0=float(row["encounter_tdb_jd"]))
+    else:
+        e = eph_block.sort_values("tdb_jd")
+        tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
+        S = e[problem.STATE_COLS].to_numpy()
+        t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
+        s0 = np.array([row[f"dep_{c}"] for c in problem.STATE_COLS])
+        pr = lt.Problem(False, thrust.nbody_ctx(pe["bodies"], pe["gr"], p["isp_s"]), t0, s0, p["mass_kg"],
+                        m_dry_kg(p), thrust_n, p["tof_max_days"] * 86400.0, tt, np.ascontiguousarray(S[:, :3]),
+                        np.ascontiguousarray(S[:, 3:]), t0 + row["tof_days"] * 86400.0, 1.0, 86400.0, tol_km,
+                        sweep_piece_days=p["sweep_piece_days"])
+        dirs = [np.array([row[f"dv{k}_in_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
+        ref = dict(L=1.0, time_unit_s=1.0, V_kms=1.0, tof0=row["tof_days"] * 86400.0, t_enc0=pr.t_enc0)
+    if row["n_impulses"] < 2 or not np.linalg.norm(dirs[1]) > 0:
+        dirs = dirs[:1]
+    ref["dirs"] = dirs
+    ref["dv1_ms"] = float(row.get("dv1_ms", np.linalg.norm(dirs[0])))
+    ref["dv2_ms"] = float(row.get("dv2_ms", 0.0)) if row["n_impulses"] == 2 else 0.0
+    ref["t_dv2_days"] = float(row["t_dv2_days"]) if row["n_impulses"] == 2 else 0.0
+    return pr, ref
+
+
+def _profile_columns(prefix, pr: lt.Problem, seg: lt.Segments, time_unit_s):
+    days = time_unit_s / 86400.0
+    cols = {f"{prefix}_seg_t0_days": list((seg.t0 - pr.t0) * days), f"{prefix}_seg_t1_days": list((seg.t1 - pr.t0) * days)}
+    for k, c in enumerate("xyz"):
+        cols[f"{prefix}_seg_T0_{c}_uN"] = list(seg.T0[:, k] * 1e6)
+        cols[f"{prefix}_seg_T1_{c}_uN"] = list(seg.T1[:, k] * 1e6)
+    return cols
+
+
+def segments_from_row(row, prefix: str, pr: lt.Problem, time_unit_s: float) -> lt.Segments:
+    """The stored profile of a row back in model units (inverse of the list columns)."""
+    f = 86400.0 / time_unit_s
+    t0 = pr.t0 + np.asarray(row[f"{prefix}_seg_t0_days"], float) * f
+    t1 = pr.t0 + np.asarray(row[f"{prefix}_seg_t1_days"], float) * f
+    T0 = np.column_stack([np.asarray(row[f"{prefix}_seg_T0_{c}_uN"], float) for c in "xyz"]).reshape(-1, 3) * 1e-6
+    T1 = np.column_stack([np.asarray(row[f"{prefix}_seg_T1_{c}_uN"], float) for c in "xyz"]).reshape(-1, 3) * 1e-6
+    return lt.Segments(t0, t1, T0, T1)
+
+
+def _evaluate(pr, seg, tf, t_enc, ref, p):
+    """Independent re-propagation of a stored profile: miss, flyby speed, mass, dV."""
+    y, _ = lt.fly(pr, seg, tf)
+    P, Va = pr.target(t_enc)
+    miss_km = float(np.linalg.norm(y[:3] - P) * ref["L"])
+    v_kms = float(np.linalg.norm(y[3:6] - Va) * ref["V_kms"])
+    dv = float(p["isp_s"] * thrust.G0 * np.log(pr.m0_kg / y[6]))
+    return miss_km, v_kms, float(y[6]), dv
+
+
+def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
+                    p: dict, pe: dict, seed: int) -> pd.DataFrame:
+    """Low-thrust rows for the feasible impulsive rows of one model."""
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    dep = departures.set_index(["lpoint", "departure_index"])
+    feas = imp[imp["feasible"]]
+    rows = []
+    prog = Progress(log, len(feas), f"{model} low thrust")
+    for _, r in feas.iterrows():
+        rows.append(_one(r, model, dep, groups[(r["designation"], r["ca_tdb_jd"])], mu, L, p, pe, seed))
+        prog.update()
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    for c in df.columns:
+        if "_seg_" in c:
+            df[c] = [v if isinstance(v, list) else [] for v in df[c]]
+    return _finish(df.to_dict("records"))
+
+
+def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
+    pr, ref = build_problem(r, model, dep, eph_block, mu, L, pe, p)
+    base = {k: r[k] for k in KEY}
+    base.update({"dv_impulsive_ms": float(r["dv_total_ms"]), "tof_impulsive_days": float(r["tof_days"]),
+                 "departure_tdb_jd": float(r["departure_tdb_jd"]), "m_dry_kg": pr.m_dry_kg})
+    day_s = ref["time_unit_s"] / 86400.0
+    row_seed = _stable_seed(seed, r)
+    seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
+    sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"], p["ga_gen"], row_seed,
+                              allow_linear=p["linear_direction"])
+    base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
+                 info["evaluations_linear"], "subopt_s": info["seconds"]})
+    if sol is None:
+        return {**base, "feasible": False, "subopt_feasible": False,
+                "reason": "no suboptimal low-thrust guess within the propellant and TOF limits"}
+    tf = pr.t0 + sol.tof
+    miss_s, v_s, m_s, dv_s = _evaluate(pr, sol.segments, tf, sol.t_enc, ref, p)
+    enc_jd = sol.t_enc if pr.cr3bp else float(ts.et_to_jd(sol.t_enc))
+    dep_jd = enc_jd - sol.tof * day_s if pr.cr3bp else float(r["departure_tdb_jd"])
+    sub_ok = miss_s < p["miss_max_km"] and m_s >= pr.m_dry_kg
+    base.update({"subopt_feasible": bool(sub_ok), "subopt_dv_ms": dv_s, "subopt_m_final_kg": m_s,
+                 "subopt_thrust_on_days": sol.segments.thrust_time() * day_s, "subopt_n_arcs": len(
+                     [a for a in sol.arcs if a[1] > 0]), "subopt_tof_days": sol.tof * day_s, "subopt_miss_km": miss_s,
+                 "subopt_iterations": sol.iterations, "encounter_tdb_jd": enc_jd, "departure_tdb_jd": dep_jd,
+                 "tof_days": sol.tof * day_s, **_profile_columns("sub", pr, sol.segments, ref["time_unit_s"])})
+    if not sub_ok:
+        return {**base, "feasible": False, "reason": f"suboptimal guess failed re-propagation (miss {miss_s:.3g} km)"}
+    # step 2: collocation, then validation by forward propagation with the interpolated controls
+    P, _ = pr.target(sol.t_enc)
+    res = col.optimise(pr, sol.segments, tf, P, n_intervals=p["collocation_intervals"],
+                       max_iter=p["ipopt_max_iter"], tol=p["ipopt_tol"], arc_share=p["arc_mesh_share"])
+    base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_s": res.solve_s,
+                 "bangbang_share": res.bangbang_share, "collocation_miss_km": np.nan, "trim_iterations": 0})
+    if not res.ok:
+        return {**base, "feasible": False, "reason": f"collocation did not converge ({res.status})"}
+    trim = col.validate_and_trim(pr, res.segments, tf, P, tol=pr.tol)
+    base["collocation_miss_km"] = trim.miss_before * ref["L"]
+    base["trim_iterations"] = trim.iterations
+    if not trim.ok:
+        return {**base, "feasible": False, "reason": f"validated collocation solution misses by "
+                                                     f"{trim.miss_after * ref['L']:.3g} km after the trim"}
+    miss, v, m_f, dv = _evaluate(pr, trim.segments, tf, sol.t_enc, ref, p)
+    seg = trim.segments
+    tmax = pr.thrust_n
+    peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
+    ok = miss < p["miss_max_km"] and m_f >= pr.m_dry_kg and peak <= tmax * (1 + 1e-9)
+    reason = "" if ok else (f"re-propagated miss {miss:.3g} km" if miss >= p["miss_max_km"] else
+                            "propellant bound violated" if m_f < pr.m_dry_kg else "thrust bound violated")
+    return {**base, "feasible": bool(ok), "reason": reason, "dv_total_ms": dv, "m_final_kg": m_f, "miss_km": miss,
+            "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
+            "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": peak * 1e6,
+            **_profile_columns("opt", pr, seg, ref["time_unit_s"])}
+
+
+def _stable_seed(seed: int, r) -> int:
+    """Deterministic per-candidate seed (Python's hash() is salted per process)."""
+    import zlib
+
+    key = f"{r['designation']}|{r['lpoint']}|{int(r['departure_index'])}|{float(r['ca_tdb_jd']):.6f}"
+    return int((seed * 1_000_003 + zlib.crc32(key.encode())) % 2**31)
