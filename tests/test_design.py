@@ -81,3 +81,45 @@ def test_polish_is_feasible_and_not_worse(departure):
     Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, pol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, pol.dv1, pol.t2, pol.dv2, pol.tof, MU, Pt)
     assert miss * L < 1.0 and pol.tof <= st.tof_max * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("two", [False, True])
+def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, two):
+    """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact
+    impulsive reference: 1.5 m/s cap and 40-min spacing held, same encounter point within 0.1 km when
+    re-propagated independently, and a dV no more than 5 % above the reference's."""
+    from neoflyby.design import quasi_impulsive as qi
+
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    unit = 1e-3 / U["V_kms"]
+    dv1 = dc.dv_vector(12.0 * unit, e + 0.05, th - 0.05)
+    t2 = 30.0 / U["T_days"]
+    dv2 = dc.dv_vector(4.0 * unit, 0.3, 1.2) if two else np.zeros(3)
+    tf = 100.0 / U["T_days"]
+    ref = qi.Impulses(np.array([0.0, t2]) if two else np.array([0.0]),
+                      np.array([dv1, dv2]) if two else np.array([dv1]), np.array([1, 2]) if two else np.array([1]))
+    ctx = models.make_ctx(params=[MU])
+    atol = np.full(42, 1e-14)
+    P = qi.fly_impulses(models.CR3BP, ctx, 0.0, s0, ref, tf, 1e-12, atol, False)[0][:3]
+    cap, spacing = 1.5 * unit, 2400.0 / U["T_s"]
+    for solve in (lambda *a: qi.shadowing(*a), lambda *a: qi.intermediate(*a, time_unit_s=U["T_s"])):
+        ok, imps, miss, _ = solve(models.CR3BP, ctx, 0.0, s0, t2, dv1, dv2, tf, P, cap, spacing, 1e-12, atol,
+                                  0.1 / L)
+        assert ok
+        mags = np.linalg.norm(imps.dv, axis=1)
+        assert mags.max() <= cap * (1 + 1e-6)
+        for g in (1, 2):
+            assert np.all(np.diff(np.sort(imps.t[imps.group == g])) >= spacing * (1 - 1e-9))
+        # independent re-propagation: impulse by impulse with the plain CR3BP propagator
+        s, t = s0.copy(), 0.0
+        for k in np.argsort(imps.t):
+            s = cr3bp.propagate(s, imps.t[k] - t, MU) if imps.t[k] > t else s
+            s = s.copy()
+            s[3:] += imps.dv[k]
+            t = imps.t[k]
+        s = cr3bp.propagate(s, tf - t, MU)
+        assert np.linalg.norm(s[:3] - P) * L < 0.1
+        total = mags.sum() / unit
+        assert total < (16.0 if two else 12.0) * 1.05  # the reference is not optimal, so only an upper bound

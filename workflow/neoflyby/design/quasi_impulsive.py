@@ -20,6 +20,10 @@ When the 40-minute spacing does not converge from the reference impulses,
 the continuation of section 4.2 is used: spacings of 5, 10, 20 and 40
 minutes, each solution the initial guess of the next.
 
+Approach (a) of the study - a corrector on each impulse shadowing the
+reference - is :func:`shadowing`; the stage runs both and keeps the
+cheaper converged one.
+
 Quasi-impulsive model: a thrust arc of ``arc_s`` (20 minutes) starts at each
 intermediate impulse's epoch, constant thrust vector, direction fixed in the
 propagation frame, found by an augmented-STM differential corrector (Eq. 8
@@ -190,6 +194,92 @@ def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, at
             guess = sol
     info["extra_impulses"] = int(extra) if ok else 0
     return ok, sol, miss, info
+
+
+def shadowing(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol, tol, max_extra=4, gn_iter=8,
+              max_iter=30):
+    """Approach (a) of section 4.2: a differential corrector on each impulse, in time order.
+
+    Interpretation (the study gives one sentence): every impulse but the
+    last keeps the size of the reference split (|dV_group| / n <= cap) and
+    has its direction (elevation, azimuth) corrected - Gauss-Newton, least
+    squares, since two angles cannot null a 3-D miss - so that the
+    trajectory, with the later impulses at their current values, passes
+    through the group's *shadow point*: for the first manoeuvre of a
+    two-impulse reference, the reference trajectory's position at the first
+    impulse of the second group; otherwise the asteroid encounter point.
+    The last impulse is free in size and direction (3x3 Newton on the
+    final position, the same encounter point and epoch as the reference);
+    if it needs more than ``cap`` it is held at the cap and an extra
+    impulse is appended ``spacing`` later, at most ``max_extra`` times.
+    Returns (ok, Impulses, miss, info).
+    """
+    imp = split_reference(t0, t2, dv1, dv2, cap, spacing)
+    order = np.argsort(imp.t)
+    t_all, dv, grp = imp.t[order].copy(), imp.dv[order].copy(), imp.group[order].copy()
+    two = bool((grp == 2).any()) and bool((grp == 1).any())
+    shadow_t = t_all[grp == 2].min() if two else tf
+    if two:
+        ref = Impulses(np.array([t0]), np.array([dv1]), np.array([1]))
+        shadow_r, _ = fly_impulses(model, ctx, t0, s0, ref, shadow_t, rtol, atol, False)
+        shadow_r = shadow_r[:3]
+    info = {"extra_impulses": 0}
+
+    def miss_to(k_target_t, target):
+        m = t_all <= k_target_t if k_target_t < tf else np.ones(t_all.size, bool)
+        cur = Impulses(t_all[m], dv[m], grp[m])
+        sf, Phis = fly_impulses(model, ctx, t0, s0, cur, k_target_t, rtol, atol)
+        return sf[:3] - target, Phis, np.nonzero(m)[0]
+
+    k = 0
+    while k < t_all.size:
+        last = k == t_all.size - 1
+        if not last:
+            use_shadow = two and t_all[k] < shadow_t
+            tt, target = (shadow_t, shadow_r) if use_shadow else (tf, P)
+            mag = np.linalg.norm(dv[k])
+            e, th = dc.angles_of(dv[k])
+            for _ in range(gn_iter):
+                F, Phis, idx = miss_to(tt, target)
+                Phi = Phis[int(np.nonzero(idx == k)[0][0])]
+                de, dth = dc.dv_partials(mag, e, th)
+                J = np.column_stack([Phi @ de, Phi @ dth])
+                step = -np.linalg.lstsq(J, F, rcond=None)[0]
+                big = np.max(np.abs(step))
+                if big > 0.3:
+                    step *= 0.3 / big
+                e, th = e + step[0], th + step[1]
+                dv[k] = dc.dv_vector(mag, e, th)
+                if big < 1e-10:
+                    break
+            k += 1
+            continue
+        miss = np.inf
+        for _ in range(max_iter):
+            F, Phis, idx = miss_to(tf, P)
+            miss = float(np.linalg.norm(F))
+            if miss < tol:
+                break
+            try:
+                step = -np.linalg.solve(Phis[int(np.nonzero(idx == k)[0][0])], F)
+            except np.linalg.LinAlgError:
+                break
+            sc = min(1.0, 0.5 * cap / max(np.linalg.norm(step), 1e-300))
+            dv[k] = dv[k] + sc * step
+        mag = np.linalg.norm(dv[k])
+        if miss < tol and mag <= cap * (1 + 1e-9):
+            return True, Impulses(t_all, dv, grp), miss, info
+        if info["extra_impulses"] >= max_extra or not np.isfinite(mag):
+            return False, Impulses(t_all, dv, grp), miss, info
+        # hold this impulse at the cap, carry the excess on an extra impulse one spacing later
+        excess = dv[k] * (1.0 - cap / mag) if mag > cap else dv[k] * 0.1
+        dv[k] = dv[k] * min(1.0, cap / mag)
+        t_all = np.append(t_all, t_all[k] + spacing)
+        dv = np.vstack([dv, excess])
+        grp = np.append(grp, grp[k])
+        info["extra_impulses"] += 1
+        k += 1
+    return False, Impulses(t_all, dv, grp), np.inf, info
 
 
 def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P, mass0_kg, thrust_max_n, arc_model,

@@ -1,5 +1,10 @@
 """Refinement-stage tables: intermediate (multi-impulse) and quasi-impulsive rows from impulsive rows.
 
+Intermediate rows: both of the study's approaches are run - (a) the
+per-impulse shadowing corrector, (b) the Appendix-2 minimum-energy
+solution - and the cheaper converged one is kept (``approach``; both dVs in
+``dv_a_ms`` / ``dv_b_ms``, NaN where one failed).
+
 Both models. Key and result columns as the impulsive artifacts; controls
 are stored as list columns so every solution can be re-propagated:
 intermediate - ``imp_t_days`` (after departure), ``imp_dv_{x,y,z}_ms``
@@ -77,16 +82,26 @@ def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: 
         base = {k: r[k] for k in KEY}
         base.update({"departure_tdb_jd": r["departure_tdb_jd"], "encounter_tdb_jd": r["encounter_tdb_jd"],
                      "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
-        try:
-            ok, imps, miss, info = qi.intermediate(S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"],
-                                                   S["tf"], S["P"], cap, spacing, 1e-12, S["atol"], tol,
-                                                   time_unit_s=S["time_unit_s"])
-        except RuntimeError as exc:
-            ok, info = False, {"error": str(exc)}
+        args = (S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"], S["tf"], S["P"], cap, spacing,
+                1e-12, S["atol"], tol)
+        solvers = {"b_min_energy": lambda: qi.intermediate(*args, time_unit_s=S["time_unit_s"]),
+                   "a_shadowing": lambda: qi.shadowing(*args)}
+        cands = {}
+        for name, solve in solvers.items():
+            try:
+                ok_, imps_, miss_, info_ = solve()
+            except (RuntimeError, np.linalg.LinAlgError):
+                ok_ = False
+            if ok_:
+                cands[name] = (imps_, info_, float(np.linalg.norm(imps_.dv, axis=1).sum() / S["dv_unit"]))
         prog.update()
-        if not ok:
-            mrows.append({**base, "feasible": False, "reason": "intermediate model did not converge"})
+        dv_by = {f"dv_{n.split('_')[0]}_ms": (cands[n][2] if n in cands else np.nan)
+                 for n in ("a_shadowing", "b_min_energy")}
+        if not cands:
+            mrows.append({**base, **dv_by, "feasible": False, "reason": "intermediate model did not converge"})
             continue
+        approach = min(cands, key=lambda n: cands[n][2])
+        imps, info, _ = cands[approach]
         mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
         sf, _ = qi.fly_impulses(S["model"], S["ctx"], S["t0"], S["s0"], imps, S["tf"], 1e-12, S["atol"], False)
         miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
@@ -94,7 +109,9 @@ def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: 
         mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
                 f"re-propagated miss {miss_km:.3g} km", "dv_total_ms": float(mags.sum()), "dv1_ms": float(mags[imps.group == 1].sum()),
                 "dv2_ms": float(mags[imps.group == 2].sum()), "n_impulses": int(mags.size),
-                "extra_impulses": info["extra_impulses"], "continuation": info["continuation"], "miss_km": miss_km,
+                "extra_impulses": info["extra_impulses"], "continuation": info.get("continuation", False),
+                "miss_km": miss_km,
+                "approach": approach, **dv_by,
                 "v_flyby_kms": float(np.linalg.norm(sf[3:] - S["Va_model"]) * S["V_kms"]),
                 "imp_t_days": list(t_rel_days), "imp_group": list(imps.group.astype(int)),
                 **{f"imp_dv_{c}_ms": list(imps.dv[:, k] / S["dv_unit"]) for k, c in enumerate("xyz")}}
