@@ -15,6 +15,7 @@ include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"
 include: "workflow/rules/impulsive.smk"
 include: "workflow/rules/refine.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:
@@ -24,4 +25,5 @@ rule all:
         rules.prune.output,
         rules.catalogue.output,
         rules.refine_summary.output,
+        rules.report.output,
     default_target: True

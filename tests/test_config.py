@@ -42,3 +42,24 @@ def test_snakemake_stops_at_startup_on_bad_config(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode != 0
     assert "'ingest.sauce': unknown key" in (r.stdout + r.stderr)
+
+
+def test_command_line_strings_are_coerced_to_schema_types():
+    """Snakemake's --config 'impulsive={dv_max_ms: 90}' delivers '90'; the validator accepts it as a number, and a
+    non-number string is still rejected with the key named."""
+    import copy
+
+    import pytest
+
+    from neoflyby.config import ConfigError, load_config, validate_config
+
+    cfg = copy.deepcopy(load_config())
+    cfg["impulsive"]["dv_max_ms"] = "90"
+    cfg["impulsive"]["polish"] = "false"
+    cfg["impulsive"]["n_batches"] = "4"
+    validate_config(cfg)
+    assert cfg["impulsive"]["dv_max_ms"] == 90.0 and cfg["impulsive"]["polish"] is False
+    assert cfg["impulsive"]["n_batches"] == 4
+    cfg["impulsive"]["dv_max_ms"] = "ninety"
+    with pytest.raises(ConfigError, match="impulsive.dv_max_ms"):
+        validate_config(cfg)

@@ -332,6 +332,23 @@ def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
     assert n_checked >= 1
 
 
+def test_report_is_self_contained(run):
+    """index.html links only files inside results/report (figures, CSVs), every one of which exists."""
+    import re
+
+    wd, _, _ = run
+    rep = wd / "results/report"
+    page = (rep / "index.html").read_text()
+    links = re.findall(r'(?:src|href)="([^"#]+)"', page)
+    assert links and all(not ln.startswith(("http:", "https:", "/")) for ln in links)
+    missing = [ln for ln in links if not (rep / ln).is_file()]
+    assert not missing, missing[:5]
+    for anchor in ("data", "cr3bp", "prune", "impulsive", "refine"):
+        assert f'id="{anchor}"' in page
+    assert "sha256" in page and "Selected flyby" in page
+    assert (rep / "tables/refine_comparisons.csv").is_file()
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")
@@ -349,7 +366,26 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
                                                    "impulsive_ephemeris", "catalogue", "multi_impulse",
                                                    "quasi_impulsive", "low_thrust_batch", "low_thrust",
-                                                   "refine_summary", "all"}
+                                                   "refine_summary", "report", "all"}
+
+
+def test_command_line_config_reruns_the_stage_and_downstream_only(run):
+    wd, p, _ = run
+    r = _smk(wd, p, "-n", "--config", "impulsive={dv_max_ms: 90}")
+    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp_batch", "impulsive_cr3bp",
+                                                   "impulsive_ephemeris_batch", "impulsive_ephemeris", "catalogue",
+                                                   "multi_impulse", "quasi_impulsive", "low_thrust_batch",
+                                                   "low_thrust", "refine_summary", "report", "all"}
+
+
+@pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
+                                  "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "catalogue",
+                                  "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary", "report"])
+def test_forcerun_plans_every_stage(run, rule):
+    wd, p, _ = run
+    r = _smk(wd, p, "-n", "--forcerun", rule)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert rule in _planned_rules(r.stdout + r.stderr)
 
 
 def _planned_rules(out: str) -> set[str]:

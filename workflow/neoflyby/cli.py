@@ -129,6 +129,34 @@ def _cmd_design(a) -> dict:
     return res
 
 
+def _cmd_diff(a) -> int:
+    """Compare two runs (results directories or summary JSONs); 0 within tolerance, 1 not, 2 on error."""
+    from pathlib import Path
+
+    from . import diff as df
+
+    try:
+        if a.write_summary:
+            from .io import write_text_atomic
+
+            write_text_atomic(a.write_summary, json.dumps(df.summarize(Path(a.run_a)), indent=1, sort_keys=True))
+            print(f"wrote summary of {a.run_a} to {a.write_summary}")
+            return 0
+        if a.run_b is None:
+            raise df.DiffError("give RUN_B (or --write-summary FILE)")
+        tol = df.Tolerances.load(a.tolerances)
+        rep = df.compare(df.load_side(a.run_a), df.load_side(a.run_b), tol, a.strict_provenance)
+    except df.DiffError as exc:
+        print(f"neoflyby diff: {exc}", file=sys.stderr)
+        return 2
+    print(df.render(rep))
+    if a.json:
+        from .io import write_text_atomic
+
+        write_text_atomic(a.json, json.dumps(rep, indent=1, default=str))
+    return 0 if rep["ok"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -165,6 +193,15 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: first)")
     de.add_argument("--config", default=None)
     de.set_defaults(func=_cmd_design)
+    di = sub.add_parser("diff", help="compare the artifacts of two runs table by table (exit 0 same, 1 differ, 2 error)")
+    di.add_argument("run_a", help="results directory or summary JSON")
+    di.add_argument("run_b", nargs="?", help="results directory or summary JSON")
+    di.add_argument("--tolerances", default=None, help="YAML/JSON: default/columns/artifacts/ignore_columns")
+    di.add_argument("--json", default=None, help="also write the machine-readable report here")
+    di.add_argument("--strict-provenance", action="store_true", help="provenance differences fail the comparison")
+    di.add_argument("--write-summary", default=None, metavar="FILE",
+                    help="write RUN_A's summary JSON (schema, provenance, rows or statistics) and exit")
+    di.set_defaults(func=_cmd_diff)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -176,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
+    if args.command == "diff":
+        return args.func(args)
     try:
         out = args.func(args)
     except (ValueError, KeyError, RuntimeError, FileNotFoundError) as exc:

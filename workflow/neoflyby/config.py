@@ -47,10 +47,39 @@ def _describe(err: jsonschema.ValidationError) -> str:
     return f"config key '{path or '<top>'}': {err.message}"
 
 
+def _coerce_strings(node, sch: dict) -> None:
+    """Snakemake's ``--config 'stage={key: 90}'`` delivers nested values as strings: turn a string into the
+    number/integer/boolean the schema asks for when it parses as one (anything else is left for the validator)."""
+    if not isinstance(node, dict):
+        return
+    for key, sub in sch.get("properties", {}).items():
+        if key not in node:
+            continue
+        v, t = node[key], sub.get("type")
+        if isinstance(v, str):
+            try:
+                if t == "number":
+                    node[key] = float(v)
+                elif t == "integer" and v.strip().lstrip("+-").isdigit():
+                    node[key] = int(v)
+                elif t == "boolean" and v.strip().lower() in ("true", "false"):
+                    node[key] = v.strip().lower() == "true"
+                elif t == "array" and v.strip().startswith("["):
+                    node[key] = yaml.safe_load(v)
+            except ValueError:
+                pass
+        elif isinstance(v, dict) and t == "object":
+            _coerce_strings(v, sub)
+
+
 def validate_config(config: dict) -> dict:
-    """Validate in place (filling schema defaults); raise ConfigError naming every bad key."""
+    """Validate in place (filling schema defaults); raise ConfigError naming every bad key.
+
+    Strings where the schema wants a number, integer or boolean are converted first when they parse (the
+    form Snakemake's command-line ``--config`` delivers nested values in)."""
     if not isinstance(config, dict):
         raise ConfigError("config must be a mapping")
+    _coerce_strings(config, schema())
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
     if errors:

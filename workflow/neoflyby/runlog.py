@@ -38,15 +38,25 @@ def rule_logging(log_path: str | Path | None, rule: str):
 
 
 class Progress:
-    """Counts items with rate and ETA, logged every ``every_s`` seconds (and at the end)."""
+    """Counts items with rate and ETA, logged every ``every_s`` seconds (and at the end); on an interactive
+    terminal (stderr is a TTY) a tqdm bar shows the same count live."""
 
     def __init__(self, logger: logging.Logger, total: int, what: str, every_s: float = 10.0):
         self.logger, self.total, self.what, self.every = logger, total, what, every_s
         self.done = 0
         self.t0 = self.last = time.perf_counter()
+        self.bar = None
+        if sys.stderr.isatty() and total > 0:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=what, file=sys.stderr, leave=False, dynamic_ncols=True)
 
     def update(self, n: int = 1) -> None:
         self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+            if self.done >= self.total:
+                self.bar.close()
         now = time.perf_counter()
         if now - self.last >= self.every or self.done >= self.total:
             self.last = now

@@ -14,7 +14,9 @@ Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
 encounter, GA evaluations, seconds), ``ipopt_iterations``, ``ipopt_status``,
-``solve_s`` (IPOPT wall time), ``bangbang_share`` (share of collocation
+``solve_s`` (IPOPT wall time of the accepted solve; ``*_all`` sum over the
+``collocation_attempts``: on failure the solve is retried with a sparser arc
+mesh, then 1.5x the intervals), ``bangbang_share`` (share of collocation
 points with throttle <= 1 % or >= 99 %), ``collocation_miss_km`` (forward
 propagation of the interpolated controls before the trim),
 ``trim_iterations``; profiles as list columns ``{sub,opt}_seg_t0_days``,
@@ -159,10 +161,21 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
         return {**base, "feasible": False, "reason": f"suboptimal guess failed re-propagation (miss {miss_s:.3g} km)"}
     # step 2: collocation, then validation by forward propagation with the interpolated controls
     P, _ = pr.target(sol.t_enc)
-    res = col.optimise(pr, sol.segments, tf, P, n_intervals=p["collocation_intervals"],
-                       max_iter=p["ipopt_max_iter"], tol=p["ipopt_tol"], arc_share=p["arc_mesh_share"])
+    # retries when IPOPT fails: a sparser arc mesh, then 1.5x the intervals (each a cached solver)
+    n_int = p["collocation_intervals"]
+    attempts = [(n_int, p["arc_mesh_share"]), (n_int, 0.2), (int(round(1.5 * n_int)), p["arc_mesh_share"])]
+    iters, solve_s = 0, 0.0
+    for k, (n, share) in enumerate(attempts, start=1):
+        res = col.optimise(pr, sol.segments, tf, P, n_intervals=n, max_iter=p["ipopt_max_iter"], tol=p["ipopt_tol"],
+                           arc_share=share)
+        iters += res.iterations
+        solve_s += res.solve_s
+        if res.ok:
+            break
     base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_s": res.solve_s,
-                 "bangbang_share": res.bangbang_share, "collocation_miss_km": np.nan, "trim_iterations": 0})
+                 "ipopt_iterations_all": iters, "solve_s_all": solve_s, "collocation_attempts": k,
+                 "collocation_intervals": n, "bangbang_share": res.bangbang_share, "collocation_miss_km": np.nan,
+                 "trim_iterations": 0})
     if not res.ok:
         return {**base, "feasible": False, "reason": f"collocation did not converge ({res.status})"}
     trim = col.validate_and_trim(pr, res.segments, tf, P, tol=pr.tol)

@@ -1,0 +1,128 @@
+"""`neoflyby diff` on hand-made pairs of artifacts: identical, within tolerance, changed value, dropped row,
+schema change, large-table statistics, summary JSON round trip, and error exits."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from neoflyby import cli
+from neoflyby.io import provenance, write_parquet
+
+
+def _imp(n=6, seed=0):
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame({
+        "designation": [f"2019 A{i}" for i in range(n)], "ca_tdb_jd": 2458800.5 + np.arange(n) * 10.0,
+        "lpoint": ["L1", "L2"] * (n // 2), "departure_index": np.arange(n) % 3,
+        "feasible": [True] * n, "dv_total_ms": rng.uniform(1, 80, n), "tof_days": rng.uniform(50, 150, n),
+        "reason": [""] * n, "imp_t_days": [list(rng.uniform(0, 1, 3)) for _ in range(n)], "solve_s": rng.uniform(0, 9, n),
+    })
+
+
+def _write(root, df, name="impulsive/cr3bp.parquet", big=None):
+    write_parquet(df, root / name, provenance("impulsive_cr3bp", {"x": 1}, {"catalog": {"sha256": "abc"}},
+                                              {"dv_total_ms": "m/s"}))
+    if big is not None:
+        write_parquet(big, root / "ingest/ephemerides.parquet", provenance("ephemerides", {}, {}, {}))
+
+
+def _big(n=2000, shift=0.0):
+    t = np.arange(n, dtype=float)
+    return pd.DataFrame({"designation": ["X"] * n, "tdb_jd": 2458000.5 + t, "x_km": np.sin(t) * 1e6 + shift})
+
+
+def _run(*args):
+    return cli.main(["diff", *map(str, args)])
+
+
+@pytest.fixture
+def pair(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    df = _imp()
+    _write(a, df, big=_big())
+    _write(b, df.copy(), big=_big())
+    return a, b, df
+
+
+def test_identical_runs_pass(pair, capsys, tmp_path):
+    a, b, _ = pair
+    assert _run(a, b, "--json", tmp_path / "r.json") == 0
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["ok"] and len(rep["artifacts"]) == 2
+    assert "WITHIN TOLERANCE" in capsys.readouterr().out
+
+
+def test_change_within_and_beyond_tolerance(pair, tmp_path, capsys):
+    a, b, df = pair
+    tol = tmp_path / "tol.yaml"
+    tol.write_text("default: {abs: 0.0, rel: 1.0e-9}\ncolumns:\n  dv_total_ms: {abs: 0.01, unit: m/s}\n")
+    d2 = df.copy()
+    d2.loc[2, "dv_total_ms"] += 0.005
+    _write(b, d2)
+    assert _run(a, b, "--tolerances", tol) == 0
+    d2.loc[2, "dv_total_ms"] += 0.5
+    _write(b, d2)
+    assert _run(a, b, "--tolerances", tol, "--json", tmp_path / "r.json") == 1
+    out = capsys.readouterr().out
+    assert "dv_total_ms: 1 row(s) beyond abs 0.01" in out
+    rep = json.loads((tmp_path / "r.json").read_text())
+    v = [r for r in rep["artifacts"] if r["artifact"] == "impulsive/cr3bp.parquet"][0]["values"][0]
+    assert v["column"] == "dv_total_ms" and v["n_differ"] == 1 and abs(v["max_abs_diff"] - 0.505) < 1e-9
+
+
+def test_ignored_timing_columns_do_not_count(pair):
+    a, b, df = pair
+    d2 = df.copy()
+    d2["solve_s"] = d2["solve_s"] * 3
+    _write(b, d2)
+    assert _run(a, b) == 0
+
+
+def test_dropped_row_is_caught_by_key(pair, capsys):
+    a, b, df = pair
+    _write(b, df.drop(index=3).reset_index(drop=True))
+    assert _run(a, b) == 1
+    out = capsys.readouterr().out
+    assert "1 only in A" in out and "2019 A3" in out
+
+
+def test_schema_change_is_caught(pair, capsys):
+    a, b, df = pair
+    _write(b, df.drop(columns=["tof_days"]).assign(new_col=1.0))
+    assert _run(a, b) == 1
+    out = capsys.readouterr().out
+    assert "column 'tof_days' removed in B" in out and "column 'new_col' added in B" in out
+
+
+def test_list_columns_are_compared_element_wise(pair):
+    a, b, df = pair
+    d2 = df.copy()
+    d2.at[1, "imp_t_days"] = list(np.asarray(d2.at[1, "imp_t_days"]) + 1e-3)
+    _write(b, d2)
+    assert _run(a, b) == 1
+
+
+def test_summary_json_round_trip_and_large_table_statistics(pair, tmp_path, capsys):
+    a, b, _ = pair
+    s = tmp_path / "expected.json"
+    assert _run(a, "--write-summary", s) == 0
+    d = json.loads(s.read_text())
+    assert "rows" in d["artifacts"]["impulsive/cr3bp.parquet"]
+    assert "stats" in d["artifacts"]["ingest/ephemerides.parquet"]  # 2,000 rows: statistics only
+    assert _run(b, s) == 0
+    _write(b, _imp(), big=_big(shift=5.0))
+    assert _run(b, s) == 1
+    assert "x_km.min" in capsys.readouterr().out
+
+
+def test_missing_artifact_and_errors(pair, tmp_path, capsys):
+    a, b, _ = pair
+    (b / "ingest/ephemerides.parquet").unlink()
+    assert _run(a, b) == 1
+    assert "only in A" in capsys.readouterr().out
+    assert _run(a, tmp_path / "nowhere") == 2
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("defaults: {abs: 1}\n")
+    assert _run(a, b, "--tolerances", bad) == 2
+    assert "unknown key(s) ['defaults']" in capsys.readouterr().err

@@ -1,0 +1,404 @@
+"""Compare the artifacts of two runs: ``neoflyby diff RUN_A RUN_B``.
+
+A side is a results directory (every ``*.parquet`` under it, by relative
+path) or a summary JSON written by :func:`summarize` (``neoflyby diff
+--write-summary``), which is what a repository can commit as the expected
+outcome of a small run. For each artifact present on either side:
+
+* schema: columns added / removed, dtype changes;
+* rows: matched by key (the first of :data:`KEYS` whose columns all exist;
+  otherwise by position); rows only in A or only in B are listed;
+* values: numeric columns within tolerance |a - b| <= abs + rel * |b|
+  (NaN equals NaN), other columns exactly; list columns element-wise
+  (numeric) or exactly; a summary side of a large table carries per-column
+  statistics (count, NaN count, min, max, mean) instead of rows, and those
+  are compared with the same tolerances;
+* provenance: differences of the metadata (package version, config
+  sha256, input sha256s) are reported; they fail the comparison only with
+  ``strict_provenance``.
+
+Tolerances (YAML or JSON file): ``default: {abs, rel}``, ``columns: {name:
+{abs, rel, unit}}`` for every artifact, and ``artifacts: {relpath:
+{columns: {...}, ignore: [...]}}`` per artifact; ``ignore_columns``
+globally (e.g. timings). Exit codes of the CLI: 0 within tolerance, 1 not,
+2 on error (unreadable side, bad tolerance file).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+KEYS = [
+    ["designation", "ca_tdb_jd", "lpoint", "departure_index"],
+    ["model", "comparison"],
+    ["model", "designation", "ca_tdb_jd", "lpoint", "departure_index"],
+    ["designation", "ca_tdb_jd"],
+    ["lpoint", "departure_index", "dv_ms"],
+    ["lpoint", "departure_index"],
+    ["lpoint", "family"],
+    ["designation", "tdb_jd"],
+    ["designation", "epoch_tdb_jd"],
+    ["designation"],
+]
+DEFAULT_IGNORE = ["solve_s", "subopt_s", "*_seconds", "wall_s"]
+MAX_SUMMARY_ROWS = 300
+
+
+class DiffError(Exception):
+    """A side or the tolerance file cannot be read."""
+
+
+@dataclass
+class Tolerances:
+    default_abs: float = 0.0
+    default_rel: float = 1e-9
+    columns: dict = field(default_factory=dict)
+    artifacts: dict = field(default_factory=dict)
+    ignore: list = field(default_factory=lambda: list(DEFAULT_IGNORE))
+
+    @classmethod
+    def load(cls, path: str | Path | None) -> "Tolerances":
+        if path is None:
+            return cls()
+        p = Path(path)
+        try:
+            text = p.read_text()
+        except OSError as exc:
+            raise DiffError(f"tolerance file {p}: {exc}") from exc
+        try:
+            import yaml
+
+            d = yaml.safe_load(text) or {}
+        except Exception as exc:  # yaml.YAMLError and friends
+            raise DiffError(f"tolerance file {p}: not YAML/JSON ({exc})") from exc
+        if not isinstance(d, dict):
+            raise DiffError(f"tolerance file {p}: expected a mapping at the top level")
+        unknown = set(d) - {"default", "columns", "artifacts", "ignore_columns"}
+        if unknown:
+            raise DiffError(f"tolerance file {p}: unknown key(s) {sorted(unknown)}; expected default, columns, "
+                            f"artifacts, ignore_columns")
+        dflt = d.get("default", {}) or {}
+        for name, spec in list((d.get("columns") or {}).items()) + [
+                (f"{a}:{c}", s) for a, ad in (d.get("artifacts") or {}).items()
+                for c, s in ((ad or {}).get("columns") or {}).items()]:
+            if not isinstance(spec, dict) or not set(spec) <= {"abs", "rel", "unit"}:
+                raise DiffError(f"tolerance file {p}: column '{name}' needs a mapping with abs/rel/unit")
+        return cls(float(dflt.get("abs", 0.0)), float(dflt.get("rel", 1e-9)), d.get("columns") or {},
+                   d.get("artifacts") or {}, list(DEFAULT_IGNORE) + list(d.get("ignore_columns") or []))
+
+    def for_column(self, artifact: str, col: str):
+        spec = dict(self.columns.get(col, {}))
+        spec.update(((self.artifacts.get(artifact) or {}).get("columns") or {}).get(col, {}))
+        return float(spec.get("abs", self.default_abs)), float(spec.get("rel", self.default_rel)), spec.get("unit", "")
+
+    def ignored(self, artifact: str, col: str) -> bool:
+        pats = self.ignore + list((self.artifacts.get(artifact) or {}).get("ignore", []))
+        return any(fnmatch.fnmatch(col, p) for p in pats)
+
+
+# --- sides ----------------------------------------------------------------------------------------------------------
+
+def _is_list_col(s: pd.Series) -> bool:
+    return s.dtype == object and any(isinstance(v, (list, tuple, np.ndarray)) for v in s.head(20))
+
+
+def _stats(s: pd.Series) -> dict:
+    if pd.api.types.is_bool_dtype(s):
+        s = s.astype(float)
+    if pd.api.types.is_numeric_dtype(s):
+        v = s.to_numpy(dtype=float)
+        fin = v[np.isfinite(v)]
+        return {"count": int(v.size), "nan": int(np.isnan(v).sum()),
+                "min": float(fin.min()) if fin.size else None, "max": float(fin.max()) if fin.size else None,
+                "mean": float(fin.mean()) if fin.size else None}
+    return {"count": int(s.size), "distinct": int(s.astype(str).nunique())}
+
+
+def load_dir(root: Path) -> dict:
+    """{relpath: {"schema", "frame", "provenance"}} for every Parquet file under a results directory."""
+    from .io import read_meta
+
+    if not root.is_dir():
+        raise DiffError(f"{root}: not a results directory or summary JSON")
+    out = {}
+    for p in sorted(root.rglob("*.parquet")):
+        rel = p.relative_to(root).as_posix()
+        if "/shards/" in f"/{rel}" or p.name.startswith("."):
+            continue
+        try:
+            df = pd.read_parquet(p)
+            meta = read_meta(p)
+        except Exception as exc:  # pyarrow raises several types
+            raise DiffError(f"{p}: unreadable Parquet ({exc})") from exc
+        out[rel] = {"schema": {c: str(t) for c, t in df.dtypes.items()}, "frame": df,
+                    "provenance": _prov(meta)}
+    return out
+
+
+def _prov(meta: dict) -> dict:
+    inputs = {}
+    for k, v in (meta.get("inputs") or {}).items():
+        inputs[k] = v.get("sha256", v) if isinstance(v, dict) else v
+    return {"package_version": meta.get("package_version"), "config_sha256": meta.get("config_sha256"),
+            "inputs": inputs}
+
+
+def summarize(root: Path) -> dict:
+    """A JSON-able summary of a results directory: schema, provenance, and rows (small tables, scalar
+    columns) or per-column statistics (large tables)."""
+    art = load_dir(root)
+    out = {}
+    for rel, a in art.items():
+        df = a["frame"]
+        scalar = [c for c in df.columns if not _is_list_col(df[c])]
+        entry = {"schema": a["schema"], "provenance": a["provenance"], "n_rows": int(len(df))}
+        if len(df) <= MAX_SUMMARY_ROWS:
+            rows = df[scalar].astype(object).where(df[scalar].notna(), None)
+            entry["rows"] = [{k: _jsonable(v) for k, v in r.items()} for r in rows.to_dict("records")]
+        else:
+            entry["stats"] = {c: _stats(df[c]) for c in scalar}
+        out[rel] = entry
+    return {"neoflyby_summary": 1, "artifacts": out}
+
+
+def _jsonable(v):
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating,)):
+        return None if not np.isfinite(v) else float(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, (np.bool_,)):
+        return bool(v)
+    if isinstance(v, pd.Timestamp):
+        return v.isoformat()
+    return v
+
+
+def load_side(path: str | Path) -> dict:
+    p = Path(path)
+    if p.is_file():
+        try:
+            d = json.loads(p.read_text())
+        except (OSError, ValueError) as exc:
+            raise DiffError(f"{p}: not a summary JSON ({exc})") from exc
+        if not isinstance(d, dict) or "artifacts" not in d:
+            raise DiffError(f"{p}: JSON without an 'artifacts' mapping (write one with --write-summary)")
+        out = {}
+        for rel, e in d["artifacts"].items():
+            fr = pd.DataFrame(e["rows"]) if "rows" in e else None
+            if fr is not None and len(fr) == 0:
+                fr = pd.DataFrame(columns=list(e["schema"]))
+            out[rel] = {"schema": e["schema"], "frame": fr, "stats": e.get("stats"), "n_rows": e.get("n_rows"),
+                        "provenance": e.get("provenance", {})}
+        return out
+    return load_dir(p)
+
+
+# --- comparison -----------------------------------------------------------------------------------------------------
+
+def _close(a, b, atol, rtol):
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    both_nan = np.isnan(a) & np.isnan(b)
+    ok = np.abs(a - b) <= atol + rtol * np.abs(b)
+    return ok | both_nan
+
+
+def _key_of(cols_a, cols_b):
+    for k in KEYS:
+        if set(k) <= set(cols_a) and set(k) <= set(cols_b):
+            return k
+    return None
+
+
+def _frame_stats(a: dict):
+    if a.get("stats") is not None:
+        return a["stats"], a.get("n_rows")
+    df = a["frame"]
+    return {c: _stats(df[c]) for c in df.columns if not _is_list_col(df[c])}, len(df)
+
+
+def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: int = 5) -> dict:
+    res = {"artifact": rel, "schema": {}, "rows": {}, "values": [], "provenance": {}, "ok": True}
+    sa, sb = A["schema"], B["schema"]
+    added = sorted(set(sb) - set(sa))
+    removed = sorted(set(sa) - set(sb))
+    retyped = {c: [sa[c], sb[c]] for c in sorted(set(sa) & set(sb))
+               if sa[c] != sb[c] and not {sa[c], sb[c]} <= {"int64", "float64", "Int64"}
+               and not tol.ignored(rel, c)}
+    if added or removed or retyped:
+        res["schema"] = {"added": added, "removed": removed, "retyped": retyped}
+        res["ok"] = False
+    pa_, pb = A.get("provenance") or {}, B.get("provenance") or {}
+    pdiff = {k: [pa_.get(k), pb.get(k)] for k in sorted(set(pa_) | set(pb)) if pa_.get(k) != pb.get(k)}
+    res["provenance"] = pdiff
+    common = [c for c in sa if c in sb and not tol.ignored(rel, c)]
+    fa, fb = A.get("frame"), B.get("frame")
+    if fa is None or fb is None:
+        # at least one side has statistics only
+        st_a, na = _frame_stats(A)
+        st_b, nb = _frame_stats(B)
+        if na != nb:
+            res["rows"] = {"count": [na, nb]}
+            res["ok"] = False
+        for c in common:
+            if c not in st_a or c not in st_b:
+                continue
+            atol, rtol, unit = tol.for_column(rel, c)
+            for stat in ("count", "nan", "min", "max", "mean", "distinct"):
+                va, vb = st_a[c].get(stat), st_b[c].get(stat)
+                if va is None and vb is None:
+                    continue
+                if va is None or vb is None or not bool(_close(va, vb, atol if stat in ("min", "max", "mean") else 0,
+                                                               rtol if stat in ("min", "max", "mean") else 0)):
+                    res["values"].append({"column": c, "stat": stat, "a": va, "b": vb, "unit": unit})
+                    res["ok"] = False
+        return res
+    key = _key_of(fa.columns, fb.columns)
+    if key is None:
+        fa = fa.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
+        fb = fb.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
+        key = ["_row"]
+    ka = fa[key].astype(str).agg("|".join, axis=1) if len(fa) else pd.Series([], dtype=str)
+    kb = fb[key].astype(str).agg("|".join, axis=1) if len(fb) else pd.Series([], dtype=str)
+    ka = _round_keys(fa, key, ka)
+    kb = _round_keys(fb, key, kb)
+    only_a = sorted(set(ka) - set(kb))
+    only_b = sorted(set(kb) - set(ka))
+    dup = int(ka.duplicated().sum() + kb.duplicated().sum())
+    res["rows"] = {"key": key, "only_in_a": only_a[:max_examples], "only_in_b": only_b[:max_examples],
+                   "n_only_in_a": len(only_a), "n_only_in_b": len(only_b), "n_a": int(len(fa)), "n_b": int(len(fb)),
+                   "duplicate_keys": dup}
+    if only_a or only_b or dup:
+        res["ok"] = False
+    ia = pd.Series(np.arange(len(fa)), index=ka.to_numpy())
+    ib = pd.Series(np.arange(len(fb)), index=kb.to_numpy())
+    ia = ia[~ia.index.duplicated()]
+    ib = ib[~ib.index.duplicated()]
+    kb_set = set(ib.index)
+    both = [k for k in ia.index if k in kb_set]
+    if not both:
+        return res
+    xa = fa.iloc[ia.loc[both].to_numpy()].reset_index(drop=True)
+    xb = fb.iloc[ib.loc[both].to_numpy()].reset_index(drop=True)
+    for c in common:
+        if c in key or c not in xa.columns or c not in xb.columns:  # a summary keeps scalar columns only
+            continue
+        atol, rtol, unit = tol.for_column(rel, c)
+        a, b = xa[c], xb[c]
+        if _is_list_col(a) or _is_list_col(b):
+            bad = [i for i in range(len(a)) if not _lists_close(a.iloc[i], b.iloc[i], atol, rtol)]
+        elif (pd.api.types.is_numeric_dtype(a) or pd.api.types.is_bool_dtype(a)) and \
+                (pd.api.types.is_numeric_dtype(b) or pd.api.types.is_bool_dtype(b)):
+            ok = _close(a.astype(float), b.astype(float), atol, rtol)
+            bad = list(np.nonzero(~ok)[0])
+        else:
+            sa_, sb_ = a.where(a.notna(), None).astype(str), b.where(b.notna(), None).astype(str)
+            bad = list(np.nonzero((sa_ != sb_).to_numpy())[0])
+        if bad:
+            res["ok"] = False
+            entry = {"column": c, "n_differ": len(bad), "unit": unit, "abs": atol, "rel": rtol, "examples": []}
+            if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
+                d = np.abs(a.astype(float).to_numpy() - b.astype(float).to_numpy())
+                entry["max_abs_diff"] = float(np.nanmax(d[bad])) if np.isfinite(d[bad]).any() else None
+            for i in bad[:max_examples]:
+                entry["examples"].append({"key": both[i], "a": _jsonable(_scalar(a.iloc[i])),
+                                          "b": _jsonable(_scalar(b.iloc[i]))})
+            res["values"].append(entry)
+    return res
+
+
+def _scalar(v):
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return f"list[{len(v)}]"
+    return v
+
+
+def _round_keys(df, key, keys):
+    """Float key columns (Julian dates) are matched to 1e-6 so a JSON round trip keeps them equal."""
+    if not any(pd.api.types.is_float_dtype(df[k]) for k in key) or not len(df):
+        return keys
+    parts = [df[k].map(lambda v: f"{v:.6f}") if pd.api.types.is_float_dtype(df[k]) else df[k].astype(str)
+             for k in key]
+    return pd.concat(parts, axis=1).agg("|".join, axis=1)
+
+
+def _lists_close(a, b, atol, rtol):
+    if a is None or b is None:
+        return a is None and b is None
+    a, b = list(a), list(b)
+    if len(a) != len(b):
+        return False
+    try:
+        return bool(np.all(_close(np.array(a, float), np.array(b, float), atol, rtol)))
+    except (TypeError, ValueError):
+        return a == b
+
+
+def compare(side_a: dict, side_b: dict, tol: Tolerances, strict_provenance: bool = False) -> dict:
+    names = sorted(set(side_a) | set(side_b))
+    report = {"artifacts": [], "only_in_a": [n for n in names if n not in side_b],
+              "only_in_b": [n for n in names if n not in side_a]}
+    ok = not report["only_in_a"] and not report["only_in_b"]
+    for n in names:
+        if n in side_a and n in side_b:
+            r = compare_artifact(n, side_a[n], side_b[n], tol)
+            if strict_provenance and r["provenance"]:
+                r["ok"] = False
+            ok &= r["ok"]
+            report["artifacts"].append(r)
+    report["ok"] = bool(ok)
+    return report
+
+
+def render(report: dict) -> str:
+    """Human-readable summary of :func:`compare`'s report."""
+    lines = []
+    for n in report["only_in_a"]:
+        lines.append(f"- {n}: only in A")
+    for n in report["only_in_b"]:
+        lines.append(f"+ {n}: only in B")
+    for r in report["artifacts"]:
+        flag = "ok  " if r["ok"] else "DIFF"
+        rows = r.get("rows") or {}
+        head = f"{flag} {r['artifact']}"
+        if "n_a" in rows:
+            head += f" ({rows['n_a']} vs {rows['n_b']} rows, key {'+'.join(rows['key'])})"
+        lines.append(head)
+        sc = r.get("schema") or {}
+        for c in sc.get("added", []):
+            lines.append(f"     schema: column '{c}' added in B")
+        for c in sc.get("removed", []):
+            lines.append(f"     schema: column '{c}' removed in B")
+        for c, (ta, tb) in (sc.get("retyped") or {}).items():
+            lines.append(f"     schema: column '{c}' {ta} -> {tb}")
+        if rows.get("n_only_in_a"):
+            lines.append(f"     rows: {rows['n_only_in_a']} only in A, e.g. {rows['only_in_a'][:3]}")
+        if rows.get("n_only_in_b"):
+            lines.append(f"     rows: {rows['n_only_in_b']} only in B, e.g. {rows['only_in_b'][:3]}")
+        if rows.get("duplicate_keys"):
+            lines.append(f"     rows: {rows['duplicate_keys']} duplicate keys")
+        if "count" in rows:
+            lines.append(f"     rows: {rows['count'][0]} vs {rows['count'][1]}")
+        for v in r.get("values", []):
+            if "stat" in v:
+                lines.append(f"     {v['column']}.{v['stat']}: {v['a']} vs {v['b']} {v['unit']}".rstrip())
+            else:
+                ex = v["examples"][0] if v["examples"] else {}
+                extra = f", max |diff| {v['max_abs_diff']:.3g} {v['unit']}" if v.get("max_abs_diff") is not None else ""
+                lines.append(f"     {v['column']}: {v['n_differ']} row(s) beyond abs {v['abs']:g} / rel {v['rel']:g}"
+                             f"{extra}; e.g. {ex.get('key')}: {ex.get('a')} vs {ex.get('b')}")
+        for k, (a, b) in (r.get("provenance") or {}).items():
+            lines.append(f"     provenance {k}: {a} -> {b}")
+    n_bad = sum(not r["ok"] for r in report["artifacts"]) + len(report["only_in_a"]) + len(report["only_in_b"])
+    lines.append(f"{'WITHIN TOLERANCE' if report['ok'] else 'DIFFERENT'}: {len(report['artifacts'])} artifacts "
+                 f"compared, {n_bad} differ")
+    return "\n".join(lines)

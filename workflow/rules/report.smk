@@ -1,0 +1,39 @@
+# Report: one self-contained HTML page with every table and figure of the stages that exist.
+
+
+rule report:
+    input:
+        catalog="results/ingest/catalog.parquet",
+        close_approaches="results/ingest/close_approaches.parquet",
+        targets="results/ingest/targets.parquet",
+        covariances="results/ingest/covariances.parquet",
+        ephemerides="results/ingest/ephemerides.parquet",
+        halo="results/cr3bp/halo.parquet",
+        halo_samples="results/cr3bp/halo_samples.parquet",
+        dep="results/cr3bp/departures.parquet",
+        manifolds_png="results/cr3bp/manifolds_xy.png",
+        candidates="results/prune/candidates.parquet",
+        imp_cr3bp="results/impulsive/cr3bp.parquet",
+        imp_ephemeris="results/impulsive/ephemeris.parquet",
+        per_asteroid="results/catalogue/per_asteroid.csv",
+        per_year_png="results/catalogue/reachable_per_year.png",
+        cum_dv_png="results/catalogue/cumulative_vs_dv_ms.png",
+        cum_tof_png="results/catalogue/cumulative_vs_tof_days.png",
+        dv_diff_png="results/catalogue/dv_difference.png",
+        likelihood="results/catalogue/likelihood.csv",
+        agreement="results/catalogue/agreement.json",
+        polar="results/catalogue/polar",
+        comparisons="results/refine/comparisons.csv",
+        lt_facts="results/refine/low_thrust_facts.json",
+        refine_figures="results/refine/figures",
+    output:
+        directory("results/report"),
+    params:
+        cfg={k: config[k] for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
+                                    "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust")},
+    conda:
+        "../envs/neoflyby.yaml"
+    log:
+        "logs/report/report.log",
+    script:
+        "../../scripts/report.py"
