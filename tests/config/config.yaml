@@ -97,4 +97,5 @@ low_thrust:
   arc_mesh_share: 0.4
   ipopt_max_iter: 300
   ipopt_tol: 1.0e-9
+  collocation_accept_over_guess_ms: 0.1   # retry the collocation when its validated dV exceeds the guess by more
   n_batches: 2

@@ -14,9 +14,11 @@ Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
 encounter, GA evaluations, seconds), ``ipopt_iterations``, ``ipopt_status``,
-``solve_s`` (IPOPT wall time of the accepted solve; ``*_all`` sum over the
-``collocation_attempts``: on failure the solve is retried with a sparser arc
-mesh, then 1.5x the intervals), ``bangbang_share`` (share of collocation
+``solve_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
+``collocation_attempts``: the solve is retried with a sparser arc mesh, then
+1.5x the intervals, when IPOPT or the trim fails or the validated dV exceeds
+the guess's by more than ``collocation_accept_over_guess_ms``; the cheapest
+validated attempt is kept, ``collocation_attempt_used``), ``bangbang_share`` (share of collocation
 points with throttle <= 1 % or >= 99 %), ``collocation_miss_km`` (forward
 propagation of the interpolated controls before the trim),
 ``trim_iterations``; profiles as list columns ``{sub,opt}_seg_t0_days``,
@@ -161,31 +163,38 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
         return {**base, "feasible": False, "reason": f"suboptimal guess failed re-propagation (miss {miss_s:.3g} km)"}
     # step 2: collocation, then validation by forward propagation with the interpolated controls
     P, _ = pr.target(sol.t_enc)
-    # retries when IPOPT fails: a sparser arc mesh, then 1.5x the intervals (each a cached solver)
+    # attempts: the configured mesh, a sparser arc mesh, 1.5x the intervals (each a cached solver); the next
+    # attempt runs when IPOPT fails, the trim fails, or the validated result costs more than the guess
     n_int = p["collocation_intervals"]
     attempts = [(n_int, p["arc_mesh_share"]), (n_int, 0.2), (int(round(1.5 * n_int)), p["arc_mesh_share"])]
-    iters, solve_s = 0, 0.0
+    iters, solve_s, best, last_reason = 0, 0.0, None, ""
     for k, (n, share) in enumerate(attempts, start=1):
         res = col.optimise(pr, sol.segments, tf, P, n_intervals=n, max_iter=p["ipopt_max_iter"], tol=p["ipopt_tol"],
                            arc_share=share)
         iters += res.iterations
         solve_s += res.solve_s
-        if res.ok:
+        if not res.ok:
+            last_reason = f"collocation did not converge ({res.status})"
+            continue
+        trim = col.validate_and_trim(pr, res.segments, tf, P, tol=pr.tol)
+        if not trim.ok:
+            last_reason = f"validated collocation solution misses by {trim.miss_after * ref['L']:.3g} km after the trim"
+            continue
+        miss, v, m_f, dv = _evaluate(pr, trim.segments, tf, sol.t_enc, ref, p)
+        if best is None or dv < best["dv"]:
+            best = dict(dv=dv, res=res, trim=trim, miss=miss, v=v, m_f=m_f, n=n, k=k)
+        if dv <= dv_s + p["collocation_accept_over_guess_ms"]:
             break
+    base.update({"ipopt_iterations_all": iters, "solve_s_all": solve_s, "collocation_attempts": k})
+    if best is None:
+        return {**base, "feasible": False, "reason": last_reason, "ipopt_status": res.status,
+                "ipopt_iterations": res.iterations, "solve_s": res.solve_s}
+    res, trim, seg = best["res"], best["trim"], best["trim"].segments
     base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_s": res.solve_s,
-                 "ipopt_iterations_all": iters, "solve_s_all": solve_s, "collocation_attempts": k,
-                 "collocation_intervals": n, "bangbang_share": res.bangbang_share, "collocation_miss_km": np.nan,
-                 "trim_iterations": 0})
-    if not res.ok:
-        return {**base, "feasible": False, "reason": f"collocation did not converge ({res.status})"}
-    trim = col.validate_and_trim(pr, res.segments, tf, P, tol=pr.tol)
-    base["collocation_miss_km"] = trim.miss_before * ref["L"]
-    base["trim_iterations"] = trim.iterations
-    if not trim.ok:
-        return {**base, "feasible": False, "reason": f"validated collocation solution misses by "
-                                                     f"{trim.miss_after * ref['L']:.3g} km after the trim"}
-    miss, v, m_f, dv = _evaluate(pr, trim.segments, tf, sol.t_enc, ref, p)
-    seg = trim.segments
+                 "collocation_intervals": best["n"], "collocation_attempt_used": best["k"],
+                 "bangbang_share": res.bangbang_share, "collocation_miss_km": trim.miss_before * ref["L"],
+                 "trim_iterations": trim.iterations})
+    miss, v, m_f, dv = best["miss"], best["v"], best["m_f"], best["dv"]
     tmax = pr.thrust_n
     peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
     ok = miss < p["miss_max_km"] and m_f >= pr.m_dry_kg and peak <= tmax * (1 + 1e-9)
