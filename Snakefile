@@ -15,6 +15,7 @@ include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"
 include: "workflow/rules/impulsive.smk"
 include: "workflow/rules/refine.smk"
+include: "workflow/rules/navigation.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -26,4 +27,6 @@ rule all:
         rules.catalogue.output,
         rules.refine_summary.output,
         rules.report.output,
+        rules.montecarlo.output,
+        rules.nav_scenarios.output,
     default_target: True

@@ -99,3 +99,51 @@ low_thrust:
   ipopt_tol: 1.0e-9
   collocation_accept_over_guess_ms: 0.1   # retry the collocation when its validated dV exceeds the guess by more
   n_batches: 2
+
+navigation:
+  # autonomous navigation and guidance Monte Carlo (02); reference trajectories: impulsive/ephemeris.parquet
+  bodies: [mercury, venus, earth, moon, mars, jupiter, saturn, uranus, neptune]   # navigation model (Eq. 1)
+  gr: true
+  grid_min: 30                  # STM grid of the reference trajectories
+  n_batches: 2
+  dv_max_analysed_ms: 75        # analysed asteroids: nominal dV <= this (>= 5 m/s left for TCMs)
+  dv_budget_ms: 80
+  min_visible_h: 6              # detected more than this before the flyby
+  vlim: 11                      # star-tracker limiting magnitude (baseline)
+  runs: 300
+  seed: 20200703
+  strategies: [two_tcm, one_tcm, no_tcm, no_relnav, tcm1_threshold, tcm1_prescheduled]
+  initial_pos_3sigma_km: 30
+  initial_vel_3sigma_kms: 3.0e-4
+  pointing_knowledge_deg: 0.01  # all angles 3-sigma (02 Table 2)
+  pointing_accuracy_deg: 0.1
+  centroiding_deg: 0.01
+  sun_sensor_deg: 1.0
+  dv_magnitude_pct: 1.0
+  thruster_direction_deg: 0.1
+  phase1_start_h: 24
+  phase1_every_h: 6
+  phase1_end_before_detection_h: 24
+  phase2_every_min: 30
+  planet_sun_exclusion_deg: 40
+  tcm1_every_days: 5
+  tcm2_every_h: 12
+  tcm2_last_before_flyby_h: 1
+  nav_cutoff_before_tcm_min: 15
+  tcm1_threshold_km: 5000       # tcm1_threshold strategy
+  tcm1_prescheduled_days: 20    # tcm1_prescheduled strategy: days before detection
+  doppler_range_sigma_km: 1.0e-3
+  doppler_rate_sigma_kms: 1.0e-7
+  accurate_km: 100              # accurate flyby: B-plane 3-sigma semi-major axis below this
+  large_apriori_km: 1000
+  ground:
+    search_days: 400
+    v_max: 22
+    min_elongation_deg: 50
+    n_obs: 10
+    sigma_3sigma_arcsec: 0.388
+  scenarios:
+    runs: 100
+    vlim: [7, 9, 11, 13, 15]
+    dv_budget_ms: [90, 100]
+    doppler_days: 30

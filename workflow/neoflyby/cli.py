@@ -129,6 +129,53 @@ def _cmd_design(a) -> dict:
     return res
 
 
+def _cmd_navigate(a) -> dict:
+    """B-plane statistics of one (asteroid, L-point, departure point) from a pipeline run's artifacts."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from .config import load_config
+    from .io import read_parquet
+    from .nav import montecarlo as mc
+    from .nav import stage as ns
+
+    cfg = load_config(a.config)
+    pn = cfg["navigation"]
+    res = Path(a.results)
+    imp = read_parquet(res / "impulsive" / "ephemeris.parquet")
+    cat = read_parquet(res / "ingest" / "catalog.parquet")
+    from .catalog.mpc import find_asteroid
+
+    des = find_asteroid(cat, a.asteroid)["designation"]
+    rows = imp[(imp["designation"] == des) & (imp["lpoint"] == a.lpoint) & imp["feasible"]]
+    if a.departure is not None:
+        rows = rows[rows["departure_index"] == a.departure]
+    if not len(rows):
+        raise ValueError(f"no feasible ephemeris-model flyby of {des} from {a.lpoint}"
+                         + (f" departure point {a.departure}" if a.departure is not None else "")
+                         + f" in {res / 'impulsive' / 'ephemeris.parquet'}")
+    r = rows.sort_values("dv_total_ms").iloc[0].to_dict() | {"case": "cli"}
+    cases = pd.DataFrame([r])
+    cov = read_parquet(res / "ingest" / "covariances.parquet")
+    eph = read_parquet(res / "ingest" / "ephemerides.parquet")
+    eph = eph[eph["designation"] == des]
+    g, post = ns.ground_rows(cases, cat, cov, eph, None, pn)
+    k = cat[cat["designation"] == des].iloc[0]
+    r["H"], r["G"] = float(k["H"]), float(k["G"])
+    blk = eph[eph["ca_tdb_jd"] == r["ca_tdb_jd"]]
+    ref, s, model = ns.case_model(pd.Series(r), blk, post[(des, r["ca_tdb_jd"], a.lpoint)], pn,
+                                  a.vlim if a.vlim is not None else pn["vlim"])
+    out = {"designation": des, "lpoint": a.lpoint, "departure_index": int(r["departure_index"]),
+           "dv_nominal_ms": float(r["dv_total_ms"]), "visible_h": s.visible_h,
+           "sigma3_apriori_km": float(g["sigma3_after_km"].iloc[0]), "strategy": a.strategy.replace("-", "_")}
+    if s.visible_h <= pn["min_visible_h"]:
+        return out | {"visible": False}
+    budget = (pn["dv_budget_ms"] - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
+    o = mc.simulate(model, out["strategy"], a.runs, ns.case_seed(pn["seed"], "cli", des, a.lpoint), budget)
+    return out | {"visible": True} | mc.summarize(o)
+
+
 def _cmd_diff(a) -> int:
     """Compare two runs (results directories or summary JSONs); 0 within tolerance, 1 not, 2 on error."""
     from pathlib import Path
@@ -202,6 +249,17 @@ def build_parser() -> argparse.ArgumentParser:
     di.add_argument("--write-summary", default=None, metavar="FILE",
                     help="write RUN_A's summary JSON (schema, provenance, rows or statistics) and exit")
     di.set_defaults(func=_cmd_diff)
+    nv = sub.add_parser("navigate", help="Monte Carlo B-plane statistics of one flyby from a run's artifacts (JSON)")
+    nv.add_argument("--asteroid", required=True, help="designation, name or number")
+    nv.add_argument("--lpoint", choices=["L1", "L2"], required=True)
+    nv.add_argument("--departure", type=int, default=None, help="departure point (default: the cheapest)")
+    nv.add_argument("--runs", type=int, default=1000)
+    nv.add_argument("--strategy", default="two-tcm",
+                    choices=["two-tcm", "one-tcm", "no-tcm", "no-relnav", "tcm1-threshold", "tcm1-prescheduled"])
+    nv.add_argument("--vlim", type=float, default=None, help="camera limiting magnitude (default: config)")
+    nv.add_argument("--results", default="results", help="results directory of a pipeline run")
+    nv.add_argument("--config", default=None)
+    nv.set_defaults(func=_cmd_navigate)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)

@@ -1,0 +1,28 @@
+"""Rule `ground_campaign`: pre-departure astrometric campaign of every analysed asteroid (02 section 3.4)."""
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.nav import stage as ns
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = dict(sm.params.settings)
+with rule_logging(sm.log[0], "ground_campaign") as log:
+    imp = read_parquet(sm.input.impulsive)
+    cases = ns.analysed_cases(imp, p) if len(imp) else imp
+    log.info("read %s: %d analysed cases (dV <= %s m/s) of %d asteroids", sm.input.impulsive, len(cases),
+             p["dv_max_analysed_ms"], cases["designation"].nunique() if len(cases) else 0)
+    cat = read_parquet(sm.input.catalog)
+    cov = read_parquet(sm.input.covariances)
+    eph = read_parquet(sm.input.ephemerides)
+    eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
+    g, _ = ns.ground_rows(cases, cat, cov, eph, None, p) if len(cases) else (cases.iloc[:0], {})
+    if len(g):
+        log.info("observable from the ground before departure: %d of %d; median 3-sigma %.0f -> %.0f km",
+                 int(g["observable"].sum()), len(g), g["sigma3_before_km"].median(), g["sigma3_after_km"].median())
+    write_parquet(g, sm.output[0], provenance("ground_campaign", {k: p[k] for k in ("ground", "dv_max_analysed_ms",
+                                                                                     "bodies", "gr")},
+                                              {"impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
+                                               **read_meta(sm.input.catalog).get("inputs", {})},
+                                              {"sigma3_before_km": "km (3-sigma, largest position semi-axis)",
+                                               "post_cov_00": "km^2, ECLIPJ2000 at post_epoch_tdb_jd"},
+                                              counts={"rows": len(g)}))
+    log.info("wrote %s", sm.output[0])

@@ -1,0 +1,52 @@
+"""Rules `montecarlo_batch` / `nav_scenarios_batch`: Monte Carlo of navigation and guidance for a batch of
+(asteroid encounter, L-point) groups; baseline strategies or the sensitivity scenarios of 02."""
+import pandas as pd
+
+from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.nav import stage as ns
+from neoflyby.runlog import rule_logging
+
+sm = snakemake  # noqa: F821
+p = dict(sm.params.settings)
+mode = sm.params.mode
+with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
+    imp = read_parquet(sm.input.impulsive)
+    cases = ns.analysed_cases(imp, p) if len(imp) else imp
+    cases = ns.groups_of_batch(cases, sm.params.n_batches, sm.params.batch) if len(cases) else cases
+    ground = read_parquet(sm.input.ground)
+    post = ns.post_from_table(ground)
+    cat = read_parquet(sm.input.catalog)
+    eph = read_parquet(sm.input.ephemerides)
+    eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
+    log.info("read %d cases in batch %d/%d", len(cases), sm.params.batch, sm.params.n_batches)
+    frames = []
+    if len(cases) and mode == "baseline":
+        out = ns.montecarlo_rows(cases, post, eph, cat, p, p["strategies"], p["runs"], p["vlim"], p["dv_budget_ms"],
+                                 p["seed"])
+        frames.append(out)
+    elif len(cases):
+        sc = p["scenarios"]
+        runs = sc["runs"]
+        todo = [(f"vlim{v:g}", v, p["dv_budget_ms"], None) for v in sc["vlim"]]
+        todo += [(f"dv{b:g}", p["vlim"], b, None) for b in sc["dv_budget_ms"]]
+        todo += [("doppler", p["vlim"], p["dv_budget_ms"], sc["doppler_days"])]
+        for name, vlim, budget, dop in todo:
+            rows = ns.montecarlo_rows(cases, post, eph, cat, p, ["two_tcm"], runs, vlim, budget, p["seed"], dop,
+                                      label=name)
+            oc = ns.outcome(rows, ground, p["accurate_km"], p["large_apriori_km"])
+            oc.insert(0, "scenario", name)
+            frames.append(oc)
+            log.info("%s: outcomes %s", name, oc["outcome"].value_counts().to_dict())
+    out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
+        columns=["designation", "ca_tdb_jd", "lpoint", "case", "strategy"] if mode == "baseline"
+        else ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome"])
+    if mode == "baseline" and len(out):
+        for (st,), g in out[out["visible"].astype(bool)].groupby(["strategy"]):
+            log.info("%s: median B-plane 3-sigma semi-major %.0f km over %d cases", st,
+                     g["bplane_sma_3sigma_km"].median(), len(g))
+    write_parquet(out, sm.output[0], provenance(f"navigation_{mode}", p, {
+        "impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
+        "ground_campaign": read_meta(sm.input.ground).get("config_sha256")},
+        {"bplane_sma_3sigma_km": "km", "miss_p997_km": "km", "tcm1_dv_median_ms": "m/s"},
+        counts={"rows": len(out)}, batch=sm.params.batch, n_batches=sm.params.n_batches))
+    log.info("wrote %s", sm.output[0])

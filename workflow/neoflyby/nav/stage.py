@@ -1,0 +1,201 @@
+"""Navigation stage tables: analysed cases, ground campaign, Monte Carlo per strategy, sensitivity scenarios.
+
+Analysed asteroids (02 section 2): feasible ephemeris-model impulsive rows
+with dV <= ``dv_max_analysed_ms`` (75 m/s, so >= 5 m/s are left for TCMs),
+per (asteroid encounter, L-point) the departure points of the smallest
+(``min_dv``) and largest (``max_dv``) nominal dV, kept when the asteroid is
+visible from the spacecraft more than ``min_visible_h`` (6 h) before the
+flyby at the scenario's V_lim. Per-case seeds derive from ``seed`` and the
+case key (deterministic).
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+import zlib
+
+import numpy as np
+import pandas as pd
+
+from .. import timescales as ts
+from ..design.corrector import hermite
+from ..dynamics import nbody
+from ..runlog import Progress
+from . import ground as gr
+from . import montecarlo as mc
+from . import reference
+from . import schedule as sch
+
+log = logging.getLogger("neoflyby")
+CASE_KEY = ["designation", "ca_tdb_jd", "lpoint", "case"]
+
+
+def case_seed(seed: int, *parts) -> int:
+    return int((seed * 1_000_003 + zlib.crc32("|".join(map(str, parts)).encode())) % 2**31)
+
+
+def analysed_cases(imp: pd.DataFrame, p: dict) -> pd.DataFrame:
+    f = imp[imp["feasible"] & (imp["dv_total_ms"] <= p["dv_max_analysed_ms"])]
+    rows = []
+    for (des, ca, lp), g in f.groupby(["designation", "ca_tdb_jd", "lpoint"], sort=True):
+        g = g.sort_values("dv_total_ms")
+        rows.append(g.iloc[0].to_dict() | {"case": "min_dv"})
+        if len(g) > 1:
+            rows.append(g.iloc[-1].to_dict() | {"case": "max_dv"})
+    return pd.DataFrame(rows)
+
+
+def _last_obs_jd(s) -> float | None:
+    try:
+        d = pd.Timestamp(str(s))
+    except (ValueError, TypeError):
+        return None
+    return float((d - pd.Timestamp("2000-01-01T12:00:00")).total_seconds() / 86400.0 + 2451545.0)
+
+
+def _asteroid_at(eph_block, t_s):
+    e = eph_block.sort_values("tdb_jd")
+    tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
+    S = e[["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]].to_numpy()
+    P, V = hermite(tt, np.ascontiguousarray(S[:, :3]), np.ascontiguousarray(S[:, 3:]), t_s)
+    return np.concatenate([P, V])
+
+
+def _cov_at_encounter(cov_row, phi_to_tf: np.ndarray) -> np.ndarray:
+    C = np.array([[cov_row[f"cov_{i}{j}"] for j in range(6)] for i in range(6)], dtype=float)
+    return phi_to_tf @ C @ phi_to_tf.T
+
+
+def ground_rows(cases: pd.DataFrame, catalog: pd.DataFrame, cov: pd.DataFrame, eph: pd.DataFrame, p: dict,
+                pn: dict):
+    """One campaign per (asteroid encounter, L-point), before the earliest departure of its cases.
+
+    Returns (table, {(designation, ca_tdb_jd, lpoint): post-campaign covariance at each case's encounter epoch
+    function}) - the covariance is mapped to a case's own flyby epoch by the STM."""
+    ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
+    cat = catalog.drop_duplicates("designation").set_index("designation")
+    covi = cov.set_index(["designation", "ca_tdb_jd"])
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    rows, post = [], {}
+    for (des, ca, lp), g in cases.groupby(["designation", "ca_tdb_jd", "lpoint"], sort=True):
+        c = covi.loc[(des, ca)]
+        t_cov = float(ts.jd_to_et(c["epoch_tdb_jd"]))
+        blk = groups[(des, ca)]
+        state_c = _asteroid_at(blk, t_cov)
+        P_c = np.array([[c[f"cov_{i}{j}"] for j in range(6)] for i in range(6)], dtype=float)
+        t_dep = float(ts.jd_to_et(g["departure_tdb_jd"].min()))
+        k = cat.loc[des]
+        G = float(k["G"]) if np.isfinite(k["G"]) else 0.15
+        res = gr.campaign(ctx, state_c, t_cov, t_dep, P_c, float(k["H"]), G, float(k["arc_days"]),
+                          _last_obs_jd(k["last_obs"]), pn["ground"])
+        post[(des, ca, lp)] = (t_cov, state_c, res["P_after"])
+        extra = {"post_epoch_tdb_jd": float(c["epoch_tdb_jd"]),
+                 **{f"post_state_{i}": float(state_c[i]) for i in range(6)},
+                 **{f"post_cov_{i}{j}": float(res["P_after"][i, j]) for i in range(6) for j in range(6)}}
+        rows.append(extra | {"designation": des, "ca_tdb_jd": ca, "lpoint": lp, "observable": res["observable"],
+                     "arc_before_days": res["arc_before_days"], "arc_after_days": res["arc_after_days"],
+                     "sigma3_before_km": res["sigma3_before_km"], "sigma3_after_km": res["sigma3_after_km"],
+                     "window_start_tdb_jd": res["window_start_tdb_jd"], "n_campaign_obs": res["n_campaign_obs"],
+                     "v_min_before_departure": res["v_min_before_departure"], "departure_tdb_jd": g["departure_tdb_jd"].min()})
+    return pd.DataFrame(rows), post
+
+
+def post_from_table(ground: pd.DataFrame) -> dict:
+    """The (epoch s, state, post-campaign covariance) entries of :func:`ground_rows` from its artifact."""
+    out = {}
+    for _, g in ground.iterrows():
+        P = np.array([[g[f"post_cov_{i}{j}"] for j in range(6)] for i in range(6)], dtype=float)
+        out[(g["designation"], g["ca_tdb_jd"], g["lpoint"])] = (
+            float(ts.jd_to_et(g["post_epoch_tdb_jd"])), np.array([g[f"post_state_{i}"] for i in range(6)]), P)
+    return out
+
+
+def groups_of_batch(cases: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
+    """The cases whose (asteroid encounter, L-point) group falls in ``batch`` (groups dealt round-robin)."""
+    keys = sorted({(r.designation, float(r.ca_tdb_jd), r.lpoint) for r in cases.itertuples()})
+    mine = {k for i, k in enumerate(keys) if i % n_batches == batch}
+    m = [(r.designation, float(r.ca_tdb_jd), r.lpoint) in mine for r in cases.itertuples()]
+    return cases[np.array(m, bool)] if len(cases) else cases
+
+
+def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=None):
+    """Reference, schedule and linear model of one case."""
+    t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
+    tf = t0 + float(row["tof_days"]) * 86400.0
+    n = int(np.ceil((tf - t0) / (pn["grid_min"] * 60.0)))
+    grid = np.linspace(t0, tf, n + 1)
+    ref = reference.build(row, eph_block, grid, pn["bodies"], pn["gr"])
+    t_cov, state_c, P_after = post_entry
+    # covariance at this case's flyby epoch (the campaign's is at the catalogue encounter epoch)
+    from ..catalog.ephemerides import sample_orbit
+
+    ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
+    Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]
+    P_tf = _cov_at_encounter({f"cov_{i}{j}": P_after[i, j] for i in range(6) for j in range(6)},
+                             Y[6:].reshape(6, 6))
+    H = float(row["H"])
+    G = float(row["G"]) if np.isfinite(row.get("G", np.nan)) else 0.15
+    s = sch.build(ref, H, G, pn, vlim, doppler_days)
+    return ref, s, mc.Model(ref, s, pn, P_tf)
+
+
+def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs: int, vlim: float, budget_ms: float,
+                    seed: int, doppler_days=None, label: str = "baseline"):
+    """Per (case, strategy) statistics rows plus per-case facts."""
+    cat = catalog.drop_duplicates("designation").set_index("designation")
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    out = []
+    prog = Progress(log, len(cases), f"{label} Monte Carlo cases")
+    for _, r in cases.iterrows():
+        r = dict(r)
+        k = cat.loc[r["designation"]]
+        r["H"], r["G"] = float(k["H"]), float(k["G"])
+        t_start = _time.perf_counter()
+        base = {c: r[c] for c in CASE_KEY} | {"departure_index": int(r["departure_index"]),
+                                              "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": vlim,
+                                              "dv_budget_ms": budget_ms}
+        ref, s, model = case_model(pd.Series(r), groups[(r["designation"], r["ca_tdb_jd"])],
+                                   ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])], pn, vlim, doppler_days)
+        base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
+                 "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),
+                 "n_tcm2_candidates": int(s.tcm2_idx.size)}
+        prog.update()
+        if s.visible_h <= pn["min_visible_h"]:
+            out.append(base | {"strategy": "", "visible": False})
+            continue
+        budget_kms = (budget_ms - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
+        for st in strategies:
+            t1 = _time.perf_counter()
+            o = mc.simulate(model, st, runs, case_seed(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
+            out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
+                               "sim_s": _time.perf_counter() - t1})
+        out[-1]["case_s"] = _time.perf_counter() - t_start
+    return pd.DataFrame(out)
+
+
+def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, large_apriori_km: float) -> pd.DataFrame:
+    """Per (asteroid encounter, L-point) outcome of one scenario from its two_tcm rows."""
+    rows = []
+    gi = ground.set_index(["designation", "ca_tdb_jd", "lpoint"])
+    for (des, ca, lp), g in mc_rows.groupby(["designation", "ca_tdb_jd", "lpoint"], sort=True):
+        vis = g[g["visible"].astype(bool)]
+        two = vis[vis["strategy"] == "two_tcm"]
+        if "bplane_sma_3sigma_km" not in two.columns:
+            two = two.assign(bplane_sma_3sigma_km=np.nan)
+        acc = {c: bool((two.loc[two["case"] == c, "bplane_sma_3sigma_km"] < accurate_km).any()) for c in ("min_dv", "max_dv")}
+        if not len(vis):
+            res = "not_visible"
+        elif acc["min_dv"] and acc["max_dv"]:
+            res = "all"
+        elif acc["min_dv"]:
+            res = "min"
+        elif acc["max_dv"]:
+            res = "max"
+        elif gi.loc[(des, ca, lp), "sigma3_after_km"] > large_apriori_km:
+            res = "large_apriori"
+        else:
+            res = "none"
+        rows.append({"designation": des, "ca_tdb_jd": ca, "lpoint": lp, "outcome": res,
+                     "best_sma_3sigma_km": float(two["bplane_sma_3sigma_km"].min()) if len(two) else np.nan})
+    return pd.DataFrame(rows)
