@@ -343,10 +343,34 @@ def test_report_is_self_contained(run):
     assert links and all(not ln.startswith(("http:", "https:", "/")) for ln in links)
     missing = [ln for ln in links if not (rep / ln).is_file()]
     assert not missing, missing[:5]
-    for anchor in ("data", "cr3bp", "prune", "impulsive", "refine"):
+    for anchor in ("data", "cr3bp", "prune", "impulsive", "refine", "navigation"):
         assert f'id="{anchor}"' in page
     assert "sha256" in page and "Selected flyby" in page
     assert (rep / "tables/refine_comparisons.csv").is_file()
+
+
+def test_navigation_artifacts_follow_the_contract(run):
+    wd, _, cfg = run
+    g = pd.read_parquet(wd / "results/navigation/ground_campaign.parquet")
+    assert {"designation", "lpoint", "arc_before_days", "arc_after_days", "sigma3_before_km", "sigma3_after_km",
+            "observable"} <= set(g.columns)
+    assert len(g) >= 1 and (g["sigma3_after_km"] <= g["sigma3_before_km"] * (1 + 1e-9)).all()
+    assert (g.loc[g.observable, "sigma3_after_km"] < g.loc[g.observable, "sigma3_before_km"]).all()
+    m = pd.read_parquet(wd / "results/navigation/montecarlo.parquet")
+    assert {"designation", "lpoint", "case", "strategy", "runs", "bplane_sma_3sigma_km", "bplane_smi_3sigma_km",
+            "miss_p997_km", "tcm1_dv_median_ms", "tcm2_dv_median_ms", "over_budget_share",
+            "rel_err_tcm2_3sigma_km"} <= set(m.columns)
+    vis = m[m.visible.astype(bool)]
+    assert set(vis.strategy) == set(cfg["navigation"]["strategies"])
+    assert (vis.runs == cfg["navigation"]["runs"]).all()
+    # correcting beats not correcting, case by case
+    for _, c in vis.groupby(["designation", "lpoint", "case"]):
+        two = c[c.strategy == "two_tcm"].bplane_sma_3sigma_km.iloc[0]
+        assert two < c[c.strategy == "no_tcm"].bplane_sma_3sigma_km.iloc[0]
+    sc = pd.read_parquet(wd / "results/navigation/scenarios.parquet")
+    assert {"designation", "lpoint", "scenario", "outcome"} <= set(sc.columns)
+    assert set(sc.scenario) == {"vlim7", "vlim9", "vlim11", "vlim13", "vlim15", "dv90", "dv100", "doppler"}
+    assert set(sc.outcome) <= {"all", "min", "max", "none", "not_visible", "large_apriori"}
 
 
 def test_second_invocation_does_nothing(run):
@@ -366,7 +390,9 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
                                                    "impulsive_ephemeris", "catalogue", "multi_impulse",
                                                    "quasi_impulsive", "low_thrust_batch", "low_thrust",
-                                                   "refine_summary", "report", "all"}
+                                                   "refine_summary", "ground_campaign", "montecarlo_batch",
+                                                   "montecarlo", "nav_scenarios_batch", "nav_scenarios", "report",
+                                                   "all"}
 
 
 def test_command_line_config_reruns_the_stage_and_downstream_only(run):
@@ -375,12 +401,15 @@ def test_command_line_config_reruns_the_stage_and_downstream_only(run):
     assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp_batch", "impulsive_cr3bp",
                                                    "impulsive_ephemeris_batch", "impulsive_ephemeris", "catalogue",
                                                    "multi_impulse", "quasi_impulsive", "low_thrust_batch",
-                                                   "low_thrust", "refine_summary", "report", "all"}
+                                                   "low_thrust", "refine_summary", "ground_campaign",
+                                                   "montecarlo_batch", "montecarlo", "nav_scenarios_batch",
+                                                   "nav_scenarios", "report", "all"}
 
 
 @pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
                                   "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "catalogue",
-                                  "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary", "report"])
+                                  "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary",
+                                  "ground_campaign", "montecarlo_batch", "nav_scenarios_batch", "report"])
 def test_forcerun_plans_every_stage(run, rule):
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--forcerun", rule)

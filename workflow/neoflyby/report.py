@@ -185,6 +185,39 @@ def selected_flyby(imp: pd.DataFrame, dep: pd.DataFrame, halo_samples: pd.DataFr
     return r.to_dict()
 
 
+def _bplane_figure(vis: pd.DataFrame, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    key = vis.sort_values("visible_h", ascending=False).iloc[0][["designation", "lpoint", "case"]]
+    c = vis[(vis["designation"] == key["designation"]) & (vis["lpoint"] == key["lpoint"]) & (vis["case"] == key["case"])]
+    fig, ax = plt.subplots(figsize=(6.0, 5.0))
+    t = np.linspace(0, 2 * np.pi, 200)
+    lim = 0.0
+    for _, r in c.iterrows():
+        if r["bplane_sma_3sigma_km"] > 5e3:
+            continue
+        a, b, ang = r["bplane_sma_3sigma_km"], r["bplane_smi_3sigma_km"], np.radians(r["bplane_angle_deg"])
+        x = a * np.cos(t) * np.cos(ang) - b * np.sin(t) * np.sin(ang)
+        y = a * np.cos(t) * np.sin(ang) + b * np.sin(t) * np.cos(ang)
+        ax.plot(x, y, label=f"{r['strategy']} ({a:.0f} x {b:.0f} km)")
+        lim = max(lim, a)
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.1 * lim, 1.1 * lim)
+    ax.set_ylim(-1.1 * lim, 1.1 * lim)
+    ax.set_xlabel("B . T (km)")
+    ax.set_ylabel("B . R (km)")
+    ax.set_title(f"{key['designation']} from {key['lpoint']} ({key['case']}); strategies with 3-sigma < 5,000 km",
+                 fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def _fmt_json(d) -> str:
     return "<pre>" + html.escape(json.dumps(d, indent=1, default=str)) + "</pre>"
 
@@ -330,10 +363,53 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
     else:
         page.missing("Refinement stage not built.")
 
-    for anchor, title in (("navigation", "Navigation and guidance (B-plane accuracy, ground campaign)"),
-                          ("tours", "Multi-asteroid tours and mass measurement")):
-        page.section(anchor, title)
-        page.missing("Not built yet in this version of the pipeline.")
+    # --- navigation ---------------------------------------------------------------------------------------------
+    page.section("navigation", "Navigation and guidance: ground campaign, B-plane accuracy, feasibility")
+    nv = cfg.get("navigation", {})
+    nparam = (f"navigation model bodies {nv.get('bodies')}, V_lim {nv.get('vlim')}, dV budget {nv.get('dv_budget_ms')} "
+              f"m/s, {nv.get('runs')} runs per case and strategy (seed {nv.get('seed')}), initial errors "
+              f"{nv.get('initial_pos_3sigma_km')} km / {nv.get('initial_vel_3sigma_kms')} km/s (3-sigma)")
+    if "ground" in inp and "montecarlo" in inp:
+        gcamp = read_parquet(inp["ground"])
+        gcols = [c for c in ("designation", "lpoint", "observable", "arc_before_days", "arc_after_days",
+                             "sigma3_before_km", "sigma3_after_km", "n_campaign_obs") if c in gcamp.columns]
+        page.table(gcamp[gcols], "ground_campaign", f"Ground-based campaign before departure: ten nightly 0.388\" "
+                   f"(3-sigma) astrometric observations in the last window with V <= {nv.get('ground', {}).get('v_max')} "
+                   f"and elongation >= {nv.get('ground', {}).get('min_elongation_deg')} deg; 3-sigma position "
+                   f"uncertainty at the flyby before and after. {src}.")
+        m = read_parquet(inp["montecarlo"])
+        vis = m[m["visible"].astype(bool)] if len(m) else m
+        if len(vis):
+            piv = vis.pivot_table(index=["designation", "lpoint", "case"], columns="strategy",
+                                  values="bplane_sma_3sigma_km").reset_index()
+            page.table(piv, "bplane_per_strategy", f"B-plane 3-sigma semi-major axis (km) per analysed case and "
+                       f"guidance strategy. {nparam}. {src}.", max_rows=80)
+            cols = [c for c in ("designation", "lpoint", "case", "strategy", "bplane_sma_3sigma_km",
+                                "bplane_smi_3sigma_km", "miss_p997_km", "tcm1_dv_median_ms", "tcm2_dv_median_ms",
+                                "over_budget_share", "rel_err_tcm2_3sigma_km", "visible_h") if c in vis.columns]
+            page.table(vis[cols], "montecarlo", f"Monte Carlo statistics per case and strategy. {nparam}.",
+                       max_rows=40)
+            p = out / "figures" / "bplane_ellipses.png"
+            _bplane_figure(vis, p)
+            page.n_fig += 1
+            page.add(f'<figure><img src="figures/{p.name}" alt="B-plane ellipses"><figcaption>Figure {page.n_fig}. '
+                     f"B-plane 3-sigma error ellipses of the best-covered case (most hours of visibility) for every "
+                     f"strategy; linear Monte Carlo on the navigation model's STMs. {nparam}. {src}."
+                     f"</figcaption></figure>")
+        if "scenarios" in inp:
+            sc = read_parquet(inp["scenarios"])
+            if len(sc):
+                cnt = sc.pivot_table(index="scenario", columns="outcome", values="designation", aggfunc="count",
+                                     fill_value=0).reset_index()
+                page.table(cnt, "scenario_outcomes", f"Accurate flybys (B-plane 3-sigma semi-major axis < "
+                           f"{nv.get('accurate_km')} km, two-TCM strategy, {nv.get('scenarios', {}).get('runs')} runs) "
+                           f"per scenario: from the min-dV point, the max-dV point, both ('all'), neither, not visible "
+                           f"{nv.get('min_visible_h')} h before the flyby, or too large an a priori uncertainty.")
+    else:
+        page.missing("Navigation stage not built.")
+
+    page.section("tours", "Multi-asteroid tours and mass measurement")
+    page.missing("Not built yet in this version of the pipeline.")
 
     intro = (f"<p>neoflyby run report. Data: {src}. Package {html.escape(str(meta_cat.get('package_version', '?')))}"
              f"; catalogue config sha256 {html.escape(str(meta_cat.get('config_sha256', '?'))[:16])}&hellip;. "

@@ -26,11 +26,15 @@ rule report:
         comparisons="results/refine/comparisons.csv",
         lt_facts="results/refine/low_thrust_facts.json",
         refine_figures="results/refine/figures",
+        ground="results/navigation/ground_campaign.parquet",
+        montecarlo="results/navigation/montecarlo.parquet",
+        scenarios="results/navigation/scenarios.parquet",
     output:
         directory("results/report"),
     params:
         cfg={k: config[k] for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
-                                    "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust")},
+                                    "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust",
+                                    "navigation")},
     conda:
         "../envs/neoflyby.yaml"
     log:

@@ -1,0 +1,166 @@
+"""Navigation numerics: Eq. 7 linear propagation vs full integration, estimator consistency over 2,000 runs,
+B-plane frame, percentile vs 3-sigma ellipse, Gates process noise vs sampled execution errors, photometry."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from neoflyby.catalog.ephemerides import sample_orbit
+from neoflyby.dynamics import nbody
+from neoflyby.ephem.de421 import helio_ecl_state
+from neoflyby.nav import bplane
+from neoflyby.nav import montecarlo as mc
+from neoflyby.nav import photometry as ph
+from neoflyby.nav import reference
+from neoflyby.nav import schedule as sch
+
+BODIES = ["mercury", "venus", "earth", "moon", "mars", "jupiter", "saturn", "uranus", "neptune"]
+T0 = 7.3e8  # s past J2000 TDB (2023)
+
+
+def _sc0():
+    """A spacecraft 1.5e6 km beyond the Earth on the Sun-Earth line, moving with the Earth (an L2-like start)."""
+    e = helio_ecl_state(399, T0)
+    u = e[:3] / np.linalg.norm(e[:3])
+    s = e.copy()
+    s[:3] += 1.5e6 * u
+    s[3:] *= 1.0 + 1.5e6 / np.linalg.norm(e[:3])
+    return s
+
+
+def test_linear_stm_propagation_matches_full_integration():
+    """Eq. 7 for the study's 3-sigma initial errors (30 km, 30 cm/s) from an L2-like start near the Earth (the
+    least linear part of a flyby trajectory): measured here 0.09 km after 30 days (deviation 1,000 km), 2.3 km
+    after 60 days (3,900 km) and 86 km after 120 days (27,000 km, 0.3 %). Asserted: < 0.5 km at 30 d, < 5 km
+    at 60 d, < 1 % of the deviation at 120 d."""
+    ctx = nbody.make_context(bodies=BODIES, gr=True)
+    s0 = _sc0()
+    rng = np.random.default_rng(1)
+    for days, lim_km, lim_rel in ((30, 0.5, 1.0), (60, 5.0, 1.0), (120, np.inf, 0.01)):
+        tf = T0 + days * 86400.0
+        Y = sample_orbit(ctx, T0, s0, np.array([tf]), stm=True)[0]
+        Phi = Y[6:].reshape(6, 6)
+        for _ in range(4):
+            d = np.concatenate([rng.normal(size=3), rng.normal(size=3)])
+            d[:3] *= 30.0 / np.linalg.norm(d[:3])
+            d[3:] *= 3e-4 / np.linalg.norm(d[3:])
+            full = sample_orbit(ctx, T0, s0 + d, np.array([tf]))[0]
+            err = np.linalg.norm(full[:3] - (Y[:3] + Phi[:3] @ d))
+            dev = np.linalg.norm(full[:3] - Y[:3])
+            assert err < lim_km and err < lim_rel * dev, (days, err, dev)
+
+
+@pytest.fixture(scope="module")
+def synthetic_case():
+    """A 60-day flyby: the 'asteroid' crosses the spacecraft's end point at 8 km/s; H = 14 (seen days ahead)."""
+    ctx = nbody.make_context(bodies=BODIES, gr=True)
+    s0 = _sc0()
+    tof = 60 * 86400.0
+    sf = sample_orbit(ctx, T0, s0, np.array([T0 + tof]))[0]
+    af = sf.copy()
+    af[3:] += np.array([0.0, 6.0, 5.3])
+    tt = T0 + tof + np.linspace(-2, 2, 9) * 86400.0
+    A = sample_orbit(ctx, T0 + tof, af, tt)
+    from neoflyby import timescales as ts
+
+    blk = pd.DataFrame({"tdb_jd": ts.et_to_jd(tt), **{c: A[:, i] for i, c in enumerate(
+        ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"])}})
+    row = {"departure_tdb_jd": float(ts.et_to_jd(T0)), "tof_days": 60.0, "n_impulses": 1, "t_dv2_days": np.nan,
+           **{f"dep_{c}": s0[i] for i, c in enumerate(["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"])},
+           **{f"dv1_in_{c}_ms": 0.0 for c in "xyz"}, **{f"dv2_in_{c}_ms": 0.0 for c in "xyz"}}
+    grid = np.linspace(T0, T0 + tof, 60 * 48 + 1)
+    ref = reference.build(row, blk, grid, BODIES, True)
+    import yaml
+
+    from conftest import ROOT
+
+    p = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["navigation"]
+    s = sch.build(ref, 14.0, 0.15, p, 11.0)
+    P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)
+    return ref, s, mc.Model(ref, s, p, P_ast), p
+
+
+def test_reference_reaches_the_asteroid_and_schedule_is_sane(synthetic_case):
+    ref, s, _, _ = synthetic_case
+    assert ref.nominal_miss_km < 1e-3
+    assert 6.0 < s.visible_h < 60 * 24
+    assert s.tcm1_idx.size >= 3 and s.tcm2_idx.size >= 1
+    assert set(s.kind) >= {"asteroid"} and s.planet_share > 0.5
+    assert np.all(np.diff(s.obs_idx) >= 0)
+
+
+def test_estimator_covariance_matches_the_scatter_of_its_estimates(synthetic_case):
+    """2,000 runs without TCMs: the filter's covariance at the flyby against the sample covariance of its errors
+    (spacecraft position, asteroid position and the B-plane), within 10 %."""
+    ref, s, model, _ = synthetic_case
+    o = mc.simulate(model, "no_tcm", 2000, 11, 0.08)
+    sd_p = np.sqrt(np.diag(o.P_final))
+    sd_s = o.err_final.std(axis=0)
+    for i in (0, 1, 2, 6, 7, 8):
+        assert abs(sd_s[i] / sd_p[i] - 1) < 0.10, (i, sd_s[i], sd_p[i])
+    C = model.C[model.kf]
+    b_p = np.sqrt(np.diag(C @ o.P_final @ C.T))
+    b_s = (o.err_final @ C.T).std(axis=0)
+    assert np.all(np.abs(b_s / b_p - 1) < 0.10)
+
+
+def test_guidance_beats_no_correction_and_respects_the_budget(synthetic_case):
+    ref, s, model, _ = synthetic_case
+    no = mc.summarize(mc.simulate(model, "no_tcm", 500, 5, 0.08))
+    two = mc.summarize(mc.simulate(model, "two_tcm", 500, 5, 0.08))
+    assert two["bplane_sma_3sigma_km"] < 0.1 * no["bplane_sma_3sigma_km"]
+    assert two["over_budget_share"] < 0.05
+
+
+def test_same_seed_same_result(synthetic_case):
+    _, _, model, _ = synthetic_case
+    a = mc.simulate(model, "two_tcm", 200, 9, 0.08)
+    b = mc.simulate(model, "two_tcm", 200, 9, 0.08)
+    assert np.array_equal(a.B, b.B)
+
+
+def test_bplane_frame_hand_built():
+    S, T, R = bplane.frame([0.0, 10.0, 0.0])
+    np.testing.assert_allclose(S, [0, 1, 0])
+    np.testing.assert_allclose(T, [1, 0, 0])
+    np.testing.assert_allclose(R, [0, 0, -1])
+    np.testing.assert_allclose(bplane.projector([0.0, 10.0, 0.0]) @ np.array([5.0, 7.0, 3.0]), [5.0, -3.0])
+    with pytest.raises(ValueError):
+        bplane.frame([0.0, 0.0, 3.0])
+
+
+def test_percentile_and_ellipse_for_gaussian_samples():
+    rng = np.random.default_rng(2)
+    B = rng.normal(size=(400_000, 2)) * 10.0
+    a, b, _ = bplane.ellipse_3sigma(np.cov(B.T))
+    assert abs(a / 30.0 - 1) < 0.01 and abs(b / 30.0 - 1) < 0.01
+    # isotropic: |B| is Rayleigh, P(|B| <= r) = 1 - exp(-r^2 / 2 sigma^2) -> 99.7 % at 3.409 sigma
+    assert abs(bplane.miss_percentile(B) / (10.0 * np.sqrt(-2 * np.log(0.003))) - 1) < 0.01
+    B2 = rng.normal(size=(400_000, 2)) * np.array([40.0, 5.0])
+    rot = np.array([[np.cos(0.5), -np.sin(0.5)], [np.sin(0.5), np.cos(0.5)]])
+    a, b, ang = bplane.ellipse_3sigma(np.cov((B2 @ rot.T).T))
+    assert abs(a / 120.0 - 1) < 0.01 and abs(b / 15.0 - 1) < 0.01
+    assert abs(np.cos(ang - 0.5)) > 0.9999
+    # strongly elongated: the 99.7th percentile of |B| tends to the major axis' 1-D 99.7 % point (2.97 sigma)
+    assert 2.9 * 40 < bplane.miss_percentile(B2) < 3.05 * 40
+
+
+def test_gates_process_noise_matches_sampled_execution_errors(synthetic_case):
+    _, _, model, _ = synthetic_case
+    rng = np.random.default_rng(4)
+    dv = np.tile([0.010, -0.004, 0.002], (200_000, 1))
+    err = model.executed(dv, rng) - dv
+    Q = model.q_man(dv[:1])[0, 3:6, 3:6]
+    S = np.cov(err.T)
+    w = np.linalg.eigvalsh(Q)
+    ws = np.linalg.eigvalsh(S)
+    np.testing.assert_allclose(ws, w, rtol=0.02)
+
+
+def test_photometry_reference_values():
+    assert abs(ph.hg_magnitude(15.0, 0.15, 1.0, 1.0, 0.0) - 15.0) < 1e-12
+    # phase darkening: 30 deg costs about a magnitude for G = 0.15
+    assert 0.9 < ph.hg_magnitude(15.0, 0.15, 1.0, 1.0, np.radians(30)) - 15.0 < 1.4
+    # Jupiter at opposition (r 5.2, Delta 4.2 au) is about -2.7
+    assert abs(ph.planet_magnitude(5, 5.2, 4.2, 0.0) + 2.7) < 0.1
+    assert abs(ph.planet_magnitude(2, 0.72, 0.28, np.radians(90)) - (-4.47 + 5 * np.log10(0.72 * 0.28)
+                                                                       + 0.0103 * 90 + 5.7e-5 * 8100)) < 1e-9
