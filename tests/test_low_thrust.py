@@ -92,6 +92,7 @@ def test_casadi_dynamics_match_the_compiled_kernels():
     import casadi as ca
 
     from neoflyby.dynamics import nbody_kernels as nk
+    from neoflyby.dynamics import thrust_kernels as tk
 
     rng = np.random.default_rng(3)
     ctx = thrust.cr3bp_ctx(MU, L_KM, U["T_s"], 2300.0)
@@ -103,8 +104,6 @@ def test_casadi_dynamics_match_the_compiled_kernels():
         f = np.asarray(ca.DM(col._rhs_cr3bp(ca, ca.DM(x), ca.DM(uu), np.linalg.norm(uu), MU, acc, mdot))).ravel()
         y = np.concatenate([x[:6], [4.0 * x[6]], uu * TN])
         out = np.zeros(10)
-        from neoflyby.dynamics import thrust_kernels as tk
-
         tk.rhs_cr3bp(0.0, y, out, ctx[6], False)
         np.testing.assert_allclose(f[:6], out[:6], rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(f[6] * 4.0, out[6], rtol=1e-12)
@@ -126,8 +125,6 @@ def test_casadi_dynamics_match_the_compiled_kernels():
                                             list(nctx[5] / GM_SUN), ca.DM((B / Lk).ravel()), acc, mdot))).ravel()
         y = np.concatenate([r, v, [4.0], uu * TN])
         out = np.zeros(10)
-        from neoflyby.dynamics import thrust_kernels as tk
-
         tk.rhs_nbody(et, y, out, nctx, False)
         np.testing.assert_allclose(f[3:6] * Lk / TU**2, out[3:6], rtol=1e-10)
 

@@ -373,6 +373,18 @@ def test_navigation_artifacts_follow_the_contract(run):
     assert set(sc.outcome) <= {"all", "min", "max", "none", "not_visible", "large_apriori"}
 
 
+def test_artifacts_match_the_committed_expected_summary(run):
+    """The small run's artifacts against tests/expected/summary.json with the diff tool (schema, rows by key,
+    values within tests/expected/tolerances.yaml). After a deliberate change of results regenerate it with
+    `neoflyby diff RESULTS --write-summary tests/expected/summary.json` from a run of tests/config/config.yaml."""
+    wd, _, _ = run
+    exp = ROOT / "tests" / "expected"
+    r = subprocess.run([sys.executable, "-m", "neoflyby.cli", "diff", str(wd / "results"), str(exp / "summary.json"),
+                        "--tolerances", str(exp / "tolerances.yaml"), "--json", str(wd / "diff.json")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")

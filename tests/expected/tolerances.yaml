@@ -18,3 +18,5 @@ ignore_columns:
   - solve_s_all
   - subopt_s
   - "*_seconds"
+  - sim_s
+  - case_s

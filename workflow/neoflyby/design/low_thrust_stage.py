@@ -35,7 +35,7 @@ import pandas as pd
 
 from .. import timescales as ts
 from ..cr3bp.stage import ND, units
-from ..dynamics import nbody, thrust
+from ..dynamics import thrust
 from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt

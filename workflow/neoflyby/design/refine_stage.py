@@ -84,12 +84,13 @@ def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: 
                      "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
         args = (S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"], S["tf"], S["P"], cap, spacing,
                 1e-12, S["atol"], tol)
-        solvers = {"b_min_energy": lambda: qi.intermediate(*args, time_unit_s=S["time_unit_s"]),
-                   "a_shadowing": lambda: qi.shadowing(*args)}
         cands = {}
-        for name, solve in solvers.items():
+        for name in ("b_min_energy", "a_shadowing"):
             try:
-                ok_, imps_, miss_, info_ = solve()
+                if name == "b_min_energy":
+                    ok_, imps_, miss_, info_ = qi.intermediate(*args, time_unit_s=S["time_unit_s"])
+                else:
+                    ok_, imps_, miss_, info_ = qi.shadowing(*args)
             except (RuntimeError, np.linalg.LinAlgError):
                 ok_ = False
             if ok_:

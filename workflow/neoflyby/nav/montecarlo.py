@@ -237,7 +237,6 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         k_prev, cut_prev = k_to, cutoff
 
     def burn(mask, dv, which):
-        nonlocal P, x_e, x_t
         if not mask.any():
             return
         ex = model.executed(dv[mask], rng)
