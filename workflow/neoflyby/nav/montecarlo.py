@@ -191,7 +191,10 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     x_t = np.zeros((N, 12))
     x_t[:, :3] = dirs[:, 0] * (sr * rng.standard_normal(N))[:, None]
     x_t[:, 3:6] = dirs[:, 1] * (sv * rng.standard_normal(N))[:, None]
-    Lf = np.linalg.cholesky(model.P_ast_tf + 1e-12 * np.eye(6))
+    # square root by eigen-decomposition: the covariance spans ~20 orders of magnitude (km^2 to km^2/s^2), where
+    # Cholesky can fail on round-off-level negative eigenvalues
+    w_a, V_a = np.linalg.eigh(0.5 * (model.P_ast_tf + model.P_ast_tf.T))
+    Lf = V_a * np.sqrt(np.clip(w_a, 0.0, None))
     x_ast_tf = rng.standard_normal((N, 6)) @ Lf.T
     x_t[:, 6:] = x_ast_tf @ np.linalg.inv(ref.phi_ast[-1] @ model._inv[1][0]).T  # map tf -> t0
     P0 = np.zeros((12, 12))
