@@ -6,8 +6,9 @@ path) or a summary JSON written by :func:`summarize` (``neoflyby diff
 outcome of a small run. For each artifact present on either side:
 
 * schema: columns added / removed, dtype changes;
-* rows: matched by key (the first of :data:`KEYS` whose columns all exist;
-  otherwise by position); rows only in A or only in B are listed;
+* rows: matched by key (the first of :data:`KEYS` whose columns all exist
+  and identify the rows uniquely on both sides; otherwise by position);
+  rows only in A or only in B are listed;
 * values: numeric columns within tolerance |a - b| <= abs + rel * |b|
   (NaN equals NaN), other columns exactly; list columns element-wise
   (numeric) or exactly; a summary side of a large table carries per-column
@@ -36,6 +37,9 @@ import numpy as np
 import pandas as pd
 
 KEYS = [
+    ["designation", "ca_tdb_jd", "lpoint", "case", "strategy"],
+    ["scenario", "designation", "ca_tdb_jd", "lpoint"],
+    ["model", "designation", "ca_tdb_jd", "lpoint"],
     ["designation", "ca_tdb_jd", "lpoint", "departure_index"],
     ["model", "comparison"],
     ["model", "designation", "ca_tdb_jd", "lpoint", "departure_index"],
@@ -212,9 +216,10 @@ def _close(a, b, atol, rtol):
     return ok | both_nan
 
 
-def _key_of(cols_a, cols_b):
+def _key_of(fa: pd.DataFrame, fb: pd.DataFrame):
     for k in KEYS:
-        if set(k) <= set(cols_a) and set(k) <= set(cols_b):
+        if set(k) <= set(fa.columns) and set(k) <= set(fb.columns) and not fa.duplicated(k).any() \
+                and not fb.duplicated(k).any():
             return k
     return None
 
@@ -262,7 +267,7 @@ def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: 
                     res["values"].append({"column": c, "stat": stat, "a": va, "b": vb, "unit": unit})
                     res["ok"] = False
         return res
-    key = _key_of(fa.columns, fb.columns)
+    key = _key_of(fa, fb)
     if key is None:
         fa = fa.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
         fb = fb.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
@@ -296,24 +301,38 @@ def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: 
         a, b = xa[c], xb[c]
         if _is_list_col(a) or _is_list_col(b):
             bad = [i for i in range(len(a)) if not _lists_close(a.iloc[i], b.iloc[i], atol, rtol)]
-        elif (pd.api.types.is_numeric_dtype(a) or pd.api.types.is_bool_dtype(a)) and \
-                (pd.api.types.is_numeric_dtype(b) or pd.api.types.is_bool_dtype(b)):
-            ok = _close(a.astype(float), b.astype(float), atol, rtol)
+        elif _numeric_like(a) and _numeric_like(b):
+            ok = _close(_as_float(a), _as_float(b), atol, rtol)
             bad = list(np.nonzero(~ok)[0])
         else:
-            sa_, sb_ = a.where(a.notna(), None).astype(str), b.where(b.notna(), None).astype(str)
-            bad = list(np.nonzero((sa_ != sb_).to_numpy())[0])
+            na_a, na_b = a.isna().to_numpy(), b.isna().to_numpy()
+            same = (na_a & na_b) | (~na_a & ~na_b & (a.astype(str).to_numpy() == b.astype(str).to_numpy()))
+            bad = list(np.nonzero(~same)[0])
         if bad:
             res["ok"] = False
             entry = {"column": c, "n_differ": len(bad), "unit": unit, "abs": atol, "rel": rtol, "examples": []}
-            if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
-                d = np.abs(a.astype(float).to_numpy() - b.astype(float).to_numpy())
+            if _numeric_like(a) and _numeric_like(b) and not (_is_list_col(a) or _is_list_col(b)):
+                d = np.abs(_as_float(a) - _as_float(b))
                 entry["max_abs_diff"] = float(np.nanmax(d[bad])) if np.isfinite(d[bad]).any() else None
             for i in bad[:max_examples]:
                 entry["examples"].append({"key": both[i], "a": _jsonable(_scalar(a.iloc[i])),
                                           "b": _jsonable(_scalar(b.iloc[i]))})
             res["values"].append(entry)
     return res
+
+
+def _numeric_like(s: pd.Series) -> bool:
+    """Numeric or boolean dtype, or an object column (a JSON summary's) whose non-missing values are all numbers."""
+    if pd.api.types.is_numeric_dtype(s) or pd.api.types.is_bool_dtype(s):
+        return True
+    if s.dtype != object:
+        return False
+    v = s.dropna()
+    return len(v) > 0 and all(isinstance(x, (int, float, bool, np.integer, np.floating, np.bool_)) for x in v)
+
+
+def _as_float(s: pd.Series) -> np.ndarray:
+    return pd.to_numeric(s.astype(object).where(s.notna(), np.nan), errors="coerce").astype(float).to_numpy()
 
 
 def _scalar(v):
