@@ -324,7 +324,7 @@ def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
                 assert miss < 1.0, (model, pre, r.designation, miss)
                 assert m_f >= m_dry - 1e-12
                 stored = r.m_final_kg if pre == "opt" else r.subopt_m_final_kg
-                assert abs(m_f - stored) < 1e-9
+                assert abs(m_f - stored) < 1e-7  # kg: scipy vs the compiled integrator
                 n_checked += 1
         comp = pd.read_csv(wd / "results/refine/comparisons.csv")
         got = comp[(comp.model == model) & (comp.comparison == "lt_suboptimal_vs_impulsive")].iloc[0]

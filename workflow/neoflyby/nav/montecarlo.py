@@ -37,7 +37,12 @@ minimum-norm dv = -pinv(M Phi_sc(tf, t_k)_rv) B_est. Strategies:
   candidate, latest one within the remaining budget) and L(i+1) from the
   estimate propagated and the covariance predicted with the known
   observation schedule; TCM1 is executed when L(i+1) < L(i) (or at the last
-  candidate). TCM2 (every 12 h after detection, observations up to 15 min
+  candidate). Ties (TCM1 now and at the next candidate allow the same latest
+  TCM2 - the discrete TCM2 grid makes plateaus common) are resolved for the
+  earlier, cheaper TCM1. Extension where the study is silent: while no TCM2
+  fits the budget at either candidate (L = -1, common for asteroids seen only
+  a day before the flyby), TCM1 waits as long as waiting lowers the smallest
+  total dV (dv1 + the cheapest dv2) and fires when it no longer does. TCM2 (every 12 h after detection, observations up to 15 min
   before) is executed when the dv predicted for the next candidate exceeds
   the remaining budget, or at the last candidate.
 * ``one_tcm`` - the TCM2 logic alone; ``no_tcm``; ``no_relnav`` - one TCM at
@@ -258,12 +263,12 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         emaj = V[:, :, 1]
         c2 = [j for j in s.tcm2_idx if j > k]
         if not c2:
-            return np.linalg.norm(dv1, axis=1), np.full(N, -1)
+            return np.linalg.norm(dv1, axis=1), np.full(N, -1), np.linalg.norm(dv1, axis=1)
         gains = np.linalg.norm(np.einsum("jab,nb->nja", model.Gpinv[c2], emaj), axis=2)  # (N, J)
         total = np.linalg.norm(dv1, axis=1)[:, None] + a3[:, None] * gains
         feas = total <= budget[:, None]
         idx = np.where(feas.any(axis=1), len(c2) - 1 - np.argmax(feas[:, ::-1], axis=1), -1)
-        return np.linalg.norm(dv1, axis=1), idx
+        return np.linalg.norm(dv1, axis=1), idx, total.min(axis=1)
 
     for k in events:
         is_tcm2 = k in tcm2_c
@@ -279,7 +284,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                 i = tcm1_c.index(k)
                 last = i == len(tcm1_c) - 1
                 if strategy == "two_tcm":
-                    _, L_now = latest_tcm2(k, P, x_e)
+                    _, L_now, tot_now = latest_tcm2(k, P, x_e)
                     if last:
                         fire = todo
                     else:
@@ -289,8 +294,11 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                         Pp = F @ P @ F.T
                         if L.shape[1]:
                             Pp, _ = _cov_update(Pp, L)
-                        _, L_next = latest_tcm2(kn, Pp, x_e @ F.T)
-                        fire = todo & (L_next < L_now)  # waiting no longer lets TCM2 be later
+                        _, L_next, tot_next = latest_tcm2(kn, Pp, x_e @ F.T)
+                        # waiting no longer lets TCM2 be later; while no TCM2 fits the budget at all, waiting
+                        # no longer lowers the smallest total dV
+                        fire = todo & (((L_now >= 0) & (L_next <= L_now))
+                                       | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
                 elif strategy == "tcm1_threshold":
                     dv = -np.einsum("ij,nj->ni", model.Gpinv[k], np.einsum("ij,nj->ni", model.C[k], x_e))
                     CB = np.einsum("ij,njk,lk->nil", model.C[k], P + model.q_man(dv), model.C[k])

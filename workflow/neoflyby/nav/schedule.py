@@ -12,6 +12,11 @@ the 30-minute grid of the :class:`~.reference.Reference`:
   per epoch; one visible planet: that planet; none: the Sun (sun sensor);
 * phase 2 (relative navigation): the asteroid every 30 min from detection
   + 30 min;
+* TCM candidates: TCM1 every 5 days before detection (the last one at the
+  end of phase 1), TCM2 every 12 h after detection up to
+  ``tcm2_last_before_flyby_h`` before the flyby; an asteroid visible for less
+  than 12 h (but long enough for observations) gets one TCM2 candidate at
+  that latest epoch (choice: the study's 12-h grid would leave none);
 * optional two-way range / range-rate from the geocentre every
   ``doppler_days`` (semi-autonomous scenario), 1 m and 0.1 mm/s (1 sigma).
 
@@ -169,6 +174,9 @@ def build(ref: Reference, H: float, G: float, p: dict, vlim: float, doppler_days
     tcm2_every = int(round(p["tcm2_every_h"] * 3600 / step))
     last = n - 1 - int(round(p["tcm2_last_before_flyby_h"] * 3600 / step))
     tcm2 = np.arange(det + tcm2_every, last + 1, tcm2_every) if det < last else np.array([], int)
+    first_obs = det + int(round(p["phase2_every_min"] * 60 / step)) + int(round(p["nav_cutoff_before_tcm_min"] * 60 / step))
+    if tcm2.size == 0 and first_obs < last:
+        tcm2 = np.array([last])  # visible less than 12 h: one TCM2 at the latest allowed epoch
     return Schedule(np.asarray(idx, int)[order], np.array(rows).reshape(-1, 2, 12)[order], np.array(kinds)[order],
                     det, visible_h, tcm1.astype(int), tcm2.astype(int), max(end1, 0),
                     n_planet / max(len(k1), 1))
