@@ -149,6 +149,7 @@ navigation:
   doppler_rate_sigma_kms: 1.0e-7
   accurate_km: 100              # accurate flyby: B-plane 3-sigma semi-major axis below this
   large_apriori_km: 1000
+  max_over_budget_share: 0.01    # an accurate case also keeps 99 % of its runs within the dV budget
   ground:
     search_days: 400
     v_max: 22

@@ -33,7 +33,7 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
         for name, vlim, budget, dop in todo:
             rows = ns.montecarlo_rows(cases, post, eph, cat, p, ["two_tcm"], runs, vlim, budget, p["seed"], dop,
                                       label=name)
-            oc = ns.outcome(rows, ground, p["accurate_km"], p["large_apriori_km"])
+            oc = ns.outcome(rows, ground, p["accurate_km"], p["large_apriori_km"], p["max_over_budget_share"])
             oc.insert(0, "scenario", name)
             frames.append(oc)
             log.info("%s: outcomes %s", name, oc["outcome"].value_counts().to_dict())

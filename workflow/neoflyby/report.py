@@ -402,7 +402,8 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
                 cnt = sc.pivot_table(index="scenario", columns="outcome", values="designation", aggfunc="count",
                                      fill_value=0).reset_index()
                 page.table(cnt, "scenario_outcomes", f"Accurate flybys (B-plane 3-sigma semi-major axis < "
-                           f"{nv.get('accurate_km')} km, two-TCM strategy, {nv.get('scenarios', {}).get('runs')} runs) "
+                           f"{nv.get('accurate_km')} km with at most {nv.get('max_over_budget_share')} of the runs over "
+                           f"the dV budget, two-TCM strategy, {nv.get('scenarios', {}).get('runs')} runs) "
                            f"per scenario: from the min-dV point, the max-dV point, both ('all'), neither, not visible "
                            f"{nv.get('min_visible_h')} h before the flyby, or too large an a priori uncertainty.")
     else:

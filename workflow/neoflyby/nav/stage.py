@@ -174,8 +174,14 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
     return pd.DataFrame(out)
 
 
-def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, large_apriori_km: float) -> pd.DataFrame:
-    """Per (asteroid encounter, L-point) outcome of one scenario from its two_tcm rows."""
+def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, large_apriori_km: float,
+            max_over_budget_share: float) -> pd.DataFrame:
+    """Per (asteroid encounter, L-point) outcome of one scenario from its two_tcm rows.
+
+    A case is accurate when its B-plane 3-sigma semi-major axis is below ``accurate_km`` *and* at most
+    ``max_over_budget_share`` of its runs needed more TCM dV than the budget (choice: a flyby that is precise
+    only by overspending is not feasible); ``large_apriori`` marks asteroids with no accurate case whose
+    post-campaign a priori 3-sigma exceeds ``large_apriori_km``."""
     rows = []
     gi = ground.set_index(["designation", "ca_tdb_jd", "lpoint"])
     for (des, ca, lp), g in mc_rows.groupby(["designation", "ca_tdb_jd", "lpoint"], sort=True):
@@ -183,7 +189,10 @@ def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, lar
         two = vis[vis["strategy"] == "two_tcm"]
         if "bplane_sma_3sigma_km" not in two.columns:
             two = two.assign(bplane_sma_3sigma_km=np.nan)
-        acc = {c: bool((two.loc[two["case"] == c, "bplane_sma_3sigma_km"] < accurate_km).any()) for c in ("min_dv", "max_dv")}
+        if "over_budget_share" not in two.columns:
+            two = two.assign(over_budget_share=np.nan)
+        ok = (two["bplane_sma_3sigma_km"] < accurate_km) & (two["over_budget_share"] <= max_over_budget_share)
+        acc = {c: bool(ok[two["case"] == c].any()) for c in ("min_dv", "max_dv")}
         if not len(vis):
             res = "not_visible"
         elif acc["min_dv"] and acc["max_dv"]:
@@ -197,5 +206,7 @@ def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, lar
         else:
             res = "none"
         rows.append({"designation": des, "ca_tdb_jd": ca, "lpoint": lp, "outcome": res,
-                     "best_sma_3sigma_km": float(two["bplane_sma_3sigma_km"].min()) if len(two) else np.nan})
+                     "best_sma_3sigma_km": float(two["bplane_sma_3sigma_km"].min()) if len(two) else np.nan,
+                     "min_over_budget_share": float(two["over_budget_share"].min()) if len(two) else np.nan,
+                     "cases_visible": int(len(two))})
     return pd.DataFrame(rows)
