@@ -2,7 +2,7 @@
 
 Runs the small end-to-end configuration (tests/config/config.yaml) once in a scratch directory, then
 re-runs the impulsive CR3BP batches and the low-thrust batches with ``--forcerun ... --until ...`` at
-``--cores 1`` and ``--cores 2`` and prints the wall times and the speed-up.
+``--cores 1`` and ``--cores 2`` (alternating, best of two each) and prints the wall times and the speed-up.
 
     python tests/benchmarks/bench_scaling.py [--workdir DIR]
 """
@@ -43,10 +43,11 @@ def main():
     p.write_text(yaml.safe_dump(cfg))
     print(f"initial run of the small DAG in {wd}: {smk(wd, p, '--cores', '2'):.1f} s")
     for batch_rule, until in (("impulsive_cr3bp_batch", "impulsive_cr3bp"), ("low_thrust_batch", "low_thrust")):
-        times = {}
-        for cores in (1, 2):
-            times[cores] = smk(wd, p, "--cores", str(cores), "--forcerun", batch_rule, "--until", until)
-        print(f"{batch_rule}: 1 core {times[1]:.1f} s, 2 cores {times[2]:.1f} s, speed-up {times[1] / times[2]:.2f}x")
+        times = {1: [], 2: []}
+        for cores in (2, 1, 1, 2):  # alternating, best of two: caches and page-cache effects cancel
+            times[cores].append(smk(wd, p, "--cores", str(cores), "--forcerun", batch_rule, "--until", until))
+        t1, t2 = min(times[1]), min(times[2])
+        print(f"{batch_rule}: 1 core {t1:.1f} s, 2 cores {t2:.1f} s (best of two each), speed-up {t1 / t2:.2f}x")
 
 
 if __name__ == "__main__":
