@@ -40,6 +40,7 @@ from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
 from . import problem
+from .refine_stage import feasible_with_context
 from .stage import KEY, _finish
 
 log = logging.getLogger("neoflyby")
@@ -117,9 +118,7 @@ def _evaluate(pr, seg, tf, t_enc, ref, p):
 def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
                     p: dict, pe: dict, seed: int) -> pd.DataFrame:
     """Low-thrust rows for the feasible impulsive rows of one model."""
-    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
-    dep = departures.set_index(["lpoint", "departure_index"])
-    feas = imp[imp["feasible"]]
+    feas, groups, dep = feasible_with_context(imp, eph, departures)
     rows = []
     prog = Progress(log, len(feas), f"{model} low thrust")
     for _, r in feas.iterrows():

@@ -66,12 +66,17 @@ def _setup_rows(row, model, dep, eph_block, mu, L, pe, p):
                 ctx_thrust=thrust.nbody_ctx(pe["bodies"], pe["gr"], p["isp_s"]), cr3bp=False)
 
 
+def feasible_with_context(rows: pd.DataFrame, eph: pd.DataFrame, departures: pd.DataFrame):
+    """The feasible rows, the ephemeris blocks by (designation, ca_tdb_jd) and the departures indexed by
+    (lpoint, departure_index) - what every refinement loop starts from."""
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    return rows[rows["feasible"]], groups, departures.set_index(["lpoint", "departure_index"])
+
+
 def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
                   p: dict, pe: dict) -> pd.DataFrame:
     """Intermediate-model rows for the feasible impulsive rows of one model."""
-    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
-    dep = departures.set_index(["lpoint", "departure_index"])
-    feas = imp[imp["feasible"]]
+    feas, groups, dep = feasible_with_context(imp, eph, departures)
     mrows = []
     prog = Progress(log, len(feas), f"{model} refinements")
     for _, r in feas.iterrows():
@@ -123,11 +128,9 @@ def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: 
 def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, departures: pd.DataFrame,
                          eph: pd.DataFrame, mu: float, L: float, p: dict, pe: dict) -> pd.DataFrame:
     """Quasi-impulsive rows from the feasible intermediate-model rows (stored impulses)."""
-    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
-    dep = departures.set_index(["lpoint", "departure_index"])
+    feas, groups, dep = feasible_with_context(multi, eph, departures)
     ref = imp.set_index(KEY)
     qrows = []
-    feas = multi[multi["feasible"]]
     prog = Progress(log, len(feas), f"{model} quasi-impulsive")
     for _, m in feas.iterrows():
         r = ref.loc[tuple(m[k] for k in KEY)]

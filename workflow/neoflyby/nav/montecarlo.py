@@ -131,6 +131,10 @@ class Model:
         self._blocks[key] = (J, L, int(m.sum()))
         return self._blocks[key]
 
+    def tcm_dv(self, k: int, x):
+        """Minimum-norm B-plane targeting dV (N, 3) at grid epoch k from the estimated deviations x (N, 12)."""
+        return -np.einsum("ij,nj->ni", self.Gpinv[k], np.einsum("ij,nj->ni", self.C[k], x))
+
     def q_man(self, dv):
         """Gates process noise (N, 12, 12) of manoeuvres dv (N, 3) km/s (velocity block only)."""
         mag2 = np.einsum("ij,ij->i", dv, dv)
@@ -201,12 +205,12 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     w_a, V_a = np.linalg.eigh(0.5 * (model.P_ast_tf + model.P_ast_tf.T))
     Lf = V_a * np.sqrt(np.clip(w_a, 0.0, None))
     x_ast_tf = rng.standard_normal((N, 6)) @ Lf.T
-    x_t[:, 6:] = x_ast_tf @ np.linalg.inv(ref.phi_ast[-1] @ model._inv[1][0]).T  # map tf -> t0
+    phi_0f = ref.phi_ast[0]                       # Phi_ast(t0, tf)
+    x_t[:, 6:] = x_ast_tf @ phi_0f.T
     P0 = np.zeros((12, 12))
     P0[:3, :3] = np.eye(3) * sr**2 / 3.0
     P0[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
-    Pa0 = np.linalg.inv(ref.phi_ast[-1] @ model._inv[1][0]) @ model.P_ast_tf @ np.linalg.inv(
-        ref.phi_ast[-1] @ model._inv[1][0]).T
+    Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
     P0[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
     dv1_nom = np.tile(ref.dv1, (N, 1))
     x_t[:, 3:6] += model.executed(dv1_nom, rng) - dv1_nom
@@ -244,7 +248,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         P, x_e = _update(P, x_e, x_t, J, L, rng)
         k_prev, cut_prev = k_to, cutoff
 
-    def burn(mask, dv, which):
+    def burn(mask, dv):
         if not mask.any():
             return
         ex = model.executed(dv[mask], rng)
@@ -255,7 +259,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
 
     def latest_tcm2(k, P_k, x_k):
         """Steps 1-4 at candidate epoch k for every run: (|dv1| km/s, latest feasible TCM2 index or -1)."""
-        dv1 = -np.einsum("ij,nj->ni", model.Gpinv[k], np.einsum("ij,nj->ni", model.C[k], x_k))
+        dv1 = model.tcm_dv(k, x_k)
         Pq = P_k + model.q_man(dv1)
         CB = np.einsum("ij,njk,lk->nil", model.C[k], Pq, model.C[k])          # (N, 2, 2)
         w, V = np.linalg.eigh(CB)
@@ -300,7 +304,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                         fire = todo & (((L_now >= 0) & (L_next <= L_now))
                                        | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
                 elif strategy == "tcm1_threshold":
-                    dv = -np.einsum("ij,nj->ni", model.Gpinv[k], np.einsum("ij,nj->ni", model.C[k], x_e))
+                    dv = model.tcm_dv(k, x_e)
                     CB = np.einsum("ij,njk,lk->nil", model.C[k], P + model.q_man(dv), model.C[k])
                     a3 = 3.0 * np.sqrt(np.clip(np.linalg.eigvalsh(CB)[:, 1], 0, None))
                     fire = todo & ((a3 < p["tcm1_threshold_km"]) | last)
@@ -308,16 +312,16 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                     target = s.det_idx - int(round(p["tcm1_prescheduled_days"] * 86400 / step))
                     best = int(np.argmin([abs(c - target) for c in tcm1_c]))
                     fire = todo & (i == best)
-                dv = -np.einsum("ij,nj->ni", model.Gpinv[k], np.einsum("ij,nj->ni", model.C[k], x_e))
+                dv = model.tcm_dv(k, x_e)
                 tcm1_dv[fire] = dv[fire]
                 t1[fire] = ref.tf - ref.times_s[k]
-                burn(fire, dv, 1)
+                burn(fire, dv)
                 done1 |= fire
         if k in nor:
-            dv = -np.einsum("ij,nj->ni", model.Gpinv[k], np.einsum("ij,nj->ni", model.C[k], x_e))
+            dv = model.tcm_dv(k, x_e)
             tcm2_dv[:] = dv
             t2[:] = ref.tf - ref.times_s[k]
-            burn(np.ones(N, bool), dv, 2)
+            burn(np.ones(N, bool), dv)
             done2[:] = True
         if is_tcm2:
             todo = ~done2
@@ -334,7 +338,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                 rel_err[fire] = (np.einsum("ij,nj->ni", model.C[k], x_e - x_t))[fire]
                 tcm2_dv[fire] = dv[fire]
                 t2[fire] = ref.tf - ref.times_s[k]
-                burn(fire, dv, 2)
+                burn(fire, dv)
                 done2 |= fire
     # the loop ends at the flyby epoch: B-plane deviation of the truth
     B = np.einsum("ij,nj->ni", model.C[model.kf], x_t)
