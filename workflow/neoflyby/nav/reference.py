@@ -13,7 +13,9 @@ ingest ephemeris state at the encounter epoch propagated in the same model.
 
 STMs are precomputed once on the union of every time the navigation and
 guidance simulation needs (``times_s``), then used for all propagation
-(Eq. 7): ``phi_sc[k] = Phi_sc(t_k, t0)``, ``phi_ast[k] = Phi_ast(t_k, tf)``.
+(Eq. 7): ``phi_sc[k] = Phi_sc(t_k, t0)``, ``phi_ast[k] = Phi_ast(t_k, tf)``;
+transitions between two grid epochs come from :meth:`.montecarlo.Model.phi12`,
+which caches the inverses once per case.
 
 Units: km, km/s, s past J2000 TDB.
 """
@@ -43,19 +45,6 @@ class Reference:
     phi_ast: np.ndarray            # (n, 6, 6) Phi_ast(t_k, tf)
     retarget_dv_ms: float
     nominal_miss_km: float
-
-    def index(self, t: float) -> int:
-        k = int(np.searchsorted(self.times_s, t))
-        if k >= self.times_s.size or abs(self.times_s[k] - t) > 1e-3:
-            raise KeyError(f"epoch {t} s has no precomputed STM")
-        return k
-
-    def phi_sc_between(self, k2: int, k1: int) -> np.ndarray:
-        """Phi_sc(t_k2, t_k1) from the stored Phi(t, t0) (manoeuvres do not change the STM)."""
-        return self.phi_sc[k2] @ np.linalg.inv(self.phi_sc[k1])
-
-    def phi_ast_between(self, k2: int, k1: int) -> np.ndarray:
-        return self.phi_ast[k2] @ np.linalg.inv(self.phi_ast[k1])
 
 
 def _fly(ctx, t0, s0, dv1, t2, dv2, times):
