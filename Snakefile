@@ -16,6 +16,8 @@ include: "workflow/rules/prune.smk"
 include: "workflow/rules/impulsive.smk"
 include: "workflow/rules/refine.smk"
 include: "workflow/rules/navigation.smk"
+include: "workflow/rules/tours.smk"
+include: "workflow/rules/mass.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -29,4 +31,11 @@ rule all:
         rules.report.output,
         rules.montecarlo.output,
         rules.nav_scenarios.output,
+        rules.initial_orbits.output,
+        rules.sequences.output,
+        rules.approach.output,
+        rules.reference_tour.output,
+        rules.lidar.output,
+        rules.mass_sensitivity.output,
+        rules.mass_estimates.output,
     default_target: True

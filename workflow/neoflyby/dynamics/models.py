@@ -19,15 +19,17 @@ import numpy as np
 from numba import njit
 
 from . import cr3bp_kernels as ck
+from . import flyby_kernels as fk
 from . import nbody_kernels as nk
 from . import thrust_kernels as tk
 
 NBODY, NBODY_STM, CR3BP, CR3BP_STM = 0, 1, 2, 3
 NBODY_THRUST, NBODY_THRUST_STM, CR3BP_THRUST, CR3BP_THRUST_STM = 4, 5, 6, 7
+DUAL_FLYBY = 8
 EV_EARTH_RANGE_RATE, EV_Y_ZERO = 0, 1
 
 STATE_SIZE = {NBODY: 6, NBODY_STM: 42, CR3BP: 6, CR3BP_STM: 42, NBODY_THRUST: 10, NBODY_THRUST_STM: 110,
-              CR3BP_THRUST: 10, CR3BP_THRUST_STM: 110}
+              CR3BP_THRUST: 10, CR3BP_THRUST_STM: 110, DUAL_FLYBY: 18}
 
 
 @njit(cache=True)
@@ -48,6 +50,8 @@ def rhs(model, t, y, out, ctx):
         tk.rhs_nbody(t, y, out, ctx, False)
     elif model == NBODY_THRUST_STM:
         tk.rhs_nbody(t, y, out, ctx, True)
+    elif model == DUAL_FLYBY:
+        fk.rhs(t, y, out, ctx[6])
     else:
         raise ValueError("unknown dynamical model id")
 

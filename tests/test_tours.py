@@ -1,0 +1,254 @@
+"""Tours and mass stage (study 03): each numerical piece against an independent result."""
+
+import numpy as np
+import pytest
+
+from neoflyby import elements
+from neoflyby import timescales as ts
+from neoflyby.constants import AU_KM, DAY_S, GM_SUN
+from neoflyby.dynamics import nbody
+from neoflyby.tours import approach as ap
+from neoflyby.tours import dual_flyby as dfm
+from neoflyby.tours import initial_orbits as iog
+from neoflyby.tours import lidar as L
+from neoflyby.tours import phasing, search
+
+
+def _random_neas(n, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(0.7, 2.2, n)
+    q = rng.uniform(0.5, 1.3, n)
+    q = np.minimum(q, 0.98 * a)
+    e = 1 - q / a
+    return np.column_stack([a, e, rng.uniform(0, 25, n), rng.uniform(0, 360, n), rng.uniform(0, 360, n)])
+
+
+def _brute_moid(io_a, io_e, io_w_deg, el_deg, n=1500):
+    """Dense two-dimensional scan of the distance between the two orbits (au)."""
+    E = np.linspace(0, 2 * np.pi, n, endpoint=False)
+
+    def pts(a, e, i, O, w):
+        i, O, w = np.deg2rad([i, O, w])
+        x, y = a * (np.cos(E) - e), a * np.sqrt(1 - e * e) * np.sin(E)
+        cO, sO, cw, sw, ci, si = np.cos(O), np.sin(O), np.cos(w), np.sin(w), np.cos(i), np.sin(i)
+        P = np.array([cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si])
+        Q = np.array([-cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si])
+        return np.outer(x, P) + np.outer(y, Q)
+
+    A = pts(io_a, io_e, 0.0, 0.0, io_w_deg)
+    B = pts(*el_deg)
+    d2 = (A[:, None, :] - B[None, :, :]) ** 2
+    return float(np.sqrt(d2.sum(axis=2).min()))
+
+
+def test_io_grid_matches_the_study_definition():
+    rp, ra, w, a, e = iog.grid(0.8, 1.2, 0.05, 5.0)
+    assert len(rp) == 9 + 36 * 72
+    assert np.all(rp <= ra) and np.allclose(a, 0.5 * (rp + ra))
+    with pytest.raises(ValueError, match="argp_step_deg"):
+        iog.grid(0.8, 1.2, 0.05, 7.0)
+
+
+def test_annulus_bound_is_a_lower_bound_and_census_is_exact():
+    el = _random_neas(60, 3)
+    rp, ra, w, a, e = iog.grid(0.9, 1.1, 0.1, 45.0)
+    el_rad = np.ascontiguousarray(np.column_stack([el[:, :2], np.deg2rad(el[:, 2:])]))
+    pairs = np.unique(np.column_stack([rp, ra]), axis=0)
+    lb = iog.annulus_lower_bound(el_rad, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]), 4096)
+    D_full, n_full = iog.census(rp, ra, w, a, e, el, 0.05, 96, use_bound=False)
+    D_b, n_b = iog.census(rp, ra, w, a, e, el, 0.05, 96, use_bound=True)
+    assert n_b < n_full
+    # the bound never exceeds the MOID of any IO of its (rp, ra) pair
+    for k, (p_rp, p_ra) in enumerate(pairs):
+        rows = np.flatnonzero((rp == p_rp) & (ra == p_ra))
+        assert np.all(lb[:, k][None, :] <= D_full[rows] + 1e-12)
+    # identical counts below the threshold with and without the bound
+    assert np.array_equal(np.nan_to_num(D_b, nan=1.0) < 0.05, D_full < 0.05)
+    # independent brute-force MOID on a sample of pairs
+    rng = np.random.default_rng(0)
+    for i, j in zip(rng.integers(0, len(rp), 12), rng.integers(0, len(el), 12)):
+        assert D_full[i, j] == pytest.approx(_brute_moid(a[i], e[i], w[i], el[j]), abs=3e-4)
+
+
+def test_top_pairs_rank_by_union():
+    rp = np.array([1.0, 1.0, 1.0, 1.05])
+    ra = np.array([1.0, 1.1, 1.1, 1.1])
+    below = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [1, 0, 0, 0]], dtype=bool)
+    rank, union = iog.top_pairs(rp, ra, below, 2)
+    assert list(union) == [1, 4, 4, 1] and list(rank[:3]) == [2, 1, 1]
+
+
+def test_node_passages_are_at_the_nodes():
+    el = np.array([[1.3, 0.2, 12.0, 40.0, 70.0, 10.0], [0.9, 0.3, 5.0, 200.0, 300.0, 250.0]])
+    ep = np.array([2458666.5, 2458666.5])
+    ev = phasing.node_passages(el, ep, 2459000.0, 2460500.0)
+    assert ev.t_jd.size >= 6 and np.all(np.diff(ev.t_jd) >= 0)
+    for k in range(ev.t_jd.size):
+        j = ev.ast[k]
+        a, e, i, O, w, M = el[j]
+        n_deg = np.rad2deg(np.sqrt(GM_SUN / (a * AU_KM) ** 3) * DAY_S)
+        s = elements.kepler_to_cartesian(a * AU_KM, e, i, O, w, M + n_deg * (ev.t_jd[k] - ep[j]), GM_SUN)[0]
+        assert abs(s[2]) < 1.0                                  # km: on the ecliptic
+        assert np.linalg.norm(s[:3] - ev.r_km[k]) < 1.0
+        assert (s[5] > 0) == (ev.node[k] == 0)                  # ascending: moving north
+
+
+def test_phasing_flags_a_spacecraft_at_the_node():
+    el = np.array([[1.0, 0.0001, 8.0, 30.0, 0.0, 0.0]])
+    ev = phasing.node_passages(el, np.array([2459000.5]), 2459000.5, 2459400.5)
+    k = 0
+    # an IO equal to the asteroid's orbit projected: spacecraft exactly at the node point at that time
+    lon = np.rad2deg(np.arctan2(ev.r_km[k, 1], ev.r_km[k, 0]))
+    n_deg = np.rad2deg(np.sqrt(GM_SUN / AU_KM**3) * DAY_S)
+    M0 = lon - n_deg * (ev.t_jd[k] - 2459000.5)
+    ph = phasing.phased(ev, 1.0, 0.0, 0.0, np.array([M0, M0 + 10.0]), 2459000.5, 0.01)
+    assert ph[0, k] and not ph[1, k]
+
+
+def test_lambert_legs_reach_their_end_point_when_propagated():
+    ctx = nbody.make_context(bodies=[], gr=False)
+    r1 = np.array([AU_KM, 0.0, 0.0])
+    r2 = 1.1 * AU_KM * np.array([np.cos(2.2), np.sin(2.2), 0.02])
+    for tof_days, revs in ((150.0, 0), (700.0, 1)):
+        opts = search.lambert_options(r1, r2, tof_days * DAY_S, 1)
+        assert opts
+        for v1, v2, M in opts:
+            y = nbody.propagate_state(ctx, 0.0, np.concatenate([r1, v1]), tof_days * DAY_S, rtol=1e-12)
+            assert np.linalg.norm(y[:3] - r2) < 1.0                  # km
+            assert np.linalg.norm(y[3:] - v2) < 1e-6
+        assert max(M for *_, M in opts) == revs
+
+
+def test_tree_search_respects_its_limits():
+    el = np.array([[1.05, 0.05, 6.0, 10.0 * k, 30.0 * k, 20.0 * k] for k in range(8)])
+    ev = phasing.node_passages(el, np.full(8, 2459000.5), 2459000.5, 2459900.5, 0.9, 1.2)
+    st = search.Settings(dv_max_kms=3.0, vflyby_max_kms=12.0, beam_width=20, tour_max_days=900)
+    cache = search.EdgeCache(ev, st)
+
+    def io_state(t):
+        return phasing.io_states(1.0, 0.0, 0.0, [0.0], 2459000.5, [t])[0, 0]
+
+    found = search.search(ev, np.arange(ev.t_jd.size), io_state, 2459000.5, st, cache)
+    assert found
+    for p in found:
+        assert p.dv_total < st.dv_max_kms and max(p.vrel) < st.vflyby_max_kms
+        assert len({int(ev.ast[k]) for k in p.events}) == len(p.events)
+        assert np.all(np.diff(ev.t_jd[p.events]) >= st.leg_min_days)
+
+
+# ---------------------------------------------------------------- dual flyby
+
+
+def test_dual_flyby_without_asteroid_matches_two_kepler_orbits():
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([1.0, 29.0, 4.0])
+    y0 = dfm.state_at_flyby(r, v, 8.0, 1.0)
+    t = np.array([2 * 86400.0, 5 * 86400.0])
+    R = dfm.ranges_km(y0, 0.0, t, 0.0)
+    xa, va = y0[12:15], y0[15:18]
+    x2, v2 = xa + y0[0:3], va + y0[3:6]
+    x1, v1 = x2 + y0[6:9], v2 + y0[9:12]
+
+    def kep(x, v, dt):
+        el = elements.cartesian_to_kepler(np.concatenate([x, v]), GM_SUN)
+        n = np.rad2deg(np.sqrt(GM_SUN / el["a_km"][0] ** 3))
+        return elements.kepler_to_cartesian(el["a_km"][0], el["e"][0], el["i_deg"][0], el["node_deg"][0],
+                                            el["peri_deg"][0], el["M_deg"][0] + n * dt, GM_SUN)[0, :3]
+
+    for k, dt in enumerate(t):
+        ref = np.linalg.norm(kep(x1, v1, dt) - kep(x2, v2, dt))
+        assert R[k] == pytest.approx(ref, abs=2e-7)      # km; the Kepler reference itself is good to ~1e-8 km
+
+
+def test_flyby_deflection_matches_the_hyperbola():
+    """Velocity kick of one spacecraft = 2 v_inf / e of its two-body hyperbola about the asteroid."""
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([0.0, 29.0, 3.0])
+    mass = 1e13
+    gm = dfm.G_KM3_KG_S2 * mass
+    y0 = dfm.state_at_flyby(r, v, 6.0, 2.0)
+    start = dfm.propagate(y0, 0.0, -2000.0, 0.0)       # same state before the flyby for both runs
+    a = dfm.propagate(start, -2000.0, 2000.0, gm)
+    b = dfm.propagate(start, -2000.0, 2000.0, 0.0)
+    kick = np.linalg.norm((a[3:6] + a[15:18]) - (b[3:6] + b[15:18]))
+    s, w = y0[0:3], y0[3:6]
+    vinf, bimp = np.linalg.norm(w), np.linalg.norm(np.cross(s, w)) / np.linalg.norm(w)
+    e = np.sqrt(1 + (bimp * vinf**2 / gm) ** 2)
+    assert kick == pytest.approx(2 * vinf / e, rel=2e-3)
+
+
+def test_mass_fit_recovers_the_mass_from_noise_free_ranges():
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([1.0, 29.0, 4.0])
+    win = dfm.Window(cadence_s=1800.0)
+    grid = dfm.FitGrid(n_coarse=13, n_fine=11, n_refine=3)
+    est, signal = dfm.estimate(r, v, 8.0, 1.0, 3e10, 1e-9, win, grid, np.random.default_rng(0), 1)
+    assert est[0] == pytest.approx(3e10, rel=0.02)
+    assert signal > 1.0                       # mm
+
+
+def test_periapsis_tends_to_the_impact_parameter():
+    s = np.array([3.0, 100.0, 0.0])
+    w = np.array([0.0, -9.0, 0.0])
+    assert dfm.periapsis_km(s, w, 0.0) == pytest.approx(3.0)
+    assert dfm.periapsis_km(s, w, 1e-12) == pytest.approx(3.0, rel=1e-6)
+    assert dfm.periapsis_km(s, w, 50.0) < 3.0
+
+
+# ---------------------------------------------------------------- LIDAR
+
+
+def test_trigger_statistics_sum_to_the_any_trigger_probability():
+    lid = L.Lidar(n_px=10)
+    sig = np.random.default_rng(1).uniform(0, 0.05, 500)
+    m = L.trigger_means(lid, sig, 1e6)
+    K = 0.5 * (sig + 1e6 * lid.bin_ps * 1e-12) + lid.dcr_hz * lid.bin_ps * 1e-12
+    assert m.sum() == pytest.approx(2 * lid.n_px * (1 - np.exp(-K.sum())), rel=1e-12)
+
+
+def test_bright_return_is_detected_at_the_right_range():
+    lid = L.Lidar(slope_max_deg=0.0)          # flat target facing the beam: no relief inside the footprint
+    rng = np.random.default_rng(4)
+    thr, _ = L.dark_threshold(lid, 40, 3.0, rng, range_km=10.0, diameter_m=71.0)
+    res = [L.simulate_ranging(lid, 1e-3, 10.0, 71.0, rng) for _ in range(20)]
+    amp = np.array([a for a, _ in res])
+    rng_err_m = np.array([(r - 10.0) * 1e3 for _, r in res])
+    assert np.mean(amp > thr) >= 0.8
+    assert np.median(np.abs(rng_err_m[amp > thr])) < 0.03         # m: the 100 ps pulse is 1.5 cm of range
+    # sloped facets spread the return over the relief inside the footprint: a larger range scatter
+    tilted = [L.simulate_ranging(L.Lidar(), 1e-3, 10.0, 71.0, rng)[1] for _ in range(20)]
+    assert np.std(tilted) * 1e3 > 3 * np.std(rng_err_m)
+
+
+def test_isr_noise_is_millimetre_level_and_jitter_limited():
+    rng = np.random.default_rng(5)
+    e1 = np.array([L.simulate_isr(L.Lidar(), 1e-6, 2.0, rng)[1] for _ in range(150)])
+    e2 = np.array([L.simulate_isr(L.Lidar(jitter_ps=50.0), 1e-6, 2.0, rng)[1] for _ in range(150)])
+    s1, s2 = e1.std() * 1e3, e2.std() * 1e3
+    assert 0.1 < s1 < 5.0
+    # a 50 ps jitter alone is 7.5 mm one-way; the measured noise must follow it
+    assert s2 == pytest.approx(50e-12 * L.C_MS / 2 * 1e3, rel=0.3)
+
+
+# ---------------------------------------------------------------- approach
+
+
+def test_v_band_photon_flux_and_exposure_solution():
+    v0 = 1.51e7 * 3640.0 * 0.16
+    assert v0 == pytest.approx(8.8e9, rel=0.01)
+    tot = ap.photon_flux_m2_s(0.0)
+    assert tot > v0 and ap.photon_flux_m2_s(5.0) == pytest.approx(tot / 100.0)
+    S, B, r = 3.0, 140.0, 5.0
+    t = ap.exposure_for_snr(S, B, r, 3.0)
+    assert S * t / np.sqrt(B * t + r * r) == pytest.approx(3.0, rel=1e-9)
+
+
+def test_high_thrust_reachable_set_is_a_sphere_for_short_times():
+    ctx = nbody.make_context(bodies=[], gr=False)
+    et = float(ts.jd_to_et(2460000.5))
+    s = np.array([AU_KM, 0.0, 0.0, 0.0, 29.78, 0.0])
+    A, _ = ap.reachable_high(ctx, et, s, 1.0, 0.11, ap.fibonacci_sphere(40))
+    sv = np.linalg.svd(A, compute_uv=False)
+    assert sv == pytest.approx(np.full(3, 0.11 * 86400.0), rel=0.01)
+    assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 0.9) ** 2) > 1.0
+    assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 1.1) ** 2) < 1.0

@@ -1,0 +1,222 @@
+"""Asteroid mass from the mutual deflection of a spacecraft pair (study 03 §5.3.2, Eqs. 13–16).
+
+Geometry (the study's simplification): the node of the flyby is put on the
+x axis of a heliocentric ecliptic frame; at the flyby time T0 = 0 the
+asteroid is at the node, and the two spacecraft are on the x axis at
++flyby_km and -flyby_km from it (the asteroid passes between them), with
+equal velocities in the ecliptic and perpendicular to x, of the magnitude
+that gives the tour's relative speed: v_sc = (0, s, 0) with
+s = v_ast,y + sqrt(v_rel^2 - v_ast,x^2 - v_ast,z^2). The states are
+propagated back to -T_c1 (true mass) and forward from there to +T_c2; the
+inter-satellite range |x1 - x2| is sampled every ``cadence_s`` and Gaussian
+noise of the LIDAR's single-measurement sigma is added.
+
+Fit (Eq. 15): least squares over test masses z, first on a logarithmic grid,
+then on a finer linear grid around the coarse minimum (Eq. 16's noise on the
+model side is left out: the model is the noise-free prediction).
+
+Sensitivity: identical initial-condition errors on both spacecraft at -T_c1
+(sigma per component in position and velocity); the true closest-approach
+distance is the periapsis of each spacecraft's two-body hyperbola about the
+asteroid at T0 (exact for the asteroid-spacecraft pair, Sun tides over the
+flyby second are negligible), averaged over the pair.
+
+Units: km, km/s, s; masses kg; G in km^3 kg^-1 s^-2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constants import GM_SUN
+from ..dynamics import dop853, models
+
+G_KM3_KG_S2 = 6.67430e-20
+RTOL = 1e-13
+
+
+def _ctx(gm_ast: float):
+    return models.make_ctx(params=np.array([GM_SUN, gm_ast]))
+
+
+def _atol() -> np.ndarray:
+    a = np.empty(18)
+    a[0:3] = 1e-10     # spacecraft 2 relative to the asteroid: 0.1 micrometre
+    a[3:6] = 1e-14
+    a[6:9] = 1e-12     # separation: nm
+    a[9:12] = 1e-16
+    a[12:15] = 1e-6
+    a[15:18] = 1e-12
+    return a
+
+
+def state_at_flyby(r_node_km, v_ast_kms, v_rel_kms: float, flyby_km: float) -> np.ndarray:
+    """The 18-state at T0 in the node-on-x frame (see module docstring)."""
+    r = np.asarray(r_node_km, dtype=float)
+    v = np.asarray(v_ast_kms, dtype=float)
+    lam = np.arctan2(r[1], r[0])
+    c, s = np.cos(-lam), np.sin(-lam)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    xa = np.array([np.hypot(r[0], r[1]), 0.0, 0.0])
+    va = Rz @ v
+    perp2 = v_rel_kms**2 - va[0] ** 2 - va[2] ** 2
+    if perp2 < 0:
+        raise ValueError(f"relative speed {v_rel_kms:.3f} km/s is below the asteroid's out-of-track speed "
+                         f"{np.sqrt(va[0] ** 2 + va[2] ** 2):.3f} km/s: no spacecraft speed along y gives it")
+    sp = va[1] + np.sqrt(perp2)
+    s2 = np.array([-flyby_km, 0.0, 0.0])
+    w2 = np.array([0.0, sp, 0.0]) - va
+    return np.concatenate([s2, w2, [2 * flyby_km, 0.0, 0.0], np.zeros(3), xa, va])
+
+
+# Step limits around the flyby (|t| from T0, s): the flyby lasts about a second, and an
+# adaptive step longer than that can jump over it without its error estimate noticing.
+_ZONES = ((10.0, 0.01), (100.0, 0.2), (3000.0, 5.0))
+_HMAX_FAR = 3600.0
+
+
+def _breaks(t0_s: float, t1_s: float) -> list[tuple[float, float, float]]:
+    """Segments (a, b, hmax) from t0 to t1 (either direction) with the zone step limits."""
+    cuts = sorted({t0_s, t1_s, *[sgn * z for z, _ in _ZONES for sgn in (-1.0, 1.0)
+                                 if min(t0_s, t1_s) < sgn * z < max(t0_s, t1_s)]})
+    if t1_s < t0_s:
+        cuts = cuts[::-1]
+    segs = []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        mid = 0.5 * abs(a + b)
+        h = _HMAX_FAR
+        for z, hz in _ZONES[::-1]:
+            if mid < z:
+                h = hz
+        segs.append((a, b, h))
+    return segs
+
+
+def _run(y0, t0_s: float, times: np.ndarray, gm_ast: float) -> np.ndarray:
+    ctx = _ctx(gm_ast)
+    atol = _atol()
+    y = np.ascontiguousarray(y0, dtype=float)
+    t_end = float(times[-1])
+    out = np.empty((times.size, 18))
+    k = 0
+    for a, b, h in _breaks(t0_s, t_end):
+        sgn = 1.0 if b > a else -1.0
+        sel = [i for i in range(k, times.size) if sgn * (times[i] - a) > 0 and sgn * (times[i] - b) <= 0]
+        g = np.ascontiguousarray(np.append(times[sel], b) if not sel or times[sel[-1]] != b else times[sel])
+        Y, _, status = dop853.propagate_grid(models.DUAL_FLYBY, ctx, a, y, g, RTOL, atol, h, 50_000_000)
+        if status != 0:
+            raise RuntimeError(f"dual-flyby propagation failed (status {status})")
+        out[sel] = Y[: len(sel)]
+        k += len(sel)
+        y = np.ascontiguousarray(Y[-1])
+    return out
+
+
+def propagate(y0, t0_s: float, t1_s: float, gm_ast: float) -> np.ndarray:
+    """18-state at t1 from t0 (s from T0)."""
+    return _run(y0, t0_s, np.array([t1_s], dtype=float), gm_ast)[-1]
+
+
+def ranges_km(y0, t0_s: float, t_grid_s, gm_ast: float) -> np.ndarray:
+    """Inter-satellite range (km) at the increasing times t_grid_s (> t0_s)."""
+    Y = _run(y0, t0_s, np.asarray(t_grid_s, dtype=float), gm_ast)
+    return np.linalg.norm(Y[:, 6:9], axis=1)
+
+
+@dataclass(frozen=True)
+class Window:
+    before_s: float = 86400.0        # T_c1
+    after_s: float = 5 * 86400.0     # T_c2
+    cadence_s: float = 60.0
+
+    def grid(self) -> np.ndarray:
+        n = int(np.floor((self.before_s + self.after_s) / self.cadence_s))
+        return -self.before_s + self.cadence_s * np.arange(1, n + 1)
+
+
+@dataclass(frozen=True)
+class FitGrid:
+    """Coarse logarithmic grid, then ``n_refine`` finer linear grids of ``n_fine`` points, each spanning
+    the neighbours of the previous minimum (the study's grid-then-finer-grid, repeated until the grid
+    step is well below the noise-limited error)."""
+
+    log10_min: float = 4.0
+    log10_max: float = 16.0
+    n_coarse: int = 25
+    n_fine: int = 11
+    n_refine: int = 4
+
+
+def cost(y0, t0, t_grid, measured, mass_kg: float) -> float:
+    r = ranges_km(y0, t0, t_grid, G_KM3_KG_S2 * mass_kg)
+    return float(np.sum((measured - r) ** 2))
+
+
+def fit_mass(y0, t0, t_grid, measured, grid: FitGrid) -> float:
+    """Grid then finer grid on the test mass (Eq. 15). Returns the estimate in kg."""
+    z = np.logspace(grid.log10_min, grid.log10_max, grid.n_coarse)
+    e = np.array([cost(y0, t0, t_grid, measured, m) for m in z])
+    for _ in range(grid.n_refine):
+        k = int(np.argmin(e))
+        lo, hi = z[max(k - 1, 0)], z[min(k + 1, z.size - 1)]
+        z = np.linspace(lo, hi, grid.n_fine)
+        e = np.array([cost(y0, t0, t_grid, measured, m) for m in z])
+    return float(z[int(np.argmin(e))])
+
+
+def estimate(r_node_km, v_ast_kms, v_rel_kms, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
+             rng: np.random.Generator, n_runs: int):
+    """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), v_rel used, signal mm)."""
+    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_rel_kms, flyby_km)
+    gm = G_KM3_KG_S2 * mass_kg
+    y0 = propagate(yT0, 0.0, -win.before_s, gm)
+    t = win.grid()
+    truth = ranges_km(y0, -win.before_s, t, gm)
+    unperturbed = ranges_km(y0, -win.before_s, t, 0.0)
+    signal_mm = float(np.max(np.abs(truth - unperturbed)) * 1e6)
+    est = np.empty(n_runs)
+    for k in range(n_runs):
+        meas = truth + rng.normal(0.0, sigma_isr_mm * 1e-6, truth.size)
+        est[k] = fit_mass(y0, -win.before_s, t, meas, grid)
+    return est, signal_mm
+
+
+def periapsis_km(rel_r, rel_v, gm_ast: float) -> float:
+    """Periapsis distance of the two-body hyperbola (rel state in km, km/s); impact parameter if gm = 0."""
+    h = np.linalg.norm(np.cross(rel_r, rel_v))
+    v2 = rel_v @ rel_v
+    if gm_ast <= 0:
+        return float(h / np.sqrt(v2))
+    r = np.linalg.norm(rel_r)
+    en = 0.5 * v2 - gm_ast / r
+    e = np.sqrt(max(1.0 + 2.0 * en * h * h / gm_ast**2, 0.0))
+    return float(h * h / gm_ast / (1.0 + e))
+
+
+def flyby_distances(r_node_km, v_ast_kms, v_rel_kms, flyby_km, mass_kg, sigma_pos_km, sigma_vel_kms,
+                    win: Window, rng: np.random.Generator, n_runs: int) -> np.ndarray:
+    """True closest-approach distance (km, mean of the pair) for n_runs identical IC errors at -T_c1."""
+    gm = G_KM3_KG_S2 * mass_kg
+    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_rel_kms, flyby_km)
+    y0 = propagate(yT0, 0.0, -win.before_s, gm)
+    out = np.empty(n_runs)
+    for k in range(n_runs):
+        y = y0.copy()
+        y[0:3] += rng.normal(0.0, sigma_pos_km, 3)      # both spacecraft shifted alike: d unchanged
+        y[3:6] += rng.normal(0.0, sigma_vel_kms, 3)
+        y1 = propagate(y, -win.before_s, 0.0, gm)
+        s2 = y1[0:3]
+        w2 = y1[3:6]
+        s1 = s2 + y1[6:9]
+        w1 = w2 + y1[9:12]
+        out[k] = 0.5 * (periapsis_km(s1, w1, gm) + periapsis_km(s2, w2, gm))
+    return out
+
+
+def most_likely(x: np.ndarray, n_bins: int) -> float:
+    """Mode of a sample: centre of the fullest histogram bin."""
+    h, e = np.histogram(x, bins=n_bins)
+    k = int(np.argmax(h))
+    return float(0.5 * (e[k] + e[k + 1]))

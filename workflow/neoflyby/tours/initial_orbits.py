@@ -1,0 +1,148 @@
+"""The grid of heliocentric initial orbits (IOs) and its MOID census (study 03 §3.1).
+
+An IO is a coplanar (i = 0, ecliptic J2000) solar orbit given by perihelion
+and aphelion distances ``rp_au <= ra_au`` on a regular grid and, when it is
+not circular, an argument of perihelion ``argp_deg`` on a regular grid (the
+node is put at 0, so ``argp_deg`` is the longitude of perihelion). A circular
+IO has one row (argp 0): its MOID does not depend on the angle, and counting
+it 72 times would only repeat one number (the study's 3240 counts the
+circular ones per angle too; with the angle dropped the default grid has
+9 + 36 * 72 = 2601 orbits).
+
+The MOID of every catalogue asteroid against every IO comes from
+:func:`neoflyby.moid.moid_pair` (the pruning stage's code). Most pairs can
+be ruled out rigorously without it: every IO of one (rp, ra) pair lies in
+the planar annulus S = {z = 0, rp <= rho <= ra}, and the distance from an
+asteroid orbit to S,
+
+    d_S = min over the orbit of sqrt(z^2 + (rho - clip(rho, rp, ra))^2),
+
+is a lower bound of its MOID with every IO of that pair. ``d_S`` is taken
+on a grid of eccentric anomaly and lowered by the largest distance an orbit
+point can be from the nearest grid point (a * dE / 2, since |dr/dE| <= a),
+so the bound stays a bound. Pairs with bound above the threshold are not
+computed (their MOID is not needed for a count below the threshold); the
+artifact says how many were computed.
+
+Inputs: elements in au and degrees, ecliptic J2000. Outputs in au.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..moid import moid_pair
+
+N_BOUND_GRID = 4096
+
+
+def grid(r_min_au: float, r_max_au: float, r_step_au: float, argp_step_deg: float):
+    """IO grid: arrays rp_au, ra_au, argp_deg, a_au, e (circular orbits once, argp 0)."""
+    n = int(round((r_max_au - r_min_au) / r_step_au)) + 1
+    if n < 1 or abs(r_min_au + (n - 1) * r_step_au - r_max_au) > 1e-9:
+        raise ValueError(f"tours.initial_orbits: ({r_min_au}, {r_max_au}) is not a whole number of {r_step_au} au steps")
+    radii = np.round(r_min_au + r_step_au * np.arange(n), 10)
+    n_w = int(round(360.0 / argp_step_deg))
+    if n_w < 1 or abs(n_w * argp_step_deg - 360.0) > 1e-9:
+        raise ValueError(f"tours.initial_orbits.argp_step_deg: {argp_step_deg} does not divide 360")
+    argps = argp_step_deg * np.arange(n_w)
+    rows = []
+    for i, rp in enumerate(radii):
+        for ra in radii[i:]:
+            for w in ([0.0] if ra == rp else argps):
+                rows.append((rp, ra, w))
+    g = np.array(rows, dtype=float)
+    rp, ra, w = g[:, 0], g[:, 1], g[:, 2]
+    return rp, ra, w, 0.5 * (rp + ra), (ra - rp) / (ra + rp)
+
+
+@njit(cache=True, parallel=True)
+def annulus_lower_bound(el_ast, rp, ra, n_grid):
+    """Lower bound (au) of the MOID between each asteroid and every IO of each (rp, ra).
+
+    el_ast: (n, 5) a_au, e, i, node, peri (radians). rp, ra: (m,) au.
+    Returns (n, m).
+    """
+    n = el_ast.shape[0]
+    m = rp.size
+    out = np.empty((n, m))
+    dE = 2.0 * np.pi / n_grid
+    for k in prange(n):
+        a, e, inc, node, peri = el_ast[k, 0], el_ast[k, 1], el_ast[k, 2], el_ast[k, 3], el_ast[k, 4]
+        cO, sO, cw, sw, ci, si = np.cos(node), np.sin(node), np.cos(peri), np.sin(peri), np.cos(inc), np.sin(inc)
+        P0, P1, P2 = cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si
+        Q0, Q1, Q2 = -cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si
+        b = a * np.sqrt(1.0 - e * e)
+        best = np.full(m, np.inf)
+        for j in range(n_grid):
+            E = j * dE
+            xp = a * (np.cos(E) - e)
+            yp = b * np.sin(E)
+            x = xp * P0 + yp * Q0
+            y = xp * P1 + yp * Q1
+            z = xp * P2 + yp * Q2
+            rho = np.sqrt(x * x + y * y)
+            for c in range(m):
+                dr = 0.0
+                if rho < rp[c]:
+                    dr = rp[c] - rho
+                elif rho > ra[c]:
+                    dr = rho - ra[c]
+                d = np.sqrt(z * z + dr * dr)
+                if d < best[c]:
+                    best[c] = d
+        for c in range(m):
+            out[k, c] = best[c] - 0.5 * a * dE
+    return out
+
+
+@njit(cache=True, parallel=True)
+def moid_where(el_io, el_ast, need, n_grid):
+    """MOID (au) of IO i and asteroid j where need[i, j]; NaN elsewhere. Radians in."""
+    na = el_io.shape[0]
+    nb = el_ast.shape[0]
+    out = np.full((na, nb), np.nan)
+    for i in prange(na):
+        for j in range(nb):
+            if need[i, j]:
+                d, u, f = moid_pair(el_io[i, 0], el_io[i, 1], el_io[i, 2], el_io[i, 3], el_io[i, 4],
+                                    el_ast[j, 0], el_ast[j, 1], el_ast[j, 2], el_ast[j, 3], el_ast[j, 4], n_grid)
+                out[i, j] = d
+    return out
+
+
+def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: float, n_grid: int,
+           use_bound: bool = True):
+    """MOID census of the IO grid against asteroids.
+
+    ast_el_deg: (n, 5) a_au, e, i_deg, node_deg, peri_deg (ecliptic J2000).
+    Returns (moid_au (m, n) with NaN for pairs the bound excluded, n_computed).
+    """
+    m = rp.size
+    el_io = np.column_stack([a_au, e, np.zeros(m), np.zeros(m), np.deg2rad(argp_deg)])
+    el_ast = np.ascontiguousarray(np.column_stack([ast_el_deg[:, :2], np.deg2rad(ast_el_deg[:, 2:5])]))
+    if use_bound:
+        pairs, inv = np.unique(np.column_stack([rp, ra]), axis=0, return_inverse=True)
+        lb = annulus_lower_bound(el_ast, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]),
+                                 N_BOUND_GRID)
+        need = np.ascontiguousarray((lb <= threshold_au).T[inv.ravel()])
+    else:
+        need = np.ones((m, el_ast.shape[0]), dtype=np.bool_)
+    D = moid_where(np.ascontiguousarray(el_io), el_ast, need, n_grid)
+    return D, int(need.sum())
+
+
+def top_pairs(rp, ra, below: np.ndarray, n_top: int):
+    """Rank the (rp, ra) pairs by the number of asteroids below the threshold from at least one IO of the pair.
+
+    below: (m, n) bool. Returns (rank per IO row: 1 = most populated, n_union per IO row).
+    """
+    key = np.column_stack([rp, ra])
+    pairs, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    union = np.array([below[inv == k].any(axis=0).sum() for k in range(len(pairs))])
+    order = np.lexsort((pairs[:, 1], pairs[:, 0], -union))  # ties: smaller rp, then ra
+    rank = np.empty(len(pairs), dtype=np.int64)
+    rank[order] = np.arange(1, len(pairs) + 1)
+    return rank[inv], union[inv]

@@ -1,0 +1,46 @@
+"""The chosen tour and the flyby geometry of its members, shared by the tour-level rules.
+
+``choose`` ranks the kept sequences by number of asteroids, then number of
+large (> 150 m) asteroids, then total impulse, and takes the ``rank``-th
+(0 = best). ``geometry`` recomputes each member's node point and velocity at
+its flyby time from the catalogue elements (two-body, as the search did).
+Frame heliocentric ecliptic J2000, km, km/s, TDB Julian days.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import phasing
+
+
+def choose(seq: pd.DataFrame, rank: int) -> pd.Series:
+    if seq.empty:
+        raise ValueError("sequences.parquet has no sequence: nothing to choose a reference tour from "
+                         "(widen tours.sequences or the start dates)")
+    order = seq.sort_values(["n_asteroids", "n_large", "dv_total_kms", "start_tdb_jd"],
+                            ascending=[False, False, True, True]).reset_index(drop=True)
+    if rank >= len(order):
+        raise ValueError(f"tours.reference_tour.rank = {rank}, but only {len(order)} sequences were kept")
+    return order.iloc[rank]
+
+
+def geometry(tour: pd.Series, cat: pd.DataFrame) -> pd.DataFrame:
+    """Per member: designation, diameter_m, flyby_tdb_jd, node, r (3) km, v_ast (3) km/s, vflyby_kms,
+    v_sc_kms (3) the spacecraft's Lambert arrival velocity."""
+    rows = []
+    for k, (des, t, node) in enumerate(zip(tour["members"], tour["flyby_tdb_jd"], tour["node"])):
+        c = cat[cat["designation"] == des]
+        if c.empty:
+            raise KeyError(f"tour member {des!r} is not in the tour catalogue")
+        c = c.iloc[0]
+        el = c[["a_au", "e", "i_deg", "node_deg", "peri_deg", "M_deg"]].to_numpy(dtype=float)[None, :]
+        ev = phasing.node_passages(el, np.array([c["epoch_tdb_jd"]]), t - 1.0, t + 1.0)
+        want = 0 if node == "asc" else 1
+        j = int(np.flatnonzero(ev.node == want)[np.argmin(np.abs(ev.t_jd[ev.node == want] - t))])
+        rows.append({"designation": des, "diameter_m": float(c["diameter_m"]), "flyby_tdb_jd": float(ev.t_jd[j]),
+                     "node": node, "r_km": ev.r_km[j], "v_ast_kms": ev.v_kms[j],
+                     "vflyby_kms": float(tour["vflyby_kms"][k]), "H": float(c["H"]),
+                     "v_sc_kms": np.asarray(tour["v_arr_kms"][k], dtype=float)})
+    return pd.DataFrame(rows)
