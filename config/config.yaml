@@ -194,16 +194,20 @@ tours:
     beam_width: 100
     keep_per_n: 20              # sequences kept per start date and number of asteroids
     lambert_check_km: 1.0       # re-propagated Lambert legs must end within this of the target
-  reference_rank: 0             # which sequence (0 = most asteroids, most large ones, lowest dV) is the reference
   reference_tour:
     thrust_1au_mn: 3.0          # RIT-uX class; thrust scales with 1/r^2
     isp_s: 3000
     mass_kg: 24
-    transfer_days: [300, 365, 450]   # Earth (C3 = 0) to initial-orbit transfer durations tried
-    nodes_per_phase: 40
+    transfer_days_min: 180       # Earth (C3 = 0) -> initial orbit transfer durations scanned with a Lambert proxy
+    transfer_days_max: 730
+    transfer_step_days: 5
+    transfers_per_sequence: 2    # the cheapest durations of each candidate go to the optimiser
+    interval_days: 4            # collocation interval (about); re-flown error ~ (interval)^4
     ipopt_max_iter: 1500
     ipopt_tol: 1.0e-8
     arc_throttle: 0.05          # a node is on a thrust arc above this throttle
+    max_candidates: 10          # best-ranked sequences tried (x transfer_days) until one converges
+    validation_max_km: 1000     # re-flown controls must pass every fixed point within this
   approach:
     camera:
       aperture_m: 0.05
@@ -240,7 +244,7 @@ mass:
     fill: 0.7
     n_px: 1024
     aperture_diam_m: 0.08
-    emitter_radius_m: 1.0e-3
+    emitter_radius_m: 0.01      # transmit aperture radius (beam waist)
     m2: 1.3
     dcr_hz: 5.0e+4
     solar_irr_w_m2_nm: 0.647
@@ -248,7 +252,7 @@ mass:
     fov_half_mrad: 1.0
     stray_light_pst: 1.0e-9
     albedo: 0.154
-    gate_ns: 10
+    gate_ns: 20
     slope_max_deg: 60
     isr_divergence_rad: 0.05
     response_ns: 10
@@ -257,8 +261,8 @@ mass:
     energies_uj: [125, 250, 500, 1000, 1500]
     ranges_km: [10, 20, 40, 60, 80, 100, 125, 150]
     diameter_m: 71
-    n_pulses: 200
-    n_dark: 1000
+    n_pulses: 100
+    n_dark: 500
     threshold_sigma: 3
     p_detect_levels: [0.5, 0.85, 0.98]
   isr:

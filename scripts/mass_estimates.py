@@ -15,7 +15,7 @@ win = dfm.Window(fl["before_days"] * 86400.0, fl["after_days"] * 86400.0, fl["ca
 grid = dfm.FitGrid(**fl["fit"])
 
 with rule_logging(sm.log[0], "mass_estimates") as log:
-    tour = members.choose(read_parquet(sm.input.sequences), p.rank)
+    tour = members.reference(read_parquet(sm.input.sequences), read_meta(sm.input.reference)["facts"])
     geo = members.geometry(tour, read_parquet(sm.input.catalog))
     isr = read_parquet(sm.input.isr)
     # noise of one ISR measurement at the range nearest the pair's separation (2 x flyby distance)
@@ -39,7 +39,7 @@ with rule_logging(sm.log[0], "mass_estimates") as log:
         km, kk, mass, dist, case = args
         g = geo.iloc[km]
         rng = rng_for(p.seed, 20, km, kk, 0 if case == "nominal" else 1)
-        est, signal_mm = dfm.estimate(g.r_km, g.v_ast_kms, g.vflyby_kms, dist, mass, sigma_mm, win, grid, rng,
+        est, signal_mm = dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rng,
                                       fl["n_noise_runs"])
         return est, signal_mm
 
@@ -62,7 +62,7 @@ with rule_logging(sm.log[0], "mass_estimates") as log:
         log.info("%s (%s, %.2f km, %.2f km/s): lowest measurable mass %s", des, case, s.flyby_km.iat[0],
                  s.v_rel_kms.iat[0], f"{ok.true_mass_kg.min():.0e} kg" if len(ok) else "none in the grid")
     up = read_meta(sm.input.sequences)
-    cfg = {"flyby": dict(fl), "rank": p.rank, "seed": p.seed, "upstream": up.get("config")}
+    cfg = {"flyby": dict(fl), "seed": p.seed, "upstream": up.get("config")}
     units = {"true_mass_kg": "kg", "est_mass_kg": "kg", "flyby_km": "km", "v_rel_kms": "km/s", "signal_mm": "mm"}
     write_parquet(est, sm.output.estimates, provenance("mass_estimates", cfg, up.get("inputs", {}), units,
                                                        counts={"fits": len(est)}))

@@ -14,7 +14,7 @@ fl, se = p.flyby, p.sensitivity
 win = dfm.Window(fl["before_days"] * 86400.0, fl["after_days"] * 86400.0, fl["cadence_s"])
 
 with rule_logging(sm.log[0], "mass_sensitivity") as log:
-    tour = members.choose(read_parquet(sm.input.sequences), p.rank)
+    tour = members.reference(read_parquet(sm.input.sequences), read_meta(sm.input.reference)["facts"])
     geo = members.geometry(tour, read_parquet(sm.input.catalog))
     log.info("reference tour: %s", ", ".join(tour["members"]))
 
@@ -22,7 +22,7 @@ with rule_logging(sm.log[0], "mass_sensitivity") as log:
         km, kk, mass = args
         g = geo.iloc[km]
         rng = rng_for(p.seed, 10, km, kk)
-        return dfm.flyby_distances(g.r_km, g.v_ast_kms, g.vflyby_kms, fl["flyby_km"], mass, se["sigma_pos_km"],
+        return dfm.flyby_distances(g.r_km, g.v_ast_kms, g.v_sc_kms, fl["flyby_km"], mass, se["sigma_pos_km"],
                                    se["sigma_vel_kms"], win, rng, se["n_runs"])
 
     jobs = [(km, kk, float(m)) for km in range(len(geo)) for kk, m in enumerate(se["masses_kg"])]
@@ -40,7 +40,7 @@ with rule_logging(sm.log[0], "mass_sensitivity") as log:
         log.info("%s, %.0e kg: most likely flyby distance %.2f km (median %.2f, 5-95 %% %.2f-%.2f)", des, mass,
                  mode, summ[-1]["median_km"], summ[-1]["p05_km"], summ[-1]["p95_km"])
     up = read_meta(sm.input.sequences)
-    cfg = {"flyby": dict(fl), "sensitivity": dict(se), "rank": p.rank, "seed": p.seed, "upstream": up.get("config")}
+    cfg = {"flyby": dict(fl), "sensitivity": dict(se), "seed": p.seed, "upstream": up.get("config")}
     units = {"flyby_km": "km", "true_mass_kg": "kg", "most_likely_km": "km"}
     write_parquet(pd.concat(rows, ignore_index=True), sm.output.runs,
                   provenance("mass_sensitivity_runs", cfg, up.get("inputs", {}), units))

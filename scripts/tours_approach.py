@@ -16,7 +16,7 @@ p = sm.params
 cam, rc = p.camera, p.reach
 with rule_logging(sm.log[0], "approach") as log:
     cat = read_parquet(sm.input.catalog)
-    tour = members.choose(read_parquet(sm.input.sequences), p.rank)
+    tour = members.reference(read_parquet(sm.input.sequences), read_meta(sm.input.reference)["facts"])
     geo = members.geometry(tour, cat)
     acq = []
     for _, g in geo.iterrows():
@@ -58,7 +58,7 @@ with rule_logging(sm.log[0], "approach") as log:
     reach["high_covered"] = reach["high_margin"] >= 1
     reach["low_covered"] = reach["low_margin"] >= 1
     up = read_meta(sm.input.sequences)
-    cfg = {"camera": dict(cam), "reach": dict(rc), "rank": p.rank, "upstream": up.get("config")}
+    cfg = {"camera": dict(cam), "reach": dict(rc), "upstream": up.get("config")}
     units = {"distance_km": "km", "signal_hz_px": "photons/s/pixel", "days_before": "day", "high_axis_min_km": "km"}
     write_parquet(acq, sm.output.acquisition, provenance("acquisition", cfg, up.get("inputs", {}), units))
     write_parquet(reach, sm.output.reachable, provenance("reachable", cfg, up.get("inputs", {}), units))

@@ -8,46 +8,67 @@ from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 from neoflyby.tours import members, phasing
 from neoflyby.tours import reference_tour as rt
+from neoflyby.tours.search import lambert_options
 
 sm = snakemake  # noqa: F821
 p = sm.params
 q = p.settings
 with rule_logging(sm.log[0], "reference_tour") as log:
     seq = read_parquet(sm.input.sequences)
-    tour = members.choose(seq, p.rank)
-    geo = members.geometry(tour, read_parquet(sm.input.catalog))
-    log.info("reference tour: %s from %s (IO %d, M0 %.0f deg), impulsive dV %.3f km/s", ", ".join(tour["members"]),
-             tour["start_utc"], tour["initial_orbit_id"], tour["m0_deg"], tour["dv_total_kms"])
-    io = read_parquet(sm.input.orbits).set_index("initial_orbit_id").loc[int(tour["initial_orbit_id"])]
-    t0 = float(tour["start_tdb_jd"])
-    io_s = phasing.io_states(io.a_au, io.e, io.argp_deg, [tour["m0_deg"]], t0, [t0])[0, 0]
-    io_planar = np.array([io_s[0], io_s[1], io_s[3], io_s[4]])
+    cat = read_parquet(sm.input.catalog)
+    orbits = read_parquet(sm.input.orbits).set_index("initial_orbit_id")
+    # candidates: the best-ranked sequences, each with every transfer duration, ordered as the study does -
+    # most asteroids, most large ones, then the lowest impulsive cost including an Earth -> IO Lambert
+    # transfer (C3 = 0 departure; the study's Fig. 9 proxy); the first that converges and validates wins
+    ranked = members.ranked(seq).head(q["max_candidates"])
+    cands = []
+    for k, row in ranked.iterrows():
+        io = orbits.loc[int(row["initial_orbit_id"])]
+        t0 = float(row["start_tdb_jd"])
+        io_s = phasing.io_states(io.a_au, io.e, io.argp_deg, [row["m0_deg"]], t0, [t0])[0, 0]
+        best_here = []
+        for days in np.arange(q["transfer_days_min"], q["transfer_days_max"] + 1e-9, q["transfer_step_days"]):
+            E = helio_ecl_state(399, float(ts.jd_to_et(t0 - days)))
+            opts = lambert_options(np.append(E[:2], 0.0), np.append(io_s[:2], 0.0), days * 86400.0, 2)
+            proxy = min((np.linalg.norm(v1[:2] - E[3:5]) + np.linalg.norm(v2[:2] - io_s[3:5]) for v1, v2, _ in opts),
+                        default=np.inf)
+            best_here.append((proxy, float(days), E))
+        best_here.sort(key=lambda x: x[0])
+        for proxy, days, E in best_here[: q["transfers_per_sequence"]]:
+            cands.append((-int(row["n_asteroids"]), -int(row["n_large"]), proxy + float(row["dv_total_kms"]), k, days,
+                          proxy, E, io_s))
+    cands.sort(key=lambda c: c[:3])
     best = None
     tried = []
-    for days in q["transfer_days"]:
-        tL = t0 - days
-        E = helio_ecl_state(399, float(ts.jd_to_et(tL)))
+    for *_, k, days, proxy, E, io_s in cands:
+        row = ranked.loc[k]
+        geo = members.geometry(row, cat)
+        t0 = float(row["start_tdb_jd"])
         earth = np.array([E[0], E[1], E[3], E[4]])
-        t_ev = np.array([tL, t0, *geo.flyby_tdb_jd])
+        io_planar = np.array([io_s[0], io_s[1], io_s[3], io_s[4]])
+        t_ev = np.array([t0 - days, t0, *geo.flyby_tdb_jd])
         r_ev = [earth[:2], io_planar[:2], *[r[:2] for r in geo.r_km]]
         try:
             res = rt.optimise(t_ev, r_ev, earth, io_planar, q["thrust_1au_mn"] * 1e-3, q["isp_s"], q["mass_kg"],
-                              q["nodes_per_phase"], q["ipopt_max_iter"], q["ipopt_tol"])
+                              q["interval_days"], q["ipopt_max_iter"], q["ipopt_tol"])
         except RuntimeError as exc:
-            log.warning("transfer of %.0f days: %s", days, exc)
-            tried.append({"transfer_days": days, "status": str(exc), "dv_kms": np.nan})
+            log.warning("sequence %d, transfer of %.0f days: %s", k, days, exc)
+            tried.append({"rank": int(k), "transfer_days": days, "status": str(exc)})
             continue
-        ok = res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        log.info("transfer of %.0f days: %s after %d iterations, dV %.3f km/s, propellant %.3f kg, "
-                 "validation misses %s km", days, res.status, res.iterations, res.dv_kms, res.propellant_kg,
-                 np.array2string(res.misses_km, precision=1))
-        tried.append({"transfer_days": days, "status": res.status, "dv_kms": res.dv_kms,
-                      "max_miss_km": float(res.misses_km.max())})
-        if ok and (best is None or res.dv_kms < best[1].dv_kms):
-            best = (days, res)
+        ok = res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and \
+            bool(np.all(res.misses_km <= q["validation_max_km"]))
+        log.info("sequence %d (%s), transfer of %.0f days (Lambert proxy %.2f km/s): %s after %d iterations, "
+                 "dV %.3f km/s, validation misses %s km", k, ", ".join(row["members"]), days, proxy, res.status,
+                 res.iterations, res.dv_kms, np.array2string(res.misses_km, precision=1))
+        tried.append({"rank": int(k), "transfer_days": days, "status": res.status, "dv_kms": res.dv_kms,
+                      "lambert_proxy_kms": float(proxy), "max_miss_km": float(res.misses_km.max())})
+        if ok:
+            best = (days, res, row)
+            break
     if best is None:
-        raise RuntimeError(f"no converged low-thrust reference tour for transfer_days {q['transfer_days']}: {tried}")
-    days, res = best
+        raise RuntimeError(f"no converged, validated low-thrust reference tour among {len(cands)} candidates "
+                           f"(tours.reference_tour.max_candidates x transfers_per_sequence): {tried}")
+    days, res, tour = best
     thr = res.throttle
     tmax = q["thrust_1au_mn"] * (1.495978707e8 / np.hypot(res.state[:, 0], res.state[:, 1])) ** 2
     df = pd.DataFrame({"t_tdb_jd": res.t_jd, "utc": ts.tdb_jd_to_utc_iso(res.t_jd), "phase": res.phase,
@@ -58,7 +79,8 @@ with rule_logging(sm.log[0], "reference_tour") as log:
     # thrust-arc durations (trapezoid on the node grid)
     dt = np.diff(res.t_jd)
     on = (thr[:-1] > q["arc_throttle"]) | (thr[1:] > q["arc_throttle"])
-    facts = {"members": list(tour["members"]), "transfer_days": days, "dv_total_kms": res.dv_kms,
+    facts = {"members": list(tour["members"]), "start_tdb_jd": float(tour["start_tdb_jd"]),
+             "initial_orbit_id": int(tour["initial_orbit_id"]), "m0_deg": float(tour["m0_deg"]), "transfer_days": days, "dv_total_kms": res.dv_kms,
              "propellant_kg": res.propellant_kg, "duration_days": float(res.t_jd[-1] - res.t_jd[0]),
              "launch_utc": str(df.utc.iat[0]), "thrust_days": float(dt[on].sum()),
              "impulsive_dv_kms": float(tour["dv_total_kms"]), "ipopt_status": res.status,
@@ -67,7 +89,7 @@ with rule_logging(sm.log[0], "reference_tour") as log:
              "without the Earth transfer), thrusting %.0f days", facts["launch_utc"], facts["duration_days"],
              res.dv_kms, tour["dv_total_kms"], facts["thrust_days"])
     up = read_meta(sm.input.sequences)
-    write_parquet(df, sm.output[0], provenance("reference_tour", {"settings": dict(q), "rank": p.rank,
+    write_parquet(df, sm.output[0], provenance("reference_tour", {"settings": dict(q),
                                                                   "upstream": up.get("config")},
                                                up.get("inputs", {}), {"x_km": "km", "vx_kms": "km/s",
                                                                       "mass_kg": "kg", "thrust_mn": "mN"},

@@ -70,12 +70,13 @@ def test_annulus_bound_is_a_lower_bound_and_census_is_exact():
         assert D_full[i, j] == pytest.approx(_brute_moid(a[i], e[i], w[i], el[j]), abs=3e-4)
 
 
-def test_top_pairs_rank_by_union():
+def test_top_pairs_rank_by_the_best_orbit():
     rp = np.array([1.0, 1.0, 1.0, 1.05])
     ra = np.array([1.0, 1.1, 1.1, 1.1])
-    below = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [1, 0, 0, 0]], dtype=bool)
+    below = np.array([[1, 1, 1, 0], [1, 1, 0, 0], [0, 0, 1, 1], [1, 0, 0, 0]], dtype=bool)
     rank, union = iog.top_pairs(rp, ra, below, 2)
-    assert list(union) == [1, 4, 4, 1] and list(rank[:3]) == [2, 1, 1]
+    # (1.0, 1.0): one orbit with 3; (1.0, 1.1): best orbit 2, union 4; (1.05, 1.1): 1
+    assert list(union) == [3, 4, 4, 1] and list(rank) == [1, 2, 2, 3]
 
 
 def test_node_passages_are_at_the_nodes():

@@ -373,6 +373,40 @@ def test_navigation_artifacts_follow_the_contract(run):
     assert set(sc.outcome) <= {"all", "min", "max", "none", "not_visible", "large_apriori"}
 
 
+def test_tours_and_mass_artifacts_follow_the_contract(run):
+    wd, _, cfg = run
+    res = wd / "results"
+    io = pd.read_parquet(res / "tours" / "initial_orbits.parquet")
+    assert {"rp_au", "ra_au", "argp_deg", "n_moid_lt_001"} <= set(io.columns)
+    assert (io.rp_au <= io.ra_au).all() and io.n_moid_lt_001.max() > 0
+    seq = pd.read_parquet(res / "tours" / "sequences.parquet")
+    assert {"start_tdb_jd", "initial_orbit_id", "n_asteroids", "n_large", "dv_total_kms", "members",
+            "vflyby_max_kms"} <= set(seq.columns)
+    q = cfg["tours"]["sequences"]
+    assert len(seq) and (seq.dv_total_kms < q["dv_max_kms"]).all() and (seq.vflyby_max_kms < q["vflyby_max_kms"]).all()
+    assert (seq.lambert_err_km_max < 1.0).all()                  # Lambert legs validated by propagation
+    assert (seq.n_large >= q["n_large_min"]).all() and (seq.n_asteroids == seq.members.map(len)).all()
+    rt = pd.read_parquet(res / "tours" / "reference_tour.parquet")
+    facts = read_meta(res / "tours" / "reference_tour.parquet")["facts"]
+    assert rt.mass_kg.is_monotonic_decreasing and facts["dv_total_kms"] > 0
+    assert max(facts["validation_miss_km"]) <= cfg["tours"]["reference_tour"]["validation_max_km"]
+    assert (rt.thrust_mn <= cfg["tours"]["reference_tour"]["thrust_1au_mn"] * (1.495978707e8 / (rt.x_km ** 2 + rt.y_km ** 2) ** 0.5) ** 2 * (1 + 1e-6)).all()
+    lid = pd.read_parquet(res / "mass" / "lidar.parquet")
+    assert {"isr_sigma_mm", "range_km", "energy_uj", "pulse_ps", "jitter_ps"} <= set(lid.columns)
+    est = pd.read_parquet(res / "mass" / "estimates.parquet")
+    assert {"designation", "true_mass_kg", "flyby_km", "v_rel_kms", "est_mass_kg", "rel_err"} <= set(est.columns)
+    assert set(est.designation) == set(facts["members"])
+    for name in ("acquisition", "reachable"):
+        assert set(pd.read_parquet(res / "tours" / f"{name}.parquet").designation) == set(facts["members"])
+
+
+def test_changing_the_mass_fit_reruns_the_mass_estimates_only(run):
+    wd, p, _ = run
+    r = _smk(wd, p, "-n", "--config", "mass={flyby: {n_noise_runs: 3}}")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert _planned_rules(r.stdout + r.stderr) == {"mass_estimates", "report", "all"}
+
+
 def test_artifacts_match_the_committed_expected_summary(run):
     """The small run's artifacts against tests/expected/summary.json with the diff tool (schema, rows by key,
     values within tests/expected/tolerances.yaml). After a deliberate change of results regenerate it with
@@ -421,7 +455,9 @@ def test_command_line_config_reruns_the_stage_and_downstream_only(run):
 @pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
                                   "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "catalogue",
                                   "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary",
-                                  "ground_campaign", "montecarlo_batch", "nav_scenarios_batch", "report"])
+                                  "ground_campaign", "montecarlo_batch", "nav_scenarios_batch", "report",
+                                  "tours_catalog", "initial_orbits", "sequences_batch", "reference_tour", "approach",
+                                  "lidar", "mass_sensitivity", "mass_estimates"])
 def test_forcerun_plans_every_stage(run, rule):
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--forcerun", rule)

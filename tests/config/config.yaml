@@ -148,3 +148,131 @@ navigation:
     vlim: [7, 9, 11, 13, 15]
     dv_budget_ms: [90, 100]
     doppler_days: 30
+
+tours:
+  # multi-asteroid tours of a spacecraft pair (03, NEACORE); the whole catalogue, not catalog.select
+  catalog_stride: 20            # every k-th catalogue record (1 = all)
+  diameter_max_m: 500           # the census population: D < this (D from H, targets.albedo_default)
+  initial_orbits:
+    r_min_au: 0.8
+    r_max_au: 1.2
+    r_step_au: 0.1              # rp, ra grid (rp <= ra)
+    argp_step_deg: 30           # argument of perihelion grid (non-circular orbits)
+    moid_max_au: 0.01
+    moid_grid: 96               # MOID grid points (the pruning stage's MOID code)
+    n_top_pairs: 2              # the most populated (rp, ra) pairs go on to the sequence search
+  sequences:
+    start_utc: "2023-01-01"     # first start date on the initial orbit
+    n_dates: 2
+    date_step_days: 15
+    m0_step_deg: 5              # initial mean anomaly grid
+    argp_per_pair: 1            # most populated IOs per top (rp, ra) pair
+    phasing_max_au: 0.01
+    dv_max_kms: 2.0
+    vflyby_max_kms: 10.0
+    diameter_min_m: 50          # asteroids below this are left out before the search
+    large_min_m: 150
+    n_large_min: 1              # a kept sequence has at least this many asteroids above large_min_m
+    leg_min_days: 5
+    leg_max_days: 400
+    first_leg_days: 180         # the spacecraft leaves the IO this long before the first flyby
+    tour_max_days: 1095
+    max_revs: 1                 # Lambert revolutions tried per leg
+    beam_width: 30
+    keep_per_n: 5               # sequences kept per start date and number of asteroids
+    lambert_check_km: 1.0       # re-propagated Lambert legs must end within this of the target
+  reference_tour:
+    thrust_1au_mn: 3.0          # RIT-uX class; thrust scales with 1/r^2
+    isp_s: 3000
+    mass_kg: 24
+    transfer_days_min: 180       # Earth (C3 = 0) -> initial orbit transfer durations scanned with a Lambert proxy
+    transfer_days_max: 730
+    transfer_step_days: 5
+    transfers_per_sequence: 2    # the cheapest durations of each candidate go to the optimiser
+    interval_days: 8
+    ipopt_max_iter: 1500
+    ipopt_tol: 1.0e-8
+    arc_throttle: 0.05          # a node is on a thrust arc above this throttle
+    max_candidates: 10          # best-ranked sequences tried (x transfer_days) until one converges
+    validation_max_km: 20000    # re-flown controls must pass every fixed point within this
+  approach:
+    camera:
+      aperture_m: 0.05
+      transmission: 0.8
+      qe: 0.6
+      pixel_arcsec: 8.8         # 5 deg over 2048 pixels
+      psf_px: 5
+      read_e: 5
+      dark_hz: 100
+      star_count_a: 1.477       # whole-sky N(<m) = 10^(a + b m): ~5,000 to m 6, 1.8e+9 to m 21
+      star_count_b: 0.370
+      star_mag_max: 25
+      phase_angle_deg: 90
+      snr_levels: [1.5, 3]
+      days_before: [1, 10, 30]
+    reach:
+      dv_high_ms: 110           # MPS-130-class TCM budget
+      low_thrust_1au_mn: 3.0
+      low_isp_s: 3000
+      mass_kg: 24
+      n_directions: 24
+      days_before: [1, 10]
+
+mass:
+  # flyby mass measurement by inter-satellite ranging (03 §5)
+  seed: 20201023
+  lidar:
+    wavelength_nm: 1064
+    pulse_ps: 100
+    bin_ps: 10
+    eta_q: 0.25
+    eta_t: 0.9
+    eta_r: 0.9
+    fill: 0.7
+    n_px: 1024
+    aperture_diam_m: 0.08
+    emitter_radius_m: 0.01      # transmit aperture radius (beam waist)
+    m2: 1.3
+    dcr_hz: 5.0e+4
+    solar_irr_w_m2_nm: 0.647
+    filter_halfwidth_nm: 2.5
+    fov_half_mrad: 1.0
+    stray_light_pst: 1.0e-9
+    albedo: 0.154
+    gate_ns: 20
+    slope_max_deg: 60
+    isr_divergence_rad: 0.05
+    response_ns: 10
+    jitter_ps: 5
+  ranging:
+    energies_uj: [1500]
+    ranges_km: [10]
+    diameter_m: 71
+    n_pulses: 10
+    n_dark: 20
+    threshold_sigma: 3
+    p_detect_levels: [0.5, 0.85, 0.98]
+  isr:
+    energy_uj: 1.0
+    ranges_km: [2]
+    n_pulses: 40
+  flyby:
+    flyby_km: 1.0
+    before_days: 1
+    after_days: 5
+    cadence_s: 1800
+    masses_kg: [1.0e+9, 1.0e+11]
+    n_noise_runs: 2
+    measurable_rel_err: 0.1     # measurable: RMS relative error over the noise runs <= this
+    fit:
+      log10_min: 4
+      log10_max: 16
+      n_coarse: 13
+      n_fine: 11
+      n_refine: 2
+  sensitivity:
+    masses_kg: [1.0e+9, 1.0e+12]
+    n_runs: 60
+    sigma_pos_km: 5
+    sigma_vel_kms: 1.0e-4
+    n_bins: 40

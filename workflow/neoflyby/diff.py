@@ -37,6 +37,15 @@ import numpy as np
 import pandas as pd
 
 KEYS = [
+    ["designation", "case", "true_mass_kg", "run"],
+    ["designation", "true_mass_kg", "run"],
+    ["designation", "case", "true_mass_kg"],
+    ["designation", "true_mass_kg"],
+    ["designation", "days_before"],
+    ["energy_uj", "range_km"],
+    ["energy_uj", "p_detect_level"],
+    ["initial_orbit_id", "designation"],
+    ["initial_orbit_id", "rp_au", "ra_au", "argp_deg"],
     ["designation", "ca_tdb_jd", "lpoint", "case", "strategy"],
     ["scenario", "designation", "ca_tdb_jd", "lpoint"],
     ["model", "designation", "ca_tdb_jd", "lpoint"],
@@ -50,6 +59,8 @@ KEYS = [
     ["designation", "tdb_jd"],
     ["designation", "epoch_tdb_jd"],
     ["designation"],
+    ["t_tdb_jd"],
+    ["range_km"],
 ]
 DEFAULT_IGNORE = ["solve_s", "subopt_s", "*_seconds", "wall_s"]
 MAX_SUMMARY_ROWS = 300

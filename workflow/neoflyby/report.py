@@ -409,8 +409,10 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
     else:
         page.missing("Navigation stage not built.")
 
-    page.section("tours", "Multi-asteroid tours and mass measurement")
-    page.missing("Not built yet in this version of the pipeline.")
+    from . import report_tours
+
+    report_tours.section(page, inp, cfg, src)
+    shutil.rmtree(out / "_work", ignore_errors=True)
 
     intro = (f"<p>neoflyby run report. Data: {src}. Package {html.escape(str(meta_cat.get('package_version', '?')))}"
              f"; catalogue config sha256 {html.escape(str(meta_cat.get('config_sha256', '?'))[:16])}&hellip;. "

@@ -24,13 +24,13 @@ rule mass_sensitivity:
     input:
         sequences="results/tours/sequences.parquet",
         catalog="results/tours/catalog.parquet",
+        reference="results/tours/reference_tour.parquet",
     output:
         runs="results/mass/sensitivity_runs.parquet",
         summary="results/mass/sensitivity.parquet",
     params:
-        flyby=config["mass"]["flyby"],
+        flyby={k: config["mass"]["flyby"][k] for k in ("flyby_km", "before_days", "after_days", "cadence_s")},
         sensitivity=config["mass"]["sensitivity"],
-        rank=config["tours"]["reference_rank"],
         seed=config["mass"]["seed"],
     threads: workflow.cores
     conda:
@@ -45,6 +45,7 @@ rule mass_estimates:
     input:
         sequences="results/tours/sequences.parquet",
         catalog="results/tours/catalog.parquet",
+        reference="results/tours/reference_tour.parquet",
         isr="results/mass/lidar.parquet",
         sensitivity="results/mass/sensitivity.parquet",
     output:
@@ -52,7 +53,6 @@ rule mass_estimates:
         summary="results/mass/summary.parquet",
     params:
         flyby=config["mass"]["flyby"],
-        rank=config["tours"]["reference_rank"],
         seed=config["mass"]["seed"],
     threads: workflow.cores
     conda:

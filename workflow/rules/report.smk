@@ -29,12 +29,21 @@ rule report:
         ground="results/navigation/ground_campaign.parquet",
         montecarlo="results/navigation/montecarlo.parquet",
         scenarios="results/navigation/scenarios.parquet",
+        initial_orbits="results/tours/initial_orbits.parquet",
+        sequences="results/tours/sequences.parquet",
+        reference_tour="results/tours/reference_tour.parquet",
+        acquisition="results/tours/acquisition.parquet",
+        reachable="results/tours/reachable.parquet",
+        isr="results/mass/lidar.parquet",
+        max_range="results/mass/lidar_max_range.parquet",
+        mass_summary="results/mass/summary.parquet",
+        sensitivity="results/mass/sensitivity.parquet",
     output:
         directory("results/report"),
     params:
         cfg={k: config[k] for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
                                     "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust",
-                                    "navigation")},
+                                    "navigation", "tours", "mass")},
     conda:
         "../envs/neoflyby.yaml"
     log:

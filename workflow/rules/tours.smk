@@ -85,6 +85,7 @@ rule approach:
     input:
         sequences="results/tours/sequences.parquet",
         catalog="results/tours/catalog.parquet",
+        reference="results/tours/reference_tour.parquet",
     output:
         acquisition="results/tours/acquisition.parquet",
         reachable="results/tours/reachable.parquet",
@@ -92,7 +93,6 @@ rule approach:
     params:
         camera=config["tours"]["approach"]["camera"],
         reach=config["tours"]["approach"]["reach"],
-        rank=config["tours"]["reference_rank"],
         propagator=propagator_params(),
         covariances=config["covariances"],
     conda:
@@ -112,7 +112,6 @@ rule reference_tour:
         "results/tours/reference_tour.parquet",
     params:
         settings=config["tours"]["reference_tour"],
-        rank=config["tours"]["reference_rank"],
     conda:
         "../envs/neoflyby.yaml"
     log:

@@ -1,12 +1,16 @@
 """Asteroid mass from the mutual deflection of a spacecraft pair (study 03 §5.3.2, Eqs. 13–16).
 
-Geometry (the study's simplification): the node of the flyby is put on the
-x axis of a heliocentric ecliptic frame; at the flyby time T0 = 0 the
-asteroid is at the node, and the two spacecraft are on the x axis at
-+flyby_km and -flyby_km from it (the asteroid passes between them), with
-equal velocities in the ecliptic and perpendicular to x, of the magnitude
-that gives the tour's relative speed: v_sc = (0, s, 0) with
-s = v_ast,y + sqrt(v_rel^2 - v_ast,x^2 - v_ast,z^2). The states are
+Geometry (the study's simplification, with one change): the node of the
+flyby is put on the x axis of a heliocentric ecliptic frame; at the flyby
+time T0 = 0 the asteroid is at the node and the two spacecraft are at
++flyby_km and -flyby_km from it (the asteroid passes between them) with
+equal velocities. The study gives them velocities in the ecliptic and
+perpendicular to x, of the magnitude that reproduces the tour's relative
+speed; that is impossible whenever the asteroid's radial and out-of-plane
+speeds already exceed the tour's relative speed (it happens on real tours),
+so the spacecraft here fly the tour's own Lambert arrival velocity and sit
+along the direction perpendicular to the relative velocity that is closest
+to the x axis (the study's construction is kept for a scalar speed). The states are
 propagated back to -T_c1 (true mass) and forward from there to +T_c2; the
 inter-satellite range |x1 - x2| is sampled every ``cadence_s`` and Gaussian
 noise of the LIDAR's single-measurement sigma is added.
@@ -52,23 +56,36 @@ def _atol() -> np.ndarray:
     return a
 
 
-def state_at_flyby(r_node_km, v_ast_kms, v_rel_kms: float, flyby_km: float) -> np.ndarray:
-    """The 18-state at T0 in the node-on-x frame (see module docstring)."""
+def state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km: float) -> np.ndarray:
+    """The 18-state at T0 in the node-on-x frame (see module docstring).
+
+    v_sc: the flyby relative speed (km/s, the study's construction: spacecraft velocity along y) or the
+    spacecraft's heliocentric velocity vector (3,) in the input frame (the tour's Lambert arrival velocity).
+    With a vector, the pair sits at +-flyby_km along the direction perpendicular to the relative velocity
+    that is closest to the x axis, so both pass the asteroid at flyby_km on a straight line.
+    """
     r = np.asarray(r_node_km, dtype=float)
     v = np.asarray(v_ast_kms, dtype=float)
     lam = np.arctan2(r[1], r[0])
     c, s = np.cos(-lam), np.sin(-lam)
     Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    xa = np.array([np.hypot(r[0], r[1]), 0.0, 0.0])
+    xa = np.array([np.hypot(r[0], r[1]), 0.0, r[2]])
     va = Rz @ v
-    perp2 = v_rel_kms**2 - va[0] ** 2 - va[2] ** 2
-    if perp2 < 0:
-        raise ValueError(f"relative speed {v_rel_kms:.3f} km/s is below the asteroid's out-of-track speed "
-                         f"{np.sqrt(va[0] ** 2 + va[2] ** 2):.3f} km/s: no spacecraft speed along y gives it")
-    sp = va[1] + np.sqrt(perp2)
-    s2 = np.array([-flyby_km, 0.0, 0.0])
-    w2 = np.array([0.0, sp, 0.0]) - va
-    return np.concatenate([s2, w2, [2 * flyby_km, 0.0, 0.0], np.zeros(3), xa, va])
+    if np.ndim(v_sc) == 0:
+        perp2 = float(v_sc) ** 2 - va[0] ** 2 - va[2] ** 2
+        if perp2 < 0:
+            raise ValueError(f"relative speed {float(v_sc):.3f} km/s is below the asteroid's out-of-track speed "
+                             f"{np.sqrt(va[0] ** 2 + va[2] ** 2):.3f} km/s: no spacecraft speed along y gives it")
+        w2 = np.array([0.0, va[1] + np.sqrt(perp2), 0.0]) - va
+        n = np.array([1.0, 0.0, 0.0])
+    else:
+        w2 = Rz @ np.asarray(v_sc, dtype=float) - va
+        u = w2 / np.linalg.norm(w2)
+        n = np.array([1.0, 0.0, 0.0]) - u[0] * u
+        if np.linalg.norm(n) < 1e-6:
+            n = np.cross([0.0, 0.0, 1.0], u)
+        n = n / np.linalg.norm(n)
+    return np.concatenate([-flyby_km * n, w2, 2 * flyby_km * n, np.zeros(3), xa, va])
 
 
 # Step limits around the flyby (|t| from T0, s): the flyby lasts about a second, and an
@@ -166,10 +183,10 @@ def fit_mass(y0, t0, t_grid, measured, grid: FitGrid) -> float:
     return float(z[int(np.argmin(e))])
 
 
-def estimate(r_node_km, v_ast_kms, v_rel_kms, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
+def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
              rng: np.random.Generator, n_runs: int):
     """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), v_rel used, signal mm)."""
-    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_rel_kms, flyby_km)
+    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
     gm = G_KM3_KG_S2 * mass_kg
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
     t = win.grid()
@@ -195,11 +212,11 @@ def periapsis_km(rel_r, rel_v, gm_ast: float) -> float:
     return float(h * h / gm_ast / (1.0 + e))
 
 
-def flyby_distances(r_node_km, v_ast_kms, v_rel_kms, flyby_km, mass_kg, sigma_pos_km, sigma_vel_kms,
+def flyby_distances(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_pos_km, sigma_vel_kms,
                     win: Window, rng: np.random.Generator, n_runs: int) -> np.ndarray:
     """True closest-approach distance (km, mean of the pair) for n_runs identical IC errors at -T_c1."""
     gm = G_KM3_KG_S2 * mass_kg
-    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_rel_kms, flyby_km)
+    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
     out = np.empty(n_runs)
     for k in range(n_runs):

@@ -134,15 +134,21 @@ def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: floa
 
 
 def top_pairs(rp, ra, below: np.ndarray, n_top: int):
-    """Rank the (rp, ra) pairs by the number of asteroids below the threshold from at least one IO of the pair.
+    """Rank the (rp, ra) pairs by their most populated orbit (asteroids below the threshold, best argp).
 
+    The study keeps the pairs whose orbits count more than 3000 asteroids (its Fig. 6 is per orbit); the
+    per-orbit maximum is that count. The union over all argp (asteroids below the threshold from at least
+    one orbit of the pair) is returned too: it grows with the width of the annulus rather than with how
+    many asteroids one spacecraft orbit can meet, so it is reported, not ranked on.
     below: (m, n) bool. Returns (rank per IO row: 1 = most populated, n_union per IO row).
     """
     key = np.column_stack([rp, ra])
     pairs, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.ravel()
+    per_orbit = below.sum(axis=1)
     union = np.array([below[inv == k].any(axis=0).sum() for k in range(len(pairs))])
-    order = np.lexsort((pairs[:, 1], pairs[:, 0], -union))  # ties: smaller rp, then ra
+    best = np.array([per_orbit[inv == k].max() for k in range(len(pairs))])
+    order = np.lexsort((pairs[:, 1], pairs[:, 0], -union, -best))  # ties: larger union, smaller rp, then ra
     rank = np.empty(len(pairs), dtype=np.int64)
     rank[order] = np.arange(1, len(pairs) + 1)
     return rank[inv], union[inv]

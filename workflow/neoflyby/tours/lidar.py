@@ -58,7 +58,7 @@ class Lidar:
     fill: float = 0.7
     n_px: int = 1024
     aperture_diam_m: float = 0.08
-    emitter_radius_m: float = 1.0e-3
+    emitter_radius_m: float = 0.01
     m2: float = 1.3
     dcr_hz: float = 5.0e4
     solar_irr_w_m2_nm: float = 0.647
@@ -66,7 +66,7 @@ class Lidar:
     fov_half_mrad: float = 1.0
     stray_light_pst: float = 1.0e-9
     albedo: float = 0.154
-    gate_ns: float = 10.0
+    gate_ns: float = 20.0
     slope_max_deg: float = 60.0
     isr_divergence_rad: float = 0.05
     response_ns: float = 10.0

@@ -1,8 +1,8 @@
 """The chosen tour and the flyby geometry of its members, shared by the tour-level rules.
 
-``choose`` ranks the kept sequences by number of asteroids, then number of
-large (> 150 m) asteroids, then total impulse, and takes the ``rank``-th
-(0 = best). ``geometry`` recomputes each member's node point and velocity at
+``ranked`` orders the kept sequences by number of asteroids, then number of
+large (> 150 m) asteroids, then total impulse; ``reference`` finds the one
+the ``reference_tour`` rule optimised (the first feasible candidate). ``geometry`` recomputes each member's node point and velocity at
 its flyby time from the catalogue elements (two-body, as the search did).
 Frame heliocentric ecliptic J2000, km, km/s, TDB Julian days.
 """
@@ -15,15 +15,23 @@ import pandas as pd
 from . import phasing
 
 
-def choose(seq: pd.DataFrame, rank: int) -> pd.Series:
+def ranked(seq: pd.DataFrame) -> pd.DataFrame:
+    """Kept sequences, best first (index = rank)."""
     if seq.empty:
         raise ValueError("sequences.parquet has no sequence: nothing to choose a reference tour from "
                          "(widen tours.sequences or the start dates)")
-    order = seq.sort_values(["n_asteroids", "n_large", "dv_total_kms", "start_tdb_jd"],
-                            ascending=[False, False, True, True]).reset_index(drop=True)
-    if rank >= len(order):
-        raise ValueError(f"tours.reference_tour.rank = {rank}, but only {len(order)} sequences were kept")
-    return order.iloc[rank]
+    return seq.sort_values(["n_asteroids", "n_large", "dv_total_kms", "start_tdb_jd"],
+                           ascending=[False, False, True, True]).reset_index(drop=True)
+
+
+def reference(seq: pd.DataFrame, facts: dict) -> pd.Series:
+    """The sequence the reference_tour rule optimised (from its artifact's ``facts``)."""
+    m = seq[(seq["initial_orbit_id"] == facts["initial_orbit_id"]) &
+            (np.isclose(seq["start_tdb_jd"], facts["start_tdb_jd"])) & (np.isclose(seq["m0_deg"], facts["m0_deg"]))]
+    m = m[[list(x) == list(facts["members"]) for x in m["members"]]]
+    if m.empty:
+        raise KeyError(f"the reference tour {facts['members']} is not in sequences.parquet (stale artifact?)")
+    return m.iloc[0]
 
 
 def geometry(tour: pd.Series, cat: pd.DataFrame) -> pd.DataFrame:

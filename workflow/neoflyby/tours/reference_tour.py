@@ -12,13 +12,15 @@ below 1e-4 au; its z is dropped), two-body about the Sun. Objective:
 maximum final mass, i.e. minimum propellant; the optimiser decides the
 thrust and coast arcs.
 
-Transcription: Hermite-Simpson (separated), ``nodes_per_phase`` intervals
-per phase between consecutive fixed events, controls u = T / T_max(r) at
+Transcription: Hermite-Simpson (separated), one interval per about
+``interval_days`` in each phase between consecutive fixed events, controls u = T / T_max(r) at
 nodes (linear across intervals), throttle slack Gamma with |u|^2 <=
 Gamma^2 <= 1 and m' = -T_max(r) Gamma / (Isp g0), CasADi + IPOPT (MUMPS),
 non-dimensional units (au, sqrt(au^3/GM_sun), m0). The NLP is cached per
-(number of phases, nodes, iteration limit, tolerance), as the refinement
-stage's collocation is. Warm start: Lambert arcs between consecutive
+(intervals per phase, iteration limit, tolerance), as the refinement
+stage's collocation is. Mesh: a zero-thrust Kepler arc re-flown from
+3.3-day intervals misses by about 40 km after 500 days (39 km in the
+test), and the error falls as the fourth power of the interval. Warm start: Lambert arcs between consecutive
 events (the revolution count closest to the incoming velocity), sampled on
 their Kepler orbits.
 
@@ -59,13 +61,15 @@ class Result:
     misses_km: np.ndarray   # validation misses at the phase ends
 
 
-def _solver(n_phase: int, n_int: int, max_iter: int, tol: float):
-    key = (n_phase, n_int, max_iter, tol)
+def _solver(n_ints: tuple, max_iter: int, tol: float):
+    key = (n_ints, max_iter, tol)
     if key in _SOLVERS:
         return _SOLVERS[key]
     import casadi as ca
 
-    N = n_phase * n_int
+    n_phase = len(n_ints)
+    N = int(sum(n_ints))
+    phase_of = np.repeat(np.arange(n_phase), n_ints)
     nc = 2 * N + 1
     X = ca.SX.sym("X", 5, nc)
     U = ca.SX.sym("U", 2, N + 1)
@@ -88,7 +92,7 @@ def _solver(n_phase: int, n_int: int, max_iter: int, tol: float):
     F = [f(X[:, j], *ctrl(j)) for j in range(nc)]
     g = []
     for k in range(N):
-        h = P[2 + k // n_int]
+        h = P[2 + int(phase_of[k])]
         a, c, b = 2 * k, 2 * k + 1, 2 * k + 2
         g.append(X[:, c] - (0.5 * (X[:, a] + X[:, b]) + h / 8 * (F[a] - F[b])))
         g.append(X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[c] + F[b]))
@@ -111,8 +115,8 @@ def _kepler_samples(r1, v1, t_s: np.ndarray) -> np.ndarray:
                                         el["M_deg"][0] + n_deg_s * t_s, GM_SUN)
 
 
-def warm_start(events_t_jd, events_r, v_start, n_int: int, max_revs: int = 2):
-    """Planar guess states (2 n_phase n_int + 1, 4) km, km/s from Lambert arcs between the events."""
+def warm_start(events_t_jd, events_r, v_start, n_ints, max_revs: int = 2):
+    """Planar guess states (2 sum(n_ints) + 1, 4) km, km/s from Lambert arcs between the events."""
     out = []
     v_prev = np.asarray(v_start, dtype=float)
     for k in range(len(events_t_jd) - 1):
@@ -123,7 +127,7 @@ def warm_start(events_t_jd, events_r, v_start, n_int: int, max_revs: int = 2):
         if not opts:
             raise RuntimeError(f"no Lambert warm start for phase {k}")
         v1 = min(opts, key=lambda o: np.linalg.norm(o[0][:2] - v_prev[:2]))[0]
-        ts_ = np.linspace(0.0, tof, 2 * n_int + 1)
+        ts_ = np.linspace(0.0, tof, 2 * n_ints[k] + 1)
         S = _kepler_samples(r1, v1, ts_)
         out.append(S[:-1] if k < len(events_t_jd) - 2 else S)
         v_prev = S[-1, 3:]
@@ -131,18 +135,25 @@ def warm_start(events_t_jd, events_r, v_start, n_int: int, max_revs: int = 2):
     return np.column_stack([S[:, 0], S[:, 1], S[:, 3], S[:, 4]])
 
 
+def intervals(events_t_jd, interval_days: float, n_min: int = 4) -> tuple:
+    """Collocation intervals per phase: about one per ``interval_days``, at least ``n_min``."""
+    return tuple(max(n_min, int(np.ceil(d / interval_days))) for d in np.diff(np.asarray(events_t_jd)))
+
+
 def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: float, isp_s: float, mass_kg: float,
-             n_int: int, max_iter: int, tol: float) -> Result:
+             interval_days: float, max_iter: int, tol: float) -> Result:
     """events: [t_L, t0, t_flyby...] (TDB JD) and planar positions (n, 2) km; earth/io states planar (4,)."""
     n_phase = len(events_t_jd) - 1
-    S, nc, n_dyn, n_ctrl = _solver(n_phase, n_int, max_iter, tol)
+    n_ints = intervals(events_t_jd, interval_days)
+    S, nc, n_dyn, n_ctrl = _solver(n_ints, max_iter, tol)
+    starts = np.concatenate([[0], np.cumsum(n_ints)])      # node index of each event
     L = AU_KM
     T = np.sqrt(AU_KM**3 / GM_SUN)
     V = L / T
     acc_nd = thrust_1au_n / mass_kg / 1000.0 / (L / T**2)
     mdot_nd = thrust_1au_n * T / (isp_s * G0 * mass_kg)
-    h = np.diff(np.asarray(events_t_jd)) * DAY_S / T / n_int
-    guess = warm_start(events_t_jd, events_r_km, earth_state[2:], n_int)
+    h = np.diff(np.asarray(events_t_jd)) * DAY_S / T / np.asarray(n_ints)
+    guess = warm_start(events_t_jd, events_r_km, earth_state[2:], n_ints)
     Xg = np.column_stack([guess[:, :2] / L, guess[:, 2:] / V, np.ones(len(guess))]).T
     w0 = np.concatenate([Xg.ravel(order="F"), np.zeros(2 * n_ctrl), 0.01 * np.ones(n_ctrl)])
     inf = np.inf
@@ -160,9 +171,9 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     fix(0, 4, 1.0)
     io = np.concatenate([io_state[:2] / L, io_state[2:] / V])
     for c in range(4):
-        fix(2 * n_int, c, io[c])
+        fix(2 * starts[1], c, io[c])
     for k in range(2, len(events_t_jd)):
-        col = 2 * n_int * k               # event k closes phase k - 1
+        col = 2 * starts[k]               # event k closes phase k - 1
         fix(col, 0, events_r_km[k][0] / L)
         fix(col, 1, events_r_km[k][1] / L)
     lbx[4:nX:5] = 0.05
@@ -181,9 +192,9 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     Uc = w[nX:nX + 2 * n_ctrl].reshape(n_ctrl, 2)
     G = w[nX + 2 * n_ctrl:]
     Xn = X[0::2]
-    t_nodes = np.concatenate([events_t_jd[k] + (events_t_jd[k + 1] - events_t_jd[k]) * np.arange(n_int) / n_int
+    t_nodes = np.concatenate([events_t_jd[k] + (events_t_jd[k + 1] - events_t_jd[k]) * np.arange(n_ints[k]) / n_ints[k]
                               for k in range(n_phase)] + [[events_t_jd[-1]]])
-    phase = np.minimum(np.arange(n_ctrl) // n_int, n_phase - 1)
+    phase = np.concatenate([np.repeat(np.arange(n_phase), n_ints), [n_phase - 1]])
     state = np.column_stack([Xn[:, :2] * L, Xn[:, 2:4] * V, Xn[:, 4] * mass_kg])
     mf = state[-1, 4]
     misses = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state)
@@ -206,4 +217,6 @@ def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, i
     sol = solve_ivp(rhs, (0.0, t_ev[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-9, t_eval=t_ev[1:],
                     max_step=DAY_S)
     targets = [io_state[:2]] + [np.asarray(r) for r in events_r_km[2:]]
-    return np.array([np.linalg.norm(sol.y[:2, k] - targets[k]) for k in range(len(targets))])
+    Y = np.asarray(sol.y) if sol.y is not None else np.zeros((5, 0))
+    return np.array([np.linalg.norm(Y[:2, k] - targets[k]) if Y.ndim == 2 and k < Y.shape[1] else np.inf
+                     for k in range(len(targets))])
