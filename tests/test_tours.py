@@ -253,3 +253,42 @@ def test_high_thrust_reachable_set_is_a_sphere_for_short_times():
     assert sv == pytest.approx(np.full(3, 0.11 * 86400.0), rel=0.01)
     assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 0.9) ** 2) > 1.0
     assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 1.1) ** 2) < 1.0
+
+
+def test_low_thrust_reachable_set_follows_half_a_t_squared():
+    from neoflyby.dynamics import thrust
+
+    ctx = nbody.make_context(bodies=[], gr=False)
+    tctx = thrust.nbody_ctx([], False, 3000.0)
+    et = float(ts.jd_to_et(2460000.5))
+    s = np.array([AU_KM, 0.0, 0.0, 0.0, 29.78, 0.0])
+    A, _ = ap.reachable_low(tctx, ctx, et, s, 1.0, 3e-3, 24.0, ap.fibonacci_sphere(30))
+    expect = 0.5 * 3e-3 / 24.0 / 1000.0 * 86400.0**2          # km
+    assert np.linalg.svd(A, compute_uv=False) == pytest.approx(np.full(3, expect), rel=0.02)
+
+
+# ---------------------------------------------------------------- reference tour
+
+
+def test_reference_tour_collocation_coasts_when_the_points_are_on_one_orbit():
+    from neoflyby.tours import reference_tour as rt
+
+    t = np.array([2460000.5, 2460200.5, 2460350.5, 2460500.5])
+    n = np.rad2deg(np.sqrt(GM_SUN / (1.05 * AU_KM) ** 3) * DAY_S)
+    S = elements.kepler_to_cartesian(1.05 * AU_KM, 0.05, 0, 0, 30, 10 + n * (t - t[0]), GM_SUN)
+    earth = S[0, [0, 1, 3, 4]]
+    io = S[1, [0, 1, 3, 4]]
+    pts = [S[k, :2] for k in range(4)]
+    res = rt.optimise(t, pts, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    assert res.status == "Solve_Succeeded"
+    assert res.dv_kms < 1e-3                                  # no thrust needed: < 1 m/s
+    assert res.misses_km.max() < 2000.0                       # discretisation error of 6-day intervals
+    # move the last two points off the orbit: thrust is needed, within its 1/r^2 bound
+    pts2 = [p.copy() for p in pts]
+    pts2[2] = pts2[2] + 0.01 * AU_KM
+    pts2[3] = pts2[3] - 0.005 * AU_KM
+    res2 = rt.optimise(t, pts2, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    assert res2.status == "Solve_Succeeded" and res2.dv_kms > 0.1
+    assert np.all(np.hypot(res2.u[:, 0], res2.u[:, 1]) <= 1 + 1e-6)
+    assert res2.misses_km.max() < 2000.0
+    assert np.all(np.diff(res2.state[:, 4]) <= 1e-9)          # mass never increases

@@ -55,8 +55,13 @@ def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units:
 
 
 def _atomic_target(path: Path):
+    """A temporary file next to ``path`` (same filesystem, so the final rename is atomic), with the mode a
+    plain ``open`` would give (mkstemp's 0600 would make artifacts unreadable to the rest of a group)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)
     os.close(fd)
     return Path(tmp)
 

@@ -10,7 +10,15 @@ standard deviations of the largest fitted amplitude.
 Choices where the study is silent or inconsistent (all in the config):
 
 * F_col is the collecting area over a hemisphere of radius R, A_col/(2 pi
-  R^2) (Eq. 6 prints 2 pi R, which is not dimensionless).
+  R^2) (Eq. 6 prints 2 pi R, which is not dimensionless; taken literally
+  with R in metres it would give R times more signal, about 1e5 at 100 km,
+  which is the order of the gap between this model's direct-ranging reach
+  and the study's 150 km at 1.5 mJ).
+* Efficiencies, array and optics the study does not state: eta_q 0.25
+  (InGaAs SPAD at 1064 nm), eta_t = eta_r = 0.9, fill factor 0.7 with
+  microlenses, 32 x 32 pixels per array, 8 cm collector (the study's
+  aperture), emitter (beam-waist) radius 1 cm, receiver field of view
+  +-1 mrad, range gate 20 ns centred on the expected return.
 * Two identical arrays share the return (the 1/2 of Eq. 7); the histogram
   adds the triggers of both (2 n_px pixels).
 * Noise PE: sunlight reflected by the fully lit target inside the receiver
