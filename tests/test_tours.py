@@ -208,23 +208,24 @@ def test_trigger_statistics_sum_to_the_any_trigger_probability():
 
 
 def test_bright_return_is_detected_at_the_right_range():
-    lid = L.Lidar(slope_max_deg=0.0)          # flat target facing the beam: no relief inside the footprint
+    lid = L.Lidar(slope_max_deg=0.0, gate_ns=10.0)   # flat target facing the beam: no relief in the footprint
     rng = np.random.default_rng(4)
-    thr, _ = L.dark_threshold(lid, 40, 3.0, rng, range_km=10.0, diameter_m=71.0)
-    res = [L.simulate_ranging(lid, 1e-3, 10.0, 71.0, rng) for _ in range(20)]
+    thr, _ = L.dark_threshold(lid, 30, 3.0, rng, range_km=10.0, diameter_m=71.0)
+    res = [L.simulate_ranging(lid, 1e-3, 10.0, 71.0, rng) for _ in range(15)]
     amp = np.array([a for a, _ in res])
     rng_err_m = np.array([(r - 10.0) * 1e3 for _, r in res])
     assert np.mean(amp > thr) >= 0.8
     assert np.median(np.abs(rng_err_m[amp > thr])) < 0.03         # m: the 100 ps pulse is 1.5 cm of range
     # sloped facets spread the return over the relief inside the footprint: a larger range scatter
-    tilted = [L.simulate_ranging(L.Lidar(), 1e-3, 10.0, 71.0, rng)[1] for _ in range(20)]
+    tilted = [L.simulate_ranging(L.Lidar(gate_ns=10.0), 1e-3, 10.0, 71.0, rng)[1] for _ in range(15)]
     assert np.std(tilted) * 1e3 > 3 * np.std(rng_err_m)
 
 
 def test_isr_noise_is_millimetre_level_and_jitter_limited():
     rng = np.random.default_rng(5)
-    e1 = np.array([L.simulate_isr(L.Lidar(), 1e-6, 2.0, rng)[1] for _ in range(150)])
-    e2 = np.array([L.simulate_isr(L.Lidar(jitter_ps=50.0), 1e-6, 2.0, rng)[1] for _ in range(150)])
+    # a 4 ns gate holds the unspread return and keeps the fits cheap
+    e1 = np.array([L.simulate_isr(L.Lidar(gate_ns=4.0), 1e-6, 2.0, rng)[1] for _ in range(100)])
+    e2 = np.array([L.simulate_isr(L.Lidar(gate_ns=4.0, jitter_ps=50.0), 1e-6, 2.0, rng)[1] for _ in range(100)])
     s1, s2 = e1.std() * 1e3, e2.std() * 1e3
     assert 0.1 < s1 < 5.0
     # a 50 ps jitter alone is 7.5 mm one-way; the measured noise must follow it

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import curve_fit
+from threadpoolctl import threadpool_limits
 
 H_PLANCK = 6.62607015e-34
 C_MS = 299792458.0
@@ -174,7 +175,10 @@ def detect(lid: Lidar, counts: np.ndarray, centers_s: np.ndarray):
     ubs[2::3] *= scale
     p0s = np.clip(p0s, lbs + 1e-12, np.where(np.isfinite(ubs), ubs - 1e-12, np.inf))
     try:
-        par, _ = curve_fit(_gauss4, centers_s * scale, sm, p0=p0s, bounds=(lbs, ubs), maxfev=4000)
+        # one BLAS thread: the fit's SVDs are 12 columns wide, and threaded BLAS on them is 20-40x slower
+        # (more so next to the other processes of a parallel rule)
+        with threadpool_limits(limits=1, user_api="blas"):
+            par, _ = curve_fit(_gauss4, centers_s * scale, sm, p0=p0s, bounds=(lbs, ubs), maxfev=4000)
     except (RuntimeError, ValueError):
         par = p0s
     k = int(np.argmax(par[0::3]))
