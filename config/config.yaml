@@ -202,12 +202,14 @@ tours:
     transfer_days_max: 730
     transfer_step_days: 5
     transfers_per_sequence: 2    # the cheapest durations of each candidate go to the optimiser
-    interval_days: 4            # collocation interval (about); re-flown error ~ (interval)^4
+    proxy_max_share: 0.8         # skip transfers whose proxy dV exceeds this share of T/m x duration
+    interval_days: 3            # collocation interval (about)
     ipopt_max_iter: 1500
     ipopt_tol: 1.0e-8
     arc_throttle: 0.05          # a node is on a thrust arc above this throttle
     max_candidates: 10          # best-ranked sequences tried (x transfer_days) until one converges
-    validation_max_km: 1000     # re-flown controls must pass every fixed point within this
+    members: []                 # a sequence to optimise, by its members in order; [] = the ranking
+    validation_max_km: 5000     # each re-flown leg must pass its end point within this (TCM-correctable)
   approach:
     camera:
       aperture_m: 0.05

@@ -20,8 +20,16 @@ with rule_logging(sm.log[0], "reference_tour") as log:
     # candidates: the best-ranked sequences, each with every transfer duration, ordered as the study does -
     # most asteroids, most large ones, then the lowest impulsive cost including an Earth -> IO Lambert
     # transfer (C3 = 0 departure; the study's Fig. 9 proxy); the first that converges and validates wins
-    ranked = members.ranked(seq).head(q["max_candidates"])
+    ranked = members.ranked(seq)
+    if q["members"]:
+        want = list(q["members"])
+        ranked = ranked[[list(m) == want for m in ranked["members"]]]
+        if ranked.empty:
+            raise ValueError(f"tours.reference_tour.members = {want}: no kept sequence has exactly these members")
+        log.info("tours.reference_tour.members: %d kept sequences visit %s", len(ranked), ", ".join(want))
+    ranked = ranked.head(q["max_candidates"])
     cands = []
+    n_skipped = 0
     for k, row in ranked.iterrows():
         io = orbits.loc[int(row["initial_orbit_id"])]
         t0 = float(row["start_tdb_jd"])
@@ -35,9 +43,17 @@ with rule_logging(sm.log[0], "reference_tour") as log:
             best_here.append((proxy, float(days), E))
         best_here.sort(key=lambda x: x[0])
         for proxy, days, E in best_here[: q["transfers_per_sequence"]]:
+            # the engine's own limit: thrusting all the way at the 1 au level gives T/m * t; a transfer whose
+            # impulsive proxy needs more than proxy_max_share of that is not attempted
+            cap = q["thrust_1au_mn"] * 1e-3 / q["mass_kg"] * days * 86400.0 / 1000.0
+            if proxy > q["proxy_max_share"] * cap:
+                n_skipped += 1
+                continue
             cands.append((-int(row["n_asteroids"]), -int(row["n_large"]), proxy + float(row["dv_total_kms"]), k, days,
                           proxy, E, io_s))
     cands.sort(key=lambda c: c[:3])
+    log.info("%d candidates (sequence, transfer duration) to optimise; %d left out by the thrust-capability "
+             "screen (Lambert proxy > %.2f x T/m x duration)", len(cands), n_skipped, q["proxy_max_share"])
     best = None
     tried = []
     for *_, k, days, proxy, E, io_s in cands:
@@ -58,8 +74,9 @@ with rule_logging(sm.log[0], "reference_tour") as log:
         ok = res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and \
             bool(np.all(res.misses_km <= q["validation_max_km"]))
         log.info("sequence %d (%s), transfer of %.0f days (Lambert proxy %.2f km/s): %s after %d iterations, "
-                 "dV %.3f km/s, validation misses %s km", k, ", ".join(row["members"]), days, proxy, res.status,
-                 res.iterations, res.dv_kms, np.array2string(res.misses_km, precision=1))
+                 "dV %.3f km/s, validation misses per leg %s km (cumulative from the Earth %s km)", k,
+                 ", ".join(row["members"]), days, proxy, res.status, res.iterations, res.dv_kms,
+                 np.array2string(res.misses_km, precision=1), np.array2string(res.misses_cum_km, precision=1))
         tried.append({"rank": int(k), "transfer_days": days, "status": res.status, "dv_kms": res.dv_kms,
                       "lambert_proxy_kms": float(proxy), "max_miss_km": float(res.misses_km.max())})
         if ok:
@@ -84,7 +101,8 @@ with rule_logging(sm.log[0], "reference_tour") as log:
              "propellant_kg": res.propellant_kg, "duration_days": float(res.t_jd[-1] - res.t_jd[0]),
              "launch_utc": str(df.utc.iat[0]), "thrust_days": float(dt[on].sum()),
              "impulsive_dv_kms": float(tour["dv_total_kms"]), "ipopt_status": res.status,
-             "validation_miss_km": [float(x) for x in res.misses_km], "tried": tried}
+             "validation_miss_km": [float(x) for x in res.misses_km],
+             "validation_miss_cumulative_km": [float(x) for x in res.misses_cum_km], "tried": tried}
     log.info("reference tour: launch %s, %.0f days, dV %.3f km/s (impulsive tree-search estimate %.3f km/s "
              "without the Earth transfer), thrusting %.0f days", facts["launch_utc"], facts["duration_days"],
              res.dv_kms, tour["dv_total_kms"], facts["thrust_days"])

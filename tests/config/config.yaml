@@ -163,9 +163,9 @@ tours:
     n_top_pairs: 2              # the most populated (rp, ra) pairs go on to the sequence search
   sequences:
     start_utc: "2023-01-01"     # first start date on the initial orbit
-    n_dates: 2
+    n_dates: 12
     date_step_days: 15
-    m0_step_deg: 5              # initial mean anomaly grid
+    m0_step_deg: 2              # initial mean anomaly grid
     argp_per_pair: 1            # most populated IOs per top (rp, ra) pair
     phasing_max_au: 0.01
     dv_max_kms: 2.0
@@ -186,15 +186,17 @@ tours:
     isp_s: 3000
     mass_kg: 24
     transfer_days_min: 180       # Earth (C3 = 0) -> initial orbit transfer durations scanned with a Lambert proxy
-    transfer_days_max: 730
+    transfer_days_max: 1100
     transfer_step_days: 5
     transfers_per_sequence: 2    # the cheapest durations of each candidate go to the optimiser
-    interval_days: 8
+    proxy_max_share: 0.8         # skip transfers whose proxy dV exceeds this share of T/m x duration
+    interval_days: 5
     ipopt_max_iter: 1500
     ipopt_tol: 1.0e-8
     arc_throttle: 0.05          # a node is on a thrust arc above this throttle
     max_candidates: 10          # best-ranked sequences tried (x transfer_days) until one converges
-    validation_max_km: 20000    # re-flown controls must pass every fixed point within this
+    members: ["2000 KC"]                 # a sequence to optimise, by its members in order; [] = the ranking
+    validation_max_km: 20000    # each re-flown leg must pass its end point within this (TCM-correctable)
   approach:
     camera:
       aperture_m: 0.05

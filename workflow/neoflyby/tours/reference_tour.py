@@ -25,8 +25,10 @@ events (the revolution count closest to the incoming velocity), sampled on
 their Kepler orbits.
 
 Validation: the controls, linearly interpolated, are flown with an
-independent integrator (scipy DOP853 at rtol 1e-12) from the Earth; the
-position misses at the initial-orbit junction and at every flyby are
+independent integrator (scipy DOP853 at rtol 1e-12), each phase from the
+NLP's state at its first event (the per-leg error a re-targeting TCM sees,
+used for acceptance), and once from the Earth to the end (cumulative);
+the position misses at the initial-orbit junction and at every flyby are
 reported (km). Thrust arcs: intervals with throttle above ``arc_throttle``.
 
 Frame heliocentric ecliptic J2000 (planar), km, km/s, kg; TDB Julian days.
@@ -58,7 +60,8 @@ class Result:
     iterations: int
     dv_kms: float
     propellant_kg: float
-    misses_km: np.ndarray   # validation misses at the phase ends
+    misses_km: np.ndarray   # validation misses at the phase ends, each phase flown from its NLP start state
+    misses_cum_km: np.ndarray  # the same flown once from the Earth
 
 
 def _solver(n_ints: tuple, max_iter: int, tol: float):
@@ -185,7 +188,10 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     lbg = np.concatenate([np.zeros(n_dyn), np.full(n_ctrl, -inf)])
     ubg = np.zeros(n_dyn + n_ctrl)
     p = np.concatenate([[acc_nd, mdot_nd], h])
-    sol = S(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):   # MUMPS' BLAS: one thread, so the iterates do not depend on the cores
+        sol = S(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
     st = S.stats()
     w = np.asarray(sol["x"]).ravel()
     X = w[:nX].reshape(nc, 5)
@@ -197,26 +203,40 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     phase = np.concatenate([np.repeat(np.arange(n_phase), n_ints), [n_phase - 1]])
     state = np.column_stack([Xn[:, :2] * L, Xn[:, 2:4] * V, Xn[:, 4] * mass_kg])
     mf = state[-1, 4]
-    misses = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state)
+    misses = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts, state)
+    cum = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state)
     return Result(t_nodes, state, Uc, G, phase, st["return_status"], int(st["iter_count"]),
-                  float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), float(mass_kg - mf), misses)
+                  float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), float(mass_kg - mf), misses, cum)
 
 
-def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state) -> np.ndarray:
-    """Fly the linearly interpolated controls (scipy DOP853); position misses (km) at the phase ends."""
-    ts_ = (t_nodes_jd - t_nodes_jd[0]) * DAY_S
+def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts=None,
+             node_states=None) -> np.ndarray:
+    """Fly the linearly interpolated controls (scipy DOP853); position misses (km) at the phase ends.
+
+    With ``starts`` (node index of each event) and ``node_states`` every phase starts again from the NLP's
+    state at its first event (the per-leg discretisation error, what a re-targeting TCM sees); without, one
+    flight from the Earth (errors of the early legs carried into the later ones).
+    """
+    ts_all = (t_nodes_jd - t_nodes_jd[0]) * DAY_S
 
     def rhs(t, y):
         r = np.hypot(y[0], y[1])
-        u = np.array([np.interp(t, ts_, U[:, 0]), np.interp(t, ts_, U[:, 1])])
+        u = np.array([np.interp(t, ts_all, U[:, 0]), np.interp(t, ts_all, U[:, 1])])
         tmax = thrust_1au_n * (AU_KM / r) ** 2
         a = -GM_SUN * y[:2] / r**3 + tmax * u / y[4] / 1000.0
         return [y[2], y[3], a[0], a[1], -tmax * np.linalg.norm(u) / (isp_s * G0)]
 
     t_ev = (np.asarray(events_t_jd) - t_nodes_jd[0]) * DAY_S
-    sol = solve_ivp(rhs, (0.0, t_ev[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-9, t_eval=t_ev[1:],
-                    max_step=DAY_S)
     targets = [io_state[:2]] + [np.asarray(r) for r in events_r_km[2:]]
-    Y = np.asarray(sol.y) if sol.y is not None else np.zeros((5, 0))
-    return np.array([np.linalg.norm(Y[:2, k] - targets[k]) if Y.ndim == 2 and k < Y.shape[1] else np.inf
-                     for k in range(len(targets))])
+    if starts is None:
+        sol = solve_ivp(rhs, (0.0, t_ev[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-9, t_eval=t_ev[1:],
+                        max_step=DAY_S)
+        Y = np.asarray(sol.y) if sol.y is not None else np.zeros((5, 0))
+        return np.array([np.linalg.norm(Y[:2, k] - targets[k]) if Y.ndim == 2 and k < Y.shape[1] else np.inf
+                         for k in range(len(targets))])
+    out = np.empty(len(targets))
+    for k in range(len(targets)):
+        sol = solve_ivp(rhs, (t_ev[k], t_ev[k + 1]), node_states[starts[k]], method="DOP853", rtol=1e-12,
+                        atol=1e-9, max_step=DAY_S)
+        out[k] = np.linalg.norm(sol.y[:2, -1] - targets[k]) if sol.success else np.inf
+    return out
