@@ -290,4 +290,4 @@ mass:
     n_runs: 1000
     sigma_pos_km: 5
     sigma_vel_kms: 1.0e-4
-    n_bins: 40
+    n_grid: 400                 # density grid of the most-likely flyby distance (KDE maximum)

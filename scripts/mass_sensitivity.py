@@ -32,7 +32,7 @@ with rule_logging(sm.log[0], "mass_sensitivity") as log:
         des = geo.designation.iat[km]
         rows.append(pd.DataFrame({"designation": des, "true_mass_kg": mass, "run": np.arange(d.size),
                                   "flyby_km": d}))
-        mode = dfm.most_likely(d, se["n_bins"])
+        mode = dfm.most_likely(d, se["n_grid"])
         summ.append({"designation": des, "true_mass_kg": mass, "most_likely_km": mode,
                      "median_km": float(np.median(d)), "p05_km": float(np.percentile(d, 5)),
                      "p95_km": float(np.percentile(d, 95)), "min_km": float(d.min()), "n_runs": int(d.size),

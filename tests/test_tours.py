@@ -293,3 +293,8 @@ def test_reference_tour_collocation_coasts_when_the_points_are_on_one_orbit():
     assert np.all(np.hypot(res2.u[:, 0], res2.u[:, 1]) <= 1 + 1e-6)
     assert res2.misses_km.max() < 2000.0
     assert np.all(np.diff(res2.state[:, 4]) <= 1e-9)          # mass never increases
+
+
+def test_most_likely_distance_is_the_density_maximum():
+    x = np.random.default_rng(1).rayleigh(8.0, 2000)           # mode of a Rayleigh distribution = its scale
+    assert dfm.most_likely(x, 400) == pytest.approx(8.0, rel=0.1)

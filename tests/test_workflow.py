@@ -388,7 +388,7 @@ def test_tours_and_mass_artifacts_follow_the_contract(run):
     assert (seq.n_large >= q["n_large_min"]).all() and (seq.n_asteroids == seq.members.map(len)).all()
     rt = pd.read_parquet(res / "tours" / "reference_tour.parquet")
     facts = read_meta(res / "tours" / "reference_tour.parquet")["facts"]
-    assert rt.mass_kg.is_monotonic_decreasing and facts["dv_total_kms"] > 0
+    assert (rt.mass_kg.diff().dropna() <= 1e-6).all() and facts["dv_total_kms"] > 0   # kg; IPOPT tolerance on coasts
     assert max(facts["validation_miss_km"]) <= cfg["tours"]["reference_tour"]["validation_max_km"]
     assert (rt.thrust_mn <= cfg["tours"]["reference_tour"]["thrust_1au_mn"] * (1.495978707e8 / (rt.x_km ** 2 + rt.y_km ** 2) ** 0.5) ** 2 * (1 + 1e-6)).all()
     lid = pd.read_parquet(res / "mass" / "lidar.parquet")

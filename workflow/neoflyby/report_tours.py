@@ -228,4 +228,4 @@ def section(page, inp: dict, cfg: dict, src: str):
         page.table(sv, "flyby_distance_sensitivity",
                    f"True flyby distance under identical initial-condition errors on both spacecraft "
                    f"({se.get('sigma_pos_km')} km, {se.get('sigma_vel_kms', 0) * 1e5:.0f} cm/s per component, 1 sigma, "
-                   f"{se.get('n_runs')} runs per mass): most likely value (histogram mode), median and 5-95 %.")
+                   f"{se.get('n_runs')} runs per mass): most likely value (maximum of the kernel density estimate), median and 5-95 %.")

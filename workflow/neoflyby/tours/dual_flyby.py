@@ -232,8 +232,11 @@ def flyby_distances(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_pos_km,
     return out
 
 
-def most_likely(x: np.ndarray, n_bins: int) -> float:
-    """Mode of a sample: centre of the fullest histogram bin."""
-    h, e = np.histogram(x, bins=n_bins)
-    k = int(np.argmax(h))
-    return float(0.5 * (e[k] + e[k + 1]))
+def most_likely(x: np.ndarray, n_grid: int) -> float:
+    """Most likely value of a sample: the maximum of its Gaussian kernel density estimate (Scott's bandwidth)
+    on ``n_grid`` points over the sample's range. (A histogram's fullest bin moves by a bin or two between
+    seeds at 1000 runs; the density maximum does not.)"""
+    from scipy.stats import gaussian_kde
+
+    g = np.linspace(float(np.min(x)), float(np.max(x)), n_grid)
+    return float(g[int(np.argmax(gaussian_kde(x)(g)))])
