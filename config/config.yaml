@@ -276,7 +276,7 @@ mass:
     before_days: 1
     after_days: 5
     cadence_s: 60
-    masses_kg: [1.0e+8, 1.0e+9, 1.0e+10, 1.0e+11, 1.0e+12]
+    masses_kg: [1.0e+6, 1.0e+7, 1.0e+8, 1.0e+9, 1.0e+10, 1.0e+11, 1.0e+12]   # the study's 1e8-1e12, extended down to find the floor
     n_noise_runs: 5
     measurable_rel_err: 0.1     # measurable: RMS relative error over the noise runs <= this
     fit:

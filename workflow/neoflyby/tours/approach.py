@@ -149,6 +149,9 @@ def reachable_low(tctx, ctx, et_f: float, state_f, n_days: float, thrust_1au_n: 
 def covered(A: np.ndarray, C_pos: np.ndarray, scale: float = 1.0) -> float:
     """Coverage margin: 1/sqrt(lambda_max); >= 1 when the 3-sigma ellipsoid lies inside the reachable one."""
     M = np.linalg.inv(A @ A.T) / scale**2
-    L = np.linalg.cholesky(9.0 * C_pos + 1e-12 * np.eye(3))
+    # square root of 9 C from its eigen-decomposition: a well-observed asteroid's covariance is so thin that
+    # round-off makes it indefinite for a Cholesky factorisation; negative round-off eigenvalues are zero
+    w, V = np.linalg.eigh(0.5 * (C_pos + C_pos.T))
+    L = V * (3.0 * np.sqrt(np.clip(w, 0.0, None)))
     lam = float(np.linalg.eigvalsh(L.T @ M @ L).max())
     return 1.0 / np.sqrt(lam)
