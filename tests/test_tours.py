@@ -254,6 +254,9 @@ def test_high_thrust_reachable_set_is_a_sphere_for_short_times():
     assert sv == pytest.approx(np.full(3, 0.11 * 86400.0), rel=0.01)
     assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 0.9) ** 2) > 1.0
     assert ap.covered(A, np.eye(3) * (0.11 * 86400.0 / 3.0 * 1.1) ** 2) < 1.0
+    # a covariance thin to round-off (indefinite in its last digits) is handled, not refused
+    thin = np.diag([1e4, 1e-20, -1e-18])
+    assert ap.covered(A, thin) == pytest.approx(0.11 * 86400.0 / 300.0, rel=0.02)
 
 
 def test_low_thrust_reachable_set_follows_half_a_t_squared():
