@@ -1,17 +1,13 @@
 """Rule `catalog`: parse the MPC orbit file into results/ingest/catalog.parquet."""
 from neoflyby.catalog import mpc
-from neoflyby.catalog import live
-from neoflyby.io import file_sha256, provenance, write_parquet
+from neoflyby.catalog.rulectx import catalog_file
+from neoflyby.io import provenance, write_parquet
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "catalog") as log:
-    if p.source == "live":
-        path, ident = live.MpcClient(p.cache_dir, p.timeout_s).nea_txt()
-    else:
-        path = p.catalog_path
-        ident = {"file": str(path), "sha256": file_sha256(path)}
+    path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
     log.info("reading %s", path)
     df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction)
     for b in bad:

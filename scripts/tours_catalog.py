@@ -7,19 +7,16 @@ D < ``diameter_max_m``. Rows without H are counted and left out.
 """
 import numpy as np
 
-from neoflyby.catalog import live, mpc
+from neoflyby.catalog import mpc
+from neoflyby.catalog.rulectx import catalog_file
 from neoflyby.catalog.stages import diameter_m
-from neoflyby.io import file_sha256, provenance, write_parquet
+from neoflyby.io import provenance, write_parquet
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "tours_catalog") as log:
-    if p.source == "live":
-        path, ident = live.MpcClient(p.cache_dir, p.timeout_s).nea_txt()
-    else:
-        path = p.catalog_path
-        ident = {"file": str(path), "sha256": file_sha256(path)}
+    path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
     df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction)
     for b in bad:
         log.warning("skipped record %s", b)
