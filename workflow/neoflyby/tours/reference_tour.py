@@ -43,7 +43,7 @@ from scipy.integrate import solve_ivp
 
 from .. import elements
 from ..constants import AU_KM, DAY_S, GM_SUN
-from .search import lambert_options
+from .search import cheapest, lambert_options
 
 G0 = 9.80665
 _SOLVERS: dict = {}
@@ -126,10 +126,10 @@ def warm_start(events_t_jd, events_r, v_start, n_ints, max_revs: int = 2):
         r1 = np.append(events_r[k], 0.0)
         r2 = np.append(events_r[k + 1], 0.0)
         tof = (events_t_jd[k + 1] - events_t_jd[k]) * DAY_S
-        opts = lambert_options(r1, r2, tof, max_revs)
-        if not opts:
+        leg, _ = cheapest(lambert_options(r1, r2, tof, max_revs), np.append(v_prev[:2], 0.0))
+        if leg is None:
             raise RuntimeError(f"no Lambert warm start for phase {k}")
-        v1 = min(opts, key=lambda o: np.linalg.norm(o[0][:2] - v_prev[:2]))[0]
+        v1 = leg.v1
         ts_ = np.linspace(0.0, tof, 2 * n_ints[k] + 1)
         S = _kepler_samples(r1, v1, ts_)
         out.append(S[:-1] if k < len(events_t_jd) - 2 else S)

@@ -57,15 +57,6 @@ class Leg:
     revs: int
 
 
-def _period_s(r1, v1) -> float:
-    r = np.linalg.norm(r1)
-    en = 0.5 * v1 @ v1 - GM_SUN / r
-    if en >= 0:
-        return np.inf
-    a = -GM_SUN / (2 * en)
-    return 2 * np.pi * np.sqrt(a**3 / GM_SUN)
-
-
 def lambert_options(r1, r2, tof_s: float, max_revs: int):
     """All Lambert solutions (v1, v2, revs) from r1 to r2 in tof_s (prograde), km, km/s."""
     out = []
@@ -85,14 +76,14 @@ def lambert_options(r1, r2, tof_s: float, max_revs: int):
     return out
 
 
-def best_leg(r1, r2, tof_s: float, v_before, max_revs: int, v_target=None) -> Leg | None:
-    """Cheapest Lambert leg given the velocity before the impulse."""
+def cheapest(options, v_before) -> tuple[Leg | None, float]:
+    """The option (v1, v2, revs) needing the smallest impulse from ``v_before``, and that impulse (km/s)."""
     best, best_dv = None, np.inf
-    for v1, v2, M in lambert_options(r1, r2, tof_s, max_revs):
-        dv = np.linalg.norm(v1 - v_before)
+    for v1, v2, M in options:
+        dv = float(np.linalg.norm(v1 - v_before))
         if dv < best_dv:
             best, best_dv = Leg(v1, v2, M), dv
-    return best
+    return best, best_dv
 
 
 @dataclass
@@ -125,8 +116,7 @@ class EdgeCache:
         return self.cache[key]
 
 
-def search(ev: Events, cand: np.ndarray, io_state_fn, t0_jd: float, st: Settings, cache: EdgeCache,
-           allowed_ast: np.ndarray | None = None):
+def search(ev: Events, cand: np.ndarray, io_state_fn, t0_jd: float, st: Settings, cache: EdgeCache):
     """All partial sequences found from one root. ``cand``: phased event indices (sorted by time).
 
     io_state_fn(t_jd) -> (6,) IO state (km, km/s) at t_jd.
@@ -135,18 +125,15 @@ def search(ev: Events, cand: np.ndarray, io_state_fn, t0_jd: float, st: Settings
     found: list[Partial] = []
     cand = np.asarray(cand)
     cand = cand[(ev.t_jd[cand] > t0_jd) & (ev.t_jd[cand] <= t0_jd + st.tour_max_days)]
-    if allowed_ast is not None:
-        cand = cand[allowed_ast[ev.ast[cand]]]
     layer = []
     for j in cand:
         t_dep = max(t0_jd, ev.t_jd[j] - st.first_leg_days)
         if ev.t_jd[j] - t_dep < st.leg_min_days:
             continue
         s = io_state_fn(t_dep)
-        leg = best_leg(s[:3], ev.r_km[j], (ev.t_jd[j] - t_dep) * DAY_S, s[3:], st.max_revs)
+        leg, dv = cheapest(lambert_options(s[:3], ev.r_km[j], (ev.t_jd[j] - t_dep) * DAY_S, st.max_revs), s[3:])
         if leg is None:
             continue
-        dv = float(np.linalg.norm(leg.v1 - s[3:]))
         vr = float(np.linalg.norm(leg.v2 - ev.v_kms[j]))
         if dv < st.dv_max_kms and vr < st.vflyby_max_kms:
             layer.append(Partial([int(j)], [leg], [dv], [vr], t_dep))
@@ -168,11 +155,7 @@ def search(ev: Events, cand: np.ndarray, io_state_fn, t0_jd: float, st: Settings
                     break
                 if int(ev.ast[j]) in seen:
                     continue
-                best, best_dv = None, np.inf
-                for v1, v2, M in cache.options(i, int(j)):
-                    d = float(np.linalg.norm(v1 - v_arr))
-                    if d < best_dv:
-                        best, best_dv = Leg(v1, v2, M), d
+                best, best_dv = cheapest(cache.options(i, int(j)), v_arr)
                 if best is None or base + best_dv >= st.dv_max_kms:
                     continue
                 vr = float(np.linalg.norm(best.v2 - ev.v_kms[j]))

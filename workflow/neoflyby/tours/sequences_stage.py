@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..constants import AU_KM, DAY_S, GM_SUN
 from ..dynamics import nbody
 from . import phasing, search
 
@@ -110,5 +109,3 @@ def leg_geometry(df: pd.DataFrame, ev, io_row):
 def sun_only_context():
     return nbody.make_context(bodies=[], gr=False)
 
-
-__all__ = ["selected_orbits", "run", "leg_geometry", "validate_legs", "sun_only_context", "AU_KM", "GM_SUN", "DAY_S"]
