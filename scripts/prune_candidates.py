@@ -17,7 +17,7 @@ with rule_logging(sm.log[0], "prune") as log:
     log.info("read %d target encounters, %d ephemeris states, %d manifold samples", len(targets), len(eph), len(man))
     win = window_tdb_jd(p.start_utc, p.end_utc)
     cand, pairs = prune.prune(targets, eph, man, units(p.length_unit_km)["T_days"], p.threshold_au, win)
-    # Earth MOID of every target (catalogue elements at their epoch vs the EMB's osculating orbit)
+    # Earth MOID of every target (catalogue elements at their epoch vs the geocentre's osculating orbit, as SBDB)
     uniq = cat[cat["designation"].isin(targets["designation"].unique())].reset_index(drop=True)
     moid, flag = prune.earth_moid(uniq, p.moid_grid)
     mo = dict(zip(uniq["designation"], moid))
@@ -33,7 +33,7 @@ with rule_logging(sm.log[0], "prune") as log:
            "upstream": {"targets": read_meta(sm.input.targets).get("config"),
                         "manifolds": read_meta(sm.input.manifolds).get("config")}}
     units_ = {"min_dist_au": "au", "closest_tdb_jd": "TDB Julian date", "tau_days": "day since departure",
-              "departure_tdb_jd": "TDB Julian date", "ast_x": "CR3BP synodic, non-dimensional", "moid_earth_au": "au"}
+              "departure_tdb_jd": "TDB Julian date", "ast_x": "CR3BP synodic, non-dimensional", "moid_earth_au": "au, against the geocentre's osculating orbit (NAIF 399)"}
     counts = {"pairs": len(pairs), "candidates": len(cand),
               "candidate_asteroids": {lp: int(g["designation"].nunique()) for lp, g in cand.groupby("lpoint")}}
     write_parquet(cand, sm.output.candidates, provenance("candidates", cfg, read_meta(sm.input.targets).get("inputs", {}),

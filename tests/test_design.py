@@ -123,3 +123,52 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
         assert np.linalg.norm(s[:3] - P) * L < 0.1
         total = mags.sum() / unit
         assert total < (16.0 if two else 12.0) * 1.05  # the reference is not optimal, so only an upper bound
+
+
+def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.05):
+    """Ephemeris-model flyby that exists by construction (fixed departure epoch, straight fast asteroid track)."""
+    import pandas as pd
+
+    from neoflyby import timescales as ts
+    from neoflyby.design import problem
+    from neoflyby.dynamics import nbody
+
+    bodies = ["emb", "mars", "jupiter", "saturn"]
+    t_dep = 2461000.5
+    s0 = problem.departure_inertial(departure, t_dep)
+    vdir_syn = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    vdir = problem.synodic_vector_to_inertial(vdir_syn, t_dep)
+    e, th = dc.angles_of(vdir)
+    s = s0.copy()
+    s[3:] += dc.dv_vector(dv_ms * 1e-3, e + off_rad, th - off_rad)
+    ctx = nbody.make_context(bodies=bodies, gr=False)
+    t0 = float(ts.jd_to_et(t_dep))
+    P = nbody.propagate_state(ctx, t0, s, t0 + tof_days * 86400.0)[:3]
+    w = np.array([6.0, -7.0, 3.0])  # km/s relative to the Sun: a fast crossing
+    t_enc = t_dep + tof_days
+    t = t_enc + np.arange(-120.0, 120.0 + 1e-9, 0.25)
+    X = P + np.outer((t - t_enc) * 86400.0, w)
+    eph = pd.DataFrame(np.column_stack([t, X, np.tile(w, (t.size, 1))]), columns=["tdb_jd"] + problem.STATE_COLS)
+    st = problem.ephemeris_setup(departure, eph, t_dep, bodies, False, 80.0, 150.0, reselect_iters=reselect)
+    return st, P, ctx
+
+
+@pytest.mark.parametrize("tof_days", [60.0, 95.0, 140.0])
+def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
+    """With the TOF re-selected to the closest simultaneous approach the corrector reaches a constructed
+    flyby of any TOF; re-propagated independently it passes the asteroid within 1 km at the same epoch."""
+    from neoflyby.design.stage import reprop_miss_nbody
+
+    st, P, ctx = _ephemeris_constructed(departure, tof_days, reselect=4)
+    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    assert sol.ok
+    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, st.t_dep_fixed + sol.tof)
+    _, miss = reprop_miss_nbody(ctx, st.t0, st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, Pt)
+    assert miss < 1.0
+    assert abs(sol.tof / 86400.0 - tof_days) < 2.0
+
+
+def test_fixed_epoch_start_at_tof_max_misses_short_flybys(departure):
+    """The diagnosis behind the re-selection: started at TOF = 150 d the corrector cannot reach a 60-day flyby."""
+    st, _, _ = _ephemeris_constructed(departure, 60.0, reselect=0)
+    assert not impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0).ok

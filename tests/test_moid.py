@@ -1,5 +1,8 @@
 """MOID against an independent dense two-dimensional brute-force scan with Newton polishing."""
+from pathlib import Path
+
 import numpy as np
+import pytest
 from scipy.optimize import minimize_scalar
 
 from neoflyby.moid import moid, moid_many, point_ellipse_distance
@@ -129,3 +132,34 @@ def test_api_and_identical_orbits():
     assert d < 1e-12 and f == 2
     d, f = moid([1.0, 0.0, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0, 0.0])
     assert abs(d - 1.0) < 1e-14
+
+
+def _sbdb_fixture_orbits():
+    """Elements, epoch and Earth MOID of the recorded real SBDB answers (shared/data/fixtures/sbdb_api)."""
+    import json
+
+    import pandas as pd
+
+    folder = Path(__file__).resolve().parents[2] / "shared" / "data" / "fixtures" / "sbdb_api"
+    rows = []
+    for f in sorted(folder.glob("*.json")):
+        o = json.loads(f.read_text())["orbit"]
+        el = {e["name"]: float(e["value"]) for e in o["elements"]}
+        rows.append({"file": f.name, "epoch_tdb_jd": float(o["epoch"]), "a_au": el["a"], "e": el["e"],
+                     "i_deg": el["i"], "node_deg": el["om"], "peri_deg": el["w"], "sbdb_moid_au": float(o["moid"])})
+    return pd.DataFrame(rows)
+
+
+def test_earth_moid_matches_sbdb_against_the_geocentre():
+    """The pipeline's Earth MOID (prune.earth_moid) equals SBDB's on 13 recorded real answers to 5e-6 au;
+    the Earth-Moon barycentre's orbit would be off by more than 1e-4 au for some of them."""
+    from neoflyby.prune import earth_moid
+
+    df = _sbdb_fixture_orbits()
+    if df.empty:
+        pytest.skip("no SBDB fixtures beside the project (../shared/data/fixtures/sbdb_api)")
+    geo, _ = earth_moid(df, 96)
+    emb, _ = earth_moid(df, 96, code=3)
+    err = np.abs(geo - df["sbdb_moid_au"].to_numpy())
+    assert err.max() < 5e-6, dict(zip(df["file"], err))
+    assert np.abs(emb - df["sbdb_moid_au"].to_numpy()).max() > 1e-4

@@ -70,6 +70,7 @@ ephemeris_model:
   gr: false
   ga_pop_size: 12
   ga_n_gen: 5
+  encounter_reselect_iters: 4  # corrector iterations that reset TOF to the closest simultaneous approach (0: start at tof_max)
 
 refine:
   # high-impulse thruster (intermediate and quasi-impulsive models)

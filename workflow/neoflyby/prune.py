@@ -130,18 +130,23 @@ def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFr
     return cand, allpairs
 
 
-def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96) -> tuple[np.ndarray, np.ndarray]:
-    """MOID (au) of catalogue orbits against the EMB's osculating orbit at each orbit's epoch.
+def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) -> tuple[np.ndarray, np.ndarray]:
+    """Earth MOID (au) of catalogue orbits: against the geocentre's heliocentric osculating orbit.
 
-    The Earth-Moon barycentre's heliocentric osculating elements (mu = GM_Sun
-    + GM_EMB) from DE421 at the catalogue epoch stand for "the Earth's orbit".
+    The Earth's orbit is the DE421 geocentre (NAIF 399) osculating ellipse
+    (mu = GM_Sun + GM_Earth) at each orbit's own epoch (TDB JD), heliocentric
+    ECLIPJ2000 - the convention of JPL's SBDB ``moid``. Against the recorded
+    SBDB answers under ``shared/data/fixtures/sbdb_api`` it agrees to 2e-6 au,
+    where the Earth-Moon barycentre's orbit (``code=3``, mu = GM_Sun + GM_EMB)
+    differs by up to 4.6e-4 au (``tests/test_moid.py``). Returns (MOID au,
+    flag) as :func:`neoflyby.moid.moid_many`.
     """
     from .elements import cartesian_to_kepler
     from .moid import moid_many
 
     ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())
-    emb = helio_ecl_state(3, ets)
-    k = cartesian_to_kepler(emb, GM_KM3_S2[10] + GM_KM3_S2[3])
+    earth = helio_ecl_state(code, ets)
+    k = cartesian_to_kepler(earth, GM_KM3_S2[10] + GM_KM3_S2[code])
     el_e = np.column_stack([k["a_km"] / AU_KM, k["e"], np.radians(k["i_deg"]), np.radians(k["node_deg"]),
                             np.radians(k["peri_deg"])])
     el_a = np.column_stack([catalog_rows["a_au"], catalog_rows["e"], np.radians(catalog_rows["i_deg"]),

@@ -22,7 +22,18 @@ is held so that Newton converges quadratically. The encounter time is the
 asteroid epoch of P.
 
 Ephemeris model (departure epoch fixed): P = r_ast(t_dep + TOF), so the
-TOF column of J becomes v_sc - v_ast; no re-selection.
+TOF column of J becomes v_sc - v_ast. The fixed-epoch analogue of the
+target re-selection (01 section 4.1: "the same procedure as in the CR3BP,
+but with the additional constraint in the departure epoch"): for the first
+``reselect_iters`` iterations the TOF is reset to the time of the closest
+*simultaneous* approach |r_sc(t) - r_ast(t)| over the part of
+[t_dep, t_dep + TOF_max] that the asteroid track covers (after t_dv2 for two
+impulses). Without it the corrector starts from TOF = TOF_max, i.e. from
+the asteroid's position up to 150 - TOF_CR3BP days away from the encounter
+(or past the end of the +-120-day track), and a Newton iteration cannot
+slide that far: on the 2019 catalogue this lost every CR3BP solution with a
+TOF below 100 days (see ``neoflyby.diagnostics.ephemeris_survival``).
+With ``reselect_iters = 0`` the old start (TOF = TOF_max) is kept.
 
 All in the units of the model: non-dimensional synodic for the CR3BP, km,
 km/s, s for the n-body model. The asteroid track is given as samples
@@ -196,6 +207,43 @@ def closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t_max, n_sc, ast_t, 
 
 
 @njit(cache=True)
+def closest_simultaneous(model, ctx, t0, s0, dv1, t2, dv2, two, t_lo, t_hi, n_sc, t_dep_fixed, time_scale,
+                         ast_t, ast_X, ast_V, rtol, atol):
+    """Spacecraft time in [t_lo, t_hi] of the smallest |r_sc(t) - r_ast(t)| (same epoch), and that distance.
+
+    The trajectory (dv1 at t0, dv2 at t2 if ``two``) is sampled on ``n_sc``
+    points; the minimum sample is refined by the vertex of a parabola
+    through it and its neighbours in d^2 (the corrector's Newton step
+    removes what is left). Asteroid time = t_dep_fixed + (t - t0) * time_scale.
+    """
+    grid = np.linspace(t_lo, t_hi, n_sc)
+    y = np.zeros(6)
+    y[:] = s0
+    y[3:6] += dv1
+    hmax = abs(t_hi - t0) + 1e-300
+    if two and t0 < t2 <= t_lo:
+        ya, _, _ = dop853.propagate(model, ctx, t0, y, t2, rtol, atol, hmax, 5_000_000)
+        ya[3:6] += dv2
+        Y, _, _ = dop853.propagate_grid(model, ctx, t2, ya, grid, rtol, atol, hmax, 5_000_000)
+    else:
+        Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, hmax, 5_000_000)
+    d2 = np.empty(n_sc)
+    for i in range(n_sc):
+        p, _ = hermite(ast_t, ast_X, ast_V, t_dep_fixed + (grid[i] - t0) * time_scale)
+        d2[i] = (Y[i, 0] - p[0]) ** 2 + (Y[i, 1] - p[1]) ** 2 + (Y[i, 2] - p[2]) ** 2
+        if not np.isfinite(d2[i]):
+            d2[i] = np.inf
+    k = int(np.argmin(d2))
+    t_best = grid[k]
+    if 0 < k < n_sc - 1 and np.isfinite(d2[k - 1]) and np.isfinite(d2[k + 1]):
+        den = d2[k - 1] - 2.0 * d2[k] + d2[k + 1]
+        if den > 0.0:
+            h = grid[1] - grid[0]
+            t_best = grid[k] + 0.5 * h * (d2[k - 1] - d2[k + 1]) / den
+    return t_best, np.sqrt(d2[k])
+
+
+@njit(cache=True)
 def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_dep_fixed, ast_t, ast_X, ast_V,
             free_epoch, time_scale, tof_max, max_iter, reselect_iters, tol, rtol, atol, n_sc):
     """Differential correction; see the module docstring.
@@ -220,6 +268,16 @@ def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_de
             tof = tsc - t0
             t_enc = tast
             P, Va = hermite(ast_t, ast_X, ast_V, t_enc)
+        elif it < reselect_iters:
+            # fixed epoch: TOF from the closest simultaneous approach inside the track and the TOF limit
+            t_lo = t0 + max(0.0, (ast_t[0] - t_dep_fixed) / time_scale)
+            if two and t2 > t_lo:
+                t_lo = t2
+            t_hi = t0 + min(tof_max, (ast_t[ast_t.size - 1] - t_dep_fixed) / time_scale)
+            if t_hi > t_lo:
+                tsc, _ = closest_simultaneous(model, ctx, t0, s0, dv1, t2, dv2, two, t_lo, t_hi, n_sc,
+                                              t_dep_fixed, time_scale, ast_t, ast_X, ast_V, rtol, atol)
+                tof = tsc - t0
         if tof <= 0.0 or tof > tof_max * 1.0000001 or (two and tof <= t2 - t0):
             return False, e1, th1, e2, th2, tof, t_enc, miss, it
         if not free_epoch:

@@ -61,7 +61,14 @@ def synodic_vector_to_inertial(v_syn: np.ndarray, t_tdb_jd: float) -> np.ndarray
 
 
 def ephemeris_setup(dep: pd.Series, eph: pd.DataFrame, t_dep_tdb_jd: float, bodies, gr: bool, dv_max_ms: float,
-                    tof_max_days: float, cr3bp_dv1_dir_syn=None, miss_tol_km: float = 0.1) -> Setup:
+                    tof_max_days: float, cr3bp_dv1_dir_syn=None, miss_tol_km: float = 0.1,
+                    reselect_iters: int = 4) -> Setup:
+    """Fixed-departure-epoch set-up (01 section 4.1): t_dep TDB JD, halo state mapped to ECLIPJ2000 at t_dep.
+
+    ``reselect_iters``: corrector iterations that reset the TOF to the closest
+    simultaneous approach (:func:`neoflyby.design.corrector.correct`); 0 keeps
+    the start at TOF = tof_max.
+    """
     e = eph.sort_values("tdb_jd")
     t = ts.jd_to_et(e["tdb_jd"].to_numpy())
     S = e[STATE_COLS].to_numpy()
@@ -76,4 +83,4 @@ def ephemeris_setup(dep: pd.Series, eph: pd.DataFrame, t_dep_tdb_jd: float, bodi
                  ast_t=np.ascontiguousarray(t), ast_X=np.ascontiguousarray(S[:, :3]),
                  ast_V=np.ascontiguousarray(S[:, 3:]), free_epoch=False, time_scale=1.0, t_dep_fixed=t0,
                  tof_max=tof_max_days * DAY_S, dv_unit=1e-3, dv_max_ms=dv_max_ms, rtol=1e-12, atol=atol,
-                 tol=miss_tol_km)
+                 tol=miss_tol_km, reselect_iters=int(reselect_iters))

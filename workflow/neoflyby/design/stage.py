@@ -148,7 +148,8 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         t_dep = float(c["departure_tdb_jd"])
         dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
         st = problem.ephemeris_setup(d, e, t_dep, pe["bodies"], pe["gr"], p["dv_max_ms"], p["tof_max_days"],
-                                     cr3bp_dv1_dir_syn=dv1_dir)
+                                     cr3bp_dv1_dir_syn=dv1_dir,
+                                     reselect_iters=pe.get("encounter_reselect_iters", 4))
         t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
         seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
         best, info = impulsive.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
