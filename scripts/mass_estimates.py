@@ -1,4 +1,4 @@
-"""Rule `mass_estimates`: grid-search mass fits of simulated dual flybys (study 03 §5.3.2, Eq. 15)."""
+"""Rule `mass_estimates`: grid-search mass fits of simulated dual flybys (study 03 §5.3.2, Eqs. 15-16), per model side."""
 import numpy as np
 import pandas as pd
 
@@ -32,35 +32,38 @@ with rule_logging(sm.log[0], "mass_estimates") as log:
     for km in range(len(geo)):
         des = geo.designation.iat[km]
         for kk, m in enumerate(fl["masses_kg"]):
-            jobs.append((km, kk, float(m), float(fl["flyby_km"]), "nominal"))
-            jobs.append((km, kk, float(m), mode_for(des, m), "most_likely"))
+            for side in fl["model_side"]:
+                jobs.append((km, kk, float(m), float(fl["flyby_km"]), "nominal", side))
+                jobs.append((km, kk, float(m), mode_for(des, m), "most_likely", side))
 
     def run(args):
-        km, kk, mass, dist, case = args
+        km, kk, mass, dist, case, side = args
         g = geo.iloc[km]
-        rng = rng_for(p.seed, 20, km, kk, 0 if case == "nominal" else 1)
+        # the noise-free side keeps the seeds it had before Eq. 16 was added; Eq. 16 draws its own stream
+        rng = rng_for(p.seed, 20, km, kk, 0 if case == "nominal" else 1, *(() if side == "noise_free" else (1,)))
         est, signal_mm = dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rng,
-                                      fl["n_noise_runs"])
+                                      fl["n_noise_runs"], side)
         return est, signal_mm
 
     res = pmap(run, jobs, sm.threads)
     rows = []
-    for (km, kk, mass, dist, case), (est, signal_mm) in zip(jobs, res):
+    for (km, kk, mass, dist, case, side), (est, signal_mm) in zip(jobs, res):
         for r, e in enumerate(est):
             rows.append({"designation": geo.designation.iat[km], "diameter_m": geo.diameter_m.iat[km],
-                         "true_mass_kg": mass, "flyby_km": dist, "case": case, "v_rel_kms": geo.vflyby_kms.iat[km],
+                         "true_mass_kg": mass, "flyby_km": dist, "case": case, "model_side": side,
+                         "v_rel_kms": geo.vflyby_kms.iat[km],
                          "run": r, "est_mass_kg": e, "rel_err": (e - mass) / mass, "signal_mm": signal_mm,
                          "isr_sigma_mm": sigma_mm})
     est = pd.DataFrame(rows)
-    g = est.groupby(["designation", "case", "true_mass_kg"])
+    g = est.groupby(["designation", "case", "model_side", "true_mass_kg"])
     summ = g.agg(flyby_km=("flyby_km", "first"), v_rel_kms=("v_rel_kms", "first"), signal_mm=("signal_mm", "first"),
                  rel_err_rms=("rel_err", lambda x: float(np.sqrt(np.mean(np.square(x))))),
                  rel_err_max=("rel_err", lambda x: float(np.max(np.abs(x))))).reset_index()
     summ["measurable"] = summ["rel_err_rms"] <= fl["measurable_rel_err"]
-    for (des, case), s in summ.groupby(["designation", "case"]):
+    for (des, case, side), s in summ.groupby(["designation", "case", "model_side"]):
         ok = s[s.measurable]
-        log.info("%s (%s, %.2f km, %.2f km/s): lowest measurable mass %s", des, case, s.flyby_km.iat[0],
-                 s.v_rel_kms.iat[0], f"{ok.true_mass_kg.min():.0e} kg" if len(ok) else "none in the grid")
+        log.info("%s (%s, model side %s, %.2f km, %.2f km/s): lowest measurable mass %s", des, case, side,
+                 s.flyby_km.iat[0], s.v_rel_kms.iat[0], f"{ok.true_mass_kg.min():.0e} kg" if len(ok) else "none in the grid")
     up = read_meta(sm.input.sequences)
     cfg = {"flyby": dict(fl), "seed": p.seed, "upstream": up.get("config")}
     units = {"true_mass_kg": "kg", "est_mass_kg": "kg", "flyby_km": "km", "v_rel_kms": "km/s", "signal_mm": "mm"}

@@ -301,3 +301,27 @@ def test_reference_tour_collocation_coasts_when_the_points_are_on_one_orbit():
 def test_most_likely_distance_is_the_density_maximum():
     x = np.random.default_rng(1).rayleigh(8.0, 2000)           # mode of a Rayleigh distribution = its scale
     assert dfm.most_likely(x, 400) == pytest.approx(8.0, rel=0.1)
+
+
+def test_eq16_model_side_noise_doubles_the_expected_cost_at_the_true_mass():
+    """Eq. 15 at the true mass: E[cost] = N sigma^2 with a noise-free model, 2 N sigma^2 with Eq. 16's
+    fresh model-side noise (independent draws); checked over 200 draws to 3 %."""
+    r = np.array([1.4e8, 0.0, 0.0])
+    va, vs = np.array([0.0, 25.0, 1.0]), np.array([0.0, 33.9, 1.0])
+    win = dfm.Window(86400.0, 86400.0, 3600.0)
+    t = win.grid()
+    mass, sigma = 1e10, 1e-6                      # kg, km (1 mm)
+    gm = dfm.G_KM3_KG_S2 * mass
+    y0 = dfm.propagate(dfm.state_at_flyby(r, va, vs, 1.0), 0.0, -win.before_s, gm)
+    truth = dfm.ranges_km(y0, -win.before_s, t, gm)
+    rng = np.random.default_rng(5)
+    c_free, c_eq16 = [], []
+    for _ in range(200):
+        meas = truth + rng.normal(0.0, sigma, truth.size)
+        c_free.append(dfm.cost(y0, -win.before_s, t, meas, mass))
+        c_eq16.append(dfm.cost(y0, -win.before_s, t, meas, mass, sigma, rng))
+    n = t.size * 200
+    assert abs(np.sum(c_free) / (n * sigma**2) - 1.0) < 0.03
+    assert abs(np.sum(c_eq16) / (n * sigma**2) - 2.0) < 0.06
+    with pytest.raises(ValueError, match="model_side"):
+        dfm.estimate(r, va, vs, 1.0, mass, 1.0, win, dfm.FitGrid(), rng, 1, "both")

@@ -267,6 +267,7 @@ mass:
     masses_kg: [1.0e+9, 1.0e+11]
     n_noise_runs: 2
     measurable_rel_err: 0.1     # measurable: RMS relative error over the noise runs <= this
+    model_side: [eq16, noise_free]  # Eq. 16 (fresh ISR noise on the model, the study's) and the noise-free model; both reported
     fit:
       log10_min: 4
       log10_max: 16

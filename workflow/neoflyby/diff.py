@@ -37,6 +37,8 @@ import numpy as np
 import pandas as pd
 
 KEYS = [
+    ["designation", "case", "model_side", "true_mass_kg", "run"],
+    ["designation", "case", "model_side", "true_mass_kg"],
     ["designation", "case", "true_mass_kg", "run"],
     ["designation", "true_mass_kg", "run"],
     ["designation", "case", "true_mass_kg"],

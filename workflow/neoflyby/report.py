@@ -232,6 +232,19 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
     src = source_line(meta_cat)
     counts = meta_cat.get("counts", {})
 
+    # --- reproduction -------------------------------------------------------------------------------------------
+    from . import reproduction
+
+    page.section("reproduction", "Reproduction: the studies' headline numbers beside this run's")
+    rep = reproduction.table(inp, cfg, reproduction.load_spec(Path(inp["reproduction_spec"]))
+                             if "reproduction_spec" in inp else None)
+    page.table(rep, "reproduction", "Every headline number of the three studies (../shared/methods/), the study's "
+               "value, this run's value computed from its artifacts, and the status: <em>agrees</em> within the "
+               "row's tolerance (workflow/report/reproduction.yaml), <em>differs</em>, <em>compare</em> (a range "
+               "or statement to read against ours) or <em>not built</em>. <em>finding</em> is the diagnosed cause "
+               "of a difference and <em>diagnosis</em> the command or artifact that shows it. "
+               f"Status counts: {rep['status'].value_counts().to_dict()}.", max_rows=100)
+
     # --- data ---------------------------------------------------------------------------------------------------
     page.section("data", "Data: catalogue, encounters, targets, uncertainties")
     if "targets" in inp:

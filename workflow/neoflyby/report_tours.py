@@ -203,9 +203,12 @@ def section(page, inp: dict, cfg: dict, src: str):
         ms = read_parquet(inp["mass_summary"])
         crit = read_meta(inp["mass_summary"]).get("criterion", "")
         fig, ax = plt.subplots(figsize=(7, 3.8))
-        for (des, case), s in ms.groupby(["designation", "case"]):
-            ax.loglog(s.true_mass_kg, np.maximum(s.rel_err_rms, 1e-6), marker="o", ls="-" if case == "nominal" else "--",
-                      label=f"{des}, {case} ({s.flyby_km.iat[0]:.1f} km, {s.v_rel_kms.iat[0]:.1f} km/s)")
+        if "model_side" not in ms.columns:
+            ms = ms.assign(model_side="noise_free")
+        for (des, case, side), s in ms.groupby(["designation", "case", "model_side"]):
+            ax.loglog(s.true_mass_kg, np.maximum(s.rel_err_rms, 1e-6), marker="o" if side == "eq16" else "x",
+                      ls="-" if case == "nominal" else "--",
+                      label=f"{des}, {case}, {side} ({s.flyby_km.iat[0]:.1f} km, {s.v_rel_kms.iat[0]:.1f} km/s)")
         ax.axhline(mcfg.get("flyby", {}).get("measurable_rel_err", 0.1), color="k", lw=0.8)
         ax.set_xlabel("true mass (kg)")
         ax.set_ylabel("RMS relative mass error")
@@ -217,10 +220,13 @@ def section(page, inp: dict, cfg: dict, src: str):
                     f"{mcfg.get('flyby', {}).get('before_days')} day before to {mcfg.get('flyby', {}).get('after_days')} "
                     f"days after the flyby every {mcfg.get('flyby', {}).get('cadence_s')} s with the LIDAR model's "
                     f"noise, grid then finer grids on the test mass): RMS relative error over the noise runs, at the "
-                    f"nominal distance and at the most likely distance of the initial-condition Monte Carlo. "
+                    f"nominal distance and at the most likely distance of the initial-condition Monte Carlo; circles: "
+                    f"Eq. 16 (fresh ISR noise on the model side of every cost evaluation, the study's), crosses: "
+                    f"noise-free model side. "
                     f"{html.escape(crit)}.")
-        low = (ms[ms.measurable].groupby(["designation", "case"]).agg(lowest_measurable_kg=("true_mass_kg", "min"),
-                                                                      flyby_km=("flyby_km", "first")).reset_index())
+        low = (ms[ms.measurable].groupby(["designation", "case", "model_side"])
+               .agg(lowest_measurable_kg=("true_mass_kg", "min"), flyby_km=("flyby_km", "first"),
+                    v_rel_kms=("v_rel_kms", "first")).reset_index())
         page.table(low, "lowest_measurable_mass", f"Lowest measurable mass per asteroid and case ({html.escape(crit)}).")
     if "sensitivity" in inp:
         sv = read_parquet(inp["sensitivity"])

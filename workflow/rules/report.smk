@@ -1,4 +1,6 @@
 # Report: one self-contained HTML page with every table and figure of the stages that exist.
+import os
+
 
 
 rule report:
@@ -24,6 +26,8 @@ rule report:
         agreement="results/catalogue/agreement.json",
         polar="results/catalogue/polar",
         comparisons="results/refine/comparisons.csv",
+        per_departure="results/refine/per_departure.csv",
+        reproduction_spec=os.path.join(workflow.basedir, "workflow", "report", "reproduction.yaml"),
         lt_facts="results/refine/low_thrust_facts.json",
         refine_figures="results/refine/figures",
         ground="results/navigation/ground_campaign.parquet",

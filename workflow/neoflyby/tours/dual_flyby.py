@@ -16,8 +16,15 @@ inter-satellite range |x1 - x2| is sampled every ``cadence_s`` and Gaussian
 noise of the LIDAR's single-measurement sigma is added.
 
 Fit (Eq. 15): least squares over test masses z, first on a logarithmic grid,
-then on a finer linear grid around the coarse minimum (Eq. 16's noise on the
-model side is left out: the model is the noise-free prediction).
+then on a finer linear grid around the coarse minimum. Model side, two modes
+(``model_noise``):
+
+- ``eq16`` (the study's, default): Eq. 16, R_bar_i(z) = R_sc(t_i, z) +
+  N_s(sigma_ISR) - every evaluation of the cost at a test mass draws fresh
+  ISR noise on the simulated measurements, so the cost itself is noisy in z
+  and the noise variance in the residuals doubles;
+- ``noise_free``: the model is the noise-free prediction R_sc(t_i, z) (the
+  least-squares estimator; what a real orbit-determination fit does).
 
 Sensitivity: identical initial-condition errors on both spacecraft at -T_c1
 (sigma per component in position and velocity); the true closest-approach
@@ -166,26 +173,41 @@ class FitGrid:
     n_refine: int = 4
 
 
-def cost(y0, t0, t_grid, measured, mass_kg: float) -> float:
+MODEL_SIDES = ("eq16", "noise_free")
+
+
+def cost(y0, t0, t_grid, measured, mass_kg: float, model_sigma_km: float = 0.0, rng=None) -> float:
+    """Eq. 15 at test mass ``mass_kg``; with ``model_sigma_km`` > 0 the model side carries Eq. 16's fresh noise."""
     r = ranges_km(y0, t0, t_grid, G_KM3_KG_S2 * mass_kg)
+    if model_sigma_km > 0.0:
+        r = r + rng.normal(0.0, model_sigma_km, r.size)
     return float(np.sum((measured - r) ** 2))
 
 
-def fit_mass(y0, t0, t_grid, measured, grid: FitGrid) -> float:
-    """Grid then finer grid on the test mass (Eq. 15). Returns the estimate in kg."""
+def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.0, rng=None) -> float:
+    """Grid then finer grid on the test mass (Eq. 15; Eq. 16 when model_sigma_km > 0). Returns kg."""
+    def e_of(z):
+        return np.array([cost(y0, t0, t_grid, measured, m, model_sigma_km, rng) for m in z])
+
     z = np.logspace(grid.log10_min, grid.log10_max, grid.n_coarse)
-    e = np.array([cost(y0, t0, t_grid, measured, m) for m in z])
+    e = e_of(z)
     for _ in range(grid.n_refine):
         k = int(np.argmin(e))
         lo, hi = z[max(k - 1, 0)], z[min(k + 1, z.size - 1)]
         z = np.linspace(lo, hi, grid.n_fine)
-        e = np.array([cost(y0, t0, t_grid, measured, m) for m in z])
+        e = e_of(z)
     return float(z[int(np.argmin(e))])
 
 
 def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
-             rng: np.random.Generator, n_runs: int):
-    """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), v_rel used, signal mm)."""
+             rng: np.random.Generator, n_runs: int, model_side: str = "eq16"):
+    """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), signal mm).
+
+    ``model_side``: ``eq16`` (fresh ISR noise on the model at every cost evaluation, the study's Eq. 16)
+    or ``noise_free`` (see the module docstring).
+    """
+    if model_side not in MODEL_SIDES:
+        raise ValueError(f"model_side must be one of {MODEL_SIDES}, got {model_side!r}")
     yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
     gm = G_KM3_KG_S2 * mass_kg
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
@@ -193,10 +215,11 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
     truth = ranges_km(y0, -win.before_s, t, gm)
     unperturbed = ranges_km(y0, -win.before_s, t, 0.0)
     signal_mm = float(np.max(np.abs(truth - unperturbed)) * 1e6)
+    sigma_km = sigma_isr_mm * 1e-6
     est = np.empty(n_runs)
     for k in range(n_runs):
-        meas = truth + rng.normal(0.0, sigma_isr_mm * 1e-6, truth.size)
-        est[k] = fit_mass(y0, -win.before_s, t, meas, grid)
+        meas = truth + rng.normal(0.0, sigma_km, truth.size)
+        est[k] = fit_mass(y0, -win.before_s, t, meas, grid, sigma_km if model_side == "eq16" else 0.0, rng)
     return est, signal_mm
 
 

@@ -80,6 +80,7 @@ class Lidar:
     isr_divergence_rad: float = 0.05
     response_ns: float = 10.0
     jitter_ps: float = 5.0
+    f_col_form: str = "hemisphere"   # Eq. 6: "hemisphere" A_col/(2 pi R^2) or "as_printed" A_col/(2 pi R), R in m
 
     @property
     def photon_j(self) -> float:
@@ -193,7 +194,8 @@ def simulate_ranging(lid: Lidar, energy_j: float, range_km: float, diameter_m: f
     spot_r = lid.emitter_radius_m + lid.divergence_rad * R
     a_ast = np.pi * (0.5 * diameter_m) ** 2
     f_ref = min(1.0, a_ast / (np.pi * spot_r**2))
-    f_col = lid.a_col_m2 / (2 * np.pi * R**2)
+    f_col = lid.a_col_m2 / (2 * np.pi * R**2) if lid.f_col_form == "hemisphere" else \
+        min(1.0, lid.a_col_m2 / (2 * np.pi * R))
     width = min(2 * spot_r, diameter_m)
     slope = np.deg2rad(rng.uniform(0.0, lid.slope_max_deg))
     spread = 2 * width * np.tan(slope) / C_MS

@@ -1,0 +1,169 @@
+# Headline results of the three studies (../shared/methods/), as published, and how to diagnose a
+# difference. Read by neoflyby.reproduction; "ours" is computed from the run's artifacts at report time.
+# key: the computation in neoflyby.reproduction.MEASURES that gives our value.
+- key: near_manifold_asteroids
+  study: "01"
+  section: "3"
+  item: "asteroids within 0.02 au of the approximated unstable manifolds (L1 + L2)"
+  study_value: "about 200"
+  study_number: 200
+  agree_within: '20 %'
+  diagnosis: "results/prune/candidates.parquet (unique designations)"
+- key: cr3bp_reachable_pairs
+  study: "01"
+  section: "6, App. 1"
+  item: "(asteroid, L-point) pairs reachable in the CR3BP, dV <= 80 m/s, TOF <= 150 d"
+  study_value: "41"
+  study_number: 41
+  agree_within: 2
+  diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results"
+- key: ephemeris_survival
+  study: "01"
+  section: "4.1, 6.2"
+  item: "share of CR3BP-feasible rows with an impulsive ephemeris-model solution"
+  study_value: "about 95 %"
+  study_number: 95
+  agree_within: 5
+  diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
+- key: ephemeris_dv_within_15
+  study: "01"
+  section: "6.2"
+  item: "ephemeris dV within +-15 m/s of the CR3BP dV (share of survivors)"
+  study_value: "about 80 %"
+  study_number: 80
+  agree_within: 10
+  diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
+- key: ephemeris_tof_within_02
+  study: "01"
+  section: "6.2"
+  item: "ephemeris TOF within +-0.2 d of the CR3BP TOF (share of survivors)"
+  study_value: "TOF within +-0.2 d"
+  diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
+- key: quasi_vs_impulsive_cr3bp
+  study: "01"
+  section: "4.2, 6.3"
+  item: "quasi-impulsive dV minus impulsive dV, CR3BP (max |difference|)"
+  study_value: "within 3 m/s"
+  diagnosis: "results/refine/comparisons.csv"
+- key: quasi_vs_impulsive_ephemeris
+  study: "01"
+  section: "4.2, 6.3"
+  item: "quasi-impulsive dV minus impulsive dV, ephemeris model (max |difference|)"
+  study_value: "within 4 m/s"
+  diagnosis: "results/refine/comparisons.csv"
+- key: lt_optimal_vs_impulsive_cr3bp
+  study: "01"
+  section: "5, 6.4"
+  item: "optimal low-thrust dV minus impulsive dV, CR3BP (p5 .. p95, m/s)"
+  study_value: "-20 .. +15 m/s"
+  diagnosis: "results/refine/low_thrust_cr3bp.parquet"
+- key: lt_optimal_vs_impulsive_ephemeris
+  study: "01"
+  section: "5, 6.4"
+  item: "optimal low-thrust dV minus impulsive dV, ephemeris model (p5 .. p95, m/s)"
+  study_value: "+-15 m/s"
+  diagnosis: "results/refine/low_thrust_ephemeris.parquet"
+- key: lt_suboptimal_over_optimal
+  study: "01"
+  section: "5, 6.4"
+  item: "suboptimal minus optimal low-thrust dV (share below 10 m/s, both models)"
+  study_value: "generally less than 10 m/s"
+  diagnosis: "results/refine/low_thrust_*.parquet"
+- key: nav_cases_analysed
+  study: "02"
+  section: "4"
+  item: "(asteroid, L-point) cases analysed (nominal dV <= 75 m/s, visible > 6 h before the flyby at V_lim 11)"
+  study_value: "25"
+  study_number: 25
+  agree_within: 2
+  diagnosis: "results/navigation/montecarlo.parquet"
+- key: nav_accurate_two_tcm
+  study: "02"
+  section: "5"
+  item: "accurate flybys with the two-TCM strategy (B-plane 3-sigma semi-major axis < 100 km); budget-respecting in brackets"
+  study_value: "11"
+  study_number: 11
+  agree_within: 2
+  diagnosis: "results/navigation/montecarlo.parquet"
+- key: nav_two_vs_one_tcm
+  study: "02"
+  section: "5"
+  item: "one-TCM over two-TCM B-plane 3-sigma semi-major axis (median ratio over visible cases)"
+  study_value: "about an order of magnitude"
+  study_number: 10
+  agree_within: '50 %'
+  diagnosis: "results/navigation/montecarlo.parquet"
+- key: nav_scenario_vlim7
+  study: "02"
+  section: "5.3"
+  item: "accurate flybys at V_lim 7 (3-sigma criterion; budget-respecting in brackets)"
+  study_value: "3"
+  study_number: 3
+  agree_within: 1
+  diagnosis: "results/navigation/scenarios.parquet"
+- key: nav_scenario_vlim15
+  study: "02"
+  section: "5.3"
+  item: "accurate flybys at V_lim 15 (3-sigma criterion; budget-respecting in brackets)"
+  study_value: "19"
+  study_number: 19
+  agree_within: 2
+  diagnosis: "results/navigation/scenarios.parquet"
+- key: nav_scenario_dv90
+  study: "02"
+  section: "5.3"
+  item: "accurate flybys with a 90 m/s budget (3-sigma criterion; budget-respecting in brackets)"
+  study_value: "15"
+  study_number: 15
+  agree_within: 2
+  diagnosis: "results/navigation/scenarios.parquet"
+- key: nav_scenario_dv100
+  study: "02"
+  section: "5.3"
+  item: "accurate flybys with a 100 m/s budget (3-sigma criterion; budget-respecting in brackets)"
+  study_value: "15"
+  study_number: 15
+  agree_within: 2
+  diagnosis: "results/navigation/scenarios.parquet"
+- key: nav_scenario_doppler
+  study: "02"
+  section: "5.3"
+  item: "accurate flybys with monthly two-way ranging (3-sigma criterion; budget-respecting in brackets)"
+  study_value: "20"
+  study_number: 20
+  agree_within: 2
+  diagnosis: "results/navigation/scenarios.parquet"
+- key: tour_max_length
+  study: "03"
+  section: "3.3"
+  item: "largest number of asteroids in one tour (dV < 2 km/s, flybys < 10 km/s)"
+  study_value: "up to 15 (3-5 typical)"
+  study_number: 15
+  agree_within: 2
+  diagnosis: "results/tours/sequences.parquet"
+- key: reference_tour_dv
+  study: "03"
+  section: "3.4"
+  item: "reference tour dV: Earth to the initial orbit + the flybys"
+  study_value: "1.56 km/s + 0.7 km/s (4 flybys)"
+  diagnosis: "results/tours/reference_tour.parquet (metadata facts)"
+- key: isr_noise
+  study: "03"
+  section: "5.2, 5.3"
+  item: "ISR single-measurement noise at the pair's separation"
+  study_value: "1.13 mm"
+  study_number: 1.13
+  agree_within: '10 %'
+  diagnosis: "python -m neoflyby.diagnostics.lidar_settings"
+- key: mass_floor_nominal
+  study: "03"
+  section: "5.3.2"
+  item: "lowest measurable mass at a 1 km flyby (RMS relative error <= 10 %), per model side"
+  study_value: "about 3e8 kg (8.93 km/s)"
+  diagnosis: "results/mass/summary.parquet; python -m neoflyby.diagnostics.lidar_settings"
+- key: mass_floor_most_likely
+  study: "03"
+  section: "5.3.2"
+  item: "lowest measurable mass at the most likely flyby distance, per model side"
+  study_value: "about 1e9 kg (9.8 km)"
+  diagnosis: "results/mass/summary.parquet"
