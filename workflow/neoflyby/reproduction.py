@@ -179,6 +179,23 @@ def _scenario(name):
     return f
 
 
+SHORT_ARC = ("2017 XC62", "2014 HK129", "2018 CC14")
+
+
+def _ground_short_arc(inp, cfg):
+    g = _pq(inp, "ground")
+    parts = []
+    for des in SHORT_ARC:
+        r = g[g["designation"].str.contains(des, regex=False)]
+        if r.empty:
+            parts.append(f"{des}: not analysed")
+            continue
+        b = r.sort_values("sigma3_after_km").iloc[0]
+        parts.append(f"{des} ({b['lpoint']}): {b['sigma3_before_km']:.0f} -> {b['sigma3_after_km']:.0f} km"
+                     + ("" if b["observable"] else " (not observable before departure)"))
+    return "; ".join(parts), None
+
+
 def _tour_len(inp, cfg):
     s = _pq(inp, "sequences")
     vc = s["n_asteroids"].value_counts().sort_index()
@@ -205,6 +222,13 @@ def _isr(inp, cfg):
     r = isr.iloc[int(np.argmin(np.abs(isr["range_km"] - sep)))]
     return f"{r['isr_sigma_mm']:.3f} mm at {r['range_km']:g} km ({r['jitter_ps']:g} ps jitter, {r['bin_ps']:g} ps bins)", \
         float(r["isr_sigma_mm"])
+
+
+def _ranging_reach(inp, cfg):
+    mx = _pq(inp, "max_range")
+    e = mx[mx["energy_uj"] == mx["energy_uj"].max()]
+    parts = [f"P_det {r.p_detect_level:g}: {r.max_range_km:g} km" for r in e.itertuples()]
+    return f"at {e['energy_uj'].iat[0]:g} uJ: " + ", ".join(parts), None
 
 
 def _floor(case):
@@ -248,9 +272,11 @@ MEASURES: dict[str, Callable] = {
     "nav_scenario_dv90": _scenario("dv90"),
     "nav_scenario_dv100": _scenario("dv100"),
     "nav_scenario_doppler": _scenario("doppler"),
+    "ground_short_arc": _ground_short_arc,
     "tour_max_length": _tour_len,
     "reference_tour_dv": _ref_tour,
     "isr_noise": _isr,
+    "ranging_reach": _ranging_reach,
     "mass_floor_nominal": _floor("nominal"),
     "mass_floor_most_likely": _floor("most_likely"),
 }

@@ -133,6 +133,17 @@
   study_number: 20
   agree_within: 2
   diagnosis: "results/navigation/scenarios.parquet"
+- key: ground_short_arc
+  study: "02"
+  section: "3.4, 5"
+  item: "ground campaign before departure on short-arc asteroids: a priori -> post-campaign 3-sigma at the flyby"
+  study_value: "from above 10,000 km to below 1,000 km (2017 XC62, 2014 HK129, 2018 CC14)"
+  finding: >-
+    An asteroid can only be observed (V <= 22, elongation >= 50 deg) before departure if it is bright before
+    the spacecraft leaves L1/L2; the diagnosis prints, per analysed case, the first observable day after the
+    catalogue epoch against the departure: 2017 XC62 becomes observable 96 days before its January 2022 Earth
+    approach (V >= 24.0 until then), so a 150-day trajectory leaves before any campaign can be made.
+  diagnosis: "python -m neoflyby.diagnostics.ground_visibility --results results"
 - key: tour_max_length
   study: "03"
   section: "3.3"
@@ -152,15 +163,35 @@
   section: "5.2, 5.3"
   item: "ISR single-measurement noise at the pair's separation"
   study_value: "1.13 mm"
+  finding: >-
+    The ISR noise is the timing jitter: the configured 5 ps jitter of the responding satellite alone gives 0.83 mm
+    (bins of 5-20 ps, pulses of 50-200 ps and 0.1-10 uJ move it by at most 0.15 mm); sqrt(2) x 5 ps - the same
+    clock jitter on both satellites - gives 1.16 mm, the study's 1.13 mm. The study states the jitter for the
+    responding satellite only, so the pipeline keeps 5 ps.
   study_number: 1.13
   agree_within: '10 %'
+  diagnosis: "python -m neoflyby.diagnostics.lidar_settings"
+- key: ranging_reach
+  study: "03"
+  section: "5.3.1, Fig. 21"
+  item: "direct ranging of the asteroid: largest range with the detection probability, highest pulse energy"
+  study_value: "150 km at 1.5 mJ"
+  finding: >-
+    The study's reach follows from its Eq. 6 as printed, F_col = A_col / (2 pi R) with R in metres, which is not
+    dimensionless: with it the model detects a 71 m target at 150 km with P_det 1.00 at 1.5 mJ; with the
+    dimensionally consistent A_col / (2 pi R^2) (the pipeline's) P_det is 0.65 at 40 km and 0.11 at 150 km.
   diagnosis: "python -m neoflyby.diagnostics.lidar_settings"
 - key: mass_floor_nominal
   study: "03"
   section: "5.3.2"
   item: "lowest measurable mass at a 1 km flyby (RMS relative error <= 10 %), per model side"
   study_value: "about 3e8 kg (8.93 km/s)"
-  diagnosis: "results/mass/summary.parquet; python -m neoflyby.diagnostics.lidar_settings"
+  finding: >-
+    Two assumptions set the floor. In the study's own geometry (1 km, 8.93 km/s, ranges every 60 s for 6 days)
+    the noise-free model side measures 1e8 kg to 1.0 % (0.816 mm) / 1.6 % (1.13 mm); the study's Eq. 16 (fresh
+    noise on the model) gives 5.6 % with 0.816 mm and 12.2 % with 1.13 mm, and with both the floor becomes
+    3e8 kg (4.5 %), the study's value. The rows below are the run's own tour asteroids and speeds.
+  diagnosis: "python -m neoflyby.diagnostics.mass_floor --masses 1e8 3e8 1e9 --runs 5"
 - key: mass_floor_most_likely
   study: "03"
   section: "5.3.2"
