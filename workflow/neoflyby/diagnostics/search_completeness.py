@@ -46,33 +46,36 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     from ..design import corrector as dc
     from ..design import impulsive
 
-    best, calls = None, 0
+    best, calls, found = None, 0, {}
 
-    def keep(sol):
+    def keep(sol, how):
         nonlocal best
-        if sol is not None and sol.ok and sol.total_ms <= st.dv_max_ms and (best is None or sol.total_ms < best.total_ms):
-            best = sol
+        if sol is not None and sol.ok and sol.total_ms <= st.dv_max_ms:
+            found[how] = min(found.get(how, np.inf), sol.total_ms)
+            if best is None or sol.total_ms < best.total_ms:
+                best = sol
 
     ga, n = impulsive.ga_search(st, 2 * p["ga_pop_size"], max(1, p["ga_n_gen"] * budget // 2), seed)
     calls += n
-    keep(ga)
+    keep(ga, "ga")
     e0, th0 = dc.angles_of(st.v_unstable)
     starts = [(e0, th0), (e0 + tilt, th0), (e0 - tilt, th0), (e0, th0 + tilt), (e0, th0 - tilt)]
     for m in np.arange(2.0, st.dv_max_ms + 1e-9, 2.0):
         for e, th in starts:
             calls += 1
-            keep(impulsive.solve_fixed(st, float(m), False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, st.tof_max)))
+            keep(impulsive.solve_fixed(st, float(m), False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, st.tof_max)),
+                 "one-impulse" if (e, th) == (e0, th0) else "one-impulse tilted")
     for f in (0.1, 0.3, 0.5, 0.7, 0.9):
         for m1 in (5.0, 20.0, 40.0, 60.0):
             for m2 in (5.0, 15.0, 30.0):
                 if m1 + m2 <= st.dv_max_ms:
                     calls += 1
-                    keep(impulsive.solve_fixed(st, m1, True, f * st.tof_max, m2))
+                    keep(impulsive.solve_fixed(st, m1, True, f * st.tof_max, m2), "two-impulse grid")
     if best is not None and p.get("polish", True):
         pol = impulsive.polish(st, best)
         if pol is not None and pol.total_ms < best.total_ms:
             best = pol
-    return best, calls
+    return best, calls, found
 
 
 def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
@@ -125,16 +128,18 @@ def main(argv=None) -> int:
         d = dep.loc[(c["lpoint"], int(c["departure_index"]))]
         st = problem.cr3bp_setup(d, groups[(c["designation"], c["ca_tdb_jd"])], mu, L, p["dv_max_ms"], p["tof_max_days"])
         t1 = time.perf_counter()
-        sol, calls = wide_search(st, p, a.budget, candidate_seed(p["seed"] + 7919 + a.seed, c), a.tilt_rad)
+        sol, calls, found = wide_search(st, p, a.budget, candidate_seed(p["seed"] + 7919 + a.seed, c), a.tilt_rad)
         ok = sol is not None and verify(st, sol, mu, L, p["miss_max_km"], p["tof_max_days"], T_days)
         rows.append({"set": c["set"], "designation": c["designation"], "ca_tdb_jd": c["ca_tdb_jd"], "lpoint": c["lpoint"],
                      "departure_index": int(c["departure_index"]), "stage_feasible": bool(c["feasible"]),
                      "stage_dv_ms": float(c["dv_total_ms"]) if c["feasible"] else np.nan, "wide_feasible": bool(ok),
                      "wide_dv_ms": float(sol.total_ms) if ok else np.nan, "calls": calls,
+                     "found_by": ", ".join(f"{k} {v:.1f}" for k, v in sorted(found.items(), key=lambda kv: kv[1])),
                      "seconds": time.perf_counter() - t1})
         print(f"[{k + 1}/{len(todo)} {time.perf_counter() - t0:.0f} s] {c['set']} {c['designation']} {c['lpoint']} "
               f"dep {int(c['departure_index'])}: stage {'%.1f' % c['dv_total_ms'] if c['feasible'] else 'infeasible'}"
-              f", wide {'%.1f m/s' % sol.total_ms if ok else 'infeasible'} ({calls} calls)", flush=True)
+              f", wide {'%.1f m/s' % sol.total_ms if ok else 'infeasible'} ({calls} calls; {rows[-1]['found_by']})",
+              flush=True)
     df = pd.DataFrame(rows)
     if a.csv:
         df.to_csv(a.csv, index=False)
