@@ -16,6 +16,12 @@
   study_value: "41"
   study_number: 41
   agree_within: 2
+  finding: >-
+    The count agrees; which pairs is not checked here (the study's Appendix 1 list is not part of
+    shared/methods). Search completeness: a seeded sample of 100 candidates the stage declares infeasible,
+    searched again with 4 x the GA budget, 200 multi-start one-impulse and 60 grid two-impulse corrections, gave
+    0 feasible (miss rate 0 of 100); on 10 sampled feasible rows the wide search was more than 1 m/s cheaper once
+    (2001 WN5, L1, departure 1: 4.0 against 23.6 m/s), so the per-row dV is not always the global minimum.
   diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results"
 - key: ephemeris_survival
   study: "01"
@@ -24,6 +30,12 @@
   study_value: "about 95 %"
   study_number: 95
   agree_within: 5
+  finding: >-
+    Fixed: the fixed-epoch corrector started every correction at TOF = 150 d, i.e. at the asteroid's position
+    150 - TOF_CR3BP days after the encounter (or past the end of the +-120-day track), and Newton could not slide
+    back; survival rose with TOF (0 of 40 rows with TOF <= 100 d). With the TOF re-selected at the closest
+    simultaneous approach (ephemeris_model.encounter_reselect_iters) survival is flat in TOF; the diagnosis
+    reruns the stage's design both ways on short-TOF rows.
   diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
 - key: ephemeris_dv_within_15
   study: "01"

@@ -15,13 +15,18 @@ two ways:
 - ``new``: the TOF is first reset to the closest simultaneous approach
   (``ephemeris_model.encounter_reselect_iters`` iterations).
 
+A single corrector call with the CR3BP magnitudes held fixed is a narrow
+probe (the ephemeris solution needs other magnitudes, which the stage's
+GA and polish find); ``--full N`` therefore also runs the stage's whole
+design in both modes on N sampled rows of short TOF.
+
 It prints, per CR3BP TOF bin, how many converge each way and why the others
 fail (TOF pushed past the limit, encounter epoch outside the +-120-day
 asteroid track, corrector not converged within its iterations, singular
 Jacobian), and - if the run has it - the stage's own survival
 (``results/impulsive/ephemeris.parquet``) in the same bins.
 
-    python -m neoflyby.diagnostics.ephemeris_survival --results results [--limit N] [--config config/config.yaml]
+    python -m neoflyby.diagnostics.ephemeris_survival --results results [--limit N] [--full 20]
 
 Units: days for TOF, m/s for dV, km for misses; epochs TDB.
 """
@@ -72,7 +77,8 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
         dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
         two = bool(c["dv2_ms"] > 0)
         t2 = (c["t_dv2_days"] if two else 0.0) * 86400.0
-        rec = {"designation": c["designation"], "lpoint": c["lpoint"], "departure_index": int(c["departure_index"]),
+        rec = {"designation": c["designation"], "ca_tdb_jd": c["ca_tdb_jd"], "lpoint": c["lpoint"],
+               "departure_index": int(c["departure_index"]),
                "tof_cr3bp_days": float(c["tof_days"]), "dv_cr3bp_ms": float(c["dv_total_ms"])}
         for mode, k in (("old", 0), ("new", int(pe.get("encounter_reselect_iters", 4)) or 4)):
             st = problem.ephemeris_setup(d, e, float(c["departure_tdb_jd"]), pe["bodies"], pe["gr"], p["dv_max_ms"],
@@ -85,6 +91,27 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def run_stage(results: Path, cfg: dict, n: int, seed: int, tof_max_days: float) -> pd.DataFrame:
+    """The stage's own design (GA + one-impulse scan + polish) on a seeded sample of CR3BP-feasible rows with
+    TOF_CR3BP <= ``tof_max_days``, once per start mode. Returns one row per (candidate, mode)."""
+    from ..design import stage
+    from ..io import read_parquet
+
+    cr = read_parquet(results / "impulsive" / "cr3bp.parquet")
+    feas = cr[cr["feasible"] & (cr["tof_days"] <= tof_max_days)].sort_values(stage.KEY).reset_index(drop=True)
+    rng = np.random.default_rng(seed)
+    pick = feas.iloc[np.sort(rng.choice(len(feas), size=min(n, len(feas)), replace=False))]
+    dep = read_parquet(results / "cr3bp" / "departures.parquet")
+    eph = read_parquet(results / "ingest" / "ephemerides.parquet")
+    eph = eph[eph["designation"].isin(set(pick["designation"]))]
+    out = []
+    for mode, k in (("old", 0), ("new", int(cfg["ephemeris_model"].get("encounter_reselect_iters", 4)) or 4)):
+        pe = dict(cfg["ephemeris_model"], encounter_reselect_iters=k)
+        r = stage.design_ephemeris(pick, dep, eph, dict(cfg["impulsive"]), pe)
+        out.append(r.assign(mode=mode))
+    return pd.concat(out, ignore_index=True)
+
+
 def summarise(df: pd.DataFrame, stage_eph: pd.DataFrame | None) -> str:
     out = []
     df = df.copy()
@@ -94,7 +121,7 @@ def summarise(df: pd.DataFrame, stage_eph: pd.DataFrame | None) -> str:
     hdr = f"{'CR3BP TOF':>10} {'rows':>5} {'old conv':>9} {'new conv':>9}" + (" stage feasible" if stage_eph is not None else "")
     out.append(hdr)
     if stage_eph is not None:
-        key = ["designation", "lpoint", "departure_index"]
+        key = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
         df = df.merge(stage_eph[key + ["feasible"]], on=key, how="left")
     for lab in LABELS:
         g = df[df["bin"] == lab]
@@ -118,6 +145,10 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default="config/config.yaml", type=Path, help="the run's configuration")
     ap.add_argument("--limit", type=int, default=None, help="first N CR3BP-feasible rows only")
     ap.add_argument("--csv", type=Path, default=None, help="write the per-row outcomes here")
+    ap.add_argument("--full", type=int, default=0,
+                    help="also run the stage's whole design in both start modes on N sampled rows")
+    ap.add_argument("--full-tof-max", type=float, default=100.0, help="sample --full rows with TOF_CR3BP <= this (d)")
+    ap.add_argument("--seed", type=int, default=13)
     a = ap.parse_args(argv)
     for f in ("impulsive/cr3bp.parquet", "cr3bp/departures.parquet", "ingest/ephemerides.parquet"):
         if not (a.results / f).exists():
@@ -132,6 +163,14 @@ def main(argv=None) -> int:
     print(summarise(df, read_parquet(se) if se.exists() else None))
     if a.csv:
         df.to_csv(a.csv, index=False)
+    if a.full:
+        full = run_stage(a.results, cfg, a.full, a.seed, a.full_tof_max)
+        print(f"\nthe stage's design on {a.full} sampled rows with TOF_CR3BP <= {a.full_tof_max:g} d:")
+        for mode, g in full.groupby("mode", sort=False):
+            ok = g[g["feasible"]]
+            dv = (ok["dv_total_ms"] - ok["dv_total_cr3bp_ms"]).abs()
+            print(f"  {mode}: {len(ok)} of {len(g)} feasible; |dV - dV_CR3BP| median "
+                  f"{dv.median() if len(ok) else float('nan'):.2f} m/s")
     return 0
 
 
