@@ -164,3 +164,37 @@ def test_photometry_reference_values():
     assert abs(ph.planet_magnitude(5, 5.2, 4.2, 0.0) + 2.7) < 0.1
     assert abs(ph.planet_magnitude(2, 0.72, 0.28, np.radians(90)) - (-4.47 + 5 * np.log10(0.72 * 0.28)
                                                                        + 0.0103 * 90 + 5.7e-5 * 8100)) < 1e-9
+
+
+def test_ground_campaign_searches_back_to_the_last_catalogued_observation(catalog):
+    """2018 CC14 (a 2023-11 departure) is brighter than V 22 at elongation >= 50 deg only in 2020-2021: a
+    400-day window before departure misses it; a window back to the catalogue's last observation finds it,
+    starts after that observation, and shrinks the 3-sigma. A departure before the first night after the last
+    observation has no campaign at all."""
+    from conftest import state_of
+
+    from neoflyby import timescales as ts
+    from neoflyby.dynamics import nbody
+    from neoflyby.nav import ground
+    from neoflyby.nav.stage import _last_obs_jd
+
+    et0, s0, row = state_of(catalog, "2018 CC14")
+    last = _last_obs_jd(row["last_obs"])
+    ctx = nbody.make_context()
+    t_dep = float(ts.jd_to_et(2460260.0))                       # 2023-11-11 TDB
+    P = np.diag([1e10, 1e10, 1e10, 1e-4, 1e-4, 1e-4])          # km^2, km^2/s^2: 1e5 km, 10 m/s (1 sigma)
+    p = {"search_days": 400, "v_max": 22, "min_elongation_deg": 50, "n_obs": 10, "sigma_3sigma_arcsec": 0.388}
+    short = ground.campaign(ctx, s0, et0, t_dep, P, row["H"], row["G"], row["arc_days"], last, p)
+    long = ground.campaign(ctx, s0, et0, t_dep, P, row["H"], row["G"], row["arc_days"], last, p | {"search_days": 4400},
+                           not_before_tdb_jd=float(row["epoch_tdb_jd"]))
+    assert not short["observable"]
+    assert long["observable"] and long["n_campaign_obs"] >= 1
+    assert long["window_start_tdb_jd"] > max(last, float(row["epoch_tdb_jd"]))
+    assert long["sigma3_after_km"] < 0.95 * long["sigma3_before_km"]
+    early = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(last)), P, row["H"], row["G"], row["arc_days"], last,
+                            p | {"search_days": 4400})
+    assert not early["observable"] and early["sigma3_after_km"] == early["sigma3_before_km"]
+    # nothing before the catalogue's date either: a campaign that must end before it has no night at all
+    past = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(2459300.0)), P, row["H"], row["G"], row["arc_days"],
+                           last, p | {"search_days": 4400}, not_before_tdb_jd=2459400.0)
+    assert not past["observable"]

@@ -139,7 +139,7 @@ navigation:
   large_apriori_km: 1000
   max_over_budget_share: 0.01    # an accurate case also keeps 99 % of its runs within the dV budget
   ground:
-    search_days: 400
+    search_days: 4400             # window before departure, and never before the catalogue's last observation
     v_max: 22
     min_elongation_deg: 50
     n_obs: 10

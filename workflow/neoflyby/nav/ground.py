@@ -1,8 +1,16 @@
 """Ground-based astrometric campaign before departure (02 section 3.4, Table 3).
 
 The asteroid's nominal orbit (its ingest ephemeris state at the encounter,
-propagated with STM in the navigation model) is sampled daily over
-``search_days`` before departure. A day is observable when the asteroid's
+propagated with STM in the navigation model) is sampled daily from the
+latest of (departure - ``search_days``), the catalogue's last observation
+(``last_obs``: earlier astrometry is already in the orbit solution) and the
+catalogue's date (its epoch: no observation can be made in the past) up to
+departure. The study sets no search window ("the last ground-based
+observation window prior to L1/L2 departure"); a window of 400 days missed
+every asteroid whose last bright apparition came earlier (2018 CC14, 2008
+DG5, 2007 ML24, ... on the 2019 catalogue: ``python -m
+neoflyby.diagnostics.ground_visibility``), so the main configuration
+searches back to the catalogue. A day is observable when the asteroid's
 H-G magnitude from the geocentre is <= ``v_max`` (22) and its solar
 elongation >= ``min_elongation_deg`` (50). The last observable window
 before departure is used: one observation per day from its first day, up
@@ -31,8 +39,19 @@ from . import photometry as ph
 
 
 def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, H: float, G: float,
-             arc_days: float, last_obs_tdb_jd: float | None, p: dict) -> dict:
-    days = np.arange(t_dep_s - p["search_days"] * 86400.0, t_dep_s, 86400.0)
+             arc_days: float, last_obs_tdb_jd: float | None, p: dict, not_before_tdb_jd: float | None = None) -> dict:
+    """Campaign of one case (times: seconds past J2000 TDB; P_enc km, km/s; ``not_before_tdb_jd``: the
+    catalogue's date - no new observation can be made before it). Returns the module docstring's columns."""
+    t_lo = t_dep_s - p["search_days"] * 86400.0
+    for jd in (last_obs_tdb_jd, not_before_tdb_jd):
+        if jd is not None and np.isfinite(jd):
+            t_lo = max(t_lo, float(ts.jd_to_et(jd)) + 86400.0)
+    days = np.arange(t_lo, t_dep_s, 86400.0)
+    before = sigma3_position_km(P_enc)
+    if days.size == 0:   # departure before the first night after the catalogue's last observation
+        return {"observable": False, "arc_before_days": float(arc_days), "sigma3_before_km": before,
+                "window_start_tdb_jd": np.nan, "n_campaign_obs": 0, "v_min_before_departure": np.nan,
+                "arc_after_days": float(arc_days), "sigma3_after_km": before, "P_after": P_enc}
     Y = sample_orbit(ctx, t_enc_s, state_enc, days, stm=True)
     E = helio_ecl_state(399, days)
     rho = Y[:, :3] - E[:, :3]
@@ -41,7 +60,6 @@ def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, 
     V = ph.hg_magnitude(H, G, r_au, d_au, ph.phase_angle(Y[:, :3], E[:, :3]))
     elong = np.degrees(ph.elongation(Y[:, :3], E[:, :3]))
     ok = (V <= p["v_max"]) & (elong >= p["min_elongation_deg"])
-    before = sigma3_position_km(P_enc)
     out = {"observable": bool(ok.any()), "arc_before_days": float(arc_days), "sigma3_before_km": before,
            "window_start_tdb_jd": np.nan, "n_campaign_obs": 0, "v_min_before_departure": float(np.min(V))}
     if not ok.any():
