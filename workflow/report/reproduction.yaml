@@ -151,10 +151,12 @@
   item: "ground campaign before departure on short-arc asteroids: a priori -> post-campaign 3-sigma at the flyby"
   study_value: "from above 10,000 km to below 1,000 km (2017 XC62, 2014 HK129, 2018 CC14)"
   finding: >-
-    An asteroid can only be observed (V <= 22, elongation >= 50 deg) before departure if it is bright before
-    the spacecraft leaves L1/L2; the diagnosis prints, per analysed case, the first observable day after the
-    catalogue epoch against the departure: 2017 XC62 becomes observable 96 days before its January 2022 Earth
-    approach (V >= 24.0 until then), so a 150-day trajectory leaves before any campaign can be made.
+    Partly fixed. The campaign searched only 400 days before departure and missed asteroids whose last bright
+    apparition came earlier: it now searches every night from the catalogue's date (and after its last
+    observation) up to departure - on the 2019 catalogue 25 instead of 19 of 41 analysed cases are observable,
+    2018 CC14 goes from 692,974 km to 73 km (3-sigma). 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22
+    and elongation >= 50 deg they are first observable 96 and 67 days before their Earth approach, after the
+    departure of every trajectory found (TOF 145-155 d); the study's campaign for them implies a later departure.
   diagnosis: "python -m neoflyby.diagnostics.ground_visibility --results results"
 - key: tour_max_length
   study: "03"
