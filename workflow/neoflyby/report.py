@@ -36,6 +36,7 @@ text-align:right} th{background:#eef1f5} td:first-child,th:first-child{text-alig
 .cap{font-size:.9em;color:#3c4657} .missing{color:#8a5a00;background:#fff6e0;padding:.4em .6em;border:1px solid #f0d9a0}
 nav ul{columns:2;font-size:.92em} .gallery{display:grid;grid-template-columns:repeat(auto-fill,minmax(250px,1fr));gap:.6em}
 .gallery figure{margin:0} code{background:#eef1f5;padding:0 .2em}
+table.text td,table.text th{text-align:left;vertical-align:top}
 """
 
 
@@ -72,7 +73,8 @@ class Page:
             self.add(h)
         return h
 
-    def table(self, df: pd.DataFrame, name: str, caption: str, max_rows: int = 60, floatfmt: str = "{:.4g}"):
+    def table(self, df: pd.DataFrame, name: str, caption: str, max_rows: int = 60, floatfmt: str = "{:.4g}",
+              css_class: str | None = None):
         """Inline HTML (first ``max_rows`` rows) and the full table as tables/<name>.csv."""
         self.n_tab += 1
         p = self.out / "tables" / f"{name}.csv"
@@ -80,7 +82,8 @@ class Page:
         df.to_csv(p, index=False)
         shown = df.head(max_rows)
         more = f" Showing {max_rows} of {len(df)} rows." if len(df) > max_rows else ""
-        body = shown.to_html(index=False, border=0, na_rep="", float_format=lambda v: floatfmt.format(v))
+        body = shown.to_html(index=False, border=0, na_rep="", float_format=lambda v: floatfmt.format(v),
+                             classes=css_class)
         self.add(f'<p class="cap">Table {self.n_tab}. {caption}{more} Full table: '
                  f'<a href="tables/{name}.csv">tables/{name}.csv</a>.</p>{body}')
 
@@ -243,7 +246,7 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
                "row's tolerance (workflow/report/reproduction.yaml), <em>differs</em>, <em>compare</em> (a range "
                "or statement to read against ours) or <em>not built</em>. <em>finding</em> is the diagnosed cause "
                "of a difference and <em>diagnosis</em> the command or artifact that shows it. "
-               f"Status counts: {rep['status'].value_counts().to_dict()}.", max_rows=100)
+               f"Status counts: {rep['status'].value_counts().to_dict()}.", max_rows=100, css_class="text")
 
     # --- data ---------------------------------------------------------------------------------------------------
     page.section("data", "Data: catalogue, encounters, targets, uncertainties")
