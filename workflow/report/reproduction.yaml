@@ -165,7 +165,14 @@
   study_value: "up to 15 (3-5 typical)"
   study_number: 15
   agree_within: 2
-  diagnosis: "results/tours/sequences.parquet"
+  finding: >-
+    Not explained yet; what it is not: on the most populated initial orbit (rp 1.00, ra 1.05 au, 4,470 asteroids
+    with MOID < 0.01 au) over the 24 start dates, a 10x beam, 2 Lambert revolutions and first legs of 90 or 365
+    days find exactly the configured sequences (3 dates: longest 4 in every variant); longer tours add sequences
+    but no longer ones (3 years: longest 4, 7 of 4; 5 years: longest 5, 4 of 5; 10 years: longest 5, 21 of 5).
+    The nodal-phasing screen (< 0.01 au at the node passage, two-body) and the 2 km/s total are the remaining
+    suspects.
+  diagnosis: "python -m neoflyby.diagnostics.tour_search --results results --dates 24"
 - key: reference_tour_dv
   study: "03"
   section: "3.4"

@@ -38,6 +38,7 @@ def main(argv=None) -> int:
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
     ap.add_argument("--dates", type=int, default=3, help="first N start dates of the configured grid")
     ap.add_argument("--m0-step", type=float, default=None, help="M0 grid step (deg); default the configured one")
+    ap.add_argument("--only", nargs="*", default=None, help="run only these variants (names as printed)")
     a = ap.parse_args(argv)
     need = [a.results / "tours" / f for f in ("initial_orbits.parquet", "moid_pairs.parquet", "catalog.parquet")]
     for f in need:
@@ -59,7 +60,10 @@ def main(argv=None) -> int:
     variants = [("configured", {}), ("beam x10", {"beam_width": 10 * base.beam_width}),
                 ("2 revolutions", {"max_revs": 2}), ("first leg 90 d", {"first_leg_days": 90.0}),
                 ("first leg 365 d", {"first_leg_days": 365.0}), ("tour 5 years", {"tour_max_days": 1826.0}),
+                ("tour 10 years", {"tour_max_days": 3652.0}),
                 ("all of these", {"beam_width": 10 * base.beam_width, "max_revs": 2, "tour_max_days": 1826.0})]
+    if a.only:
+        variants = [v for v in variants if v[0] in a.only]
     print(f"IO {int(row.initial_orbit_id)} (rp {row.rp_au:.2f}, ra {row.ra_au:.2f} au, argp {row.argp_deg:.0f} deg), "
           f"{len(desig)} asteroids with MOID < 0.01 au, {len(dates)} start dates x {len(m0)} M0")
     for name, change in variants:
