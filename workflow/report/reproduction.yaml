@@ -88,6 +88,11 @@
   study_value: "25"
   study_number: 25
   agree_within: 2
+  finding: >-
+    Open. With the ephemeris-model fix 39 (asteroid, L-point) cases have a nominal dV <= 75 m/s; 20 of them
+    (18 asteroids) see their asteroid at V <= 11 more than 6 h before the flyby (before the fix: 19 of fewer).
+    The visibility model (H-G phase function, distance, the 6 h criterion) is not yet checked case by case
+    against the study.
   diagnosis: "results/navigation/montecarlo.parquet"
 - key: nav_accurate_two_tcm
   study: "02"
@@ -96,6 +101,11 @@
   study_value: "11"
   study_number: 11
   agree_within: 2
+  finding: >-
+    Open. By the study's criterion alone (3-sigma < 100 km) 14 cases are accurate; only 5 keep 99 % of their
+    runs within the TCM budget (80 m/s - nominal dV): in the median visible case 70 % of the runs spend more.
+    The TCM budget bookkeeping against the study's ("as much dV as they require", timed to stay within the
+    budget) is the next thing to check; the ground-campaign window change moved no count at V_lim 11.
   diagnosis: "results/navigation/montecarlo.parquet"
 - key: nav_two_vs_one_tcm
   study: "02"
