@@ -163,7 +163,7 @@
   finding: >-
     Partly fixed. The campaign searched only 400 days before departure and missed asteroids whose last bright
     apparition came earlier: it now searches every night from the catalogue's date (and after its last
-    observation) up to departure - on the 2019 catalogue 25 instead of 19 of 41 analysed cases are observable,
+    observation) up to departure - on the 2019 catalogue 25 instead of 19 of 41 analysed cases are observable (9 gain a campaign, 3 that left in 2019 lose one that lay in the past),
     2018 CC14 goes from 692,974 km to 73 km (3-sigma). 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22
     and elongation >= 50 deg they are first observable 96 and 67 days before their Earth approach, after the
     departure of every trajectory found (TOF 145-155 d); the study's campaign for them implies a later departure.
