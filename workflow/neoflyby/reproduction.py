@@ -98,12 +98,18 @@ def _per_departure(inp, model):
     return t[t["model"] == model]
 
 
+def _dv_diff(inp, model: str, col: str, ref: str) -> pd.Series:
+    """dV of ``col`` minus dV of ``ref`` (m/s) on the rows of per_departure.csv where both exist."""
+    t = _per_departure(inp, model)
+    d = (t[col] - t[ref]).dropna()
+    if d.empty:
+        raise Missing(f"{col} {model} rows")
+    return d
+
+
 def _quasi(model):
     def f(inp, cfg):
-        t = _per_departure(inp, model)
-        d = (t["dv_quasi_ms"] - t["dv_impulsive_ms"]).dropna()
-        if d.empty:
-            raise Missing(f"quasi-impulsive {model} rows")
+        d = _dv_diff(inp, model, "dv_quasi_ms", "dv_impulsive_ms")
         mx = float(d.abs().max())
         return f"max |diff| {mx:.2f} m/s, median {d.median():+.2f} m/s ({len(d)} rows)", mx
     return f
@@ -111,10 +117,7 @@ def _quasi(model):
 
 def _lt_vs_imp(model):
     def f(inp, cfg):
-        t = _per_departure(inp, model)
-        d = (t["dv_lt_optimal_ms"] - t["dv_impulsive_ms"]).dropna()
-        if d.empty:
-            raise Missing(f"low-thrust {model} rows")
+        d = _dv_diff(inp, model, "dv_lt_optimal_ms", "dv_impulsive_ms")
         return (f"{np.percentile(d, 5):+.1f} .. {np.percentile(d, 95):+.1f} m/s (median {d.median():+.1f}, "
                 f"min {d.min():+.1f}, max {d.max():+.1f}, {len(d)} rows)"), None
     return f
@@ -123,10 +126,7 @@ def _lt_vs_imp(model):
 def _lt_sub_over_opt(inp, cfg):
     parts = []
     for model in ("cr3bp", "ephemeris"):
-        t = _per_departure(inp, model)
-        d = (t["dv_lt_subopt_ms"] - t["dv_lt_optimal_ms"]).dropna()
-        if d.empty:
-            raise Missing(f"low-thrust {model} rows")
+        d = _dv_diff(inp, model, "dv_lt_subopt_ms", "dv_lt_optimal_ms")
         parts.append(f"{model}: {100 * float((d < 10).mean()):.0f} % below 10 m/s (median {d.median():+.1f}, "
                      f"{len(d)} rows)")
     return "; ".join(parts), None

@@ -33,8 +33,6 @@ Units: days for TOF, m/s for dV, km for misses; epochs TDB.
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -140,9 +138,9 @@ def summarise(df: pd.DataFrame, stage_eph: pd.DataFrame | None) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--results", default="results", type=Path, help="a finished run's results/ folder")
-    ap.add_argument("--config", default="config/config.yaml", type=Path, help="the run's configuration")
+    from . import missing, parser
+
+    ap = parser(__doc__)
     ap.add_argument("--limit", type=int, default=None, help="first N CR3BP-feasible rows only")
     ap.add_argument("--csv", type=Path, default=None, help="write the per-row outcomes here")
     ap.add_argument("--full", type=int, default=0,
@@ -150,11 +148,9 @@ def main(argv=None) -> int:
     ap.add_argument("--full-tof-max", type=float, default=100.0, help="sample --full rows with TOF_CR3BP <= this (d)")
     ap.add_argument("--seed", type=int, default=13)
     a = ap.parse_args(argv)
-    for f in ("impulsive/cr3bp.parquet", "cr3bp/departures.parquet", "ingest/ephemerides.parquet"):
-        if not (a.results / f).exists():
-            print(f"ephemeris_survival: {a.results / f} is missing; run the pipeline up to impulsive_cr3bp first",
-                  file=sys.stderr)
-            return 2
+    if missing("ephemeris_survival", [a.results / f for f in ("impulsive/cr3bp.parquet", "cr3bp/departures.parquet",
+                                                            "ingest/ephemerides.parquet")], "impulsive_cr3bp"):
+        return 2
     cfg = yaml.safe_load(a.config.read_text())
     df = run(a.results, cfg, a.limit)
     se = a.results / "impulsive" / "ephemeris.parquet"

@@ -22,9 +22,6 @@ Times TDB (printed as UTC dates); magnitudes V; days.
 
 from __future__ import annotations
 
-import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -39,13 +36,12 @@ def main(argv=None) -> int:
     from ..io import read_parquet
     from ..nav import photometry as ph
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--results", type=Path, default=Path("results"))
-    ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    from . import missing, parser
+
+    ap = parser(__doc__)
     a = ap.parse_args(argv)
     f = a.results / "navigation" / "ground_campaign.parquet"
-    if not f.exists():
-        print(f"ground_visibility: {f} is missing; run the navigation stage first", file=sys.stderr)
+    if missing("ground_visibility", [f], "navigation"):
         return 2
     cfg = yaml.safe_load(a.config.read_text())
     gp = cfg["navigation"]["ground"]

@@ -31,8 +31,6 @@ Units: m/s for dV, days for TOF; CR3BP non-dimensional synodic inside.
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -93,9 +91,9 @@ def main(argv=None) -> int:
     from ..design.stage import candidate_seed
     from ..io import read_parquet
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--results", type=Path, default=Path("results"))
-    ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    from . import missing, parser
+
+    ap = parser(__doc__)
     ap.add_argument("--sample", type=int, default=100, help="infeasible candidates drawn at random (seeded)")
     ap.add_argument("--seed", type=int, default=13, help="seed of the sample and of the wide GA")
     ap.add_argument("--budget", type=int, default=10, help="GA evaluations as a multiple of the stage's")
@@ -105,8 +103,7 @@ def main(argv=None) -> int:
     ap.add_argument("--csv", type=Path, default=None)
     a = ap.parse_args(argv)
     f = a.results / "impulsive" / "cr3bp.parquet"
-    if not f.exists():
-        print(f"search_completeness: {f} is missing; run the pipeline up to impulsive_cr3bp first", file=sys.stderr)
+    if missing("search_completeness", [f], "impulsive_cr3bp"):
         return 2
     cfg = yaml.safe_load(a.config.read_text())
     p, mu, L = cfg["impulsive"], float(cfg["cr3bp"]["mu"]), float(cfg["cr3bp"]["length_unit_km"])

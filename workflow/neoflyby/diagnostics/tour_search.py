@@ -17,11 +17,8 @@ Units: days, km/s, degrees; two-body heliocentric as the stage.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -33,18 +30,16 @@ def main(argv=None) -> int:
     from ..tours import search
     from ..tours import sequences_stage as ss
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--results", type=Path, default=Path("results"))
-    ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    from . import missing, parser
+
+    ap = parser(__doc__)
     ap.add_argument("--dates", type=int, default=3, help="first N start dates of the configured grid")
     ap.add_argument("--m0-step", type=float, default=None, help="M0 grid step (deg); default the configured one")
     ap.add_argument("--only", nargs="*", default=None, help="run only these variants (names as printed)")
     a = ap.parse_args(argv)
     need = [a.results / "tours" / f for f in ("initial_orbits.parquet", "moid_pairs.parquet", "catalog.parquet")]
-    for f in need:
-        if not f.exists():
-            print(f"tour_search: {f} is missing; run the pipeline up to the tours stage first", file=sys.stderr)
-            return 2
+    if missing("tour_search", need, "tours"):
+        return 2
     q = yaml.safe_load(a.config.read_text())["tours"]["sequences"]
     io = read_parquet(need[0])
     row = ss.selected_orbits(io, 1, 1).iloc[0]
