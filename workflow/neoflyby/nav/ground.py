@@ -48,10 +48,11 @@ def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, 
             t_lo = max(t_lo, float(ts.jd_to_et(jd)) + 86400.0)
     days = np.arange(t_lo, t_dep_s, 86400.0)
     before = sigma3_position_km(P_enc)
-    if days.size == 0:   # departure before the first night after the catalogue's last observation
-        return {"observable": False, "arc_before_days": float(arc_days), "sigma3_before_km": before,
-                "window_start_tdb_jd": np.nan, "n_campaign_obs": 0, "v_min_before_departure": np.nan,
-                "arc_after_days": float(arc_days), "sigma3_after_km": before, "P_after": P_enc}
+    out = {"observable": False, "arc_before_days": float(arc_days), "sigma3_before_km": before,
+           "window_start_tdb_jd": np.nan, "n_campaign_obs": 0, "v_min_before_departure": np.nan}
+    unobserved = {"arc_after_days": float(arc_days), "sigma3_after_km": before, "P_after": P_enc}
+    if days.size == 0:   # departure before the first night after the catalogue's date / last observation
+        return out | unobserved
     Y = sample_orbit(ctx, t_enc_s, state_enc, days, stm=True)
     E = helio_ecl_state(399, days)
     rho = Y[:, :3] - E[:, :3]
@@ -60,11 +61,9 @@ def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, 
     V = ph.hg_magnitude(H, G, r_au, d_au, ph.phase_angle(Y[:, :3], E[:, :3]))
     elong = np.degrees(ph.elongation(Y[:, :3], E[:, :3]))
     ok = (V <= p["v_max"]) & (elong >= p["min_elongation_deg"])
-    out = {"observable": bool(ok.any()), "arc_before_days": float(arc_days), "sigma3_before_km": before,
-           "window_start_tdb_jd": np.nan, "n_campaign_obs": 0, "v_min_before_departure": float(np.min(V))}
+    out.update({"observable": bool(ok.any()), "v_min_before_departure": float(np.min(V))})
     if not ok.any():
-        out.update({"arc_after_days": float(arc_days), "sigma3_after_km": before, "P_after": P_enc})
-        return out
+        return out | unobserved
     last = int(np.nonzero(ok)[0][-1])
     first = last
     while first > 0 and ok[first - 1]:
