@@ -196,7 +196,7 @@
   study_value: "1.13 mm"
   finding: >-
     The ISR noise is the timing jitter: the configured 5 ps jitter of the responding satellite alone gives 0.83 mm
-    (bins of 5-20 ps, pulses of 50-200 ps and 0.1-10 uJ move it by at most 0.15 mm); sqrt(2) x 5 ps - the same
+    (bins of 5-20 ps, pulses of 50-200 ps and 0.1-10 uJ move it by at most 0.16 mm); sqrt(2) x 5 ps - the same
     clock jitter on both satellites - gives 1.16 mm, the study's 1.13 mm. The study states the jitter for the
     responding satellite only, so the pipeline keeps 5 ps.
   study_number: 1.13
