@@ -17,7 +17,7 @@ noise of the LIDAR's single-measurement sigma is added.
 
 Fit (Eq. 15): least squares over test masses z, first on a logarithmic grid,
 then on a finer linear grid around the coarse minimum. Model side, two modes
-(``model_noise``):
+(``model_side``):
 
 - ``eq16`` (the study's, default): Eq. 16, R_bar_i(z) = R_sc(t_i, z) +
   N_s(sigma_ISR) - every evaluation of the cost at a test mass draws fresh
