@@ -198,3 +198,17 @@ def test_ground_campaign_searches_back_to_the_last_catalogued_observation(catalo
     past = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(2459300.0)), P, row["H"], row["G"], row["arc_days"],
                            last, p | {"search_days": 4400}, not_before_tdb_jd=2459400.0)
     assert not past["observable"]
+
+
+def test_navigation_diagnosis_covariance_matches_the_sampled_uncorrected_flyby(synthetic_case):
+    """The diagnosis' no-TCM B-plane 3-sigma, from covariances alone, against the 3-sigma of 4,000 sampled runs
+    without TCMs (the Monte Carlo's truth), within 5 %; and deep-space navigation never makes knowledge worse."""
+    from neoflyby.diagnostics.navigation_cases import case_facts
+
+    _, _, model, _ = synthetic_case
+    f = case_facts(model)
+    no = mc.summarize(mc.simulate(model, "no_tcm", 4000, 3, 0.08))
+    assert abs(f["b3"] / no["bplane_sma_3sigma_km"] - 1) < 0.05, (f["b3"], no["bplane_sma_3sigma_km"])
+    assert f["b3"] >= max(f["sc3"], f["ast3"]) * (1 - 1e-9)
+    assert f["dsn_gain"] >= 1.0 - 1e-9
+    assert 0.0 <= f["inner"] <= 1.0

@@ -89,11 +89,13 @@
   study_number: 25
   agree_within: 2
   finding: >-
-    Open. With the ephemeris-model fix 39 (asteroid, L-point) cases have a nominal dV <= 75 m/s; 20 of them
-    (18 asteroids) see their asteroid at V <= 11 more than 6 h before the flyby (before the fix: 19 of fewer).
-    The visibility model (H-G phase function, distance, the 6 h criterion) is not yet checked case by case
-    against the study.
-  diagnosis: "results/navigation/montecarlo.parquet"
+    Upstream, not the visibility model. With the ephemeris-model fix 39 (asteroid, L-point) cases have a
+    nominal dV <= 75 m/s; 20 of them (18 asteroids) see their asteroid at V <= 11 more than 6 h before the
+    flyby. Visibility per case (hours at V <= V_lim, H-G phase function from the spacecraft, the 6 h
+    criterion) is printed by the diagnosis; the study's cases come from its own 2019-2030 trajectory set
+    (ref. 32, DE403), whose departure epochs and asteroid list are not in the methods, so the set of
+    analysed asteroids cannot be matched one to one.
+  diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
 - key: nav_accurate_two_tcm
   study: "02"
   section: "5"
@@ -102,11 +104,17 @@
   study_number: 11
   agree_within: 2
   finding: >-
-    Open. By the study's criterion alone (3-sigma < 100 km) 14 cases are accurate; only 5 keep 99 % of their
-    runs within the TCM budget (80 m/s - nominal dV): in the median visible case 70 % of the runs spend more.
-    The TCM budget bookkeeping against the study's ("as much dV as they require", timed to stay within the
-    budget) is the next thing to check; the ground-campaign window change moved no count at V_lim 11.
-  diagnosis: "results/navigation/montecarlo.parquet"
+    Budget set by geometry, not by bookkeeping. The TCM budget is 80 m/s - nominal dV1 - dV2 - retargeting
+    and each TCM gets the dV it needs (the study's rule); by the study's criterion alone (3-sigma < 100 km)
+    14 (asteroid, L-point) pairs are accurate, 5 with 99 % of their runs within budget. The diagnosis shows
+    why: in 32 of 38 visible cases cancelling the 3-sigma B-plane deviation at the first TCM2 candidate
+    needs more than the remaining budget (the spacecraft's uncorrected deviation is 600-65,000 km: the
+    30 km / 30 cm/s initial error grows along the unstable direction of the departure), and TCM1 cannot
+    remove it because deep-space navigation knows that deviation only 1.0-12.7 times better than its a
+    priori (median 2.8 observing mostly Mercury/Venus/Mars, 1.8 observing the outer planets, ~40,000 km per
+    angle at 5 au). Those 32 cases overspend in a median 89 % of their runs whatever the TCM timing; the 6
+    that fit overspend in none.
+  diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
 - key: nav_two_vs_one_tcm
   study: "02"
   section: "5"
@@ -114,7 +122,14 @@
   study_value: "about an order of magnitude"
   study_number: 10
   agree_within: '50 %'
-  diagnosis: "results/navigation/montecarlo.parquet"
+  finding: >-
+    Differs, explained by the weak deep-space navigation. TCM1 can only correct what the estimator knows
+    (deep-space knowledge 1.8-2.8 times its a priori in the median case), so the two-TCM strategy helps
+    where TCM2 must fire at once: ratio median 1.54 (up to 9.15) for asteroids visible 6-24 h, 1.23 for
+    24-48 h, 1.40 beyond 48 h, where a single late TCM2 is cheap anyway. An order of magnitude needs
+    deep-space knowledge of "thousands of km" (the study's words), i.e. an order of magnitude better than
+    the planets seen from these trajectories give at the study's 0.01 deg pointing and centroiding.
+  diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
 - key: nav_scenario_vlim7
   study: "02"
   section: "5.3"
