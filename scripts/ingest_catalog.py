@@ -9,9 +9,12 @@ p = sm.params
 with rule_logging(sm.log[0], "catalog") as log:
     path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
     log.info("reading %s", path)
-    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction)
+    info = {}
+    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction, info=info)
     for b in bad:
         log.warning("skipped record %s", b)
+    log.info("skipped by reason: %s; header lines %d, blank lines %d", info["reasons"] or "none",
+             info["header_lines"], info["blank_lines"])
     log.info("parsed %d records, skipped %d malformed", len(df), len(bad))
     n_parsed = len(df)
     if p.select:
@@ -21,7 +24,8 @@ with rule_logging(sm.log[0], "catalog") as log:
                       {"catalog": ident},
                       {"a_au": "au", "i_deg": "deg", "epoch_tdb_jd": "TDB Julian date", "arc_days": "day",
                        "rms_arcsec": "arcsec"},
-                      counts={"records": n_parsed, "skipped": len(bad), "kept": len(df)},
+                      counts={"records": n_parsed, "skipped": len(bad), "kept": len(df),
+                              "skipped_by_reason": info["reasons"], "header_lines": info["header_lines"]},
                       skipped=[str(b) for b in bad[:1000]])
     write_parquet(df, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

@@ -17,9 +17,12 @@ sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "tours_catalog") as log:
     path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
-    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction)
+    info = {}
+    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction, info=info)
     for b in bad:
         log.warning("skipped record %s", b)
+    log.info("skipped by reason: %s; header lines %d, blank lines %d", info["reasons"] or "none",
+             info["header_lines"], info["blank_lines"])
     n_parsed = len(df)
     df = df.iloc[:: p.catalog_stride].copy()
     n_stride = len(df)
@@ -29,7 +32,8 @@ with rule_logging(sm.log[0], "tours_catalog") as log:
     df["diameter_m"] = diameter_m(df["H"].to_numpy(), p.albedo_default)
     big = df["diameter_m"].to_numpy() >= p.diameter_max_m
     df = df[~big].reset_index(drop=True)
-    counts = {"records": n_parsed, "malformed": len(bad), "after_stride": n_stride, "no_H": int(no_h.sum()),
+    counts = {"records": n_parsed, "malformed": len(bad), "malformed_by_reason": info["reasons"],
+              "after_stride": n_stride, "no_H": int(no_h.sum()),
               "diameter_at_or_above_max": int(big.sum()), "kept": len(df)}
     log.info("tour population: %s", counts)
     cols = ["designation", "H", "albedo", "diameter_m", "epoch_tdb_jd", "a_au", "e", "i_deg", "node_deg",

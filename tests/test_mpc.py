@@ -1,4 +1,5 @@
 """MPC parser: unpacking, whole-catalogue parse, and bad records counted with file/line/reason."""
+import numpy as np
 import pytest
 from conftest import catalog_path
 
@@ -71,3 +72,107 @@ def test_record_fields():
     rec = parse_record(_real_lines(1)[0])
     assert rec["designation"] == "(433) Eros" and rec["number"] == 433 and rec["U"] == "0"
     assert rec["n_obs"] == 8406 and rec["n_opp"] == 52 and rec["rms_arcsec"] == 0.69
+
+
+def _sample_lines(n, seed):
+    with open(catalog_path()) as f:
+        lines = [ln.rstrip("\n") for ln in f]
+    idx = np.random.default_rng(seed).choice(len(lines), n, replace=False)
+    return [lines[i] for i in idx]
+
+
+def test_fuzz_every_visible_mutation_is_rejected_with_a_reason():
+    """12,000 seeded mutations (10 operators: hostile characters and tokens in numeric fields, non-ASCII bytes,
+    deleted / inserted characters, truncation, out-of-range values, a broken Kepler relation, a designation
+    that disagrees with its packed form, a filled separator) of 1,200 real records: each one is rejected with a
+    reason code, or - when the mutation rebuilt the original text - parses to the original's values.
+    The in-grammar digit changes no check can see are measured by tests/benchmarks/fuzz_mpc.py."""
+    from mpc_mutations import same_values, visible
+
+    from neoflyby.catalog.mpc import RecordError
+
+    rng = np.random.default_rng(20190702)
+    wrong, rejected, same = [], 0, 0
+    for line in _sample_lines(1200, 7):
+        ref = parse_record(line)
+        for _ in range(10):
+            op, mut = visible(line, rng)
+            try:
+                rec = parse_record(mut)
+            except RecordError as exc:
+                assert exc.code and str(exc)
+                rejected += 1
+                continue
+            except PackedFormatError:
+                rejected += 1
+                continue
+            if same_values(rec, ref):
+                same += 1
+            else:
+                wrong.append((op, line, mut))
+    assert rejected + same + len(wrong) == 12000
+    assert not wrong, f"{len(wrong)} accepted with wrong values, e.g. {wrong[:3]}"
+    assert rejected > 11000
+
+
+def test_strict_grammar_ranges_kepler_and_designation(tmp_path):
+    """Hand-made records, each naming its check: the values Python's float() would accept are rejected."""
+    from neoflyby.catalog.mpc import RecordError
+
+    eros = _real_lines(1)[0].rstrip("\n")
+
+    def put(line, a, b, txt):
+        return line[: a - 1] + txt.rjust(b - a + 1) + line[b:]
+
+    cases = {
+        "number": [put(eros, 9, 13, "nan"), put(eros, 9, 13, "inf"), put(eros, 71, 79, "2.2e-01"),
+                   put(eros, 93, 103, "1_4.581823"), put(eros, 27, 35, "84.1 7190")],
+        "range": [put(eros, 9, 13, "24.76").replace("24.76", "94.76"), put(eros, 38, 46, "721.00000"),
+                  put(eros, 118, 122, "0"), put(eros, 71, 79, "1.0000000")],
+        "kepler": [put(eros, 93, 103, "1.4681823")],
+        "designation": [put(eros, 1, 7, "00434  ")],
+        "length": [eros[:194], eros + " "],
+        "non-ascii": [eros[:180] + "\xe9" + eros[181:]],
+        "columns": [eros[:35] + "1" + eros[36:]],
+    }
+    for code, lines in cases.items():
+        for ln in lines:
+            with pytest.raises(RecordError) as e:
+                parse_record(ln)
+            assert e.value.code == code, (code, ln, e.value.code, str(e.value))
+
+
+def test_header_cannot_swallow_records_and_duplicates_are_counted_first(tmp_path):
+    lines = [ln.rstrip("\n") for ln in _real_lines(40)]
+    p = tmp_path / "dashes.txt"
+    p.write_text("\n".join(lines[:20] + ["-" * 60] + lines[20:]) + "\n")
+    info = {}
+    df, bad = parse_catalog(p, max_bad_fraction=0.05, info=info)
+    assert len(df) == 40 and info["header_lines"] == 0 and [b.line_no for b in bad] == [21]
+    # a real MPCORB header (text, then dashes) is skipped and counted
+    p.write_text("\n".join(["MINOR PLANET CENTER ORBIT DATABASE", "Des'n     H     G   Epoch ...", "-" * 160]
+                           + lines) + "\n")
+    df, bad = parse_catalog(p, max_bad_fraction=0.0, info=info)
+    assert len(df) == 40 and not bad and info["header_lines"] == 3
+    # 10 % corrupted duplicates: every copy rejected and named, before the bad-fraction test
+    dup = lines + [ln[:27] + "1" + ln[28:] for ln in lines[:4]]
+    p.write_text("\n".join(dup) + "\n")
+    with pytest.raises(CatalogError, match="8 of 44"):
+        parse_catalog(p, max_bad_fraction=0.01)
+    df, bad = parse_catalog(p, max_bad_fraction=0.5)
+    assert len(df) == 36 and {b.code for b in bad} == {"duplicate"}
+    assert "also on line(s) 41" in [str(b) for b in bad if b.line_no == 1][0]
+
+
+def test_bad_fraction_must_be_a_number_in_0_1_and_binary_files_fail_cleanly(tmp_path):
+    p = tmp_path / "one.txt"
+    p.write_text(_real_lines(1)[0])
+    for v in (float("nan"), float("inf"), -0.1, 1.5, "0.1"):
+        with pytest.raises(ValueError, match="catalog.max_bad_fraction"):
+            parse_catalog(p, max_bad_fraction=v)
+    b = tmp_path / "binary.bin"
+    b.write_bytes(bytes(range(256)) * 40)
+    with pytest.raises(CatalogError, match="malformed"):
+        parse_catalog(b, max_bad_fraction=1.0)
+    with pytest.raises(FileNotFoundError, match="data.catalog_path"):
+        parse_catalog(tmp_path / "nope.txt")
