@@ -63,3 +63,98 @@ def test_command_line_strings_are_coerced_to_schema_types():
     cfg["impulsive"]["dv_max_ms"] = "ninety"
     with pytest.raises(ConfigError, match="impulsive.dv_max_ms"):
         validate_config(cfg)
+
+
+def _numeric_keys(node, path=()):
+    """(key path, schema node, is an array of numbers) of every numeric key of the schema."""
+    t = node.get("type")
+    if t == "object":
+        for k, v in node.get("properties", {}).items():
+            yield from _numeric_keys(v, path + (k,))
+    elif t in ("number", "integer"):
+        yield path, node, False
+    elif t == "array" and node.get("items", {}).get("type") in ("number", "integer"):
+        yield path, node["items"], True
+
+
+def _out_of_range(n):
+    if "exclusiveMinimum" in n:
+        return n["exclusiveMinimum"]
+    if "minimum" in n:
+        return n["minimum"] - 1
+    if "exclusiveMaximum" in n:
+        return n["exclusiveMaximum"]
+    if "maximum" in n:
+        return n["maximum"] + 1
+    return None
+
+
+def test_every_numeric_key_rejects_nan_inf_and_out_of_range_values_naming_the_key():
+    """Walks every numeric key of the schema (scalars and the items of numeric lists) with NaN, +inf and a value
+    just past its bound; each must stop validation with a message naming that key."""
+    from neoflyby.config import schema
+
+    base = load_config()
+    tried, unbounded = 0, []
+    for path, node, is_array in _numeric_keys(schema()):
+        oor = _out_of_range(node)
+        if oor is None:
+            unbounded.append(".".join(path))
+        for bad in (float("nan"), float("inf"), oor):
+            if bad is None:
+                continue
+            cfg = copy.deepcopy(base)
+            parent = cfg
+            for k in path[:-1]:
+                parent = parent.setdefault(k, {})
+            if is_array:
+                cur = list(parent.get(path[-1]) or [1.0])
+                cur[0] = bad
+                parent[path[-1]] = cur
+            else:
+                parent[path[-1]] = bad
+            with pytest.raises(ConfigError) as e:
+                validate_config(cfg)
+            key = ".".join(path) + (".0" if is_array else "")
+            assert f"'{key}'" in str(e.value), (key, bad, str(e.value))
+            tried += 1
+    assert not unbounded, f"numeric keys without a bound: {unbounded}"
+    assert tried > 600
+
+
+@pytest.mark.parametrize("overlay, keys", [
+    ({"window": {"start_utc": "2031-01-01"}}, ["window.start_utc", "window.end_utc"]),
+    ({"window": {"start_utc": "2019-13-45"}}, ["window.start_utc"]),
+    ({"tours": {"sequences": {"start_utc": "1700-01-01"}}}, ["tours.sequences.start_utc"]),
+    ({"mass": {"flyby": {"fit": {"log10_min": 17}}}}, ["mass.flyby.fit.log10_min", "mass.flyby.fit.log10_max"]),
+    ({"navigation": {"dv_max_analysed_ms": 85}}, ["navigation.dv_max_analysed_ms", "navigation.dv_budget_ms"]),
+    ({"mass": {"flyby": {"masses_kg": [1e20]}}}, ["mass.flyby.masses_kg", "mass.flyby.fit.log10_max"]),
+    ({"tours": {"sequences": {"leg_min_days": 500}}}, ["tours.sequences.leg_min_days", "tours.sequences.leg_max_days"]),
+])
+def test_cross_field_rules_and_dates_name_every_key(overlay, keys):
+    cfg = copy.deepcopy(load_config())
+
+    def merge(a, b):
+        for k, v in b.items():
+            if isinstance(v, dict):
+                merge(a[k], v)
+            else:
+                a[k] = v
+
+    merge(cfg, overlay)
+    with pytest.raises(ConfigError) as e:
+        validate_config(cfg)
+    for k in keys:
+        assert f"'{k}'" in str(e.value), (k, str(e.value))
+
+
+def test_command_line_lists_are_coerced_item_by_item():
+    cfg = copy.deepcopy(load_config())
+    cfg["halo"]["extents_km"] = ["500000", "1500000", "800000"]
+    cfg["navigation"]["scenarios"]["vlim"] = "[7, 9]"
+    validate_config(cfg)
+    assert cfg["halo"]["extents_km"] == [500000.0, 1500000.0, 800000.0]
+    assert cfg["navigation"]["scenarios"]["vlim"] == [7, 9]
+    cfg["halo"]["extents_km"] = ["nan", "1500000", "800000"]
+    with pytest.raises(ConfigError, match="'halo.extents_km.0': nan is not a finite number"):
+        validate_config(cfg)

@@ -16,7 +16,7 @@ def _imp(n=6, seed=0):
         "designation": [f"2019 A{i}" for i in range(n)], "ca_tdb_jd": 2458800.5 + np.arange(n) * 10.0,
         "lpoint": ["L1", "L2"] * (n // 2), "departure_index": np.arange(n) % 3,
         "feasible": [True] * n, "dv_total_ms": rng.uniform(1, 80, n), "tof_days": rng.uniform(50, 150, n),
-        "reason": [""] * n, "imp_t_days": [list(rng.uniform(0, 1, 3)) for _ in range(n)], "solve_s": rng.uniform(0, 9, n),
+        "reason": [""] * n, "imp_t_days": [list(rng.uniform(0, 1, 3)) for _ in range(n)], "solve_wall_s": rng.uniform(0, 9, n),
     })
 
 
@@ -74,7 +74,7 @@ def test_change_within_and_beyond_tolerance(pair, tmp_path, capsys):
 def test_ignored_timing_columns_do_not_count(pair):
     a, b, df = pair
     d2 = df.copy()
-    d2["solve_s"] = d2["solve_s"] * 3
+    d2["solve_wall_s"] = d2["solve_wall_s"] * 3
     _write(b, d2)
     assert _run(a, b) == 0
 

@@ -178,7 +178,7 @@ def main():
         p = Path(f"results/impulsive/{name}.parquet")
         if p.exists():
             df = pd.read_parquet(p)
-            s = df["solve_s"].dropna()
+            s = df["solve_wall_s"].dropna()
             busy = _wall("logs/impulsive", f"{name}_[0-9]*.log")
             print(f"{name}: {len(df)} candidates, {int(df.feasible.sum())} feasible; per candidate median "
                   f"{s.median():.2f} s, p90 {s.quantile(0.9):.2f} s; sum of batch wall times {busy / 60:.1f} min "

@@ -65,10 +65,10 @@ def from_artifacts(res: Path, logs: Path):
         if f.exists():
             lt = pd.read_parquet(f)
             ok = lt[lt["feasible"].astype(bool)]
-            print(f"  suboptimal step per candidate [s]: {_pct(lt['subopt_s'])}")
+            print(f"  suboptimal step per candidate [s]: {_pct(lt['subopt_wall_s'])}")
             if len(ok):
                 print(f"  IPOPT iterations per problem: {_pct(ok['ipopt_iterations'])}")
-                print(f"  IPOPT solve time per problem [s]: {_pct(ok['solve_s'])}")
+                print(f"  IPOPT solve time per problem [s]: {_pct(ok['solve_wall_s'])}")
 
 
 def per_candidate(res: Path, n: int):

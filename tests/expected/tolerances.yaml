@@ -13,10 +13,4 @@ columns:
   collocation_miss_km: {abs: 1.0, rel: 1.0e-3, unit: km}
   m_final_kg: {abs: 1.0e-6, unit: kg}
   subopt_m_final_kg: {abs: 1.0e-6, unit: kg}
-ignore_columns:
-  - solve_s
-  - solve_s_all
-  - subopt_s
-  - "*_seconds"
-  - sim_s
-  - case_s
+ignore_columns: []   # wall-clock columns (*_wall_s) are ignored by default

@@ -1,22 +1,118 @@
 """``neoflyby`` command line: thin wrappers over the package.
 
 States are heliocentric ECLIPJ2000, km and km/s; epochs TDB Julian dates.
-Output is JSON on stdout; errors go to stderr with exit code 2.
+Output is strict JSON on stdout (RFC 8259: a value that is not a finite
+number is written as ``null`` and named under ``"non_finite"``). Every
+argument is checked before any computation (finite numbers, epochs inside
+DE421's coverage, a > 0 and 0 <= e < 1 for MOID, positive counts); every
+failure is one line on stderr naming the argument, exit code 2 (``diff``:
+0 same, 1 different, 2 error). ``NEOFLYBY_DEBUG=1`` adds the traceback of an
+unexpected error.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 
 import numpy as np
+
+SUN_RADIUS_KM = 695_700.0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with every usage error as one line on stderr and exit code 2."""
+
+    def error(self, message):
+        sys.stderr.write(f"{self.prog}: {message}\n")
+        sys.exit(2)
+
+
+def _finite(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = _finite(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"{text} must be > 0")
+    return v
+
+
+def _count(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"{v} must be at least {minimum}")
+        return v
+    return parse
+
+
+def _epoch(text: str) -> float:
+    """A TDB Julian date inside DE421's coverage (the perturbers are evaluated there; no extrapolation)."""
+    from .ephem import de421
+
+    v = _finite(text)
+    lo, hi = de421.coverage_tdb_jd()
+    if not lo <= v <= hi:
+        raise argparse.ArgumentTypeError(f"{text} is outside the DE421 ephemeris (TDB JD {lo:.1f} to {hi:.1f})")
+    return v
+
+
+def _vlim(text: str) -> float:
+    v = _finite(text)
+    if not 0 <= v <= 25:
+        raise argparse.ArgumentTypeError(f"{text}: a camera limiting magnitude in [0, 25] is expected")
+    return v
+
+
+def _strict(obj, path="", bad=None):
+    """(obj with every non-finite float replaced by None, list of the replaced paths)."""
+    bad = [] if bad is None else bad
+    if isinstance(obj, dict):
+        return {k: _strict(v, f"{path}.{k}" if path else str(k), bad)[0] for k, v in obj.items()}, bad
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v, f"{path}[{i}]", bad)[0] for i, v in enumerate(obj)], bad
+    if isinstance(obj, (float, np.floating)) and not math.isfinite(float(obj)):
+        bad.append(path)
+        return None, bad
+    if isinstance(obj, np.integer):
+        return int(obj), bad
+    if isinstance(obj, np.floating):
+        return float(obj), bad
+    if isinstance(obj, np.bool_):
+        return bool(obj), bad
+    return obj, bad
+
+
+def dump_json(out: dict, stream) -> None:
+    """Strict JSON: non-finite numbers become null and are named under ``non_finite``."""
+    clean, bad = _strict(out)
+    if bad:
+        clean["non_finite"] = {"fields": bad, "reason": "not a finite number (NaN or infinity), written as null"}
+    json.dump(clean, stream, indent=2, allow_nan=False)
+    stream.write("\n")
 
 
 def _cmd_propagate(a) -> dict:
     from . import timescales as ts
     from .dynamics import nbody
 
+    r = float(np.linalg.norm(a.state[:3]))
+    if r <= SUN_RADIUS_KM:
+        raise ValueError(f"--state: heliocentric distance {r:.0f} km is inside the Sun (radius {SUN_RADIUS_KM:.0f} km)")
     ctx = nbody.make_context(bodies=a.bodies, gr=not a.no_gr)
     t0, t1 = float(ts.jd_to_et(a.epoch_tdb_jd)), float(ts.jd_to_et(a.to_tdb_jd))
     out = {"epoch_tdb_jd": a.to_tdb_jd, "frame": "ECLIPJ2000", "center": "Sun", "units": "km, km/s",
@@ -64,6 +160,10 @@ def _cmd_halo(a) -> dict:
 
     cfg = load_config(a.config)
     mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    for name, v in (("--az-km", [a.az_km] if a.az_km is not None else []), ("--extents-km", a.extents_km or [])):
+        if any(x > 2.0e6 for x in v):
+            raise ValueError(f"{name}: {max(v):g} km is beyond the halo family the corrector continues "
+                             f"(up to 2,000,000 km; L1/L2 are 1.5e6 km from the Earth)")
     if a.az_km is not None:
         h = halo_mod.halo_for_extents(a.lpoint, mu, L, (np.nan, np.nan, a.az_km), a.family, weights=(0, 0, 1))
     else:
@@ -79,6 +179,10 @@ def _cmd_halo(a) -> dict:
 def _cmd_moid(a) -> dict:
     from .moid import moid
 
+    for k, (sa, e, i, _, _) in enumerate(a.elements, start=1):
+        if sa <= 0 or not 0 <= e < 1 or not 0 <= i <= 180:
+            raise ValueError(f"--elements (orbit {k}): expected a > 0 au, 0 <= e < 1 and 0 <= i <= 180 deg, got "
+                             f"a = {sa:g}, e = {e:g}, i = {i:g}")
     d, flag = moid(a.elements[0], a.elements[1], degrees=True)
     return {"moid_au": d, "moid_flag": flag, "elements": a.elements, "units": "a in au, angles in deg"}
 
@@ -97,7 +201,11 @@ def _cmd_design(a) -> dict:
 
     cfg = load_config(a.config)
     cat, _ = parse_catalog(cfg["data"]["catalog_path"], cfg["catalog"]["max_bad_fraction"])
-    one = select_asteroids(cat, [a.asteroid])
+    try:
+        one = select_asteroids(cat, [a.asteroid])
+    except KeyError:
+        raise ValueError(f"--asteroid: {a.asteroid!r} is not in the catalogue {cfg['data']['catalog_path']} "
+                         f"(give a designation, name or number)") from None
     win = window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"])
     ctx = model_context(cfg["propagator"])
     ca, _ = stages.close_approaches(one, ctx, *win, cfg["close_approaches"]["dist_max_au"], cfg["propagator"]["rtol"])
@@ -112,8 +220,8 @@ def _cmd_design(a) -> dict:
     mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     H, _, _ = cstage.compute_halos([a.lpoint], cfg["halo"]["family"], cfg["halo"]["extents_km"], mu, L, 501)
     dep = cstage.compute_departures(H, cfg["halo"]["family"], cfg["departures"]["n_points"], L)
-    if not 0 <= a.departure < len(dep):
-        raise ValueError(f"--departure must be in 0..{len(dep) - 1}")
+    if not a.departure < len(dep):
+        raise ValueError(f"--departure: {a.departure} is not a departure point (0..{len(dep) - 1})")
     cand = pd.DataFrame([{"designation": enc["designation"].iloc[0], "ca_tdb_jd": enc["ca_tdb_jd"].iloc[0],
                           "lpoint": a.lpoint, "departure_index": a.departure}])
     out = dstage.design_cr3bp(cand, dep, eph, cfg["impulsive"], mu, L, win)
@@ -147,7 +255,10 @@ def _cmd_navigate(a) -> dict:
     cat = read_parquet(res / "ingest" / "catalog.parquet")
     from .catalog.mpc import find_asteroid
 
-    des = find_asteroid(cat, a.asteroid)["designation"]
+    try:
+        des = find_asteroid(cat, a.asteroid)["designation"]
+    except KeyError:
+        raise ValueError(f"--asteroid: {a.asteroid!r} is not in {res / 'ingest' / 'catalog.parquet'}") from None
     rows = imp[(imp["designation"] == des) & (imp["lpoint"] == a.lpoint) & imp["feasible"]]
     if a.departure is not None:
         rows = rows[rows["departure_index"] == a.departure]
@@ -186,7 +297,12 @@ def _cmd_diff(a) -> int:
         if a.write_summary:
             from .io import write_text_atomic
 
-            write_text_atomic(a.write_summary, json.dumps(df.summarize(Path(a.run_a)), indent=1, sort_keys=True))
+            out = Path(a.write_summary)
+            if out.is_dir():
+                raise df.DiffError(f"--write-summary {out}: is a directory; give a file name (e.g. {out}/summary.json)")
+            if not out.parent.is_dir():
+                raise df.DiffError(f"--write-summary {out}: directory {out.parent} does not exist")
+            write_text_atomic(out, json.dumps(df.summarize(Path(a.run_a)), indent=1, sort_keys=True))
             print(f"wrote summary of {a.run_a} to {a.write_summary}")
             return 0
         if a.run_b is None:
@@ -207,35 +323,35 @@ def _cmd_diff(a) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
-    p = argparse.ArgumentParser(prog="neoflyby", description=__doc__.splitlines()[0])
+    p = _Parser(prog="neoflyby", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     pr = sub.add_parser("propagate", help="propagate a heliocentric ECLIPJ2000 state in the n-body model")
-    pr.add_argument("--epoch-tdb-jd", type=float, required=True)
-    pr.add_argument("--state", type=float, nargs=6, required=True, metavar=("X", "Y", "Z", "VX", "VY", "VZ"),
+    pr.add_argument("--epoch-tdb-jd", type=_epoch, required=True, help="TDB Julian date inside DE421")
+    pr.add_argument("--state", type=_finite, nargs=6, required=True, metavar=("X", "Y", "Z", "VX", "VY", "VZ"),
                     help="km and km/s")
-    pr.add_argument("--to-tdb-jd", type=float, required=True)
+    pr.add_argument("--to-tdb-jd", type=_epoch, required=True, help="TDB Julian date inside DE421")
     pr.add_argument("--bodies", nargs="*", default=list(DEFAULT_PERTURBERS))
     pr.add_argument("--no-gr", action="store_true", help="drop the 1PN solar term")
-    pr.add_argument("--rtol", type=float, default=1e-12)
+    pr.add_argument("--rtol", type=_positive, default=1e-12)
     pr.add_argument("--stm", action="store_true", help="also print the 6x6 state-transition matrix")
     pr.set_defaults(func=_cmd_propagate)
     ha = sub.add_parser("halo", help="corrected halo orbit about Sun-EMB L1/L2 (JSON)")
     ha.add_argument("--lpoint", choices=["L1", "L2"], required=True)
     g = ha.add_mutually_exclusive_group()
-    g.add_argument("--az-km", type=float, help="z range of the orbit (km)")
-    g.add_argument("--extents-km", type=float, nargs=3, metavar=("X", "Y", "Z"),
+    g.add_argument("--az-km", type=_positive, help="z range of the orbit (km)")
+    g.add_argument("--extents-km", type=_positive, nargs=3, metavar=("X", "Y", "Z"),
                    help="x, y, z ranges (km), matched in the least-squares sense (default: config)")
     ha.add_argument("--family", choices=["northern", "southern"], default="northern")
     ha.add_argument("--config", default=None)
     ha.set_defaults(func=_cmd_halo)
     mo = sub.add_parser("moid", help="minimum orbit intersection distance of two orbits (au)")
-    mo.add_argument("--elements", type=float, nargs=5, action="append", required=True,
+    mo.add_argument("--elements", type=_finite, nargs=5, action="append", required=True,
                     metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"), help="give twice")
     mo.set_defaults(func=_cmd_moid)
     de = sub.add_parser("design", help="impulsive flyby of one asteroid from one departure point (JSON)")
     de.add_argument("--asteroid", required=True, help="designation, name or number")
     de.add_argument("--lpoint", choices=["L1", "L2"], required=True)
-    de.add_argument("--departure", type=int, required=True, help="departure point index")
+    de.add_argument("--departure", type=_count(0), required=True, help="departure point index")
     de.add_argument("--model", choices=["cr3bp", "ephemeris"], default="cr3bp")
     de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: first)")
     de.add_argument("--config", default=None)
@@ -252,11 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
     nv = sub.add_parser("navigate", help="Monte Carlo B-plane statistics of one flyby from a run's artifacts (JSON)")
     nv.add_argument("--asteroid", required=True, help="designation, name or number")
     nv.add_argument("--lpoint", choices=["L1", "L2"], required=True)
-    nv.add_argument("--departure", type=int, default=None, help="departure point (default: the cheapest)")
-    nv.add_argument("--runs", type=int, default=1000)
+    nv.add_argument("--departure", type=_count(0), default=None, help="departure point (default: the cheapest)")
+    nv.add_argument("--runs", type=_count(10), default=1000, help="Monte Carlo runs (at least 10)")
     nv.add_argument("--strategy", default="two-tcm",
                     choices=["two-tcm", "one-tcm", "no-tcm", "no-relnav", "tcm1-threshold", "tcm1-prescheduled"])
-    nv.add_argument("--vlim", type=float, default=None, help="camera limiting magnitude (default: config)")
+    nv.add_argument("--vlim", type=_vlim, default=None, help="camera limiting magnitude (default: config)")
     nv.add_argument("--results", default="results", help="results directory of a pipeline run")
     nv.add_argument("--config", default=None)
     nv.set_defaults(func=_cmd_navigate)
@@ -275,11 +391,17 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     try:
         out = args.func(args)
-    except (ValueError, KeyError, RuntimeError, FileNotFoundError) as exc:
-        print(f"neoflyby {args.command}: {exc}", file=sys.stderr)
+    except (ValueError, KeyError, RuntimeError, OSError) as exc:
+        msg = "; ".join(ln.strip() for ln in str(exc).strip("'\"").splitlines() if ln.strip())
+        print(f"neoflyby {args.command}: {msg or type(exc).__name__}", file=sys.stderr)
         return 2
-    json.dump(out, sys.stdout, indent=2)
-    sys.stdout.write("\n")
+    except Exception as exc:  # noqa: BLE001 - the CLI's contract is one line and exit 2, never a traceback
+        if os.environ.get("NEOFLYBY_DEBUG"):
+            raise
+        print(f"neoflyby {args.command}: unexpected {type(exc).__name__}: {exc} (NEOFLYBY_DEBUG=1 shows the "
+              f"traceback)", file=sys.stderr)
+        return 2
+    dump_json(out, sys.stdout)
     return 0
 
 

@@ -3,11 +3,23 @@
 The schema lives at ``workflow/schemas/config.schema.json`` (the Snakefile
 and the CLI both validate with it). Errors name the key path and what was
 expected, e.g. ``config key 'targets.h_mx': unknown key``.
+
+Three checks the schema language cannot state run after it, at start-up
+(before any rule, so a bad value never costs upstream work):
+
+* every number anywhere in the configuration is finite (JSON Schema's
+  ``minimum`` lets NaN through, since every comparison with NaN is false);
+* every date key parses as an ISO UTC date inside DE421's coverage
+  (:data:`DATE_KEYS`);
+* the cross-field rules of :data:`CROSS_RULES`, each failure one message
+  naming both keys.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
@@ -47,29 +59,140 @@ def _describe(err: jsonschema.ValidationError) -> str:
     return f"config key '{path or '<top>'}': {err.message}"
 
 
+def _coerce_value(v, sub: dict):
+    """A string (or a list of strings) from the command line turned into the schema's type when it parses."""
+    t = sub.get("type")
+    if isinstance(v, list) and t == "array":
+        return [_coerce_value(x, sub.get("items", {})) for x in v]
+    if not isinstance(v, str):
+        return v
+    try:
+        if t == "number":
+            return float(v)
+        if t == "integer" and v.strip().lstrip("+-").isdigit():
+            return int(v)
+        if t == "boolean" and v.strip().lower() in ("true", "false"):
+            return v.strip().lower() == "true"
+        if t == "array" and v.strip().startswith("["):
+            return _coerce_value(yaml.safe_load(v), sub)
+    except (ValueError, yaml.YAMLError):
+        pass
+    return v
+
+
 def _coerce_strings(node, sch: dict) -> None:
-    """Snakemake's ``--config 'stage={key: 90}'`` delivers nested values as strings: turn a string into the
-    number/integer/boolean the schema asks for when it parses as one (anything else is left for the validator)."""
+    """Snakemake's ``--config 'stage={key: 90}'`` delivers nested values - list items too - as strings: turn a
+    string into the number/integer/boolean/array the schema asks for when it parses as one (anything else is
+    left for the validator)."""
     if not isinstance(node, dict):
         return
     for key, sub in sch.get("properties", {}).items():
         if key not in node:
             continue
-        v, t = node[key], sub.get("type")
-        if isinstance(v, str):
-            try:
-                if t == "number":
-                    node[key] = float(v)
-                elif t == "integer" and v.strip().lstrip("+-").isdigit():
-                    node[key] = int(v)
-                elif t == "boolean" and v.strip().lower() in ("true", "false"):
-                    node[key] = v.strip().lower() == "true"
-                elif t == "array" and v.strip().startswith("["):
-                    node[key] = yaml.safe_load(v)
-            except ValueError:
-                pass
-        elif isinstance(v, dict) and t == "object":
+        v = node[key]
+        if isinstance(v, dict) and sub.get("type") == "object":
             _coerce_strings(v, sub)
+        else:
+            node[key] = _coerce_value(v, sub)
+
+
+def _non_finite(node, path: str = "") -> list[str]:
+    """Messages for every NaN or infinite number in the configuration."""
+    out = []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            out += _non_finite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += _non_finite(v, f"{path}.{i}")
+    elif isinstance(node, float) and not math.isfinite(node):
+        out.append(f"config key '{path}': {node} is not a finite number")
+    return out
+
+
+def _get(cfg: dict, key: str):
+    node = cfg
+    for k in key.split("."):
+        if not isinstance(node, dict) or k not in node:
+            return None
+        node = node[k]
+    return node
+
+
+# ISO UTC dates of the configuration (checked to parse and to fall inside DE421's coverage)
+DATE_KEYS = ("window.start_utc", "window.end_utc", "tours.sequences.start_utc")
+
+
+def _dates(cfg: dict) -> tuple[dict, list[str]]:
+    from .ephem.de421 import coverage_tdb_jd
+    from .timescales import utc_to_tdb_jd
+
+    lo, hi = coverage_tdb_jd()
+    jd, errs = {}, []
+    for key in DATE_KEYS:
+        v = _get(cfg, key)
+        if v is None:
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # ERFA's "dubious year" for dates without leap-second data
+                j = float(utc_to_tdb_jd(str(v)))
+        except ValueError:
+            errs.append(f"config key '{key}': {v!r} is not an ISO UTC date (expected YYYY-MM-DD or "
+                        f"YYYY-MM-DDTHH:MM:SS)")
+            continue
+        if not lo <= j <= hi:
+            errs.append(f"config key '{key}': {v} is outside the DE421 ephemeris (TDB JD {lo:.1f}-{hi:.1f})")
+            continue
+        jd[key] = j
+    return jd, errs
+
+
+# (first key, second key, rule, what is expected) - values of both keys are passed to the rule
+CROSS_RULES = [
+    ("window.start_utc", "window.end_utc", lambda a, b: a < b, "the window must end after it starts"),
+    ("mass.flyby.fit.log10_min", "mass.flyby.fit.log10_max", lambda a, b: a < b,
+     "the mass fit's lower log10 bound must be below its upper bound"),
+    ("navigation.dv_max_analysed_ms", "navigation.dv_budget_ms", lambda a, b: a < b,
+     "analysed asteroids must leave some of the dV budget for TCMs (02 section 2: <= 75 of 80 m/s)"),
+    ("navigation.dv_max_analysed_ms", "navigation.scenarios.dv_budget_ms", lambda a, b: all(a < x for x in b),
+     "every scenario budget must exceed the analysed nominal dV"),
+    ("navigation.grid_min", "navigation.phase2_every_min", lambda a, b: b >= a,
+     "relative-navigation observations cannot be denser than the STM grid"),
+    ("tours.initial_orbits.r_min_au", "tours.initial_orbits.r_max_au", lambda a, b: a <= b,
+     "the initial-orbit radius grid must not be empty"),
+    ("tours.sequences.leg_min_days", "tours.sequences.leg_max_days", lambda a, b: a < b,
+     "the shortest leg must be shorter than the longest"),
+    ("tours.sequences.leg_max_days", "tours.sequences.tour_max_days", lambda a, b: a <= b,
+     "a leg cannot be longer than the whole tour"),
+    ("tours.sequences.diameter_min_m", "tours.sequences.large_min_m", lambda a, b: a <= b,
+     "the 'large' threshold must not be below the smallest diameter searched"),
+    ("tours.sequences.large_min_m", "tours.diameter_max_m", lambda a, b: a < b,
+     "the 'large' threshold must be inside the tour population (D < tours.diameter_max_m)"),
+    ("tours.reference_tour.transfer_days_min", "tours.reference_tour.transfer_days_max", lambda a, b: a <= b,
+     "the Earth-to-initial-orbit transfer durations must not be empty"),
+    ("mass.lidar.bin_ps", "mass.lidar.gate_ns", lambda a, b: a < b * 1e3, "the time bin must be shorter than the gate"),
+    ("mass.flyby.masses_kg", "mass.flyby.fit.log10_min", lambda a, b: all(math.log10(m) > b for m in a),
+     "every true mass must lie inside the fit's range (else the estimate is clipped to its edge)"),
+    ("mass.flyby.masses_kg", "mass.flyby.fit.log10_max", lambda a, b: all(math.log10(m) < b for m in a),
+     "every true mass must lie inside the fit's range (else the estimate is clipped to its edge)"),
+]
+
+
+def _cross(cfg: dict, jd: dict) -> list[str]:
+    errs = []
+    for ka, kb, rule, what in CROSS_RULES:
+        a = jd.get(ka, _get(cfg, ka))
+        b = jd.get(kb, _get(cfg, kb))
+        if a is None or b is None or (ka in DATE_KEYS and ka not in jd) or (kb in DATE_KEYS and kb not in jd):
+            continue
+        try:
+            ok = bool(rule(a, b))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            errs.append(f"config keys '{ka}' = {_get(cfg, ka)!r} and '{kb}' = {_get(cfg, kb)!r}: {what}")
+    return errs
 
 
 def validate_config(config: dict) -> dict:
@@ -82,8 +205,12 @@ def validate_config(config: dict) -> dict:
     _coerce_strings(config, schema())
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
-    if errors:
-        raise ConfigError("invalid configuration:\n  " + "\n  ".join(_describe(e) for e in errors))
+    msgs = [_describe(e) for e in errors] + _non_finite(config)
+    if not msgs:
+        jd, date_errs = _dates(config)
+        msgs = date_errs + _cross(config, jd)
+    if msgs:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(dict.fromkeys(msgs)))
     _fill_defaults(config, schema())
     return config
 

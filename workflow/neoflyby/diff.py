@@ -64,7 +64,10 @@ KEYS = [
     ["t_tdb_jd"],
     ["range_km"],
 ]
-DEFAULT_IGNORE = ["solve_s", "subopt_s", "*_seconds", "wall_s"]
+# wall-clock timings, by the naming convention of every artifact: a column holding seconds of computing time
+# (not a physical duration) is named ``<step>_wall_s``; they differ between any two runs and never count
+WALL_CLOCK_PATTERN = "*_wall_s"
+DEFAULT_IGNORE = [WALL_CLOCK_PATTERN]
 MAX_SUMMARY_ROWS = 300
 
 
@@ -102,13 +105,27 @@ class Tolerances:
             raise DiffError(f"tolerance file {p}: unknown key(s) {sorted(unknown)}; expected default, columns, "
                             f"artifacts, ignore_columns")
         dflt = d.get("default", {}) or {}
-        for name, spec in list((d.get("columns") or {}).items()) + [
-                (f"{a}:{c}", s) for a, ad in (d.get("artifacts") or {}).items()
-                for c, s in ((ad or {}).get("columns") or {}).items()]:
+        for key in ("columns", "artifacts"):
+            if not isinstance(d.get(key) or {}, dict):
+                raise DiffError(f"tolerance file {p}: '{key}' must be a mapping")
+        for a, ad in (d.get("artifacts") or {}).items():
+            if not isinstance(ad or {}, dict) or not set(ad or {}) <= {"columns", "ignore"}:
+                raise DiffError(f"tolerance file {p}: artifact '{a}' needs a mapping with columns/ignore")
+        specs = [("default", dflt)] + list((d.get("columns") or {}).items()) + [
+            (f"{a}:{c}", s) for a, ad in (d.get("artifacts") or {}).items()
+            for c, s in (((ad or {}).get("columns") or {}).items())]
+        for name, spec in specs:
             if not isinstance(spec, dict) or not set(spec) <= {"abs", "rel", "unit"}:
                 raise DiffError(f"tolerance file {p}: column '{name}' needs a mapping with abs/rel/unit")
+            for k in ("abs", "rel"):
+                v = spec.get(k, 0.0)
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                    raise DiffError(f"tolerance file {p}: '{name}.{k}' = {v!r}: expected a finite number >= 0")
+        ign = d.get("ignore_columns") or []
+        if not isinstance(ign, list) or not all(isinstance(x, str) for x in ign):
+            raise DiffError(f"tolerance file {p}: 'ignore_columns' must be a list of column names or patterns")
         return cls(float(dflt.get("abs", 0.0)), float(dflt.get("rel", 1e-9)), d.get("columns") or {},
-                   d.get("artifacts") or {}, list(DEFAULT_IGNORE) + list(d.get("ignore_columns") or []))
+                   d.get("artifacts") or {}, list(DEFAULT_IGNORE) + list(ign))
 
     def for_column(self, artifact: str, col: str):
         spec = dict(self.columns.get(col, {}))
@@ -154,8 +171,12 @@ def load_dir(root: Path) -> dict:
             meta = read_meta(p)
         except Exception as exc:  # pyarrow raises several types
             raise DiffError(f"{p}: unreadable Parquet ({exc})") from exc
+        if not meta.get("artifact"):
+            raise DiffError(f"{p}: not a neoflyby artifact (no provenance metadata); diff compares pipeline runs")
         out[rel] = {"schema": {c: str(t) for c, t in df.dtypes.items()}, "frame": df,
                     "provenance": _prov(meta)}
+    if not out:
+        raise DiffError(f"{root}: no Parquet artifacts under it (not a results directory of a run)")
     return out
 
 
@@ -206,10 +227,15 @@ def load_side(path: str | Path) -> dict:
             d = json.loads(p.read_text())
         except (OSError, ValueError) as exc:
             raise DiffError(f"{p}: not a summary JSON ({exc})") from exc
-        if not isinstance(d, dict) or "artifacts" not in d:
-            raise DiffError(f"{p}: JSON without an 'artifacts' mapping (write one with --write-summary)")
+        if not isinstance(d, dict) or not isinstance(d.get("artifacts"), dict) or d.get("neoflyby_summary") != 1:
+            raise DiffError(f"{p}: not a neoflyby summary JSON (expected neoflyby_summary: 1 and an 'artifacts' "
+                            f"mapping; write one with --write-summary)")
         out = {}
         for rel, e in d["artifacts"].items():
+            if not (isinstance(e, dict) and isinstance(e.get("schema"), dict)
+                    and (isinstance(e.get("rows"), list) or isinstance(e.get("stats"), dict))):
+                raise DiffError(f"{p}: artifact '{rel}' needs a 'schema' mapping and 'rows' (a list) or 'stats' "
+                                f"(a mapping)")
             fr = pd.DataFrame(e["rows"]) if "rows" in e else None
             if fr is not None and len(fr) == 0:
                 fr = pd.DataFrame(columns=list(e["schema"]))

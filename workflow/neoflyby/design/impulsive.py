@@ -288,7 +288,7 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
             "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0}
     if not cands:
-        info["solve_s"] = _time.perf_counter() - t0
+        info["solve_wall_s"] = _time.perf_counter() - t0
         return None, info
     best = min(cands, key=lambda s: s.total_ms)
     if one is not None and best is not one and one.total_ms <= best.total_ms:
@@ -300,5 +300,5 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
             if p.total_ms < best.total_ms - 1e-6:
                 info["polish_gain_ms"] = best.total_ms - p.total_ms
                 best = p
-    info["solve_s"] = _time.perf_counter() - t0
+    info["solve_wall_s"] = _time.perf_counter() - t0
     return best, info

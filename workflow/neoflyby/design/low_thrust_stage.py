@@ -14,7 +14,7 @@ Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
 encounter, GA evaluations, seconds), ``ipopt_iterations``, ``ipopt_status``,
-``solve_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
+``solve_wall_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
 ``collocation_attempts``: the solve is retried with a sparser arc mesh, then
 1.5x the intervals, when IPOPT or the trim fails or the validated dV exceeds
 the guess's by more than ``collocation_accept_over_guess_ms``; the cheapest
@@ -144,7 +144,7 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
     sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"], p["ga_gen"], row_seed,
                               allow_linear=p["linear_direction"])
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
-                 info["evaluations_linear"], "subopt_s": info["seconds"]})
+                 info["evaluations_linear"], "subopt_wall_s": info["seconds"]})
     if sol is None:
         return {**base, "feasible": False, "subopt_feasible": False,
                 "reason": "no suboptimal low-thrust guess within the propellant and TOF limits"}
@@ -184,12 +184,12 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
             best = dict(dv=dv, res=res, trim=trim, miss=miss, v=v, m_f=m_f, n=n, k=k)
         if dv <= dv_s + p["collocation_accept_over_guess_ms"]:
             break
-    base.update({"ipopt_iterations_all": iters, "solve_s_all": solve_s, "collocation_attempts": k})
+    base.update({"ipopt_iterations_all": iters, "solve_all_wall_s": solve_s, "collocation_attempts": k})
     if best is None:
         return {**base, "feasible": False, "reason": last_reason, "ipopt_status": res.status,
-                "ipopt_iterations": res.iterations, "solve_s": res.solve_s}
+                "ipopt_iterations": res.iterations, "solve_wall_s": res.solve_s}
     res, trim, seg = best["res"], best["trim"], best["trim"].segments
-    base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_s": res.solve_s,
+    base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_wall_s": res.solve_s,
                  "collocation_intervals": best["n"], "collocation_attempt_used": best["k"],
                  "bangbang_share": res.bangbang_share, "collocation_miss_km": trim.miss_before * ref["L"],
                  "trim_iterations": trim.iterations})

@@ -92,8 +92,8 @@ def low_thrust_facts(model: str, imp: pd.DataFrame, lt: pd.DataFrame) -> dict:
                     "bangbang_share_min": float(f["bangbang_share"].min()),
                     "ipopt_iterations_median": float(np.median(f["ipopt_iterations"])),
                     "ipopt_iterations_p90": float(np.percentile(f["ipopt_iterations"], 90)),
-                    "ipopt_solve_s_median": float(np.median(f["solve_s"])),
-                    "ipopt_solve_s_p90": float(np.percentile(f["solve_s"], 90)),
+                    "ipopt_solve_wall_s_median": float(np.median(f["solve_wall_s"])),
+                    "ipopt_solve_wall_s_p90": float(np.percentile(f["solve_wall_s"], 90)),
                     "collocation_miss_km_median": float(np.median(f["collocation_miss_km"])),
                     "miss_km_max": float(f["miss_km"].max()),
                     "n_arcs_counts": {str(k): int(v) for k, v in f["n_arcs"].value_counts().sort_index().items()}})

@@ -98,7 +98,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
         prog.update()
         if best is None:
             rec = _blank(c, "no converged trajectory within the dV budget and TOF limit")
-            rec.update({k: info.get(k) for k in ("n_eval", "solve_s")})
+            rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")})
             rows.append(rec)
             continue
         P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
@@ -128,7 +128,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
             **_vec_cols("dv2_in", problem.synodic_vector_to_inertial(
                 dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
             "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
-            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_s": info["solve_s"],
+            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
         })
         rows.append(rec)
     return _finish(rows)
@@ -157,7 +157,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         prog.update()
         if best is None:
             rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
-            rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_s": info.get("solve_s")})
+            rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s")})
             rows.append(rec)
             continue
         P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
@@ -178,7 +178,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
             "source": best.source, **_vec_cols("dv1_in", best.dv1 * 1e3), **_vec_cols("dv2_in", best.dv2 * 1e3),
             **{f"dep_{k}": float(v) for k, v in zip(problem.STATE_COLS, st.s0)},
             "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
-            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_s": info["solve_s"],
+            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
             "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],
         })
         rows.append(rec)

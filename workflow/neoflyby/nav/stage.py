@@ -169,8 +169,8 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
             t1 = _time.perf_counter()
             o = mc.simulate(model, st, runs, case_seed(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
             out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
-                               "sim_s": _time.perf_counter() - t1})
-        out[-1]["case_s"] = _time.perf_counter() - t_start
+                               "sim_wall_s": _time.perf_counter() - t1})
+        out[-1]["case_wall_s"] = _time.perf_counter() - t_start
     return pd.DataFrame(out)
 
 
