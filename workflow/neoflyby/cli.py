@@ -320,6 +320,69 @@ def _cmd_diff(a) -> int:
     return 0 if rep["ok"] else 1
 
 
+def _live_snakemake(workdir) -> list[int]:
+    """PIDs of running Snakemake processes working in ``workdir`` (Linux /proc: cwd or --directory)."""
+    from pathlib import Path
+
+    wd = Path(workdir).resolve()
+    pids = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if int(proc.name) == os.getpid():
+                continue
+            argv = (proc / "cmdline").read_bytes().split(b"\0")
+            if not any(b"snakemake" in x for x in argv[:3]) or any(x == b"--unlock" for x in argv):
+                continue
+            cwd = (proc / "cwd").resolve()
+            dirs = [Path(argv[i + 1].decode()) for i, x in enumerate(argv[:-1]) if x in (b"--directory", b"-d")]
+            if any((cwd / d).resolve() == wd for d in dirs) or (not dirs and cwd == wd):
+                pids.append(int(proc.name))
+        except (OSError, ValueError):
+            continue
+    return pids
+
+
+def _cmd_resume(a) -> int:
+    """Resume an interrupted run (SIGINT, SIGKILL, power loss) with one command.
+
+    Refuses while a Snakemake process works in the directory. Otherwise removes
+    the stale lock a killed run leaves (``snakemake --unlock``), deletes the
+    temporary files of writes that never reached their atomic rename
+    (``results/**/.*.tmp``; finished artifacts are never touched), and reruns
+    with ``--rerun-incomplete`` - every job Snakemake recorded as started but
+    not finished runs again, everything finished is kept."""
+    import subprocess
+    from pathlib import Path
+
+    extra = list(a.snakemake_args)
+    if extra and extra[0] == "--":
+        extra = extra[1:]
+    wd = Path(a.directory).resolve()
+    live = _live_snakemake(wd)
+    if live:
+        print(f"neoflyby resume: a Snakemake run is still working in {wd} (pid {', '.join(map(str, live))}); "
+              f"wait for it or stop it first", file=sys.stderr)
+        return 2
+    base = [sys.executable, "-m", "snakemake", "--directory", str(wd)]
+    if a.snakefile:
+        base += ["--snakefile", a.snakefile]
+    for c in a.configfile or []:
+        base += ["--configfile", c]
+    stale = [p for p in (wd / "results").rglob(".*.tmp")] if (wd / "results").is_dir() else []
+    for p in stale:
+        p.unlink(missing_ok=True)
+    locks = list((wd / ".snakemake" / "locks").glob("*")) if (wd / ".snakemake" / "locks").is_dir() else []
+    if locks:
+        r = subprocess.run(base + ["--unlock"], capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"neoflyby resume: snakemake --unlock failed: {r.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
+            return 2
+    print(f"neoflyby resume: {len(locks)} stale lock file(s) removed, {len(stale)} unfinished temporary "
+          f"file(s) deleted; rerunning incomplete jobs", file=sys.stderr)
+    cores = [] if any(x in ("--cores", "-c", "--jobs", "-j", "--profile") for x in extra) else ["--cores", "2"]
+    return subprocess.run(base + cores + ["--rerun-incomplete"] + extra).returncode
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -376,6 +439,12 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--results", default="results", help="results directory of a pipeline run")
     nv.add_argument("--config", default=None)
     nv.set_defaults(func=_cmd_navigate)
+    rs = sub.add_parser("resume", help="resume an interrupted or killed run: unlock, clean, rerun incomplete jobs")
+    rs.add_argument("--directory", default=".", help="the run's working directory (default: here)")
+    rs.add_argument("--snakefile", default=None)
+    rs.add_argument("--configfile", action="append", default=None)
+    rs.add_argument("snakemake_args", nargs=argparse.REMAINDER, help="passed on to snakemake (after --)")
+    rs.set_defaults(func=_cmd_resume)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -387,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
-    if args.command == "diff":
+    if args.command in ("diff", "resume"):
         return args.func(args)
     try:
         out = args.func(args)
