@@ -71,21 +71,36 @@ with rule_logging(sm.log[0], "reference_tour") as log:
             log.warning("sequence %d, transfer of %.0f days: %s", k, days, exc)
             tried.append({"rank": int(k), "transfer_days": days, "status": str(exc)})
             continue
-        ok = res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and \
-            bool(np.all(res.misses_km <= q["validation_max_km"]))
+        converged = res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
         log.info("sequence %d (%s), transfer of %.0f days (Lambert proxy %.2f km/s): %s after %d iterations, "
-                 "dV %.3f km/s, validation misses per leg %s km (cumulative from the Earth %s km)", k,
-                 ", ".join(row["members"]), days, proxy, res.status, res.iterations, res.dv_kms,
+                 "dV %.3f km/s, collocation re-flown open loop: misses per leg %s km (cumulative from the Earth "
+                 "%s km)", k, ", ".join(row["members"]), days, proxy, res.status, res.iterations, res.dv_kms,
                  np.array2string(res.misses_km, precision=1), np.array2string(res.misses_cum_km, precision=1))
-        tried.append({"rank": int(k), "transfer_days": days, "status": res.status, "dv_kms": res.dv_kms,
-                      "lambert_proxy_kms": float(proxy), "max_miss_km": float(res.misses_km.max())})
-        if ok:
-            best = (days, res, row)
-            break
+        entry = {"rank": int(k), "transfer_days": days, "status": res.status, "dv_kms": res.dv_kms,
+                 "lambert_proxy_kms": float(proxy), "collocation_max_miss_km": float(res.misses_cum_km.max())}
+        if converged:
+            try:
+                closed, cl = rt.closed(res, t_ev, r_ev, io_planar, q["thrust_1au_mn"] * 1e-3, q["isp_s"],
+                                       q["mass_kg"], q["close_km"])
+            except RuntimeError as exc:
+                log.warning("sequence %d, transfer of %.0f days: closure failed: %s", k, days, exc)
+                tried.append(entry | {"status": f"closure failed: {exc}"})
+                continue
+            log.info("closure on the flown trajectory: misses %s km, initial-orbit velocity miss %.2e km/s, "
+                     "Newton iterations per phase %s, largest control change %.2e of T_max, dV %.3f -> %.3f km/s",
+                     np.array2string(cl.misses_km, precision=4), cl.io_dv_miss_kms, cl.iterations, cl.du_max,
+                     res.dv_kms, closed.dv_kms)
+            entry |= {"dv_kms": closed.dv_kms, "max_miss_km": float(cl.misses_km.max())}
+            tried.append(entry)
+            if bool(np.all(cl.misses_km <= q["validation_max_km"])):
+                best = (days, closed, row, res, cl)
+                break
+            continue
+        tried.append(entry)
     if best is None:
         raise RuntimeError(f"no converged, validated low-thrust reference tour among {len(cands)} candidates "
                            f"(tours.reference_tour.max_candidates x transfers_per_sequence): {tried}")
-    days, res, tour = best
+    days, res, tour, nlp, cl = best
     thr = res.throttle
     tmax = q["thrust_1au_mn"] * (1.495978707e8 / np.hypot(res.state[:, 0], res.state[:, 1])) ** 2
     df = pd.DataFrame({"t_tdb_jd": res.t_jd, "utc": ts.tdb_jd_to_utc_iso(res.t_jd), "phase": res.phase,
@@ -101,8 +116,11 @@ with rule_logging(sm.log[0], "reference_tour") as log:
              "propellant_kg": res.propellant_kg, "duration_days": float(res.t_jd[-1] - res.t_jd[0]),
              "launch_utc": str(df.utc.iat[0]), "thrust_days": float(dt[on].sum()),
              "impulsive_dv_kms": float(tour["dv_total_kms"]), "ipopt_status": res.status,
-             "validation_miss_km": [float(x) for x in res.misses_km],
-             "validation_miss_cumulative_km": [float(x) for x in res.misses_cum_km], "tried": tried}
+             "validation_miss_km": [float(x) for x in cl.misses_km],
+             "io_velocity_miss_kms": cl.io_dv_miss_kms, "closure_iterations": cl.iterations,
+             "closure_du_max": cl.du_max, "collocation_dv_kms": nlp.dv_kms,
+             "collocation_miss_km": [float(x) for x in nlp.misses_km],
+             "collocation_miss_cumulative_km": [float(x) for x in nlp.misses_cum_km], "tried": tried}
     log.info("reference tour: launch %s, %.0f days, dV %.3f km/s (impulsive tree-search estimate %.3f km/s "
              "without the Earth transfer), thrusting %.0f days", facts["launch_utc"], facts["duration_days"],
              res.dv_kms, tour["dv_total_kms"], facts["thrust_days"])

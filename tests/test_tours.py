@@ -325,3 +325,26 @@ def test_eq16_model_side_noise_doubles_the_expected_cost_at_the_true_mass():
     assert abs(np.sum(c_eq16) / (n * sigma**2) - 2.0) < 0.06
     with pytest.raises(ValueError, match="model_side"):
         dfm.estimate(r, va, vs, 1.0, mass, 1.0, win, dfm.FitGrid(), rng, 1, "both")
+
+
+def test_reference_tour_controls_close_on_the_flown_trajectory_within_10_m():
+    """The collocation's 6-day intervals miss by hundreds of km when re-flown; after the closure the stored
+    controls, flown once from the Earth by the independent validator, pass the initial orbit (position and
+    velocity) and both flyby points within 0.01 km, with a control change far below the throttle."""
+    from neoflyby.tours import reference_tour as rt
+
+    t = np.array([2460000.5, 2460200.5, 2460350.5, 2460500.5])
+    n = np.rad2deg(np.sqrt(GM_SUN / (1.05 * AU_KM) ** 3) * DAY_S)
+    S = elements.kepler_to_cartesian(1.05 * AU_KM, 0.05, 0, 0, 30, 10 + n * (t - t[0]), GM_SUN)
+    earth, io = S[0, [0, 1, 3, 4]], S[1, [0, 1, 3, 4]]
+    pts = [S[k, :2] for k in range(4)]
+    pts[2] = pts[2] + 0.01 * AU_KM
+    pts[3] = pts[3] - 0.005 * AU_KM
+    res = rt.optimise(t, pts, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    assert res.misses_cum_km.max() > 10.0                        # the open-loop discretisation error
+    closed, cl = rt.closed(res, t, pts, io, 3e-3, 3000.0, 24.0)
+    again = rt.validate(closed.t_jd, closed.state[0], closed.u, 3e-3, 3000.0, t, pts, io)
+    assert again.max() < 0.02 and cl.misses_km.max() < 0.01, (again, cl.misses_km)
+    assert cl.io_dv_miss_kms < 1e-6                              # 1 mm/s at the junction
+    assert np.all(np.hypot(closed.u[:, 0], closed.u[:, 1]) <= 1 + 1e-6)     # IPOPT's own feasibility tolerance
+    assert cl.du_max < 0.05 and abs(closed.dv_kms - res.dv_kms) < 0.02

@@ -197,7 +197,8 @@ tours:
     arc_throttle: 0.05          # a node is on a thrust arc above this throttle
     max_candidates: 10          # best-ranked sequences tried (x transfer_days) until one converges
     members: ["2000 KC"]                 # a sequence to optimise, by its members in order; [] = the ranking
-    validation_max_km: 20000    # each re-flown leg must pass its end point within this (TCM-correctable)
+    close_km: 0.01              # controls closed on the flown trajectory to this at every junction and flyby
+    validation_max_km: 1.0      # the closed flight must pass every junction and flyby within this
   approach:
     camera:
       aperture_m: 0.05

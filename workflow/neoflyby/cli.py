@@ -373,7 +373,7 @@ def _cmd_resume(a) -> int:
         p.unlink(missing_ok=True)
     locks = list((wd / ".snakemake" / "locks").glob("*")) if (wd / ".snakemake" / "locks").is_dir() else []
     if locks:
-        r = subprocess.run(base + ["--unlock"], capture_output=True, text=True)
+        r = subprocess.run(base + ["--unlock", "--cores", "1"], capture_output=True, text=True)
         if r.returncode != 0:
             print(f"neoflyby resume: snakemake --unlock failed: {r.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
             return 2

@@ -137,8 +137,11 @@ def section(page, inp: dict, cfg: dict, src: str):
                     f"{facts.get('thrust_days', float('nan')):.0f} thrust days in {facts.get('duration_days', float('nan')):.0f}. "
                     f"{q.get('thrust_1au_mn')} mN at 1 au scaling with 1/r^2, Isp {q.get('isp_s')} s, {q.get('mass_kg')} kg; "
                     f"Hermite-Simpson collocation (CasADi/IPOPT: {html.escape(str(facts.get('ipopt_status')))}); "
-                    f"re-flown controls miss the fixed points by "
-                    f"{', '.join(f'{m:.0f}' for m in facts.get('validation_miss_km', []))} km.")
+                    f"the collocation's controls re-flown open loop miss the fixed points by "
+                    f"{', '.join(f'{m:.0f}' for m in facts.get('collocation_miss_cumulative_km', []))} km; closed on "
+                    f"the flown trajectory (Newton on smooth control corrections, largest change "
+                    f"{facts.get('closure_du_max', float('nan')):.1e} of T_max) the stored controls re-fly them within "
+                    f"{', '.join(f'{1e3 * m:.1f}' for m in facts.get('validation_miss_km', []))} m.")
         page.table(pd.DataFrame(facts.get("tried", [])), "reference_candidates",
                    "Reference-tour candidates tried in order (sequence rank, transfer duration, Lambert proxy of the "
                    "Earth to initial-orbit transfer); the first converged and validated one is the reference.")

@@ -26,10 +26,25 @@ their Kepler orbits.
 
 Validation: the controls, linearly interpolated, are flown with an
 independent integrator (scipy DOP853 at rtol 1e-12), each phase from the
-NLP's state at its first event (the per-leg error a re-targeting TCM sees,
-used for acceptance), and once from the Earth to the end (cumulative);
-the position misses at the initial-orbit junction and at every flyby are
-reported (km). Thrust arcs: intervals with throttle above ``arc_throttle``.
+NLP's state at its first event (the per-leg discretisation error a
+re-targeting TCM would see) and once from the Earth to the end
+(cumulative); the position misses at the initial-orbit junction and at
+every flyby are reported (km).
+
+Closure (:func:`close_controls`): the collocation's discretisation error
+(about 1,600 km at the initial-orbit junction for 3-day intervals and a
+bang-bang profile, whose switches fall inside intervals) is then removed the
+way the other stages' correctors do, on the flown trajectory itself: phase
+by phase from the Earth, the controls of the phase's interior nodes get a
+smooth correction du(t) = sum_j c_j P_j(tau) (Legendre polynomials P_0..P_3
+of the phase's normalised time, per axis; at full throttle only the
+direction turns), and Newton's method with a finite-difference Jacobian
+(minimum-norm steps) drives the flown end point onto the event - position
+and velocity at the initial orbit, position at every flyby - to
+``close_km`` (default 0.01 km); the next phase starts from the flown state.
+The stored controls, node states and mass are those of this closed flight,
+so the artifact re-flies within ``close_km`` at every junction and flyby.
+Thrust arcs: intervals with throttle above ``arc_throttle``.
 
 Frame heliocentric ecliptic J2000 (planar), km, km/s, kg; TDB Julian days.
 """
@@ -50,6 +65,16 @@ _SOLVERS: dict = {}
 
 
 @dataclass
+class Closure:
+    u: np.ndarray             # (n, 2) corrected controls at the nodes
+    state: np.ndarray         # (n, 5) the closed flight at the nodes: x, y km; vx, vy km/s; m kg
+    misses_km: np.ndarray     # flown position misses at the junction and every flyby
+    io_dv_miss_kms: float     # flown velocity miss at the initial-orbit junction
+    iterations: list          # Newton iterations per phase
+    du_max: float             # largest control change (fraction of T_max)
+
+
+@dataclass
 class Result:
     t_jd: np.ndarray        # (n,) node times
     state: np.ndarray       # (n, 5) x, y km; vx, vy km/s; m kg
@@ -62,6 +87,7 @@ class Result:
     propellant_kg: float
     misses_km: np.ndarray   # validation misses at the phase ends, each phase flown from its NLP start state
     misses_cum_km: np.ndarray  # the same flown once from the Earth
+    starts: np.ndarray | None = None   # node index of each event
 
 
 def _solver(n_ints: tuple, max_iter: int, tol: float):
@@ -206,7 +232,22 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     misses = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts, state)
     cum = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state)
     return Result(t_nodes, state, Uc, G, phase, st["return_status"], int(st["iter_count"]),
-                  float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), float(mass_kg - mf), misses, cum)
+                  float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), float(mass_kg - mf), misses, cum, starts)
+
+
+def closed(res: "Result", events_t_jd, events_r_km, io_state, thrust_1au_n, isp_s, mass_kg,
+           close_km: float = 0.01) -> tuple["Result", Closure]:
+    """The optimised tour with its controls closed on the flown trajectory (:func:`close_controls`): node
+    states, controls, throttle, dV and propellant of the closed flight; ``misses_km`` and ``misses_cum_km``
+    both the closed flight's (it is one flight from the Earth)."""
+    from dataclasses import replace
+
+    cl = close_controls(res.t_jd, res.u, res.state[0], events_t_jd, events_r_km, io_state, res.starts,
+                        thrust_1au_n, isp_s, close_km)
+    mf = cl.state[-1, 4]
+    return replace(res, state=cl.state, u=cl.u, throttle=np.hypot(cl.u[:, 0], cl.u[:, 1]),
+                   dv_kms=float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), propellant_kg=float(mass_kg - mf),
+                   misses_km=cl.misses_km, misses_cum_km=cl.misses_km), cl
 
 
 def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts=None,
@@ -218,25 +259,110 @@ def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, i
     flight from the Earth (errors of the early legs carried into the later ones).
     """
     ts_all = (t_nodes_jd - t_nodes_jd[0]) * DAY_S
+    t_ev = (np.asarray(events_t_jd) - t_nodes_jd[0]) * DAY_S
+    targets = [io_state[:2]] + [np.asarray(r) for r in events_r_km[2:]]
+    out = np.empty(len(targets))
+    y = np.asarray(x0, dtype=float)
+    for k in range(len(targets)):
+        y0 = y if starts is None else node_states[starts[k]]
+        try:
+            y = _fly(ts_all, U, y0, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)[1][-1]
+        except RuntimeError:
+            out[k:] = np.inf
+            break
+        out[k] = np.linalg.norm(y[:2] - targets[k])
+    return out
 
+
+def _rhs(ts_all, U, thrust_1au_n, isp_s):
     def rhs(t, y):
         r = np.hypot(y[0], y[1])
         u = np.array([np.interp(t, ts_all, U[:, 0]), np.interp(t, ts_all, U[:, 1])])
         tmax = thrust_1au_n * (AU_KM / r) ** 2
         a = -GM_SUN * y[:2] / r**3 + tmax * u / y[4] / 1000.0
         return [y[2], y[3], a[0], a[1], -tmax * np.linalg.norm(u) / (isp_s * G0)]
+    return rhs
 
+
+def _fly(ts_all, U, y0, t0_s, t1_s, thrust_1au_n, isp_s):
+    """Fly the linearly interpolated controls from t0 to t1 (s past the first node), restarting the
+    integrator at every node: the control has a kink there, and stepping across kinks leaves DOP853 a
+    global error of ~0.1 km over a phase (measured), which would floor the closure. Returns the states at
+    every node inside (t0, t1] and at t1, and their times."""
+    rhs = _rhs(ts_all, U, thrust_1au_n, isp_s)
+    cuts = np.concatenate([[t0_s], ts_all[(ts_all > t0_s + 1e-6) & (ts_all < t1_s - 1e-6)], [t1_s]])
+    y = np.asarray(y0, dtype=float)
+    out = np.empty((cuts.size - 1, y.size))
+    for j in range(cuts.size - 1):
+        sol = solve_ivp(rhs, (cuts[j], cuts[j + 1]), y, method="DOP853", rtol=1e-12, atol=1e-9, max_step=DAY_S)
+        if not sol.success:
+            raise RuntimeError(f"re-flight failed: {sol.message}")
+        y = sol.y[:, -1]
+        out[j] = y
+    return cuts[1:], out
+
+
+def close_controls(t_nodes_jd, U, x0, events_t_jd, events_r_km, io_state, starts, thrust_1au_n, isp_s,
+                   close_km: float = 0.01, max_iter: int = 10, n_basis: int = 4) -> Closure:
+    """Correct the controls so the flown trajectory passes every event within ``close_km`` (see the module
+    docstring). Times TDB JD, planar ecliptic km, km/s, kg; U as fractions of T_max(r)."""
+    from numpy.polynomial import legendre
+
+    ts_all = (np.asarray(t_nodes_jd) - t_nodes_jd[0]) * DAY_S
+    U = np.array(U, dtype=float)
     t_ev = (np.asarray(events_t_jd) - t_nodes_jd[0]) * DAY_S
-    targets = [io_state[:2]] + [np.asarray(r) for r in events_r_km[2:]]
-    if starts is None:
-        sol = solve_ivp(rhs, (0.0, t_ev[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-9, t_eval=t_ev[1:],
-                        max_step=DAY_S)
-        Y = np.asarray(sol.y) if sol.y is not None else np.zeros((5, 0))
-        return np.array([np.linalg.norm(Y[:2, k] - targets[k]) if Y.ndim == 2 and k < Y.shape[1] else np.inf
-                         for k in range(len(targets))])
-    out = np.empty(len(targets))
-    for k in range(len(targets)):
-        sol = solve_ivp(rhs, (t_ev[k], t_ev[k + 1]), node_states[starts[k]], method="DOP853", rtol=1e-12,
-                        atol=1e-9, max_step=DAY_S)
-        out[k] = np.linalg.norm(sol.y[:2, -1] - targets[k]) if sol.success else np.inf
-    return out
+    y = np.asarray(x0, dtype=float)
+    node_states = np.empty((len(ts_all), 5))
+    node_states[0] = y
+    misses, iters = [], []
+    io_dv = np.nan
+    du_max = 0.0
+    for k in range(len(t_ev) - 1):
+        a, b = int(starts[k]), int(starts[k + 1])
+        inner = np.arange(a + 1, b)                        # the boundary nodes belong to the neighbours too
+        tau = 2.0 * (ts_all[inner] - t_ev[k]) / (t_ev[k + 1] - t_ev[k]) - 1.0
+        B = np.column_stack([legendre.legval(tau, np.eye(n_basis)[j]) for j in range(n_basis)])   # (m, nb)
+        U0 = U[inner].copy()
+        mag = np.hypot(U0[:, 0], U0[:, 1])
+        sat = mag > 1.0 - 1e-3              # at (or within 0.1 % of) full throttle: turn, do not push
+        tang = np.column_stack([-U0[:, 1], U0[:, 0]]) / np.maximum(mag, 1e-300)[:, None]
+        is_io = k == 0
+        target = np.asarray(io_state, float) if is_io else np.asarray(events_r_km[k + 1], float)
+
+        def controls(c):
+            du = np.column_stack([B @ c[:n_basis], B @ c[n_basis:]])
+            du[sat] = (np.einsum("ij,ij->i", du[sat], tang[sat]))[:, None] * tang[sat]
+            Un = U.copy()
+            Un[inner] = U0 + du
+            m = np.hypot(Un[inner, 0], Un[inner, 1])
+            Un[inner] /= np.maximum(m, 1.0)[:, None]
+            return Un
+
+        def residual(c):
+            yf = _fly(ts_all, controls(c), y, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)[1][-1]
+            return (yf[:4] - target) if is_io else (yf[:2] - target), yf
+
+        c = np.zeros(2 * n_basis)
+        res, yf = residual(c)
+        scale = np.array([1.0, 1.0, 1e5, 1e5]) if is_io else np.ones(2)   # km/s weighted as 1e-5 km/s per km
+        it = 0
+        while np.linalg.norm(res[:2]) > close_km or (is_io and np.linalg.norm(res[2:]) > close_km * 1e-5):
+            if it >= max_iter:
+                raise RuntimeError(f"phase {k}: controls did not close within {max_iter} iterations "
+                                   f"(miss {np.linalg.norm(res[:2]):.3f} km)")
+            h = 1e-6
+            J = np.column_stack([(residual(c + h * e)[0] - res) / h for e in np.eye(c.size)])
+            step = np.linalg.lstsq(J * scale[:, None], -res * scale, rcond=None)[0]
+            c = c + step
+            res, yf = residual(c)
+            it += 1
+        U = controls(c)
+        du_max = max(du_max, float(np.abs(U[inner] - U0).max()) if inner.size else 0.0)
+        _, Y = _fly(ts_all, U, y, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)
+        node_states[a + 1:b + 1] = Y
+        y = Y[-1]
+        misses.append(float(np.linalg.norm(res[:2])))
+        if is_io:
+            io_dv = float(np.linalg.norm(res[2:]))
+        iters.append(it)
+    return Closure(U, node_states, np.array(misses), io_dv, iters, du_max)
