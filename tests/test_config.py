@@ -158,3 +158,28 @@ def test_command_line_lists_are_coerced_item_by_item():
     cfg["halo"]["extents_km"] = ["nan", "1500000", "800000"]
     with pytest.raises(ConfigError, match="'halo.extents_km.0': nan is not a finite number"):
         validate_config(cfg)
+
+
+def test_test_configuration_is_a_small_overlay_of_the_main_one():
+    """The overlay merges key by key (lists replaced), validates, and changes only the keys it names."""
+    from neoflyby.config import load_overlay, merge
+
+    assert merge({"a": {"b": 1, "c": [1, 2]}, "d": 0}, {"a": {"c": [3]}}) == {"a": {"b": 1, "c": [3]}, "d": 0}
+    over = yaml.safe_load((ROOT / "tests" / "config" / "config.yaml").read_text())
+    main, merged = load_config(), load_overlay(ROOT / "tests" / "config" / "config.yaml")
+
+    def leaves(d, path=()):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from leaves(v, path + (k,))
+            else:
+                yield path + (k,), v
+
+    def get(d, path):
+        for k in path:
+            d = d[k]
+        return d
+
+    changed = {p for p, v in leaves(merged) if get(main, p) != v}
+    assert changed == {p for p, _ in leaves(over)} - {p for p, v in leaves(over) if get(main, p) == v}
+    assert len(list(leaves(over))) < 60 and len((ROOT / "tests" / "config" / "config.yaml").read_text().splitlines()) < 90

@@ -15,9 +15,11 @@ import pytest
 import yaml
 from conftest import ROOT, catalog_path
 
+from neoflyby.config import load_overlay
+
 
 def _config(wd: Path) -> Path:
-    cfg = yaml.safe_load((ROOT / "tests" / "config" / "config.yaml").read_text())
+    cfg = load_overlay(ROOT / "tests" / "config" / "config.yaml")   # the test overlay merged into the main config
     cfg["data"]["catalog_path"] = str(catalog_path())
     p = wd / "config.yaml"
     p.write_text(yaml.safe_dump(cfg))

@@ -12,6 +12,8 @@ import pytest
 import yaml
 from conftest import ROOT, catalog_path
 
+from neoflyby.config import load_overlay
+
 from neoflyby.io import read_meta
 
 CONTRACT = {
@@ -42,7 +44,7 @@ def _smk(workdir, cfg, *args):
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     wd = tmp_path_factory.mktemp("wf")
-    cfg = yaml.safe_load((ROOT / "tests" / "config" / "config.yaml").read_text())
+    cfg = load_overlay(ROOT / "tests" / "config" / "config.yaml")   # the test overlay merged into the main config
     cfg["data"]["catalog_path"] = str(catalog_path())
     p = wd / "config.yaml"
     p.write_text(yaml.safe_dump(cfg))

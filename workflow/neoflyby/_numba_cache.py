@@ -3,10 +3,16 @@
 numba invalidates a cached function only when *its own* source file
 changes; a driver in ``dynamics/dop853.py`` that inlines a right-hand side
 from another file would otherwise keep running the old right-hand side
-after that file is edited. At import, the sha256 of every package source
-file is compared with the one recorded beside the cache; on a mismatch all
-of the package's cache files (``*.nbi``, ``*.nbc``) are removed, so the next
-call recompiles everything from the current sources.
+after that file is edited. At import, the sha256 of the *compiled* sources
+is compared with the one recorded beside the cache; on a mismatch all of the
+package's cache files (``*.nbi``, ``*.nbc``) are removed, so the next call
+recompiles everything from the current sources.
+
+The compiled sources are every package module that uses numba plus,
+transitively, every package module those import (numba freezes imported
+module-level values such as GM constants into the compiled code). Editing a
+module outside that set - the report builders, the CLI, the diagnostics -
+never recompiles a kernel.
 """
 
 from __future__ import annotations
@@ -18,9 +24,62 @@ PKG = Path(__file__).resolve().parent
 STAMP = PKG / "__pycache__" / "numba_sources.sha256"
 
 
+def _package_imports(path: Path) -> set[Path]:
+    """Package modules imported by the module at ``path`` (relative and ``neoflyby.`` imports)."""
+    import ast
+
+    try:
+        tree = ast.parse(path.read_text())
+    except (OSError, SyntaxError):
+        return set()
+    here = path.parent
+    out = set()
+    for node in ast.walk(tree):
+        names = []
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here
+                for _ in range(node.level - 1):
+                    base = base.parent
+            elif node.module and node.module.split(".")[0] == PKG.name:
+                base, node_mod = PKG, node.module.split(".", 1)[1] if "." in node.module else ""
+                names = [node_mod] if node_mod else []
+            else:
+                continue
+            mod = node.module if node.level else None
+            if node.level:
+                names = [mod] if mod else []
+            names += [f"{mod}.{a.name}" if mod else a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            base = PKG
+            names = [a.name.split(".", 1)[1] for a in node.names if a.name.startswith(PKG.name + ".")]
+        else:
+            continue
+        for n in names:
+            rel = Path(*n.split("."))
+            for cand in (base / rel.with_suffix(".py"), base / rel / "__init__.py"):
+                if cand.is_file() and PKG in cand.resolve().parents:
+                    out.add(cand.resolve())
+    return out
+
+
+def compiled_sources() -> list[Path]:
+    """Modules that use numba and, transitively, the package modules they import."""
+    todo = [p.resolve() for p in PKG.rglob("*.py") if "numba" in p.read_text(errors="replace")
+            and p.resolve() != Path(__file__).resolve()]
+    seen: set[Path] = set()
+    while todo:
+        p = todo.pop()
+        if p in seen:
+            continue
+        seen.add(p)
+        todo.extend(_package_imports(p) - seen)
+    return sorted(seen)
+
+
 def sources_digest() -> str:
     h = hashlib.sha256()
-    for p in sorted(PKG.rglob("*.py")):
+    for p in compiled_sources():
         h.update(str(p.relative_to(PKG)).encode())
         h.update(p.read_bytes())
     return h.hexdigest()

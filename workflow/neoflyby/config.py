@@ -215,6 +215,31 @@ def validate_config(config: dict) -> dict:
     return config
 
 
+def merge(base: dict, overlay: dict) -> dict:
+    """``base`` updated key by key with ``overlay`` (nested mappings merged, everything else - lists too -
+    replaced), as Snakemake merges a second ``--configfile``; neither argument is modified."""
+    import copy
+
+    out = copy.deepcopy(base)
+    for k, v in (overlay or {}).items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
+    return out
+
+
+def load_overlay(overlay: str | Path, base: str | Path | None = None) -> dict:
+    """The validated configuration ``base`` (default ``config/config.yaml``) with ``overlay`` merged in, e.g.
+    the test configuration ``tests/config/config.yaml``."""
+    b = yaml.safe_load(Path(base or DEFAULT_CONFIG).read_text())
+    try:
+        o = yaml.safe_load(Path(overlay).read_text()) or {}
+    except FileNotFoundError:
+        raise ConfigError(f"config overlay not found: {overlay}") from None
+    try:
+        return validate_config(merge(b, o))
+    except ConfigError as exc:
+        raise ConfigError(f"{overlay} over {base or DEFAULT_CONFIG}: {exc}") from None
+
+
 def load_config(path: str | Path | None = None) -> dict:
     p = Path(path) if path else DEFAULT_CONFIG
     try:
