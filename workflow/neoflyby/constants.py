@@ -42,7 +42,12 @@ GM_KM3_S2[301] = GM_KM3_S2[3] / (1.0 + EMRAT)
 GM_KM3_S2[199] = GM_KM3_S2[1]
 GM_KM3_S2[299] = GM_KM3_S2[2]
 
-GM_SUN = GM_KM3_S2[10]
+GM_SUN = GM_KM3_S2[10]      # km^3/s^2, DE421
+GM_EMB = GM_KM3_S2[3]       # Earth-Moon barycentre (Earth + Moon)
+GM_EARTH = GM_KM3_S2[399]
+
+# column names of a heliocentric ECLIPJ2000 state (km, km/s) in every artifact that stores one
+STATE_COLS = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 
 BODY_NAMES = {
     1: "mercury", 2: "venus", 3: "emb", 4: "mars", 5: "jupiter", 6: "saturn",
@@ -53,4 +58,4 @@ BODY_CODES = {v: k for k, v in BODY_NAMES.items()}
 
 def sun_emb_mu() -> float:
     """Mass parameter mu = GM_EMB / (GM_Sun + GM_EMB) of the Sun-EMB CR3BP."""
-    return GM_KM3_S2[3] / (GM_KM3_S2[10] + GM_KM3_S2[3])
+    return GM_EMB / (GM_SUN + GM_EMB)

@@ -32,20 +32,19 @@ from scipy.spatial import cKDTree
 
 from . import timescales as ts
 from .catalog.ephemerides import HermiteEphemeris
-from .constants import AU_KM, GM_KM3_S2
+from .constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
 from .ephem.de421 import helio_ecl_state
 from .frames import inertial_to_synodic_many
 from .runlog import Progress
 
 log = logging.getLogger("neoflyby")
-STATE_COLS = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 
 
 def to_synodic(t_tdb_jd: np.ndarray, states_km: np.ndarray):
     """Synodic non-dimensional states and Sun-EMB distance (km) at the given epochs."""
     ets = ts.jd_to_et(t_tdb_jd)
     emb = helio_ecl_state(3, ets)
-    syn = inertial_to_synodic_many(states_km, emb, GM_KM3_S2[10], GM_KM3_S2[3])
+    syn = inertial_to_synodic_many(states_km, emb, GM_SUN, GM_EMB)
     return syn, np.linalg.norm(emb[:, :3], axis=1)
 
 
@@ -146,7 +145,7 @@ def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) ->
 
     ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())
     earth = helio_ecl_state(code, ets)
-    k = cartesian_to_kepler(earth, GM_KM3_S2[10] + GM_KM3_S2[code])
+    k = cartesian_to_kepler(earth, GM_SUN + GM_KM3_S2[code])
     el_e = np.column_stack([k["a_km"] / AU_KM, k["e"], np.radians(k["i_deg"]), np.radians(k["node_deg"]),
                             np.radians(k["peri_deg"])])
     el_a = np.column_stack([catalog_rows["a_au"], catalog_rows["e"], np.radians(catalog_rows["i_deg"]),

@@ -15,7 +15,7 @@ import pandas as pd
 
 from .. import elements
 from .. import timescales as ts
-from ..constants import AU_KM, GM_SUN
+from ..constants import AU_KM, GM_SUN, STATE_COLS
 from ..runlog import Progress
 from . import covariance as cov
 from .encounters import find_encounters
@@ -23,7 +23,6 @@ from .ephemerides import encounter_grid, sample_orbit
 
 log = logging.getLogger("neoflyby")
 
-STATE_COLS = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 COV_COLS = [f"cov_{i}{j}" for i in range(6) for j in range(6)]
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..constants import AU_KM, DAY_S, GM_KM3_S2
+from ..constants import AU_KM, DAY_S, GM_EMB, GM_SUN
 from . import halo as halo_mod
 from . import manifolds as mf
 
@@ -21,7 +21,7 @@ ND = ["x", "y", "z", "vx", "vy", "vz"]
 
 def units(length_unit_km: float) -> dict:
     """Length (km), time (s, days) and velocity (km/s) units of the Sun-EMB CR3BP."""
-    n = np.sqrt((GM_KM3_S2[10] + GM_KM3_S2[3]) / length_unit_km**3)
+    n = np.sqrt((GM_SUN + GM_EMB) / length_unit_km**3)
     return {"L_km": length_unit_km, "T_s": 1.0 / n, "T_days": 1.0 / n / DAY_S, "V_kms": length_unit_km * n}
 
 

@@ -13,14 +13,13 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..constants import DAY_S, GM_KM3_S2
+from ..constants import DAY_S, GM_EMB, GM_SUN, STATE_COLS
 from ..cr3bp.stage import ND, units
 from ..dynamics import models, nbody
 from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many, synodic_basis, synodic_to_inertial
 from .impulsive import Setup
 
-STATE_COLS = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 
 
 def synodic_track(eph: pd.DataFrame):
@@ -29,7 +28,7 @@ def synodic_track(eph: pd.DataFrame):
     t = e["tdb_jd"].to_numpy()
     S = e[STATE_COLS].to_numpy()
     emb = helio_ecl_state(3, ts.jd_to_et(t))
-    syn = inertial_to_synodic_many(S, emb, GM_KM3_S2[10], GM_KM3_S2[3])
+    syn = inertial_to_synodic_many(S, emb, GM_SUN, GM_EMB)
     r = np.linalg.norm(emb[:, :3], axis=1)
     omega = np.linalg.norm(np.cross(emb[:, :3], emb[:, 3:]), axis=1) / r**2
     return t, np.ascontiguousarray(syn[:, :3]), np.ascontiguousarray(syn[:, 3:] * (omega * DAY_S)[:, None])
@@ -50,13 +49,13 @@ def cr3bp_setup(dep: pd.Series, eph: pd.DataFrame, mu: float, length_unit_km: fl
 def departure_inertial(dep: pd.Series, t_dep_tdb_jd: float) -> np.ndarray:
     """Halo departure state mapped to heliocentric ECLIPJ2000 (km, km/s) at the departure epoch."""
     emb = helio_ecl_state(3, float(ts.jd_to_et(t_dep_tdb_jd)))
-    return synodic_to_inertial(dep[ND].to_numpy(dtype=float), emb, GM_KM3_S2[10], GM_KM3_S2[3])
+    return synodic_to_inertial(dep[ND].to_numpy(dtype=float), emb, GM_SUN, GM_EMB)
 
 
 def synodic_vector_to_inertial(v_syn: np.ndarray, t_tdb_jd: float) -> np.ndarray:
     """Rotate a synodic-axes vector (e.g. an impulse) to ECLIPJ2000 axes at the epoch (same units)."""
     emb = helio_ecl_state(3, float(ts.jd_to_et(t_tdb_jd)))
-    C, _, _, _, _ = synodic_basis(emb, GM_KM3_S2[10], GM_KM3_S2[3])
+    C, _, _, _, _ = synodic_basis(emb, GM_SUN, GM_EMB)
     return C.T @ np.asarray(v_syn, dtype=float)
 
 
