@@ -213,6 +213,9 @@ def _ref_tour(inp, cfg):
     txt = f"{dv:.2f} km/s in all (low thrust, Earth C3 = 0 to the last of {n} flybys)"
     if imp is not None:
         txt += f"; impulsive estimate of the flyby legs {imp:.2f} km/s"
+    miss = facts.get("validation_miss_km")
+    if miss:
+        txt += f"; the stored controls re-fly every junction and flyby within {1e3 * max(miss):.1f} m"
     return txt, None
 
 

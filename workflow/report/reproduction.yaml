@@ -203,7 +203,14 @@
   section: "3.4"
   item: "reference tour dV: Earth to the initial orbit + the flybys"
   study_value: "1.56 km/s + 0.7 km/s (4 flybys)"
-  diagnosis: "results/tours/reference_tour.parquet (metadata facts)"
+  finding: >-
+    Compare: a different tour (5 flybys of the 2019 catalogue's best-ranked sequence, 705-day Earth transfer)
+    at 3.14 km/s in all; its flyby legs' impulsive estimate is 0.71 km/s, the study's 0.7 km/s for 4. The
+    collocation's controls re-flown open loop missed the initial-orbit junction by 1,611 km and the flybys
+    by 3-70 km (cumulative up to 4,735 km); closed on the flown trajectory (Newton on smooth control
+    corrections of at most 3e-5 of T_max, 1-2 iterations per phase) the stored controls re-fly every
+    junction and flyby within 1.5 m, at 3.142 instead of 3.141 km/s.
+  diagnosis: "logs/tours/reference_tour.log (closure line); results/tours/reference_tour.parquet (metadata facts)"
 - key: isr_noise
   study: "03"
   section: "5.2, 5.3"
