@@ -183,3 +183,20 @@ def test_test_configuration_is_a_small_overlay_of_the_main_one():
     changed = {p for p, v in leaves(merged) if get(main, p) != v}
     assert changed == {p for p, _ in leaves(over)} - {p for p, v in leaves(over) if get(main, p) == v}
     assert len(list(leaves(over))) < 60 and len((ROOT / "tests" / "config" / "config.yaml").read_text().splitlines()) < 90
+
+
+def test_every_schema_key_is_described_and_the_reference_is_current():
+    from neoflyby.config import reference_markdown, schema
+
+    undescribed = []
+
+    def walk(node, path):
+        for k, v in node.get("properties", {}).items():
+            if len(v.get("description", "")) < 10:
+                undescribed.append(".".join(path + [k]))
+            walk(v, path + [k])
+
+    walk(schema(), [])
+    assert not undescribed, undescribed
+    assert (ROOT / "config" / "README.md").read_text() == reference_markdown(), \
+        "config/README.md is stale: run neoflyby config-doc --write config/README.md"

@@ -383,6 +383,18 @@ def _cmd_resume(a) -> int:
     return subprocess.run(base + cores + ["--rerun-incomplete"] + extra).returncode
 
 
+def _cmd_config_doc(a) -> int:
+    from .config import reference_markdown
+    from .io import write_text_atomic
+
+    text = reference_markdown()
+    if a.write:
+        write_text_atomic(a.write, text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -445,6 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("--configfile", action="append", default=None)
     rs.add_argument("snakemake_args", nargs=argparse.REMAINDER, help="passed on to snakemake (after --)")
     rs.set_defaults(func=_cmd_resume)
+    cd = sub.add_parser("config-doc", help="the configuration reference (every key, default, bounds, meaning) as Markdown")
+    cd.add_argument("--write", default=None, metavar="FILE", help="write it here (e.g. config/README.md) instead of stdout")
+    cd.set_defaults(func=_cmd_config_doc)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -456,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
-    if args.command in ("diff", "resume"):
+    if args.command in ("diff", "resume", "config-doc"):
         return args.func(args)
     try:
         out = args.func(args)
