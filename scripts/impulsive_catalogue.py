@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from neoflyby.catalog.rulectx import window_tdb_jd
-from neoflyby.design import catalogue as cg
+from neoflyby.ingest.rulectx import window_tdb_jd
+from neoflyby.flyby_catalogue import stage as cg
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet, write_text_atomic
 from neoflyby.runlog import rule_logging
 

@@ -1,7 +1,7 @@
 """Rule `impulsive_cr3bp_batch`: one- or two-impulse CR3BP flybys for one batch of candidates."""
-from neoflyby.catalog.rulectx import window_tdb_jd
-from neoflyby.catalog.stages import batch_slice
-from neoflyby.design import stage
+from neoflyby.ingest.rulectx import window_tdb_jd
+from neoflyby.ingest.stage import batch_slice
+from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,6 +1,6 @@
 """Rule `impulsive_ephemeris_batch`: ephemeris-model flybys for one batch of feasible CR3BP candidates."""
-from neoflyby.catalog.stages import batch_slice
-from neoflyby.design import stage
+from neoflyby.ingest.stage import batch_slice
+from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,6 +1,6 @@
 """Rule `catalog`: parse the MPC orbit file into results/ingest/catalog.parquet."""
-from neoflyby.catalog import mpc
-from neoflyby.catalog.rulectx import catalog_file
+from neoflyby.ingest import mpc
+from neoflyby.ingest.rulectx import catalog_file
 from neoflyby.io import provenance, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,8 +1,8 @@
 """Rule `close_approaches_batch`: Earth encounters of one catalogue batch."""
 import numba
 
-from neoflyby.catalog import live, stages
-from neoflyby.catalog.rulectx import de421_identity, model_context, window_tdb_jd
+from neoflyby.ingest import live, stage as stages
+from neoflyby.ingest.rulectx import de421_identity, model_context, window_tdb_jd
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,8 +1,8 @@
 """Rule `covariances_batch`: a priori covariance of each target at each encounter, one batch."""
 import numba
 
-from neoflyby.catalog import live, stages
-from neoflyby.catalog.rulectx import de421_identity, model_context
+from neoflyby.ingest import live, stage as stages
+from neoflyby.ingest.rulectx import de421_identity, model_context
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,5 +1,5 @@
 """Rule `targets`: encounters of asteroids with H <= h_max, with diameters."""
-from neoflyby.catalog import stages
+from neoflyby.ingest import stage as stages
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

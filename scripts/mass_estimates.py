@@ -4,7 +4,7 @@ import pandas as pd
 
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
-from neoflyby.tours import dual_flyby as dfm
+from neoflyby.mass import dual_flyby as dfm
 from neoflyby.tours import members
 from neoflyby.tours.parallel import pmap, rng_for
 

@@ -6,7 +6,7 @@ import pandas as pd
 
 from neoflyby.io import provenance, write_parquet
 from neoflyby.runlog import rule_logging
-from neoflyby.tours import lidar as L
+from neoflyby.mass import lidar as L
 from neoflyby.tours.parallel import pmap, rng_for
 
 sm = snakemake  # noqa: F821

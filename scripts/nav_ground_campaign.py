@@ -1,6 +1,6 @@
 """Rule `ground_campaign`: pre-departure astrometric campaign of every analysed asteroid (02 section 3.4)."""
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
-from neoflyby.nav import stage as ns
+from neoflyby.navigation import stage as ns
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821

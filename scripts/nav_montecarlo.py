@@ -3,7 +3,7 @@
 import pandas as pd
 
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
-from neoflyby.nav import stage as ns
+from neoflyby.navigation import stage as ns
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821

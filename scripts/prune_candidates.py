@@ -1,8 +1,8 @@
 """Rule `prune`: (asteroid, L-point, departure point) candidates near the manifolds, with Earth MOIDs."""
 import numpy as np
 
-from neoflyby import prune
-from neoflyby.catalog.rulectx import window_tdb_jd
+from neoflyby.prune import stage as prune
+from neoflyby.ingest.rulectx import window_tdb_jd
 from neoflyby.cr3bp.stage import units
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging

@@ -1,8 +1,9 @@
 """Rule `low_thrust_batch`: suboptimal 100-uN arcs (GA + augmented-STM corrector), collocation, validation."""
 import numpy as np
 
-from neoflyby.catalog.stages import batch_slice
-from neoflyby.design import low_thrust_stage, stage
+from neoflyby.ingest.stage import batch_slice
+from neoflyby.refine import low_thrust_stage
+from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,7 +1,7 @@
 """Rule `multi_impulse`: intermediate-model (<= 1.5 m/s every 40 min) trajectories from the impulsive ones."""
 import numpy as np
 
-from neoflyby.design import refine_stage
+from neoflyby.refine import stage as refine_stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,7 +1,7 @@
 """Rule `quasi_impulsive`: 20-min 5 mN thrust arcs at the intermediate impulses' epochs."""
 import numpy as np
 
-from neoflyby.design import refine_stage
+from neoflyby.refine import stage as refine_stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from neoflyby.design import refine_summary as rs  # noqa: E402
+from neoflyby.refine import summary as rs  # noqa: E402
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet, write_text_atomic  # noqa: E402
 from neoflyby.runlog import rule_logging  # noqa: E402
 

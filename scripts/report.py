@@ -3,7 +3,7 @@ import shutil
 import time
 from pathlib import Path
 
-from neoflyby import report
+from neoflyby.report import stage as report
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821

@@ -3,8 +3,8 @@ import numpy as np
 import pandas as pd
 
 from neoflyby import timescales as ts
-from neoflyby.catalog import stages
-from neoflyby.catalog.rulectx import model_context
+from neoflyby.ingest import stage as stages
+from neoflyby.ingest.rulectx import model_context
 from neoflyby.dynamics import nbody, thrust
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging

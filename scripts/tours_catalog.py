@@ -7,9 +7,9 @@ D < ``diameter_max_m``. Rows without H are counted and left out.
 """
 import numpy as np
 
-from neoflyby.catalog import mpc
-from neoflyby.catalog.rulectx import catalog_file
-from neoflyby.catalog.stages import diameter_m
+from neoflyby.ingest import mpc
+from neoflyby.ingest.rulectx import catalog_file
+from neoflyby.ingest.stage import diameter_m
 from neoflyby.io import provenance, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -19,7 +19,7 @@ def catalog_path() -> Path:
 
 @pytest.fixture(scope="session")
 def catalog():
-    from neoflyby.catalog.mpc import parse_catalog
+    from neoflyby.ingest.mpc import parse_catalog
 
     df, bad = parse_catalog(catalog_path())
     assert not bad
@@ -34,8 +34,8 @@ def ctx():
 
 
 def state_of(catalog, query):
-    from neoflyby.catalog.mpc import find_asteroid
-    from neoflyby.catalog.stages import epoch_states
+    from neoflyby.ingest.mpc import find_asteroid
+    from neoflyby.ingest.stage import epoch_states
 
     row = find_asteroid(catalog, query)
     et0, S = epoch_states(catalog[catalog["designation"] == row["designation"]])

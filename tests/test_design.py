@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from neoflyby.cr3bp import stage
-from neoflyby.design import corrector as dc
-from neoflyby.design import impulsive
-from neoflyby.design.stage import reprop_miss_cr3bp
+from neoflyby.impulsive import corrector as dc
+from neoflyby.impulsive import search as impulsive
+from neoflyby.impulsive.stage import reprop_miss_cr3bp
 from neoflyby.dynamics import cr3bp, models
 
 MU, L = 3.0404234e-6, 149597870.7
@@ -88,7 +88,7 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
     """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact
     impulsive reference: 1.5 m/s cap and 40-min spacing held, same encounter point within 0.1 km when
     re-propagated independently, and a dV no more than 5 % above the reference's."""
-    from neoflyby.design import quasi_impulsive as qi
+    from neoflyby.refine import quasi_impulsive as qi
 
     s0 = departure[stage.ND].to_numpy(dtype=float)
     vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
@@ -130,7 +130,7 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
     import pandas as pd
 
     from neoflyby import timescales as ts
-    from neoflyby.design import problem
+    from neoflyby.impulsive import problem
     from neoflyby.dynamics import nbody
 
     bodies = ["emb", "mars", "jupiter", "saturn"]
@@ -157,7 +157,7 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
 def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
     """With the TOF re-selected to the closest simultaneous approach the corrector reaches a constructed
     flyby of any TOF; re-propagated independently it passes the asteroid within 1 km at the same epoch."""
-    from neoflyby.design.stage import reprop_miss_nbody
+    from neoflyby.impulsive.stage import reprop_miss_nbody
 
     st, P, ctx = _ephemeris_constructed(departure, tof_days, reselect=4)
     sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)

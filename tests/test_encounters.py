@@ -4,8 +4,8 @@ import pytest
 from conftest import state_of
 
 from neoflyby import timescales as ts
-from neoflyby.catalog.encounters import find_encounters
-from neoflyby.catalog.ephemerides import sample_orbit
+from neoflyby.ingest.encounters import find_encounters
+from neoflyby.ingest.ephemerides import sample_orbit
 from neoflyby.constants import AU_KM
 from neoflyby.ephem.de421 import helio_ecl_state
 

@@ -3,9 +3,9 @@ import numpy as np
 from conftest import state_of
 
 from neoflyby import timescales as ts
-from neoflyby.catalog import covariance
-from neoflyby.catalog.encounters import find_encounters
-from neoflyby.catalog.ephemerides import HermiteEphemeris, encounter_grid, sample_orbit
+from neoflyby.ingest import covariance
+from neoflyby.ingest.encounters import find_encounters
+from neoflyby.ingest.ephemerides import HermiteEphemeris, encounter_grid, sample_orbit
 from neoflyby.constants import AU_KM
 
 WINDOW = ts.jd_to_et(ts.utc_to_tdb_jd(["2019-01-01", "2030-12-31"]))

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neoflyby.catalog import live
+from neoflyby.ingest import live
 
 
 class FakeResponse:

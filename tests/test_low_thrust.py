@@ -4,8 +4,8 @@ import pytest
 
 from neoflyby.cr3bp import halo as halo_mod
 from neoflyby.cr3bp.stage import units
-from neoflyby.design import collocation as col
-from neoflyby.design import low_thrust as lt
+from neoflyby.refine import collocation as col
+from neoflyby.refine import low_thrust as lt
 from neoflyby.dynamics import dop853, models, thrust
 
 MU = 3.0404234e-6

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from conftest import catalog_path
 
-from neoflyby.catalog.mpc import CatalogError, find_asteroid, parse_catalog, parse_record
-from neoflyby.catalog.packed import PackedFormatError, unpack_epoch, unpack_number, unpack_provisional
+from neoflyby.ingest.mpc import CatalogError, find_asteroid, parse_catalog, parse_record
+from neoflyby.ingest.packed import PackedFormatError, unpack_epoch, unpack_number, unpack_provisional
 
 
 def test_unpacking():
@@ -89,7 +89,7 @@ def test_fuzz_every_visible_mutation_is_rejected_with_a_reason():
     The in-grammar digit changes no check can see are measured by tests/benchmarks/fuzz_mpc.py."""
     from mpc_mutations import same_values, visible
 
-    from neoflyby.catalog.mpc import RecordError
+    from neoflyby.ingest.mpc import RecordError
 
     rng = np.random.default_rng(20190702)
     wrong, rejected, same = [], 0, 0
@@ -117,7 +117,7 @@ def test_fuzz_every_visible_mutation_is_rejected_with_a_reason():
 
 def test_strict_grammar_ranges_kepler_and_designation(tmp_path):
     """Hand-made records, each naming its check: the values Python's float() would accept are rejected."""
-    from neoflyby.catalog.mpc import RecordError
+    from neoflyby.ingest.mpc import RecordError
 
     eros = _real_lines(1)[0].rstrip("\n")
 

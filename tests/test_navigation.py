@@ -4,14 +4,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neoflyby.catalog.ephemerides import sample_orbit
+from neoflyby.ingest.ephemerides import sample_orbit
 from neoflyby.dynamics import nbody
 from neoflyby.ephem.de421 import helio_ecl_state
-from neoflyby.nav import bplane
-from neoflyby.nav import montecarlo as mc
-from neoflyby.nav import photometry as ph
-from neoflyby.nav import reference
-from neoflyby.nav import schedule as sch
+from neoflyby.navigation import bplane
+from neoflyby.navigation import montecarlo as mc
+from neoflyby.navigation import photometry as ph
+from neoflyby.navigation import reference
+from neoflyby.navigation import schedule as sch
 
 BODIES = ["mercury", "venus", "earth", "moon", "mars", "jupiter", "saturn", "uranus", "neptune"]
 T0 = 7.3e8  # s past J2000 TDB (2023)
@@ -175,8 +175,8 @@ def test_ground_campaign_searches_back_to_the_last_catalogued_observation(catalo
 
     from neoflyby import timescales as ts
     from neoflyby.dynamics import nbody
-    from neoflyby.nav import ground
-    from neoflyby.nav.stage import _last_obs_jd
+    from neoflyby.navigation import ground
+    from neoflyby.navigation.stage import _last_obs_jd
 
     et0, s0, row = state_of(catalog, "2018 CC14")
     last = _last_obs_jd(row["last_obs"])

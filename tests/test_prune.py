@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
-from neoflyby import prune, timescales as ts
-from neoflyby.catalog import stages
-from neoflyby.catalog.ephemerides import HermiteEphemeris
-from neoflyby.catalog.mpc import select_asteroids
+from neoflyby import timescales as ts
+from neoflyby.prune import stage as prune
+from neoflyby.ingest import stage as stages
+from neoflyby.ingest.ephemerides import HermiteEphemeris
+from neoflyby.ingest.mpc import select_asteroids
 from neoflyby.constants import AU_KM
 from neoflyby.cr3bp import stage
 from neoflyby.dynamics import cr3bp

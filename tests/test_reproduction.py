@@ -2,7 +2,7 @@
 import numpy as np
 import pandas as pd
 
-from neoflyby import reproduction as rp
+from neoflyby.report import reproduction as rp
 
 
 def _candidates(tmp_path, n_l1, n_l2):

@@ -8,9 +8,9 @@ from neoflyby import timescales as ts
 from neoflyby.constants import AU_KM, DAY_S, GM_SUN
 from neoflyby.dynamics import nbody
 from neoflyby.tours import approach as ap
-from neoflyby.tours import dual_flyby as dfm
+from neoflyby.mass import dual_flyby as dfm
 from neoflyby.tours import initial_orbits as iog
-from neoflyby.tours import lidar as L
+from neoflyby.mass import lidar as L
 from neoflyby.tours import phasing, search
 
 

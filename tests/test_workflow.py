@@ -88,9 +88,9 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
     import numpy as np
 
     from neoflyby import timescales as ts
-    from neoflyby.catalog.ephemerides import HermiteEphemeris
+    from neoflyby.ingest.ephemerides import HermiteEphemeris
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.design.problem import synodic_track
+    from neoflyby.impulsive.problem import synodic_track
     from neoflyby.dynamics import cr3bp, nbody
 
     wd, _, cfg = run
@@ -121,7 +121,7 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
         t, X, V = synodic_track(e)
         k = np.searchsorted(t, r.encounter_tdb_jd)
         # asteroid synodic position at the encounter epoch by cubic Hermite on the synodic track
-        from neoflyby.design.corrector import hermite
+        from neoflyby.impulsive.corrector import hermite
 
         P, _ = hermite(t, X, V, r.encounter_tdb_jd)
         assert np.linalg.norm(s[:3] - P) * L < 1.0, (r.designation, r.departure_index)
@@ -154,8 +154,8 @@ def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(r
 
     from neoflyby import timescales as ts
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.design.corrector import hermite
-    from neoflyby.design.problem import synodic_track
+    from neoflyby.impulsive.corrector import hermite
+    from neoflyby.impulsive.problem import synodic_track
     from neoflyby.dynamics import thrust
 
     wd, _, cfg = run
@@ -251,8 +251,8 @@ def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
 
     from neoflyby import timescales as ts
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.design.corrector import hermite
-    from neoflyby.design.problem import synodic_track
+    from neoflyby.impulsive.corrector import hermite
+    from neoflyby.impulsive.problem import synodic_track
     from neoflyby.dynamics import dop853, models, thrust
 
     wd, _, cfg = run

@@ -34,9 +34,9 @@ def main():
     from scipy.integrate import solve_ivp
 
     from neoflyby import timescales as ts
-    from neoflyby.catalog.encounters import find_encounters
-    from neoflyby.catalog.mpc import parse_catalog
-    from neoflyby.catalog.stages import epoch_states
+    from neoflyby.ingest.encounters import find_encounters
+    from neoflyby.ingest.mpc import parse_catalog
+    from neoflyby.ingest.stage import epoch_states
     from neoflyby.config import load_config
     from neoflyby.constants import AU_KM, C_KMS, GM_KM3_S2, GM_SUN
     from neoflyby.dynamics import nbody

@@ -42,8 +42,8 @@ def main():
     import numba
     import pandas as pd
 
-    from neoflyby import prune
-    from neoflyby.catalog.rulectx import window_tdb_jd
+    from neoflyby.prune import stage as prune
+    from neoflyby.ingest.rulectx import window_tdb_jd
     from neoflyby.config import load_config
     from neoflyby.cr3bp import stage
     from neoflyby.moid import moid_many

@@ -61,10 +61,10 @@ def _prop(s, t0, t1, mu, stm):
 
 
 def baseline_correct(st, mu, m1, two, t2, m2):
-    """Pure-Python twin of neoflyby.design.corrector.correct for the CR3BP (free epoch)."""
+    """Pure-Python twin of neoflyby.impulsive.corrector.correct for the CR3BP (free epoch)."""
     from scipy.integrate import solve_ivp
 
-    from neoflyby.design import corrector as dc
+    from neoflyby.impulsive import corrector as dc
 
     e1, th1 = dc.angles_of(st.v_unstable)
     e2 = th2 = 0.0
@@ -170,8 +170,8 @@ def main():
     import pandas as pd
 
     from neoflyby.config import load_config
-    from neoflyby.design import impulsive, problem
-    from neoflyby.design.stage import candidate_seed
+    from neoflyby.impulsive import search as impulsive, problem
+    from neoflyby.impulsive.stage import candidate_seed
 
     cfg = load_config()
     for name in ("cr3bp", "ephemeris"):

@@ -36,8 +36,8 @@ def main():
     ap.add_argument("--logs", default=str(ROOT / "logs"))
     a = ap.parse_args()
     from neoflyby.io import read_parquet
-    from neoflyby.nav import montecarlo as mc
-    from neoflyby.nav import stage as ns
+    from neoflyby.navigation import montecarlo as mc
+    from neoflyby.navigation import stage as ns
 
     res = Path(a.results)
     pn = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["navigation"]

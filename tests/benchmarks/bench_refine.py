@@ -72,8 +72,8 @@ def from_artifacts(res: Path, logs: Path):
 
 
 def per_candidate(res: Path, n: int):
-    from neoflyby.design import low_thrust_stage as lts
-    from neoflyby.design import refine_stage as rst
+    from neoflyby.refine import low_thrust_stage as lts
+    from neoflyby.refine import stage as rst
     from neoflyby.io import read_parquet
 
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
@@ -113,7 +113,7 @@ def per_candidate(res: Path, n: int):
 _MEM_CHILD = r"""
 import json, resource, sys
 import numpy as np, pandas as pd, yaml
-from neoflyby.design import low_thrust_stage as lts, low_thrust as lt, collocation as col
+from neoflyby.refine import low_thrust_stage as lts, low_thrust as lt, collocation as col
 from neoflyby.io import read_parquet
 res, model = sys.argv[1], sys.argv[2]
 cfg = yaml.safe_load(open(sys.argv[3]))

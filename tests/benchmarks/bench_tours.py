@@ -32,11 +32,11 @@ def main():
     a = ap.parse_args()
     import numba
 
-    from neoflyby.catalog.mpc import parse_catalog
-    from neoflyby.catalog.stages import diameter_m
+    from neoflyby.ingest.mpc import parse_catalog
+    from neoflyby.ingest.stage import diameter_m
     from neoflyby.config import load_config
     from neoflyby import timescales as ts
-    from neoflyby.tours import dual_flyby as dfm
+    from neoflyby.mass import dual_flyby as dfm
     from neoflyby.tours import initial_orbits as iog
     from neoflyby.tours import search, sequences_stage as ss
 

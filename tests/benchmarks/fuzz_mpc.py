@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 def main() -> None:
     from mpc_mutations import invisible, same_values, visible
 
-    from neoflyby.catalog.mpc import CatalogError, RecordError, parse_catalog, parse_record
-    from neoflyby.catalog.packed import PackedFormatError
+    from neoflyby.ingest.mpc import CatalogError, RecordError, parse_catalog, parse_record
+    from neoflyby.ingest.packed import PackedFormatError
     from neoflyby.config import load_config
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

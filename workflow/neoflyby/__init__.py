@@ -5,8 +5,13 @@ Layering (imports point down only):
 * ``constants``, ``timescales``, ``io``, ``elements``, ``moid`` - bottom.
 * ``ephem`` (DE421 via spiceypy) and ``frames``.
 * ``dynamics`` - compiled right-hand sides and integrators.
-* stage packages: ``catalog`` (ingest), ...
-* ``cli`` on top.
+* stage packages, named after the pipeline's stages and rule files
+  (``workflow/rules/<stage>.smk``): ``ingest``, ``cr3bp``, ``prune``,
+  ``impulsive``, ``flyby_catalogue``, ``refine``, ``navigation``, ``tours``,
+  ``mass``, ``report``; each has a ``stage.py`` (tables in, tables out) beside
+  its science modules.
+* ``diagnostics`` (rerunnable diagnoses of a finished run), ``diff``,
+  ``cli`` on top.
 """
 
 from importlib.metadata import PackageNotFoundError, version

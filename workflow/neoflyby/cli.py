@@ -192,12 +192,12 @@ def _cmd_design(a) -> dict:
     import pandas as pd
 
     from . import timescales as ts
-    from .catalog import stages
-    from .catalog.mpc import parse_catalog, select_asteroids
-    from .catalog.rulectx import model_context, window_tdb_jd
+    from .ingest import stage as stages
+    from .ingest.mpc import parse_catalog, select_asteroids
+    from .ingest.rulectx import model_context, window_tdb_jd
     from .config import load_config
     from .cr3bp import stage as cstage
-    from .design import stage as dstage
+    from .impulsive import stage as dstage
 
     cfg = load_config(a.config)
     cat, _ = parse_catalog(cfg["data"]["catalog_path"], cfg["catalog"]["max_bad_fraction"])
@@ -245,15 +245,15 @@ def _cmd_navigate(a) -> dict:
 
     from .config import load_config
     from .io import read_parquet
-    from .nav import montecarlo as mc
-    from .nav import stage as ns
+    from .navigation import montecarlo as mc
+    from .navigation import stage as ns
 
     cfg = load_config(a.config)
     pn = cfg["navigation"]
     res = Path(a.results)
     imp = read_parquet(res / "impulsive" / "ephemeris.parquet")
     cat = read_parquet(res / "ingest" / "catalog.parquet")
-    from .catalog.mpc import find_asteroid
+    from .ingest.mpc import find_asteroid
 
     try:
         des = find_asteroid(cat, a.asteroid)["designation"]

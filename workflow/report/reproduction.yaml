@@ -1,6 +1,6 @@
 # Headline results of the three studies (../shared/methods/), as published, and how to diagnose a
-# difference. Read by neoflyby.reproduction; "ours" is computed from the run's artifacts at report time.
-# key: the computation in neoflyby.reproduction.MEASURES that gives our value.
+# difference. Read by neoflyby.report.reproduction; "ours" is computed from the run's artifacts at report time.
+# key: the computation in neoflyby.report.reproduction.MEASURES that gives our value.
 - key: near_manifold_asteroids
   study: "01"
   section: "3"

@@ -57,7 +57,7 @@ def _classify(sol, st) -> str:
 
 
 def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
-    from ..design import impulsive, problem
+    from ..impulsive import search as impulsive, problem
     from ..io import read_parquet
 
     cr = read_parquet(results / "impulsive" / "cr3bp.parquet")
@@ -92,7 +92,7 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
 def run_stage(results: Path, cfg: dict, n: int, seed: int, tof_max_days: float) -> pd.DataFrame:
     """The stage's own design (GA + one-impulse scan + polish) on a seeded sample of CR3BP-feasible rows with
     TOF_CR3BP <= ``tof_max_days``, once per start mode. Returns one row per (candidate, mode)."""
-    from ..design import stage
+    from ..impulsive import stage
     from ..io import read_parquet
 
     cr = read_parquet(results / "impulsive" / "cr3bp.parquet")

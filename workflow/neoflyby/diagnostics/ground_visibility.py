@@ -1,6 +1,6 @@
 """When each analysed asteroid can be observed from the ground, against its departure (study 02 section 3.4).
 
-The ground campaign (``neoflyby.nav.ground``) observes an asteroid only
+The ground campaign (``neoflyby.navigation.ground``) observes an asteroid only
 before the spacecraft leaves L1/L2, on days with V <= ``v_max`` (22, H-G
 magnitude from the geocentre) and solar elongation >= ``min_elongation_deg``
 (50), within ``search_days`` before departure. Study 02 improves short-arc
@@ -29,12 +29,12 @@ import yaml
 
 def main(argv=None) -> int:
     from .. import timescales as ts
-    from ..catalog.ephemerides import sample_orbit
+    from ..ingest.ephemerides import sample_orbit
     from ..constants import AU_KM
     from ..dynamics import nbody
     from ..ephem.de421 import helio_ecl_state
     from ..io import read_parquet
-    from ..nav import photometry as ph
+    from ..navigation import photometry as ph
 
     from . import missing, parser
 

@@ -1,7 +1,7 @@
 """Which SPAD-model setting moves the ISR noise and the direct-ranging reach (study 03 sections 5.1-5.3).
 
 Study 03 quotes 1.13 mm for the two-way ISR single-measurement noise; the
-pipeline's LIDAR model (``neoflyby.tours.lidar``, main configuration) gives
+pipeline's LIDAR model (``neoflyby.mass.lidar``, main configuration) gives
 about 0.82 mm at the pair's 2-km separation. This script varies one setting
 at a time around the configured model and prints the noise (standard
 deviation of the range error over ``--pulses`` simulated gates, mm) next to
@@ -35,7 +35,7 @@ C_MS = 299792458.0
 
 
 def isr_sigma_mm(lid, energy_uj: float, range_km: float, n: int, seed: int) -> tuple[float, float]:
-    from ..tours import lidar as L
+    from ..mass import lidar as L
 
     rng = np.random.default_rng(seed)
     err = np.array([L.simulate_isr(lid, energy_uj * 1e-6, range_km, rng)[1] for _ in range(n)]) * 1e3
@@ -43,7 +43,7 @@ def isr_sigma_mm(lid, energy_uj: float, range_km: float, n: int, seed: int) -> t
 
 
 def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: float, n: int, seed: int) -> float:
-    from ..tours import lidar as L
+    from ..mass import lidar as L
 
     rng = np.random.default_rng(seed)
     amps = np.array([L.simulate_ranging(lid, energy_uj * 1e-6, range_km, diameter_m, rng)[0] for _ in range(n)])
@@ -53,7 +53,7 @@ def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: flo
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-    from ..tours import lidar as L
+    from ..mass import lidar as L
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))

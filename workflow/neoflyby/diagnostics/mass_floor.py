@@ -4,7 +4,7 @@ Study 03 finds masses above about 3e8 kg measurable at a 1 km flyby at
 8.93 km/s. This script flies the study's own geometry (node on the x axis,
 both spacecraft 1 km from the asteroid, the relative speed along y) for a
 set of true masses and fits the mass with the stage's code
-(``neoflyby.tours.dual_flyby.estimate``) for every combination of
+(``neoflyby.mass.dual_flyby.estimate``) for every combination of
 
 - model side: ``eq16`` (Eq. 16, fresh ISR noise on the model) or ``noise_free``;
 - ISR noise: the pipeline's LIDAR model value and the study's 1.13 mm;
@@ -26,7 +26,7 @@ import numpy as np
 
 def main(argv=None) -> int:
     from ..constants import AU_KM
-    from ..tours import dual_flyby as dfm
+    from ..mass import dual_flyby as dfm
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sigma-mm", type=float, nargs="+", default=[0.816, 1.13])

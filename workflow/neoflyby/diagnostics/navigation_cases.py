@@ -5,7 +5,7 @@ Study 02 counts 11 accurate flybys (B-plane 3-sigma semi-major axis below
 than one TCM; the pipeline's counts and ratio differ (issue: reproduction).
 For every visible case of a finished run (``navigation/montecarlo.parquet``)
 this script rebuilds the case's linear model exactly as the stage does
-(``neoflyby.nav.stage.case_model``: reference trajectory, observation
+(``neoflyby.navigation.stage.case_model``: reference trajectory, observation
 schedule, post-campaign asteroid covariance at the flyby) and prints, from
 the model's covariances alone (no sampling, independent of the Monte Carlo):
 
@@ -52,7 +52,7 @@ def _sma3(C, P):
 
 
 def case_facts(model) -> dict:
-    """Covariance facts of one case's :class:`neoflyby.nav.montecarlo.Model` (see the module docstring)."""
+    """Covariance facts of one case's :class:`neoflyby.navigation.montecarlo.Model` (see the module docstring)."""
     ref, s, p = model.ref, model.s, model.p
     sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
     P0 = np.zeros((12, 12))
@@ -73,7 +73,7 @@ def case_facts(model) -> dict:
             if observe:
                 _, L, _ = model.block(k_prev, k, k)
                 if L.shape[1]:
-                    from ..nav.montecarlo import _cov_update
+                    from ..navigation.montecarlo import _cov_update
 
                     P = _cov_update(P[None], L)[0][0]
             if k == k2 and ref.dv2 is not None:
@@ -108,7 +108,7 @@ def main(argv=None) -> int:
     import yaml
 
     from ..io import read_parquet
-    from ..nav import stage as ns
+    from ..navigation import stage as ns
     from . import missing, parser
 
     ap = parser(__doc__)

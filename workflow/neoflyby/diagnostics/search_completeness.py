@@ -1,6 +1,6 @@
 """Miss rate of the CR3BP impulsive design search (study 01 section 4.1) against a much wider search.
 
-The stage (``neoflyby.design.impulsive.design``) declares a candidate
+The stage (``neoflyby.impulsive.search.design``) declares a candidate
 infeasible when its NSGA-II + corrector search (``impulsive.ga_pop_size`` x
 ``ga_n_gen`` corrector calls), the one-impulse scan and the polish find no
 flyby within 80 m/s and 150 days. This script takes a seeded random sample
@@ -41,8 +41,8 @@ import yaml
 
 def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     """Best converged Solution over the three searches (or None) and the number of corrector calls."""
-    from ..design import corrector as dc
-    from ..design import impulsive
+    from ..impulsive import corrector as dc
+    from ..impulsive import search as impulsive
 
     best, calls, found = None, 0, {}
 
@@ -77,8 +77,8 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
 
 
 def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
-    from ..design import corrector as dc
-    from ..design.stage import reprop_miss_cr3bp
+    from ..impulsive import corrector as dc
+    from ..impulsive.stage import reprop_miss_cr3bp
 
     P, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, mu, P)
@@ -87,8 +87,8 @@ def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
 
 def main(argv=None) -> int:
     from ..cr3bp.stage import units
-    from ..design import problem
-    from ..design.stage import candidate_seed
+    from ..impulsive import problem
+    from ..impulsive.stage import candidate_seed
     from ..io import read_parquet
 
     from . import missing, parser

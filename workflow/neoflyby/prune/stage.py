@@ -30,12 +30,12 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from . import timescales as ts
-from .catalog.ephemerides import HermiteEphemeris
-from .constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
-from .ephem.de421 import helio_ecl_state
-from .frames import inertial_to_synodic_many
-from .runlog import Progress
+from .. import timescales as ts
+from ..ingest.ephemerides import HermiteEphemeris
+from ..constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
+from ..ephem.de421 import helio_ecl_state
+from ..frames import inertial_to_synodic_many
+from ..runlog import Progress
 
 log = logging.getLogger("neoflyby")
 
@@ -140,8 +140,8 @@ def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) ->
     differs by up to 4.6e-4 au (``tests/test_moid.py``). Returns (MOID au,
     flag) as :func:`neoflyby.moid.moid_many`.
     """
-    from .elements import cartesian_to_kepler
-    from .moid import moid_many
+    from ..elements import cartesian_to_kepler
+    from ..moid import moid_many
 
     ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())
     earth = helio_ecl_state(code, ets)

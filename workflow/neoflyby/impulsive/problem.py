@@ -18,7 +18,7 @@ from ..cr3bp.stage import ND, units
 from ..dynamics import models, nbody
 from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many, synodic_basis, synodic_to_inertial
-from .impulsive import Setup
+from .search import Setup
 
 
 
@@ -65,7 +65,7 @@ def ephemeris_setup(dep: pd.Series, eph: pd.DataFrame, t_dep_tdb_jd: float, bodi
     """Fixed-departure-epoch set-up (01 section 4.1): t_dep TDB JD, halo state mapped to ECLIPJ2000 at t_dep.
 
     ``reselect_iters``: corrector iterations that reset the TOF to the closest
-    simultaneous approach (:func:`neoflyby.design.corrector.correct`); 0 keeps
+    simultaneous approach (:func:`neoflyby.impulsive.corrector.correct`); 0 keeps
     the start at TOF = tof_max.
     """
     e = eph.sort_values("tdb_jd")

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..dynamics import dop853, models, thrust
-from . import corrector as dc
+from ..impulsive import corrector as dc
 
 
 @dataclass

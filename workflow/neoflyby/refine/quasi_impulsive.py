@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics import dop853, models
-from . import corrector as dc
+from ..impulsive import corrector as dc
 
 
 @dataclass

@@ -39,9 +39,9 @@ from ..dynamics import thrust
 from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
-from . import problem
-from .refine_stage import feasible_with_context
-from .stage import KEY, _finish
+from ..impulsive import problem
+from .stage import feasible_with_context
+from ..impulsive.stage import KEY, _finish
 
 log = logging.getLogger("neoflyby")
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..design.corrector import hermite
+from ..impulsive.corrector import hermite
 from ..dynamics import nbody
 from ..runlog import Progress
 from . import ground as gr
@@ -128,7 +128,7 @@ def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=N
     ref = reference.build(row, eph_block, grid, pn["bodies"], pn["gr"])
     t_cov, state_c, P_after = post_entry
     # covariance at this case's flyby epoch (the campaign's is at the catalogue encounter epoch)
-    from ..catalog.ephemerides import sample_orbit
+    from ..ingest.ephemerides import sample_orbit
 
     ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
     Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]

@@ -143,7 +143,7 @@ def parse_cad(text: str) -> pd.DataFrame:
 
 def attach_catalog_columns(ca: pd.DataFrame, catalog: pd.DataFrame, albedo_default: float) -> pd.DataFrame:
     """Join CAD rows to catalogue rows (designation, packed, H) in the artifact's column order."""
-    from .stages import STATE_COLS, diameter_m
+    from .stage import STATE_COLS, diameter_m
 
     cat = catalog.assign(match_key=catalog["designation"].map(_des_key))
     m = ca.merge(cat[["match_key", "designation", "packed", "H"]], on="match_key", how="inner")
@@ -221,7 +221,7 @@ class SbdbClient:
         """SBDB covariance of each target mapped to its close-approach epoch with the n-body STM."""
         from ..dynamics.nbody import propagate_state
         from .covariance import sigma3_position_km
-        from .stages import COV_COLS
+        from .stage import COV_COLS
 
         rows, idents = [], []
         for _, row in targets.iterrows():

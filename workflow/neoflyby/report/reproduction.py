@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-SPEC = Path(__file__).resolve().parents[1] / "report" / "reproduction.yaml"
+SPEC = Path(__file__).resolve().parents[2] / "report" / "reproduction.yaml"
 
 
 class Missing(Exception):
@@ -33,7 +33,7 @@ class Missing(Exception):
 
 
 def _pq(inp: dict, key: str) -> pd.DataFrame:
-    from .io import read_parquet
+    from ..io import read_parquet
 
     if key not in inp or not Path(inp[key]).exists():
         raise Missing(key)
@@ -41,7 +41,7 @@ def _pq(inp: dict, key: str) -> pd.DataFrame:
 
 
 def _meta(inp: dict, key: str) -> dict:
-    from .io import read_meta
+    from ..io import read_meta
 
     if key not in inp or not Path(inp[key]).exists():
         raise Missing(key)
@@ -295,7 +295,7 @@ def load_spec(path: Path = SPEC) -> list[dict]:
     rows = yaml.safe_load(Path(path).read_text())
     unknown = [r["key"] for r in rows if r["key"] not in MEASURES]
     if unknown:
-        raise ValueError(f"{path}: keys without a measure in neoflyby.reproduction.MEASURES: {unknown}")
+        raise ValueError(f"{path}: keys without a measure in neoflyby.report.reproduction.MEASURES: {unknown}")
     return rows
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .stage import KEY
+from ..impulsive.stage import KEY
 
 COMPARISONS = ["intermediate_vs_impulsive", "quasi_vs_intermediate", "lt_suboptimal_vs_impulsive",
                "lt_optimal_vs_suboptimal", "lt_optimal_vs_impulsive"]

@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import timescales as ts
-from ..catalog.covariance import ARCSEC, _angle_partials, sigma3_position_km
-from ..catalog.ephemerides import sample_orbit
+from ..ingest.covariance import ARCSEC, _angle_partials, sigma3_position_km
+from ..ingest.ephemerides import sample_orbit
 from ..constants import AU_KM
 from ..ephem.de421 import helio_ecl_state
 from . import photometry as ph

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..catalog.ephemerides import sample_orbit
-from ..design.corrector import hermite
+from ..ingest.ephemerides import sample_orbit
+from ..impulsive.corrector import hermite
 from ..dynamics import nbody
 
 

@@ -25,10 +25,10 @@ from .. import timescales as ts
 from ..cr3bp.stage import ND, units
 from ..dynamics import models, nbody, thrust
 from ..runlog import Progress
-from . import corrector as dc
-from . import problem
+from ..impulsive import corrector as dc
+from ..impulsive import problem
 from . import quasi_impulsive as qi
-from .stage import KEY, _finish
+from ..impulsive.stage import KEY, _finish
 
 log = logging.getLogger("neoflyby")
 

@@ -1,6 +1,6 @@
 """Report section of the tours and mass stage (study 03): figures and tables made from its artifacts.
 
-Called by :func:`neoflyby.report.build` with its page; every artifact that is
+Called by :func:`neoflyby.report.stage.build` with its page; every artifact that is
 missing is named instead of being left out.
 """
 
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .constants import AU_KM
+from ..constants import AU_KM
 
 
 def _plt():
@@ -31,7 +31,7 @@ def _save(fig, path: Path):
 
 
 def section(page, inp: dict, cfg: dict, src: str):
-    from .io import read_meta, read_parquet
+    from ..io import read_meta, read_parquet
 
     plt = _plt()
     tcfg, mcfg = cfg.get("tours", {}), cfg.get("mass", {})

@@ -140,9 +140,9 @@ def selected_flyby(imp: pd.DataFrame, dep: pd.DataFrame, halo_samples: pd.DataFr
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .cr3bp.stage import ND, units
-    from .design.problem import synodic_track
-    from .dynamics import cr3bp
+    from ..cr3bp.stage import ND, units
+    from ..impulsive.problem import synodic_track
+    from ..dynamics import cr3bp
 
     f = imp[imp["feasible"]]
     if not len(f):
@@ -228,7 +228,7 @@ def _fmt_json(d) -> str:
 def build(out: Path, inp: dict, cfg: dict) -> dict:
     """Write the report into ``out`` (a fresh directory). ``inp``: name -> path of the run's artifacts (missing
     names are reported as 'not built'); ``cfg``: the run's config. Returns counts."""
-    from .io import read_meta, read_parquet
+    from ..io import read_meta, read_parquet
 
     page = Page(out)
     meta_cat = read_meta(inp["catalog"]) if "catalog" in inp else {}
@@ -425,7 +425,7 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
     else:
         page.missing("Navigation stage not built.")
 
-    from . import report_tours
+    from . import tours as report_tours
 
     report_tours.section(page, inp, cfg, src)
     shutil.rmtree(out / "_work", ignore_errors=True)

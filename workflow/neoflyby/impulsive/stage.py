@@ -27,7 +27,7 @@ from ..cr3bp.stage import units
 from ..dynamics import cr3bp, nbody
 from ..runlog import Progress
 from . import corrector as dc
-from . import impulsive, problem
+from . import search as impulsive, problem
 
 log = logging.getLogger("neoflyby")
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]

@@ -1,1 +1,0 @@
-"""Ingest stage: MPC catalogue, close approaches, targets, ephemerides, covariances, live clients."""

@@ -1,1 +1,0 @@
-"""Flyby design: differential correctors, impulsive design, catalogue."""
