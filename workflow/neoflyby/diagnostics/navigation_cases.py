@@ -173,9 +173,10 @@ def main(argv=None) -> int:
           f"{int((acc & d['fits']).sum())} where a 3-sigma TCM2 at the first candidate fits the budget, "
           f"{int((acc & ~d['fits']).sum())} where it cannot (their runs over budget: median "
           f"{d.loc[acc & ~d['fits'], 'over'].median() if (acc & ~d['fits']).any() else float('nan'):.2f})")
-    print(f"over-budget share of the two-TCM runs: median {d.loc[d['fits'], 'over'].median():.2f} where the first TCM2 fits, "
-          f"{d.loc[~d['fits'], 'over'].median() if (~d['fits']).any() else float('nan'):.2f} where it cannot "
-          f"({int((~d['fits']).sum())} cases)" if d["fits"].any() else "")
+    fit, nofit = d.loc[d["fits"], "over"], d.loc[~d["fits"], "over"]
+    print(f"over-budget share of the two-TCM runs: median {fit.median() if len(fit) else float('nan'):.2f} in the "
+          f"{len(fit)} cases where the first TCM2 fits, {nofit.median() if len(nofit) else float('nan'):.2f} in the "
+          f"{len(nofit)} where it cannot")
     return 0
 
 
