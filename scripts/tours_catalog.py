@@ -17,12 +17,7 @@ sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "tours_catalog") as log:
     path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
-    info = {}
-    df, bad = mpc.parse_catalog(path, max_bad_fraction=p.max_bad_fraction, info=info)
-    for b in bad:
-        log.warning("skipped record %s", b)
-    log.info("skipped by reason: %s; header lines %d, blank lines %d", info["reasons"] or "none",
-             info["header_lines"], info["blank_lines"])
+    df, bad, info = mpc.parse_catalog_logged(path, p.max_bad_fraction, log)
     n_parsed = len(df)
     df = df.iloc[:: p.catalog_stride].copy()
     n_stride = len(df)

@@ -396,6 +396,19 @@ def parse_catalog(path: str | Path, max_bad_fraction: float = 0.01, info: dict |
     return df[COLUMNS].reset_index(drop=True), bad
 
 
+def parse_catalog_logged(path: str | Path, max_bad_fraction: float, log) -> tuple[pd.DataFrame, list[BadRecord], dict]:
+    """:func:`parse_catalog` for a rule: every skipped record and the skips by reason go to ``log``.
+    Returns (table, bad_records, info)."""
+    info: dict = {}
+    log.info("reading %s", path)
+    df, bad = parse_catalog(path, max_bad_fraction=max_bad_fraction, info=info)
+    for b in bad:
+        log.warning("skipped record %s", b)
+    log.info("parsed %d records, skipped %d malformed; by reason: %s; header lines %d, blank lines %d", len(df),
+             len(bad), info["reasons"] or "none", info["header_lines"], info["blank_lines"])
+    return df, bad, info
+
+
 def select_asteroids(catalog: pd.DataFrame, queries: list[str]) -> pd.DataFrame:
     """Rows matching each query (see :func:`find_asteroid`), in catalogue order; unknown ones raise."""
     if not queries:
