@@ -14,6 +14,7 @@ include: "workflow/rules/ingest.smk"
 include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"
 include: "workflow/rules/impulsive.smk"
+include: "workflow/rules/flyby_catalogue.smk"
 include: "workflow/rules/refine.smk"
 include: "workflow/rules/navigation.smk"
 include: "workflow/rules/tours.smk"
@@ -26,7 +27,7 @@ rule all:
         rules.covariances.output,
         rules.ephemerides.output,
         rules.prune.output,
-        rules.catalogue.output,
+        rules.flyby_catalogue.output,
         rules.refine_summary.output,
         rules.report.output,
         rules.montecarlo.output,

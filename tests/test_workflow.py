@@ -146,7 +146,7 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
         assert np.linalg.norm(s[:3] - he(t1)[:3]) < 1.0, (r.designation, r.departure_index)
     for f in ("per_asteroid.csv", "per_year.csv", "cumulative.csv", "likelihood.csv", "agreement.json",
               "phasing.csv", "reachable_per_year.png"):
-        assert (wd / "results/catalogue" / f).exists(), f
+        assert (wd / "results/flyby_catalogue" / f).exists(), f
 
 
 def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(run):
@@ -436,7 +436,7 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
                                                    "covariances_batch", "covariances", "prune", "impulsive_cr3bp_batch",
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
-                                                   "impulsive_ephemeris", "catalogue", "multi_impulse",
+                                                   "impulsive_ephemeris", "flyby_catalogue", "multi_impulse",
                                                    "quasi_impulsive", "low_thrust_batch", "low_thrust",
                                                    "refine_summary", "ground_campaign", "montecarlo_batch",
                                                    "montecarlo", "nav_scenarios_batch", "nav_scenarios", "report",
@@ -447,7 +447,7 @@ def test_command_line_config_reruns_the_stage_and_downstream_only(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--config", "impulsive={dv_max_ms: 90}")
     assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp_batch", "impulsive_cr3bp",
-                                                   "impulsive_ephemeris_batch", "impulsive_ephemeris", "catalogue",
+                                                   "impulsive_ephemeris_batch", "impulsive_ephemeris", "flyby_catalogue",
                                                    "multi_impulse", "quasi_impulsive", "low_thrust_batch",
                                                    "low_thrust", "refine_summary", "ground_campaign",
                                                    "montecarlo_batch", "montecarlo", "nav_scenarios_batch",
@@ -455,7 +455,7 @@ def test_command_line_config_reruns_the_stage_and_downstream_only(run):
 
 
 @pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
-                                  "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "catalogue",
+                                  "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "flyby_catalogue",
                                   "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary",
                                   "ground_campaign", "montecarlo_batch", "nav_scenarios_batch", "report",
                                   "tours_catalog", "initial_orbits", "sequences_batch", "reference_tour", "approach",

@@ -1,4 +1,4 @@
-"""Rule `catalogue`: the flyby catalogue tables and figures from both impulsive artifacts."""
+"""Rule `flyby_catalogue`: the flyby catalogue tables and figures from both impulsive artifacts."""
 import json
 from pathlib import Path
 
@@ -12,7 +12,7 @@ from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
 p = sm.params
-with rule_logging(sm.log[0], "catalogue") as log:
+with rule_logging(sm.log[0], "flyby_catalogue") as log:
     cr = read_parquet(sm.input.cr3bp)
     ep = read_parquet(sm.input.ephemeris)
     tg = read_parquet(sm.input.targets)
@@ -39,7 +39,7 @@ with rule_logging(sm.log[0], "catalogue") as log:
         log.info("likelihood %s %s over %d year(s): %.3f", r["model"], r["lpoint"], r["window_years"], r["likelihood"])
     log.info("agreement: %s", ag)
     log.info("phasing: %s", ph.to_dict("records"))
-    meta = provenance("catalogue", {k: getattr(p, k) for k in ("start_utc", "end_utc", "n_points", "family",
+    meta = provenance("flyby_catalogue", {k: getattr(p, k) for k in ("start_utc", "end_utc", "n_points", "family",
                                                               "dv_max_ms", "tof_max_days")},
                       {"impulsive_cr3bp": read_meta(sm.input.cr3bp).get("config_sha256"),
                        "impulsive_ephemeris": read_meta(sm.input.ephemeris).get("config_sha256")},
