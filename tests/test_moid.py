@@ -153,7 +153,7 @@ def _sbdb_fixture_orbits():
 def test_earth_moid_matches_sbdb_against_the_geocentre():
     """The pipeline's Earth MOID (prune.earth_moid) equals SBDB's on 13 recorded real answers to 5e-6 au;
     the Earth-Moon barycentre's orbit would be off by more than 1e-4 au for some of them."""
-    from neoflyby.prune.stage.stage import earth_moid
+    from neoflyby.prune.stage import earth_moid
 
     df = _sbdb_fixture_orbits()
     if df.empty:
