@@ -56,7 +56,12 @@
   section: "4.2, 6.3"
   item: "quasi-impulsive dV minus impulsive dV, CR3BP (max |difference|)"
   study_value: "within 3 m/s"
-  diagnosis: "results/refine/comparisons.csv"
+  finding: >-
+    168 of 169 CR3BP rows agree within 3 m/s (median +0.15 m/s); the one outlier is the other way round: for
+    Apophis from L2, departure point 2, the duty-cycled design found a flyby at 5.05 m/s where the impulsive
+    row costs 50.55 m/s - the impulsive search's per-row minimum is not always global (the search-completeness
+    diagnosis found the same: 1 of 10 sampled feasible rows 19.6 m/s too expensive).
+  diagnosis: "results/refine/comparisons.csv; python -m neoflyby.diagnostics.search_completeness --results results --feasible 10"
 - key: quasi_vs_impulsive_ephemeris
   study: "01"
   section: "4.2, 6.3"
@@ -68,6 +73,9 @@
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, CR3BP (p5 .. p95, m/s)"
   study_value: "-20 .. +15 m/s"
+  finding: >-
+    142 of 169 CR3BP rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV has median
+    +3.05 m/s, 10-90 % +0.15 .. +17.3 m/s, range -49.7 .. +36.2 m/s; 86.6 % lie inside the study's -20 .. +15.
   diagnosis: "results/refine/low_thrust_cr3bp.parquet"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
