@@ -67,6 +67,9 @@
   section: "4.2, 6.3"
   item: "quasi-impulsive dV minus impulsive dV, ephemeris model (max |difference|)"
   study_value: "within 4 m/s"
+  finding: >-
+    Agrees: all 157 ephemeris-model rows (after the corrector fix) have a feasible quasi-impulsive design
+    within 4 m/s of the impulsive one (max 2.93 m/s, 2018 CC14 from L1; median +0.16 m/s).
   diagnosis: "results/refine/comparisons.csv"
 - key: lt_optimal_vs_impulsive_cr3bp
   study: "01"
