@@ -85,12 +85,19 @@
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, ephemeris model (p5 .. p95, m/s)"
   study_value: "+-15 m/s"
+  finding: >-
+    129 of the 157 ephemeris-model rows have a validated optimal low-thrust flyby; its dV minus the impulsive
+    dV has median +3.21 m/s, 5-95 % -0.58 .. +19.4 m/s, range -6.6 .. +31.0 m/s; 88.4 % within +-15 m/s.
+    Why the 11.6 % above +15 m/s and the 28 rows without a solution differ is not yet diagnosed.
   diagnosis: "results/refine/low_thrust_ephemeris.parquet"
 - key: lt_suboptimal_over_optimal
   study: "01"
   section: "5, 6.4"
   item: "suboptimal minus optimal low-thrust dV (share below 10 m/s, both models)"
   study_value: "generally less than 10 m/s"
+  finding: >-
+    Agrees: 98.2 % of the 271 optimal low-thrust rows of both models are within 10 m/s of their suboptimal
+    guess (CR3BP 99.3 %, median 0.05 m/s; ephemeris 96.9 %, median 0.60 m/s; largest 23.8 m/s).
   diagnosis: "results/refine/low_thrust_*.parquet"
 - key: nav_cases_analysed
   study: "02"
