@@ -126,11 +126,15 @@ def sensitivity_tables(geo: pd.DataFrame, fl: dict, se: dict, seed: int, threads
     return pd.concat(rows, ignore_index=True), pd.DataFrame(summ)
 
 
+def isr_row(isr: pd.DataFrame, separation_km: float) -> pd.Series:
+    """The ISR table's row (``mass/lidar.parquet``) at the range nearest the pair's separation (km)."""
+    return isr.iloc[int(np.argmin(np.abs(isr.range_km - separation_km)))]
+
+
 def isr_noise_mm(isr: pd.DataFrame, separation_km: float) -> tuple[float, float]:
-    """(ISR single-measurement noise in mm, the LIDAR-model range in km it was taken at): the range nearest the
-    pair's separation."""
-    k = int(np.argmin(np.abs(isr.range_km - separation_km)))
-    return float(isr.iloc[k]["isr_sigma_mm"]), float(isr.range_km.iloc[k])
+    """(ISR single-measurement noise in mm, the LIDAR-model range in km it was taken at) of :func:`isr_row`."""
+    r = isr_row(isr, separation_km)
+    return float(r["isr_sigma_mm"]), float(r["range_km"])
 
 
 def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl: dict, seed: int, threads: int):
