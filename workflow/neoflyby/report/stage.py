@@ -245,7 +245,8 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
                "value, this run's value computed from its artifacts, and the status: <em>agrees</em> within the "
                "row's tolerance (workflow/report/reproduction.yaml), <em>differs</em>, <em>compare</em> (a range "
                "or statement to read against ours) or <em>not built</em>. <em>finding</em> is the diagnosed cause "
-               "of a difference and <em>diagnosis</em> the command or artifact that shows it. "
+               "of a difference, measured on the main configuration over the whole catalogue (in a smaller run "
+               "its numbers are not this run's), and <em>diagnosis</em> the command or artifact that shows it. "
                f"Status counts: {rep['status'].value_counts().to_dict()}.", max_rows=100, css_class="text")
 
     # --- data ---------------------------------------------------------------------------------------------------
