@@ -77,33 +77,50 @@ def compiled_sources() -> list[Path]:
     return sorted(seen)
 
 
-def sources_digest() -> str:
+def _digest(paths) -> str:
     h = hashlib.sha256()
-    for p in compiled_sources():
+    for p in paths:
         h.update(str(p.relative_to(PKG)).encode())
         h.update(p.read_bytes())
     return h.hexdigest()
 
 
-def ensure_consistent() -> bool:
-    """Purge stale cache files; returns True when a purge happened."""
-    digest = sources_digest()
+def sources_digest() -> str:
+    """sha256 of the compiled sources (:func:`compiled_sources`)."""
+    return _digest(compiled_sources())
+
+
+def _write_stamp(text: str) -> None:
     try:
-        if STAMP.read_text().strip() == digest:
-            return False
+        STAMP.parent.mkdir(parents=True, exist_ok=True)
+        tmp = STAMP.with_suffix(f".{__import__('os').getpid()}.tmp")
+        tmp.write_text(text)
+        tmp.replace(STAMP)
     except OSError:
-        pass
+        pass  # read-only install: numba cannot cache there either
+
+
+def ensure_consistent() -> bool:
+    """Purge stale cache files; returns True when a purge happened.
+
+    The stamp holds two digests: of every package file (cheap, checked at each import) and of the compiled
+    sources (an import-graph walk, computed only when the first one changed)."""
+    every = _digest(sorted(p.resolve() for p in PKG.rglob("*.py")))
+    try:
+        old_every, old_compiled = (STAMP.read_text().split() + ["", ""])[:2]
+    except OSError:
+        old_every, old_compiled = "", ""
+    if every == old_every:
+        return False
+    compiled = sources_digest()
+    if compiled == old_compiled:
+        _write_stamp(f"{every}\n{compiled}\n")
+        return False
     for pattern in ("*.nbi", "*.nbc"):
         for f in PKG.rglob(pattern):
             try:
                 f.unlink()
             except OSError:
                 pass
-    try:
-        STAMP.parent.mkdir(parents=True, exist_ok=True)
-        tmp = STAMP.with_suffix(f".{__import__('os').getpid()}.tmp")
-        tmp.write_text(digest)
-        tmp.replace(STAMP)
-    except OSError:
-        pass  # read-only install: numba cannot cache there either
+    _write_stamp(f"{every}\n{compiled}\n")
     return True
