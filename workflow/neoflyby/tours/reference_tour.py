@@ -339,11 +339,12 @@ def close_controls(t_nodes_jd, U, x0, events_t_jd, events_r_km, io_state, starts
             return Un
 
         def residual(c):
-            yf = _fly(ts_all, controls(c), y, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)[1][-1]
-            return (yf[:4] - target) if is_io else (yf[:2] - target), yf
+            """(miss at the phase's event, the flown node states of the phase)."""
+            Y = _fly(ts_all, controls(c), y, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)[1]
+            return (Y[-1, :4] - target) if is_io else (Y[-1, :2] - target), Y
 
         c = np.zeros(2 * n_basis)
-        res, yf = residual(c)
+        res, Y = residual(c)
         scale = np.array([1.0, 1.0, 1e5, 1e5]) if is_io else np.ones(2)   # km/s weighted as 1e-5 km/s per km
         it = 0
         while np.linalg.norm(res[:2]) > close_km or (is_io and np.linalg.norm(res[2:]) > close_km * 1e-5):
@@ -354,12 +355,11 @@ def close_controls(t_nodes_jd, U, x0, events_t_jd, events_r_km, io_state, starts
             J = np.column_stack([(residual(c + h * e)[0] - res) / h for e in np.eye(c.size)])
             step = np.linalg.lstsq(J * scale[:, None], -res * scale, rcond=None)[0]
             c = c + step
-            res, yf = residual(c)
+            res, Y = residual(c)
             it += 1
         U = controls(c)
         du_max = max(du_max, float(np.abs(U[inner] - U0).max()) if inner.size else 0.0)
-        _, Y = _fly(ts_all, U, y, t_ev[k], t_ev[k + 1], thrust_1au_n, isp_s)
-        node_states[a + 1:b + 1] = Y
+        node_states[a + 1:b + 1] = Y        # the flight of the accepted controls, flown once already
         y = Y[-1]
         misses.append(float(np.linalg.norm(res[:2])))
         if is_io:
