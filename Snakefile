@@ -10,6 +10,7 @@ validate_config(config)
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/gather.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/cr3bp.smk"
 include: "workflow/rules/prune.smk"

@@ -43,8 +43,23 @@ covariances:
   prior_sigma_pos_au: 0.1
   prior_sigma_vel_kms: 1.0
 
+spacecraft:
+  # each spacecraft once; refine.*, low_thrust.*, tours.reference_tour.* and tours.approach.reach.* take their
+  # mass, thrust and Isp from here (derived keys: see config/README.md), cr3bp.mu from the DE421 GMs
+  cubesat:                  # the L1/L2 CubeSat of studies 01 and 02
+    mass_kg: 4.0
+    high_thrust:            # intermediate and quasi-impulsive models
+      thrust_mn: 5.0
+      isp_s: 70
+    low_thrust:             # electrospray (Busek BET-100 class), 01 section 5
+      thrust_un: 100
+      isp_s: 2300
+  tour:                     # the tour spacecraft of study 03
+    mass_kg: 24
+    thrust_1au_mn: 3.0      # RIT-uX class; thrust scales with 1/r^2
+    isp_s: 3000
+
 cr3bp:
-  mu: 3.0404234e-6          # Sun-EMB mass parameter from DE421 GMs (stated once, here)
   length_unit_km: 149597870.7   # CR3BP length unit: the Sun-EMB distance (1 au)
 
 halo:
@@ -85,20 +100,13 @@ ephemeris_model:
   encounter_reselect_iters: 4  # corrector iterations that reset TOF to the closest simultaneous approach (0: start at tof_max)
 
 refine:
-  # high-impulse thruster (intermediate and quasi-impulsive models)
-  impulse_cap_ms: 1.5       # largest intermediate impulse: 20 min of 5 mN on 4 kg
+  # spacecraft.cubesat.high_thrust; the intermediate impulse cap is one arc of it (derived)
   spacing_min: 40           # 20 min on / 20 min off
   arc_min: 20
-  thrust_max_mn: 5.0
-  mass_kg: 4.0
-  isp_s: 70
   miss_max_km: 1.0
 
 low_thrust:
-  # electrospray thruster (Busek BET-100) on the same 4-kg CubeSat (01 section 5)
-  thrust_max_un: 100        # arc magnitude of the suboptimal guess; control bound of the collocation
-  isp_s: 2300
-  mass_kg: 4.0
+  # spacecraft.cubesat.low_thrust (01 section 5)
   dv_budget_ms: 80          # propellant = what gives this dV at isp_s: m_dry = m0 exp(-dV / (Isp g0))
   tof_max_days: 150
   miss_max_km: 1.0
@@ -196,9 +204,6 @@ tours:
     keep_per_n: 20              # sequences kept per start date and number of asteroids
     lambert_check_km: 1.0       # re-propagated Lambert legs must end within this of the target
   reference_tour:
-    thrust_1au_mn: 3.0          # RIT-uX class; thrust scales with 1/r^2
-    isp_s: 3000
-    mass_kg: 24
     transfer_days_min: 180       # Earth (C3 = 0) -> initial orbit transfer durations scanned with a Lambert proxy
     transfer_days_max: 730
     transfer_step_days: 5
@@ -229,9 +234,6 @@ tours:
       days_before: [1, 2, 5, 10, 15, 20, 30, 45, 60]
     reach:
       dv_high_ms: 110           # MPS-130-class TCM budget
-      low_thrust_1au_mn: 3.0
-      low_isp_s: 3000
-      mass_kg: 24
       n_directions: 100
       days_before: [1, 2, 5, 10, 20, 30]
 

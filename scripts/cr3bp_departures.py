@@ -13,6 +13,5 @@ with rule_logging(sm.log[0], "departures") as log:
     cfg = {"family": p.family, "n_points": p.n_points, "length_unit_km": p.length_unit_km,
            "upstream": read_meta(sm.input.halo).get("config")}
     write_parquet(dep, sm.output[0], provenance("departures", cfg, {"halo": sm.input.halo},
-                                                {"x": "CR3BP synodic, non-dimensional", "phase": "fraction of period"},
                                                 counts={"departures": len(dep)}))
     log.info("wrote %s", sm.output[0])

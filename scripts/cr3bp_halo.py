@@ -13,11 +13,8 @@ with rule_logging(sm.log[0], "halo") as log:
                  "closure %.1e, Jacobi drift %.1e", h.lpoint, h.family, h.period_days, h.extent_x_km,
                  h.extent_y_km, h.extent_z_km, h.jacobi, h.stability_index, h.closure_err, h.jacobi_drift)
     cfg = {k: getattr(p, k) for k in ("mu", "length_unit_km", "lpoints", "family", "extents_km", "n_samples")}
-    units = {"period_days": "day", "extent_x_km": "km", "x0": "CR3BP synodic, non-dimensional",
-             "jacobi": "non-dimensional"}
-    write_parquet(halos, sm.output.halo, provenance("halo", cfg, {"model": "Sun-EMB CR3BP"}, units,
+    write_parquet(halos, sm.output.halo, provenance("halo", cfg, {"model": "Sun-EMB CR3BP"},
                                                     counts={"orbits": len(halos)}))
     write_parquet(samples, sm.output.samples, provenance("halo_samples", cfg, {"model": "Sun-EMB CR3BP"},
-                                                         {"t_days": "day", "x": "non-dimensional", "x_emb_au": "au"},
                                                          counts={"samples": len(samples)}))
     log.info("wrote %s and %s", sm.output.halo, sm.output.samples)

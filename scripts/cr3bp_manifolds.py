@@ -17,8 +17,6 @@ with rule_logging(sm.log[0], "manifolds") as log:
     cfg["upstream"] = read_meta(sm.input.departures).get("config")
     write_parquet(man, sm.output.manifolds, provenance(
         "manifolds", cfg, {"departures": sm.input.departures},
-        {"t_days": "day since departure", "x": "CR3BP synodic, non-dimensional", "x_km": "km (synodic axes)",
-         "x_emb_au": "au from the EMB", "in_x": "CR3BP inertial (aligned at departure), non-dimensional"},
         counts={"trajectories": g.ngroups, "samples": len(man), "away_from_earth": away}))
     hs = read_parquet(sm.input.halo_samples)
     stage.plot_synodic_xy(hs, dep, man, p.mu, p.length_unit_km, sm.output.plot)

@@ -43,7 +43,6 @@ with rule_logging(sm.log[0], "flyby_catalogue") as log:
                                                               "dv_max_ms", "tof_max_days")},
                       {"impulsive_cr3bp": read_meta(sm.input.cr3bp).get("config_sha256"),
                        "impulsive_ephemeris": read_meta(sm.input.ephemeris).get("config_sha256")},
-                      {"dv_min_ms": "m/s", "tof_min_days": "day", "v_flyby_min_kms": "km/s"},
                       counts={"rows": len(pa)})
     write_parquet(pa, sm.output.per_asteroid, meta)
     write_text_atomic(sm.output.per_asteroid_csv, pa.to_csv(index=False))

@@ -23,9 +23,7 @@ with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
              int((out.get("polish_gain_ms", 0) > 0).sum()) if len(out) else 0)
     cfg = {"settings": dict(p.settings), "mu": p.mu, "length_unit_km": p.length_unit_km,
            "window": [p.start_utc, p.end_utc], "upstream": read_meta(sm.input.candidates).get("config")}
-    units = {"dv_total_ms": "m/s", "tof_days": "day", "departure_tdb_jd": "TDB Julian date", "miss_km": "km",
-             "v_flyby_kms": "km/s", "dv1_syn_x_ms": "m/s, synodic axes", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes"}
     write_parquet(out, sm.output[0], provenance("impulsive_cr3bp", cfg, read_meta(sm.input.candidates).get("inputs", {}),
-                                                units, counts={"candidates": len(out), "feasible": n_ok},
+                                                counts={"candidates": len(out), "feasible": n_ok},
                                                 batch=p.batch, n_batches=p.n_batches))
     log.info("wrote %s", sm.output[0])

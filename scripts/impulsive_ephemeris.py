@@ -20,9 +20,7 @@ with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
         log.info("infeasible: %d x %s", n, reason)
     log.info("%d of %d CR3BP solutions survive in the ephemeris model", n_ok, len(out))
     cfg = {"settings": dict(p.settings), "model": dict(p.model), "upstream": read_meta(sm.input.cr3bp).get("config")}
-    units = {"dv_total_ms": "m/s", "tof_days": "day", "miss_km": "km", "v_flyby_kms": "km/s",
-             "dv1_in_x_ms": "m/s, ECLIPJ2000 axes", "dep_x_km": "km, heliocentric ECLIPJ2000"}
     write_parquet(out, sm.output[0], provenance("impulsive_ephemeris", cfg, read_meta(sm.input.cr3bp).get("inputs", {}),
-                                                units, counts={"candidates": len(out), "feasible": n_ok},
+                                                counts={"candidates": len(out), "feasible": n_ok},
                                                 batch=p.batch, n_batches=p.n_batches))
     log.info("wrote %s", sm.output[0])

@@ -15,8 +15,6 @@ with rule_logging(sm.log[0], "catalog") as log:
         log.info("catalog.select keeps %d of %d asteroids", len(df), n_parsed)
     meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source, "select": list(p.select)},
                       {"catalog": ident},
-                      {"a_au": "au", "i_deg": "deg", "epoch_tdb_jd": "TDB Julian date", "arc_days": "day",
-                       "rms_arcsec": "arcsec"},
                       counts={"records": n_parsed, "skipped": len(bad), "kept": len(df),
                               "skipped_by_reason": info["reasons"], "header_lines": info["header_lines"]},
                       skipped=[str(b) for b in bad[:1000]])

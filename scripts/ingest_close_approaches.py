@@ -28,8 +28,6 @@ with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
     log.info("found %d encounters below %.3f au; %d propagations failed", len(ca), p.dist_max_au, len(failed))
     cfg = {k: getattr(p, k) for k in ("start_utc", "end_utc", "dist_max_au", "propagator", "source")}
     meta = provenance("close_approaches", cfg, inputs,
-                      {"ca_tdb_jd": "TDB Julian date", "ca_dist_au": "au", "ca_dist_km": "km", "v_rel_kms": "km/s",
-                       "diameter_m": "m", "x_km": "km (heliocentric ECLIPJ2000)", "vx_kms": "km/s"},
                       counts={"orbits": len(part), "encounters": len(ca), "failed": len(failed)},
                       failed=failed, batch=p.batch, n_batches=p.n_batches)
     write_parquet(ca, sm.output[0], meta)

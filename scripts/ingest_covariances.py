@@ -27,8 +27,6 @@ with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
              cov["sigma3_pos_km"].median() if len(cov) else float("nan"))
     cfg = {"settings": dict(p.settings), "propagator": p.propagator, "source": p.source}
     meta = provenance("covariances", cfg, inputs,
-                      {"epoch_tdb_jd": "TDB Julian date", "cov_00": "km^2 (rows/cols x,y,z km; vx,vy,vz km/s; ECLIPJ2000)",
-                       "sigma3_pos_km": "km"},
                       counts={"encounters": len(part), "covariances": len(cov)}, batch=p.batch, n_batches=p.n_batches)
     write_parquet(cov, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

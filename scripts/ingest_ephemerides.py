@@ -25,7 +25,6 @@ with rule_logging(sm.log[0], f"ephemerides_batch {p.batch}") as log:
     log.info("sampled %d states", len(eph))
     cfg = {k: getattr(p, k) for k in ("half_window_days", "step_hours", "propagator", "source")}
     meta = provenance("ephemerides", cfg, inputs,
-                      {"tdb_jd": "TDB Julian date", "x_km": "km (heliocentric ECLIPJ2000)", "vx_kms": "km/s"},
                       counts={"encounters": len(part), "states": len(eph)}, batch=p.batch, n_batches=p.n_batches)
     write_parquet(eph, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

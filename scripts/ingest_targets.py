@@ -13,6 +13,6 @@ with rule_logging(sm.log[0], "targets") as log:
              len(t), t["designation"].nunique(), p.h_max, counts["h_above_max"], counts["h_missing"])
     up = read_meta(sm.input.close_approaches)
     meta = provenance("targets", {"h_max": p.h_max, "albedo_default": p.albedo_default, "upstream": up.get("config")},
-                      up.get("inputs", {}), {**up.get("units", {}), "albedo": "geometric albedo"}, counts=counts)
+                      up.get("inputs", {}), counts=counts)
     write_parquet(t, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

@@ -14,10 +14,9 @@ with rule_logging(sm.log[0], "mass_estimates"):
                                       sm.threads)
     up = read_meta(sm.input.sequences)
     cfg = {"flyby": dict(fl), "seed": p.seed, "upstream": up.get("config")}
-    units = {"true_mass_kg": "kg", "est_mass_kg": "kg", "flyby_km": "km", "v_rel_kms": "km/s", "signal_mm": "mm"}
-    write_parquet(est, sm.output.estimates, provenance("mass_estimates", cfg, up.get("inputs", {}), units,
+    write_parquet(est, sm.output.estimates, provenance("mass_estimates", cfg, up.get("inputs", {}),
                                                        counts={"fits": len(est)}))
-    write_parquet(summ, sm.output.summary, provenance("mass_summary", cfg, up.get("inputs", {}), units,
+    write_parquet(summ, sm.output.summary, provenance("mass_summary", cfg, up.get("inputs", {}),
                                                       criterion=f"measurable: RMS relative error over "
                                                                 f"{fl['n_noise_runs']} noise runs <= "
                                                                 f"{fl['measurable_rel_err']}"))

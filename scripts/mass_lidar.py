@@ -12,7 +12,6 @@ with rule_logging(sm.log[0], "lidar"):
     lid = L.Lidar(**p.lidar)
     ranging, maxr, isr_df = stage.lidar_tables(lid, p.ranging, p.isr, p.seed, sm.threads)
     cfg = {"lidar": dataclasses.asdict(lid), "ranging": dict(p.ranging), "isr": dict(p.isr), "seed": p.seed}
-    units = {"energy_uj": "uJ", "range_km": "km", "isr_sigma_mm": "mm", "range_err_sigma_m": "m"}
-    write_parquet(isr_df, sm.output.isr, provenance("lidar_isr", cfg, {}, units))
-    write_parquet(ranging, sm.output.ranging, provenance("lidar_ranging", cfg, {}, units))
-    write_parquet(maxr, sm.output.max_range, provenance("lidar_max_range", cfg, {}, units))
+    write_parquet(isr_df, sm.output.isr, provenance("lidar_isr", cfg, {}))
+    write_parquet(ranging, sm.output.ranging, provenance("lidar_ranging", cfg, {}))
+    write_parquet(maxr, sm.output.max_range, provenance("lidar_max_range", cfg, {}))

@@ -13,6 +13,5 @@ with rule_logging(sm.log[0], "mass_sensitivity") as log:
     runs, summ = stage.sensitivity_tables(geo, p.flyby, p.sensitivity, p.seed, sm.threads)
     up = read_meta(sm.input.sequences)
     cfg = {"flyby": dict(p.flyby), "sensitivity": dict(p.sensitivity), "seed": p.seed, "upstream": up.get("config")}
-    units = {"flyby_km": "km", "true_mass_kg": "kg", "most_likely_km": "km"}
-    write_parquet(runs, sm.output.runs, provenance("mass_sensitivity_runs", cfg, up.get("inputs", {}), units))
-    write_parquet(summ, sm.output.summary, provenance("mass_sensitivity", cfg, up.get("inputs", {}), units))
+    write_parquet(runs, sm.output.runs, provenance("mass_sensitivity_runs", cfg, up.get("inputs", {})))
+    write_parquet(summ, sm.output.summary, provenance("mass_sensitivity", cfg, up.get("inputs", {})))

@@ -22,7 +22,5 @@ with rule_logging(sm.log[0], "ground_campaign") as log:
                                                                                      "bodies", "gr")},
                                               {"impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
                                                **read_meta(sm.input.catalog).get("inputs", {})},
-                                              {"sigma3_before_km": "km (3-sigma, largest position semi-axis)",
-                                               "post_cov_00": "km^2, ECLIPJ2000 at post_epoch_tdb_jd"},
                                               counts={"rows": len(g)}))
     log.info("wrote %s", sm.output[0])

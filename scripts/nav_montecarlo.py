@@ -47,6 +47,5 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
     write_parquet(out, sm.output[0], provenance(f"navigation_{mode}", p, {
         "impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
         "ground_campaign": read_meta(sm.input.ground).get("config_sha256")},
-        {"bplane_sma_3sigma_km": "km", "miss_p997_km": "km", "tcm1_dv_median_ms": "m/s"},
         counts={"rows": len(out)}, batch=sm.params.batch, n_batches=sm.params.n_batches))
     log.info("wrote %s", sm.output[0])

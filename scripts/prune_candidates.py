@@ -32,11 +32,9 @@ with rule_logging(sm.log[0], "prune") as log:
     cfg = {"threshold_au": p.threshold_au, "moid_grid": p.moid_grid, "window": [p.start_utc, p.end_utc],
            "upstream": {"targets": read_meta(sm.input.targets).get("config"),
                         "manifolds": read_meta(sm.input.manifolds).get("config")}}
-    units_ = {"min_dist_au": "au", "closest_tdb_jd": "TDB Julian date", "tau_days": "day since departure",
-              "departure_tdb_jd": "TDB Julian date", "ast_x": "CR3BP synodic, non-dimensional", "moid_earth_au": "au, against the geocentre's osculating orbit (NAIF 399)"}
     counts = {"pairs": len(pairs), "candidates": len(cand),
               "candidate_asteroids": {lp: int(g["designation"].nunique()) for lp, g in cand.groupby("lpoint")}}
     write_parquet(cand, sm.output.candidates, provenance("candidates", cfg, read_meta(sm.input.targets).get("inputs", {}),
-                                                         units_, counts=counts))
-    write_parquet(pairs, sm.output.all_pairs, provenance("prune_all_pairs", cfg, {}, units_, counts=counts))
+                                                         counts=counts))
+    write_parquet(pairs, sm.output.all_pairs, provenance("prune_all_pairs", cfg, {}, counts=counts))
     log.info("wrote %s and %s", sm.output.candidates, sm.output.all_pairs)

@@ -37,10 +37,7 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
                      float(np.median(f["bangbang_share"])))
     cfg = {"settings": settings, "model": model, "ephemeris_model": dict(p.ephemeris_model),
            "upstream": read_meta(sm.input.impulsive).get("config_sha256")}
-    units = {"dv_total_ms": "m/s (rocket equation on the propellant used)", "m_final_kg": "kg",
-             "thrust_on_days": "day", "opt_seg_t0_days": "day after departure",
-             "opt_seg_T0_x_uN": "uN, propagation-frame axes (synodic CR3BP / ECLIPJ2000)", "solve_wall_s": "s (IPOPT, wall clock)"}
-    write_parquet(out, sm.output[0], provenance(f"low_thrust_{model}", cfg, {"impulsive": sm.input.impulsive}, units,
+    write_parquet(out, sm.output[0], provenance(f"low_thrust_{model}", cfg, {"impulsive": sm.input.impulsive},
                                                 counts={"candidates": len(out), "subopt_feasible": n_sub,
                                                         "feasible": n_ok}, batch=p.batch, n_batches=p.n_batches))
     log.info("wrote %s", sm.output[0])

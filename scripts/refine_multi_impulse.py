@@ -24,7 +24,5 @@ with rule_logging(sm.log[0], f"multi_impulse {model}") as log:
                  int(out["continuation"].fillna(False).astype(bool).sum()), int(out["extra_impulses"].fillna(0).sum()))
     cfg = {"settings": dict(p.settings), "model": model, "upstream": read_meta(sm.input.impulsive).get("config_sha256")}
     write_parquet(out, sm.output[0], provenance(f"multi_impulse_{model}", cfg, {"impulsive": sm.input.impulsive},
-                                                {"dv_total_ms": "m/s", "imp_t_days": "day after departure",
-                                                 "imp_dv_x_ms": "m/s, propagation-frame axes"},
                                                 counts={"rows": len(out), "feasible": n_ok}))
     log.info("wrote %s", sm.output[0])

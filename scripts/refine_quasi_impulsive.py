@@ -24,8 +24,5 @@ with rule_logging(sm.log[0], f"quasi_impulsive {model}") as log:
                  np.median(d), np.percentile(d, 90), d.max())
     cfg = {"settings": dict(p.settings), "model": model, "upstream": read_meta(sm.input.multi).get("config_sha256")}
     write_parquet(out, sm.output[0], provenance(f"quasi_impulsive_{model}", cfg, {"multi_impulse": sm.input.multi},
-                                                {"dv_total_ms": "m/s (rocket equation on the mass used)",
-                                                 "arc_t_days": "day after departure", "arc_dur_min": "min",
-                                                 "arc_T_x_mN": "mN, propagation-frame axes", "m_final_kg": "kg"},
                                                 counts={"rows": len(out), "feasible": n_ok}))
     log.info("wrote %s", sm.output[0])

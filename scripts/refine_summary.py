@@ -33,7 +33,6 @@ with rule_logging(sm.log[0], "refine_summary") as log:
     inputs = {k: read_meta(v).get("config_sha256") for k, v in sm.input.items()}
     write_text_atomic(sm.output.comparisons_csv, comp.to_csv(index=False))
     write_parquet(comp, sm.output.comparisons, provenance("refine_comparisons", {}, inputs,
-                                                          {"dv_diff_median_ms": "m/s", "tof_diff_median_days": "day"},
                                                           counts={"rows": len(comp)}))
     write_text_atomic(sm.output.facts, json.dumps(facts, indent=1, default=float))
     write_text_atomic(sm.output.per_departure, per.to_csv(index=False))

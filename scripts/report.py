@@ -21,5 +21,5 @@ with rule_logging(sm.log[0], "report") as log:
         shutil.rmtree(out)
     tmp.rename(out)
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
-    log.info("wrote %s/index.html: %d figures, %d tables, %.1f MB in all, %.1f s", out, n["figures"], n["tables"],
-             size / 1e6, time.perf_counter() - t0)
+    log.info("wrote %s/index.html: %d figures, %d tables, %d of %d caption templates used, %.1f MB in all, %.1f s",
+             out, n["figures"], n["tables"], n["captions"], n["caption_templates"], size / 1e6, time.perf_counter() - t0)

@@ -59,7 +59,6 @@ with rule_logging(sm.log[0], "approach") as log:
     reach["low_covered"] = reach["low_margin"] >= 1
     up = read_meta(sm.input.sequences)
     cfg = {"camera": dict(cam), "reach": dict(rc), "upstream": up.get("config")}
-    units = {"distance_km": "km", "signal_hz_px": "photons/s/pixel", "days_before": "day", "high_axis_min_km": "km"}
-    write_parquet(acq, sm.output.acquisition, provenance("acquisition", cfg, up.get("inputs", {}), units))
-    write_parquet(reach, sm.output.reachable, provenance("reachable", cfg, up.get("inputs", {}), units))
-    write_parquet(cov, sm.output.covariances, provenance("tour_covariances", cfg, up.get("inputs", {}), {}))
+    write_parquet(acq, sm.output.acquisition, provenance("acquisition", cfg, up.get("inputs", {})))
+    write_parquet(reach, sm.output.reachable, provenance("reachable", cfg, up.get("inputs", {})))
+    write_parquet(cov, sm.output.covariances, provenance("tour_covariances", cfg, up.get("inputs", {})))

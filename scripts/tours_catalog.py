@@ -35,7 +35,6 @@ with rule_logging(sm.log[0], "tours_catalog") as log:
             "peri_deg", "M_deg", "n_obs", "n_opp", "arc_days", "rms_arcsec", "last_obs"]
     meta = provenance("tours_catalog", {"catalog_stride": p.catalog_stride, "diameter_max_m": p.diameter_max_m,
                                         "albedo_default": p.albedo_default, "source": p.source},
-                      {"catalog": ident}, {"diameter_m": "m", "a_au": "au", "i_deg": "deg",
-                                           "epoch_tdb_jd": "TDB Julian date"}, counts=counts)
+                      {"catalog": ident}, counts=counts)
     write_parquet(df[cols], sm.output[0], meta)
     log.info("wrote %s (%d asteroids, median D %.0f m)", sm.output[0], len(df), float(np.median(df["diameter_m"])))

@@ -38,7 +38,6 @@ with rule_logging(sm.log[0], "initial_orbits") as log:
     counts = {"orbits": len(rp), "asteroids": len(cat), "pairs": int(D.size), "pairs_computed": n_computed,
               "asteroids_below_any": int(below.any(axis=0).sum()), "census_seconds": round(dt, 2)}
     cfg = {"grid": dict(g), "upstream": up.get("config")}
-    units = {"rp_au": "au", "ra_au": "au", "argp_deg": "deg (longitude of perihelion, i = 0)", "moid_au": "au"}
-    write_parquet(io, sm.output.orbits, provenance("initial_orbits", cfg, up.get("inputs", {}), units, counts=counts))
-    write_parquet(pairs, sm.output.pairs, provenance("moid_pairs", cfg, up.get("inputs", {}), units, counts=counts))
+    write_parquet(io, sm.output.orbits, provenance("initial_orbits", cfg, up.get("inputs", {}), counts=counts))
+    write_parquet(pairs, sm.output.pairs, provenance("moid_pairs", cfg, up.get("inputs", {}), counts=counts))
     log.info("wrote %s, %s (%d pairs below threshold)", sm.output.orbits, sm.output.pairs, len(pairs))

@@ -11,6 +11,5 @@ with rule_logging(sm.log[0], "reference_tour"):
     up = read_meta(sm.input.sequences)
     write_parquet(df, sm.output[0], provenance("reference_tour", {"settings": dict(q),
                                                                   "upstream": up.get("config")},
-                                               up.get("inputs", {}), {"x_km": "km", "vx_kms": "km/s",
-                                                                      "mass_kg": "kg", "thrust_mn": "mN"},
+                                               up.get("inputs", {}),
                                                facts=facts))

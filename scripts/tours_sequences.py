@@ -63,7 +63,5 @@ with rule_logging(sm.log[0], f"sequences {p.slot}") as log:
         log.info("slot %d: %s", p.slot, counts)
     up = read_meta(sm.input.orbits)
     meta = provenance("sequences", {"sequences": dict(q), "n_top_pairs": p.n_top_pairs, "upstream": up.get("config")},
-                      up.get("inputs", {}), {"dv_total_kms": "km/s", "vflyby_max_kms": "km/s",
-                                             "start_tdb_jd": "TDB Julian date", "m0_deg": "deg",
-                                             "lambert_err_km_max": "km"}, counts=counts)
+                      up.get("inputs", {}), counts=counts)
     write_parquet(df, sm.output[0], meta)

@@ -79,10 +79,11 @@ def test_json_output_is_strict_with_non_finite_values_named():
     assert d["non_finite"]["fields"] == ["moid_au", "x[1]"]
 
 
-def _write_run(root, frame, artifact="prune/candidates.parquet"):
+def _write_run(root, frame, artifact="scratch/table.parquet"):
+    """A one-table run under a name the artifact registry does not know (its contract does not apply)."""
     from neoflyby.io import provenance, write_parquet
 
-    write_parquet(frame, root / artifact, provenance("candidates", {}, {}, {}))
+    write_parquet(frame, root / artifact, provenance("scratch_table", {}, {}, {}))
 
 
 def test_diff_refuses_what_is_not_a_run_with_exit_2(tmp_path, capsys):

@@ -200,3 +200,38 @@ def test_every_schema_key_is_described_and_the_reference_is_current():
     assert not undescribed, undescribed
     assert (ROOT / "config" / "README.md").read_text() == reference_markdown(), \
         "config/README.md is stale: run neoflyby config-doc --write config/README.md"
+
+
+def test_derived_values_follow_the_spacecraft_and_cannot_be_set_apart():
+    """Each spacecraft is described once; its stages' keys and the 1.5 m/s impulse cap are computed."""
+    import copy
+
+    import yaml
+
+    from neoflyby.config import DEFAULT_CONFIG, DERIVED, ConfigError, validate_config
+
+    raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    assert not any(_has(raw, k) for k in DERIVED), "config/config.yaml writes a derived key"
+    cfg = validate_config(copy.deepcopy(raw))
+    assert cfg["refine"]["impulse_cap_ms"] == pytest.approx(5e-3 * 20 * 60 / 4.0)     # 5 mN x 20 min / 4 kg
+    assert cfg["low_thrust"]["mass_kg"] == cfg["refine"]["mass_kg"] == 4.0
+    assert cfg["tours"]["approach"]["reach"]["mass_kg"] == cfg["tours"]["reference_tour"]["mass_kg"] == 24
+    heavier = copy.deepcopy(raw)
+    heavier["spacecraft"]["cubesat"]["mass_kg"] = 6.0
+    h = validate_config(heavier)
+    assert h["refine"]["mass_kg"] == h["low_thrust"]["mass_kg"] == 6.0
+    assert h["refine"]["impulse_cap_ms"] == pytest.approx(1.0)
+    assert validate_config(copy.deepcopy(cfg)) == cfg          # a validated configuration validates again
+    bad = copy.deepcopy(cfg)
+    bad["low_thrust"]["isp_s"] = 3000
+    with pytest.raises(ConfigError, match=r"'low_thrust.isp_s': derived from spacecraft.cubesat.low_thrust.isp_s"):
+        validate_config(bad)
+
+
+def _has(cfg, key):
+    node = cfg
+    for k in key.split("."):
+        if not isinstance(node, dict) or k not in node:
+            return False
+        node = node[k]
+    return True

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from neoflyby.interpolation import hermite
+
 from neoflyby.cr3bp import stage
 from neoflyby.impulsive import corrector as dc
 from neoflyby.impulsive import search as impulsive
@@ -44,7 +46,7 @@ def test_corrector_converges_on_constructed_flyby(departure):
     sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
     assert sol.ok, sol.miss * L
     # independent re-propagation reaches the asteroid track point at the encounter epoch
-    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, MU, Pt)
     assert miss * L < 1.0
     assert abs(np.linalg.norm(sol.dv1) / st.dv_unit - 30.0) < 1e-9  # the magnitude is held
@@ -54,7 +56,7 @@ def test_two_impulse_corrector_converges(departure):
     st, P = _constructed(departure)
     sol = impulsive.solve_fixed(st, 28.0, True, 20.0 / U["T_days"], 5.0)
     assert sol.ok
-    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, Pt)
     assert miss * L < 1.0
 
@@ -78,7 +80,7 @@ def test_polish_is_feasible_and_not_worse(departure):
     pol = impulsive.polish(st, sol)
     assert pol is not None
     assert pol.total_ms <= sol.total_ms + 1e-9
-    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, pol.t_enc)
+    Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, pol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, pol.dv1, pol.t2, pol.dv2, pol.tof, MU, Pt)
     assert miss * L < 1.0 and pol.tof <= st.tof_max * (1 + 1e-9)
 
@@ -130,14 +132,15 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
     import pandas as pd
 
     from neoflyby import timescales as ts
-    from neoflyby.impulsive import problem
+    from neoflyby.constants import STATE_COLS
     from neoflyby.dynamics import nbody
+    from neoflyby.flyby_problem import FlybyProblem, departure_inertial, synodic_vector_to_inertial
 
     bodies = ["emb", "mars", "jupiter", "saturn"]
     t_dep = 2461000.5
-    s0 = problem.departure_inertial(departure, t_dep)
+    s0 = departure_inertial(departure, t_dep)
     vdir_syn = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
-    vdir = problem.synodic_vector_to_inertial(vdir_syn, t_dep)
+    vdir = synodic_vector_to_inertial(vdir_syn, t_dep)
     e, th = dc.angles_of(vdir)
     s = s0.copy()
     s[3:] += dc.dv_vector(dv_ms * 1e-3, e + off_rad, th - off_rad)
@@ -148,8 +151,9 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
     t_enc = t_dep + tof_days
     t = t_enc + np.arange(-120.0, 120.0 + 1e-9, 0.25)
     X = P + np.outer((t - t_enc) * 86400.0, w)
-    eph = pd.DataFrame(np.column_stack([t, X, np.tile(w, (t.size, 1))]), columns=["tdb_jd"] + problem.STATE_COLS)
-    st = problem.ephemeris_setup(departure, eph, t_dep, bodies, False, 80.0, 150.0, reselect_iters=reselect)
+    eph = pd.DataFrame(np.column_stack([t, X, np.tile(w, (t.size, 1))]), columns=["tdb_jd"] + STATE_COLS)
+    st = FlybyProblem.ephemeris(departure, eph, t_dep, bodies, False).impulsive_setup(80.0, 150.0,
+                                                                              reselect_iters=reselect)
     return st, P, ctx
 
 
@@ -162,7 +166,7 @@ def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
     st, P, ctx = _ephemeris_constructed(departure, tof_days, reselect=4)
     sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
     assert sol.ok
-    Pt, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, st.t_dep_fixed + sol.tof)
+    Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, st.t_dep_fixed + sol.tof)
     _, miss = reprop_miss_nbody(ctx, st.t0, st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, Pt)
     assert miss < 1.0
     assert abs(sol.tof / 86400.0 - tof_days) < 2.0

@@ -16,12 +16,13 @@ def _imp(n=6, seed=0):
         "designation": [f"2019 A{i}" for i in range(n)], "ca_tdb_jd": 2458800.5 + np.arange(n) * 10.0,
         "lpoint": ["L1", "L2"] * (n // 2), "departure_index": np.arange(n) % 3,
         "feasible": [True] * n, "dv_total_ms": rng.uniform(1, 80, n), "tof_days": rng.uniform(50, 150, n),
+        "miss_km": rng.uniform(0, 1, n), "v_flyby_kms": rng.uniform(1, 20, n),
         "reason": [""] * n, "imp_t_days": [list(rng.uniform(0, 1, 3)) for _ in range(n)], "solve_wall_s": rng.uniform(0, 9, n),
     })
 
 
-def _write(root, df, name="impulsive/cr3bp.parquet", big=None):
-    write_parquet(df, root / name, provenance("impulsive_cr3bp", {"x": 1}, {"catalog": {"sha256": "abc"}},
+def _write(root, df, name="impulsive/cr3bp.parquet", big=None, artifact="impulsive_cr3bp"):
+    write_parquet(df, root / name, provenance(artifact, {"x": 1}, {"catalog": {"sha256": "abc"}},
                                               {"dv_total_ms": "m/s"}))
     if big is not None:
         write_parquet(big, root / "ingest/ephemerides.parquet", provenance("ephemerides", {}, {}, {}))
@@ -29,7 +30,9 @@ def _write(root, df, name="impulsive/cr3bp.parquet", big=None):
 
 def _big(n=2000, shift=0.0):
     t = np.arange(n, dtype=float)
-    return pd.DataFrame({"designation": ["X"] * n, "tdb_jd": 2458000.5 + t, "x_km": np.sin(t) * 1e6 + shift})
+    return pd.DataFrame({"designation": ["X"] * n, "ca_tdb_jd": 2459000.5, "tdb_jd": 2458000.5 + t,
+                         "x_km": np.sin(t) * 1e6 + shift,
+                         **{c: np.cos(t) for c in ("y_km", "z_km", "vx_kms", "vy_kms", "vz_kms")}})
 
 
 def _run(*args):
@@ -89,7 +92,8 @@ def test_dropped_row_is_caught_by_key(pair, capsys):
 
 def test_schema_change_is_caught(pair, capsys):
     a, b, df = pair
-    _write(b, df.drop(columns=["tof_days"]).assign(new_col=1.0))
+    # an older version's table (its name unknown to the registry, so the write contract does not stop it)
+    _write(b, df.drop(columns=["tof_days"]).assign(new_col=1.0), artifact="impulsive_cr3bp_v0")
     assert _run(a, b) == 1
     out = capsys.readouterr().out
     assert "column 'tof_days' removed in B" in out and "column 'new_col' added in B" in out
@@ -126,3 +130,15 @@ def test_missing_artifact_and_errors(pair, tmp_path, capsys):
     bad.write_text("defaults: {abs: 1}\n")
     assert _run(a, b, "--tolerances", bad) == 2
     assert "unknown key(s) ['defaults']" in capsys.readouterr().err
+
+
+def test_a_table_breaking_its_registry_entry_is_not_written(tmp_path):
+    """Required columns and unique row keys are checked at the write boundary, naming the file and columns."""
+    from neoflyby.io import ArtifactError
+
+    df = _imp()
+    with pytest.raises(ArtifactError, match=r"lacks required column\(s\) \['tof_days'\]"):
+        _write(tmp_path, df.drop(columns=["tof_days"]))
+    with pytest.raises(ArtifactError, match="1 row\\(s\\) with a repeated key"):
+        _write(tmp_path, pd.concat([df, df.iloc[:1]], ignore_index=True))
+    assert not list(tmp_path.rglob("*.parquet"))

@@ -29,7 +29,7 @@ def test_status_follows_the_numbers(tmp_path):
     assert t.loc[0, "status"] == "agrees" and t.loc[0, "ours"].startswith("210 (L1: 110, L2: 100)")
     t = rp.table({"candidates": str(_candidates(tmp_path, 60, 60))}, {}, spec)
     assert t.loc[0, "status"] == "differs"
-    assert t.loc[1, "status"] == "not built" and "imp_cr3bp" in t.loc[1, "ours"]
+    assert t.loc[1, "status"] == "not built" and "results/impulsive/cr3bp.parquet" in t.loc[1, "ours"]
 
 
 def test_ephemeris_survival_counts_rows(tmp_path):
@@ -39,7 +39,7 @@ def test_ephemeris_survival_counts_rows(tmp_path):
                        "tof_cr3bp_days": [100.1, 90.5, 80.0, 70.0]})
     cr.to_parquet(tmp_path / "cr.parquet")
     ep.to_parquet(tmp_path / "ep.parquet")
-    inp = {"imp_cr3bp": str(tmp_path / "cr.parquet"), "imp_ephemeris": str(tmp_path / "ep.parquet")}
+    inp = {"impulsive_cr3bp": str(tmp_path / "cr.parquet"), "impulsive_ephemeris": str(tmp_path / "ep.parquet")}
     text, share = rp.MEASURES["ephemeris_survival"](inp, {})
     assert share == 75.0 and "3 of 4" in text
     _, within = rp.MEASURES["ephemeris_dv_within_15"](inp, {})

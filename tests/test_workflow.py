@@ -12,27 +12,15 @@ import pytest
 import yaml
 from conftest import ROOT, catalog_path
 
+from neoflyby.artifacts import get as artifact
 from neoflyby.config import load_overlay
-
 from neoflyby.io import read_meta
 
-CONTRACT = {
-    "catalog": ["designation", "packed", "number", "H", "G", "epoch_tdb_jd", "a_au", "e", "i_deg", "node_deg",
-                "peri_deg", "M_deg", "U", "n_obs", "n_opp", "arc_days", "rms_arcsec"],
-    "close_approaches": ["designation", "ca_tdb_jd", "ca_utc", "ca_dist_au", "v_rel_kms", "H", "diameter_m"],
-    "targets": ["designation", "ca_tdb_jd", "ca_utc", "ca_dist_au", "v_rel_kms", "H", "diameter_m"],
-    "ephemerides": ["designation", "tdb_jd", "x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"],
-    "covariances": ["designation", "epoch_tdb_jd"] + [f"cov_{i}{j}" for i in range(6) for j in range(6)]
-                   + ["sigma3_pos_km", "source"],
-}
-CONTRACT_CR3BP = {
-    "cr3bp/halo": ["lpoint", "family", "period_days", "extent_x_km", "extent_y_km", "extent_z_km", "jacobi",
-                   "stability_index", "closure_err"],
-    "cr3bp/departures": ["lpoint", "departure_index", "phase", "x", "y", "z", "vx", "vy", "vz"]
-                        + [f"unstable_dir_{c}" for c in ("x", "y", "z", "vx", "vy", "vz")],
-    "prune/candidates": ["designation", "ca_tdb_jd", "lpoint", "departure_index", "min_dist_au", "closest_tdb_jd",
-                         "moid_earth_au", "moid_flag"],
-}
+# the contract columns of each stage's artifacts are the registry's (keys + required), checked on the real run
+CONTRACT = {name: artifact(name).columns_required()
+            for name in ("catalog", "close_approaches", "targets", "ephemerides", "covariances")}
+CONTRACT_CR3BP = {artifact(name).path[len("results/"):-len(".parquet")]: artifact(name).columns_required()
+                  for name in ("halo", "departures", "candidates")}
 
 
 def _smk(workdir, cfg, *args):
@@ -90,7 +78,7 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
     from neoflyby import timescales as ts
     from neoflyby.ingest.ephemerides import HermiteEphemeris
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.impulsive.problem import synodic_track
+    from neoflyby.flyby_problem import synodic_track
     from neoflyby.dynamics import cr3bp, nbody
 
     wd, _, cfg = run
@@ -121,7 +109,7 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
         t, X, V = synodic_track(e)
         k = np.searchsorted(t, r.encounter_tdb_jd)
         # asteroid synodic position at the encounter epoch by cubic Hermite on the synodic track
-        from neoflyby.impulsive.corrector import hermite
+        from neoflyby.interpolation import hermite
 
         P, _ = hermite(t, X, V, r.encounter_tdb_jd)
         assert np.linalg.norm(s[:3] - P) * L < 1.0, (r.designation, r.departure_index)
@@ -154,8 +142,8 @@ def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(r
 
     from neoflyby import timescales as ts
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.impulsive.corrector import hermite
-    from neoflyby.impulsive.problem import synodic_track
+    from neoflyby.interpolation import hermite
+    from neoflyby.flyby_problem import synodic_track
     from neoflyby.dynamics import thrust
 
     wd, _, cfg = run
@@ -251,8 +239,8 @@ def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
 
     from neoflyby import timescales as ts
     from neoflyby.cr3bp.stage import ND, units
-    from neoflyby.impulsive.corrector import hermite
-    from neoflyby.impulsive.problem import synodic_track
+    from neoflyby.interpolation import hermite
+    from neoflyby.flyby_problem import synodic_track
     from neoflyby.dynamics import dop853, models, thrust
 
     wd, _, cfg = run
@@ -349,6 +337,9 @@ def test_report_is_self_contained(run):
         assert f'id="{anchor}"' in page
     assert "sha256" in page and "Selected flyby" in page
     assert (rep / "tables/refine_comparisons.csv").is_file()
+    # every caption template of workflow/report/captions.yaml is used by this run's report (none is dead text)
+    used = re.search(r"(\d+) of (\d+) caption templates used", (wd / "logs/report/report.log").read_text())
+    assert used and used.group(1) == used.group(2), used
 
 
 def test_navigation_artifacts_follow_the_contract(run):

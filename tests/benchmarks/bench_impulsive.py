@@ -170,7 +170,8 @@ def main():
     import pandas as pd
 
     from neoflyby.config import load_config
-    from neoflyby.impulsive import search as impulsive, problem
+    from neoflyby.flyby_problem import FlybyProblem
+    from neoflyby.impulsive import search as impulsive
     from neoflyby.impulsive.stage import candidate_seed
 
     cfg = load_config()
@@ -194,7 +195,7 @@ def main():
     for _, c in cand.iterrows():
         d = dep[(dep.lpoint == c.lpoint) & (dep.departure_index == c.departure_index)].iloc[0]
         e = eph[(eph.designation == c.designation) & (eph.ca_tdb_jd == c.ca_tdb_jd)]
-        st = problem.cr3bp_setup(d, e, mu, L, imp["dv_max_ms"], imp["tof_max_days"])
+        st = FlybyProblem.cr3bp(d, e, mu, L).impulsive_setup(imp["dv_max_ms"], imp["tof_max_days"])
         seed = candidate_seed(imp["seed"], c)
         t = time.perf_counter()
         sol, info = impulsive.design(st, imp["ga_pop_size"], imp["ga_n_gen"], seed, imp["one_impulse_step_ms"], True)

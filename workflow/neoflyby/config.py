@@ -13,6 +13,13 @@ Three checks the schema language cannot state run after it, at start-up
   (:data:`DATE_KEYS`);
 * the cross-field rules of :data:`CROSS_RULES`, each failure one message
   naming both keys.
+
+Values that follow from others are computed, not written (:data:`DERIVED`):
+``cr3bp.mu`` from the DE421 GMs, and the stages' spacecraft keys (mass,
+thrust, Isp, the intermediate impulse cap) from the ``spacecraft`` section,
+where each spacecraft is described once. A configuration may carry a derived
+key only with its derived value (a validated configuration written back to
+YAML validates again); any other value is an error naming the key to set.
 """
 
 from __future__ import annotations
@@ -195,6 +202,58 @@ def _cross(cfg: dict, jd: dict) -> list[str]:
     return errs
 
 
+def _sc(cfg: dict, key: str):
+    return _get(cfg, "spacecraft." + key)
+
+
+def _mu(cfg: dict) -> float:
+    from .constants import GM_EMB, GM_SUN
+
+    return GM_EMB / (GM_SUN + GM_EMB)
+
+
+# derived key: (value from the configuration, what it is derived from)
+DERIVED = {
+    "cr3bp.mu": (_mu, "the DE421 GMs, GM_EMB / (GM_Sun + GM_EMB)"),
+    "refine.mass_kg": (lambda c: _sc(c, "cubesat.mass_kg"), "spacecraft.cubesat.mass_kg"),
+    "refine.thrust_max_mn": (lambda c: _sc(c, "cubesat.high_thrust.thrust_mn"),
+                             "spacecraft.cubesat.high_thrust.thrust_mn"),
+    "refine.isp_s": (lambda c: _sc(c, "cubesat.high_thrust.isp_s"), "spacecraft.cubesat.high_thrust.isp_s"),
+    "refine.impulse_cap_ms": (lambda c: _sc(c, "cubesat.high_thrust.thrust_mn") * 1e-3 * _get(c, "refine.arc_min")
+                              * 60.0 / _sc(c, "cubesat.mass_kg"),
+                              "spacecraft.cubesat.high_thrust.thrust_mn x refine.arc_min / spacecraft.cubesat.mass_kg"),
+    "low_thrust.mass_kg": (lambda c: _sc(c, "cubesat.mass_kg"), "spacecraft.cubesat.mass_kg"),
+    "low_thrust.isp_s": (lambda c: _sc(c, "cubesat.low_thrust.isp_s"), "spacecraft.cubesat.low_thrust.isp_s"),
+    "low_thrust.thrust_max_un": (lambda c: _sc(c, "cubesat.low_thrust.thrust_un"),
+                                 "spacecraft.cubesat.low_thrust.thrust_un"),
+    "tours.reference_tour.thrust_1au_mn": (lambda c: _sc(c, "tour.thrust_1au_mn"), "spacecraft.tour.thrust_1au_mn"),
+    "tours.reference_tour.isp_s": (lambda c: _sc(c, "tour.isp_s"), "spacecraft.tour.isp_s"),
+    "tours.reference_tour.mass_kg": (lambda c: _sc(c, "tour.mass_kg"), "spacecraft.tour.mass_kg"),
+    "tours.approach.reach.low_thrust_1au_mn": (lambda c: _sc(c, "tour.thrust_1au_mn"), "spacecraft.tour.thrust_1au_mn"),
+    "tours.approach.reach.low_isp_s": (lambda c: _sc(c, "tour.isp_s"), "spacecraft.tour.isp_s"),
+    "tours.approach.reach.mass_kg": (lambda c: _sc(c, "tour.mass_kg"), "spacecraft.tour.mass_kg"),
+}
+
+
+def _derive(cfg: dict) -> list[str]:
+    """Fill every derived key; a key already present must hold its derived value (relative 1e-12)."""
+    msgs = []
+    for key, (fn, source) in DERIVED.items():
+        v = fn(cfg)
+        *parents, leaf = key.split(".")
+        node = cfg
+        for p in parents:
+            node = node.setdefault(p, {})
+        have = node.get(leaf)
+        if leaf in node and not (isinstance(have, (int, float)) and not isinstance(have, bool)
+                                 and math.isclose(float(have), float(v), rel_tol=1e-12, abs_tol=0.0)):
+            msgs.append(f"config key '{key}': derived from {source} (= {v!r}), not set by hand; found {have!r} - "
+                        f"remove it or change {source.split(' ')[0]}")
+            continue
+        node[leaf] = v
+    return msgs
+
+
 def validate_config(config: dict) -> dict:
     """Validate in place (filling schema defaults); raise ConfigError naming every bad key.
 
@@ -206,6 +265,8 @@ def validate_config(config: dict) -> dict:
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
     msgs = [_describe(e) for e in errors] + _non_finite(config)
+    if not msgs:
+        msgs = _derive(config)
     if not msgs:
         jd, date_errs = _dates(config)
         msgs = date_errs + _cross(config, jd)

@@ -6,9 +6,11 @@ path) or a summary JSON written by :func:`summarize` (``neoflyby diff
 outcome of a small run. For each artifact present on either side:
 
 * schema: columns added / removed, dtype changes;
-* rows: matched by key (the first of :data:`KEYS` whose columns all exist
-  and identify the rows uniquely on both sides; otherwise by position);
-  rows only in A or only in B are listed;
+* rows: matched by the artifact's key columns in the registry
+  (:mod:`neoflyby.artifacts`; by position where it names none); a table
+  the registry does not know is matched by the first registered key set
+  (:data:`KEYS`) that identifies its rows uniquely on both sides, else by
+  position; rows only in A or only in B are listed;
 * values: numeric columns within tolerance |a - b| <= abs + rel * |b|
   (NaN equals NaN), other columns exactly; list columns element-wise
   (numeric) or exactly; a summary side of a large table carries per-column
@@ -36,34 +38,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-KEYS = [
-    ["designation", "case", "model_side", "true_mass_kg", "run"],
-    ["designation", "case", "model_side", "true_mass_kg"],
-    ["designation", "case", "true_mass_kg", "run"],
-    ["designation", "true_mass_kg", "run"],
-    ["designation", "case", "true_mass_kg"],
-    ["designation", "true_mass_kg"],
-    ["designation", "days_before"],
-    ["energy_uj", "range_km"],
-    ["energy_uj", "p_detect_level"],
-    ["initial_orbit_id", "designation"],
-    ["initial_orbit_id", "rp_au", "ra_au", "argp_deg"],
-    ["designation", "ca_tdb_jd", "lpoint", "case", "strategy"],
-    ["scenario", "designation", "ca_tdb_jd", "lpoint"],
-    ["model", "designation", "ca_tdb_jd", "lpoint"],
-    ["designation", "ca_tdb_jd", "lpoint", "departure_index"],
-    ["model", "comparison"],
-    ["model", "designation", "ca_tdb_jd", "lpoint", "departure_index"],
-    ["designation", "ca_tdb_jd"],
-    ["lpoint", "departure_index", "dv_ms"],
-    ["lpoint", "departure_index"],
-    ["lpoint", "family"],
-    ["designation", "tdb_jd"],
-    ["designation", "epoch_tdb_jd"],
-    ["designation"],
-    ["t_tdb_jd"],
-    ["range_km"],
-]
+def _fallback_keys() -> list[list[str]]:
+    """Row keys of unregistered tables: every registered key set, longest first."""
+    from .artifacts import REGISTRY
+
+    ks = {tuple(a.keys) for a in REGISTRY if a.keys and a.is_table}
+    return [list(k) for k in sorted(ks, key=lambda k: (-len(k), k))]
+
+
+KEYS = _fallback_keys()
 # wall-clock timings, by the naming convention of every artifact: a column holding seconds of computing time
 # (not a physical duration) is named ``<step>_wall_s``; they differ between any two runs and never count
 WALL_CLOCK_PATTERN = "*_wall_s"
@@ -255,7 +238,16 @@ def _close(a, b, atol, rtol):
     return ok | both_nan
 
 
-def _key_of(fa: pd.DataFrame, fb: pd.DataFrame):
+def _key_of(fa: pd.DataFrame, fb: pd.DataFrame, rel: str = ""):
+    """Row key of an artifact: its registry keys (``None`` = rows in stored order when the registry gives
+    none); for a table the registry does not know, the first registered key set both sides hold uniquely."""
+    from .artifacts import by_relpath
+
+    a = by_relpath(rel) if rel else None
+    if a is not None:
+        k = list(a.keys)
+        ok = k and set(k) <= set(fa.columns) and set(k) <= set(fb.columns)
+        return k if ok else None
     for k in KEYS:
         if set(k) <= set(fa.columns) and set(k) <= set(fb.columns) and not fa.duplicated(k).any() \
                 and not fb.duplicated(k).any():
@@ -306,7 +298,7 @@ def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: 
                     res["values"].append({"column": c, "stat": stat, "a": va, "b": vb, "unit": unit})
                     res["ok"] = False
         return res
-    key = _key_of(fa, fb)
+    key = _key_of(fa, fb, rel)
     if key is None:
         fa = fa.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
         fb = fb.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))

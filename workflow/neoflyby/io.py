@@ -39,10 +39,14 @@ def config_hash(subset: Any) -> str:
     return hashlib.sha256(json.dumps(subset, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units: dict[str, str],
+def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units: dict[str, str] | None = None,
                **extra: Any) -> dict:
+    """The metadata document of an artifact; its column units come from the registry
+    (:mod:`neoflyby.artifacts`), ``units`` adds to or overrides them."""
     from . import __version__
+    from .artifacts import units as registry_units
 
+    units = {**registry_units(artifact), **(units or {})}
     return {
         "artifact": artifact,
         "package_version": __version__,
@@ -66,9 +70,38 @@ def _atomic_target(path: Path):
     return Path(tmp)
 
 
+class ArtifactError(ValueError):
+    """A table breaks its registry entry (missing required column, duplicated row key)."""
+
+
+def check_contract(df: pd.DataFrame, artifact: str, path: str | Path) -> None:
+    """Raise :class:`ArtifactError` when a non-empty ``df`` lacks a column the registry requires of
+    ``artifact`` or repeats a row key; unregistered artifact names pass (ad-hoc tables of diagnostics)."""
+    from .artifacts import UnknownArtifact, get
+
+    try:
+        a = get(artifact)
+    except UnknownArtifact:
+        return
+    if not len(df):
+        return
+    missing = [c for c in a.columns_required() if c not in df.columns]
+    if missing:
+        raise ArtifactError(f"{path}: artifact {artifact!r} lacks required column(s) {missing} "
+                            f"(neoflyby.artifacts entry {a.name!r})")
+    if a.keys:
+        dup = df.duplicated(list(a.keys))
+        if dup.any():
+            first = df.loc[dup, list(a.keys)].iloc[0].to_dict()
+            raise ArtifactError(f"{path}: artifact {artifact!r} has {int(dup.sum())} row(s) with a repeated key "
+                                f"{list(a.keys)}, first {first}")
+
+
 def write_parquet(df: pd.DataFrame, path: str | Path, meta: dict) -> None:
-    """Write ``df`` to ``path`` atomically with provenance ``meta``."""
+    """Write ``df`` to ``path`` atomically with provenance ``meta``, after checking it against its registry
+    entry (:func:`check_contract`)."""
     path = Path(path)
+    check_contract(df, meta.get("artifact", ""), path)
     table = pa.Table.from_pandas(df, preserve_index=False)
     md = dict(table.schema.metadata or {})
     md[META_KEY] = json.dumps(meta, sort_keys=True, default=str).encode()

@@ -3,8 +3,8 @@
 
 rule halo:
     output:
-        halo="results/cr3bp/halo.parquet",
-        samples="results/cr3bp/halo_samples.parquet",
+        halo=A("halo"),
+        samples=A("halo_samples"),
     params:
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
@@ -22,9 +22,9 @@ rule halo:
 
 rule departures:
     input:
-        halo="results/cr3bp/halo.parquet",
+        halo=A("halo"),
     output:
-        "results/cr3bp/departures.parquet",
+        A("departures"),
     params:
         family=config["halo"]["family"],
         n_points=config["departures"]["n_points"],
@@ -39,11 +39,11 @@ rule departures:
 
 rule manifolds:
     input:
-        departures="results/cr3bp/departures.parquet",
-        halo_samples="results/cr3bp/halo_samples.parquet",
+        departures=A("departures"),
+        halo_samples=A("halo_samples"),
     output:
-        manifolds="results/cr3bp/manifolds.parquet",
-        plot=report("results/cr3bp/manifolds_xy.png", caption="../report/manifolds_xy.rst", category="Three-body"),
+        manifolds=A("manifolds"),
+        plot=A("manifolds_png"),
     params:
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],

@@ -1,15 +1,13 @@
 # Impulsive flyby design in the CR3BP and in the ephemeris model, sharded by candidate batches.
 
-IMP_BATCHES = list(range(config["impulsive"]["n_batches"]))
-
 
 rule impulsive_cr3bp_batch:
     input:
-        candidates="results/prune/candidates.parquet",
-        departures="results/cr3bp/departures.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        candidates=A("candidates"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
     output:
-        temp("results/impulsive/shards/cr3bp_{batch}.parquet"),
+        shard("impulsive_cr3bp"),
     params:
         batch=lambda wc: int(wc.batch),
         n_batches=config["impulsive"]["n_batches"],
@@ -27,29 +25,13 @@ rule impulsive_cr3bp_batch:
         "../../scripts/impulsive_cr3bp.py"
 
 
-rule impulsive_cr3bp:
-    input:
-        expand("results/impulsive/shards/cr3bp_{batch}.parquet", batch=IMP_BATCHES),
-    output:
-        "results/impulsive/cr3bp.parquet",
-    params:
-        artifact="impulsive_cr3bp",
-        sort_by=["lpoint", "ca_tdb_jd", "designation", "departure_index"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/impulsive/cr3bp.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule impulsive_ephemeris_batch:
     input:
-        cr3bp="results/impulsive/cr3bp.parquet",
-        departures="results/cr3bp/departures.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        cr3bp=A("impulsive_cr3bp"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
     output:
-        temp("results/impulsive/shards/ephemeris_{batch}.parquet"),
+        shard("impulsive_ephemeris"),
     params:
         batch=lambda wc: int(wc.batch),
         n_batches=config["impulsive"]["n_batches"],
@@ -63,18 +45,3 @@ rule impulsive_ephemeris_batch:
     script:
         "../../scripts/impulsive_ephemeris.py"
 
-
-rule impulsive_ephemeris:
-    input:
-        expand("results/impulsive/shards/ephemeris_{batch}.parquet", batch=IMP_BATCHES),
-    output:
-        "results/impulsive/ephemeris.parquet",
-    params:
-        artifact="impulsive_ephemeris",
-        sort_by=["lpoint", "ca_tdb_jd", "designation", "departure_index"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/impulsive/ephemeris.log",
-    script:
-        "../../scripts/gather_shards.py"

@@ -2,12 +2,11 @@
 # Catalogue-wide work is sharded into ingest.n_batches batches (wildcard "batch").
 
 
-
 rule catalog:
     input:
         catalog_input,
     output:
-        "results/ingest/catalog.parquet",
+        A("catalog"),
     params:
         source=config["ingest"]["source"],
         catalog_path=config["data"]["catalog_path"],
@@ -25,9 +24,9 @@ rule catalog:
 
 rule close_approaches_batch:
     input:
-        catalog="results/ingest/catalog.parquet",
+        catalog=A("catalog"),
     output:
-        temp("results/ingest/shards/close_approaches_{batch}.parquet"),
+        shard("close_approaches"),
     params:
         source=config["ingest"]["source"],
         batch=lambda wc: int(wc.batch),
@@ -48,27 +47,11 @@ rule close_approaches_batch:
         "../../scripts/ingest_close_approaches.py"
 
 
-rule close_approaches:
-    input:
-        expand("results/ingest/shards/close_approaches_{batch}.parquet", batch=BATCHES),
-    output:
-        "results/ingest/close_approaches.parquet",
-    params:
-        artifact="close_approaches",
-        sort_by=["ca_tdb_jd", "designation"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/ingest/close_approaches.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule targets:
     input:
-        close_approaches="results/ingest/close_approaches.parquet",
+        close_approaches=A("close_approaches"),
     output:
-        "results/ingest/targets.parquet",
+        A("targets"),
     params:
         h_max=config["targets"]["h_max"],
         albedo_default=config["targets"]["albedo_default"],
@@ -82,10 +65,10 @@ rule targets:
 
 rule ephemerides_batch:
     input:
-        targets="results/ingest/targets.parquet",
-        catalog="results/ingest/catalog.parquet",
+        targets=A("targets"),
+        catalog=A("catalog"),
     output:
-        temp("results/ingest/shards/ephemerides_{batch}.parquet"),
+        shard("ephemerides"),
     params:
         source=config["ingest"]["source"],
         batch=lambda wc: int(wc.batch),
@@ -104,28 +87,12 @@ rule ephemerides_batch:
         "../../scripts/ingest_ephemerides.py"
 
 
-rule ephemerides:
-    input:
-        expand("results/ingest/shards/ephemerides_{batch}.parquet", batch=BATCHES),
-    output:
-        "results/ingest/ephemerides.parquet",
-    params:
-        artifact="ephemerides",
-        sort_by=["designation", "ca_tdb_jd", "tdb_jd"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/ingest/ephemerides.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule covariances_batch:
     input:
-        targets="results/ingest/targets.parquet",
-        catalog="results/ingest/catalog.parquet",
+        targets=A("targets"),
+        catalog=A("catalog"),
     output:
-        temp("results/ingest/shards/covariances_{batch}.parquet"),
+        shard("covariances"),
     params:
         source=config["ingest"]["source"],
         batch=lambda wc: int(wc.batch),
@@ -142,18 +109,3 @@ rule covariances_batch:
     script:
         "../../scripts/ingest_covariances.py"
 
-
-rule covariances:
-    input:
-        expand("results/ingest/shards/covariances_{batch}.parquet", batch=BATCHES),
-    output:
-        "results/ingest/covariances.parquet",
-    params:
-        artifact="covariances",
-        sort_by=["designation", "ca_tdb_jd"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/ingest/covariances.log",
-    script:
-        "../../scripts/gather_shards.py"

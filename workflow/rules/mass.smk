@@ -3,9 +3,9 @@
 
 rule lidar:
     output:
-        isr="results/mass/lidar.parquet",
-        ranging="results/mass/ranging.parquet",
-        max_range="results/mass/lidar_max_range.parquet",
+        isr=A("lidar_isr"),
+        ranging=A("lidar_ranging"),
+        max_range=A("lidar_max_range"),
     params:
         lidar=config["mass"]["lidar"],
         ranging=config["mass"]["ranging"],
@@ -22,12 +22,12 @@ rule lidar:
 
 rule mass_sensitivity:
     input:
-        sequences="results/tours/sequences.parquet",
-        catalog="results/tours/catalog.parquet",
-        reference="results/tours/reference_tour.parquet",
+        sequences=A("sequences"),
+        catalog=A("tours_catalog"),
+        reference=A("reference_tour"),
     output:
-        runs="results/mass/sensitivity_runs.parquet",
-        summary="results/mass/sensitivity.parquet",
+        runs=A("mass_sensitivity_runs"),
+        summary=A("mass_sensitivity"),
     params:
         flyby={k: config["mass"]["flyby"][k] for k in ("flyby_km", "before_days", "after_days", "cadence_s")},
         sensitivity=config["mass"]["sensitivity"],
@@ -43,14 +43,14 @@ rule mass_sensitivity:
 
 rule mass_estimates:
     input:
-        sequences="results/tours/sequences.parquet",
-        catalog="results/tours/catalog.parquet",
-        reference="results/tours/reference_tour.parquet",
-        isr="results/mass/lidar.parquet",
-        sensitivity="results/mass/sensitivity.parquet",
+        sequences=A("sequences"),
+        catalog=A("tours_catalog"),
+        reference=A("reference_tour"),
+        isr=A("lidar_isr"),
+        sensitivity=A("mass_sensitivity"),
     output:
-        estimates="results/mass/estimates.parquet",
-        summary="results/mass/summary.parquet",
+        estimates=A("mass_estimates"),
+        summary=A("mass_summary"),
     params:
         flyby=config["mass"]["flyby"],
         seed=config["mass"]["seed"],

@@ -1,16 +1,14 @@
 # Navigation stage (02): ground campaign, Monte Carlo of the guidance strategies, sensitivity scenarios.
 
-NAV_BATCHES = list(range(config["navigation"]["n_batches"]))
-
 
 rule ground_campaign:
     input:
-        impulsive="results/impulsive/ephemeris.parquet",
-        catalog="results/ingest/catalog.parquet",
-        covariances="results/ingest/covariances.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        impulsive=A("impulsive_ephemeris"),
+        catalog=A("catalog"),
+        covariances=A("covariances"),
+        ephemerides=A("ephemerides"),
     output:
-        "results/navigation/ground_campaign.parquet",
+        A("ground_campaign"),
     params:
         settings=config["navigation"],
     conda:
@@ -23,12 +21,12 @@ rule ground_campaign:
 
 rule montecarlo_batch:
     input:
-        impulsive="results/impulsive/ephemeris.parquet",
-        ground="results/navigation/ground_campaign.parquet",
-        catalog="results/ingest/catalog.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        impulsive=A("impulsive_ephemeris"),
+        ground=A("ground_campaign"),
+        catalog=A("catalog"),
+        ephemerides=A("ephemerides"),
     output:
-        temp("results/navigation/shards/montecarlo_{batch}.parquet"),
+        shard("navigation_baseline"),
     params:
         batch=lambda wc: int(wc.batch),
         n_batches=config["navigation"]["n_batches"],
@@ -43,30 +41,14 @@ rule montecarlo_batch:
         "../../scripts/nav_montecarlo.py"
 
 
-rule montecarlo:
-    input:
-        expand("results/navigation/shards/montecarlo_{batch}.parquet", batch=NAV_BATCHES),
-    output:
-        "results/navigation/montecarlo.parquet",
-    params:
-        artifact="montecarlo",
-        sort_by=["designation", "ca_tdb_jd", "lpoint", "case", "strategy"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/navigation/montecarlo.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule nav_scenarios_batch:
     input:
-        impulsive="results/impulsive/ephemeris.parquet",
-        ground="results/navigation/ground_campaign.parquet",
-        catalog="results/ingest/catalog.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        impulsive=A("impulsive_ephemeris"),
+        ground=A("ground_campaign"),
+        catalog=A("catalog"),
+        ephemerides=A("ephemerides"),
     output:
-        temp("results/navigation/shards/scenarios_{batch}.parquet"),
+        shard("navigation_scenarios"),
     params:
         batch=lambda wc: int(wc.batch),
         n_batches=config["navigation"]["n_batches"],
@@ -80,18 +62,3 @@ rule nav_scenarios_batch:
     script:
         "../../scripts/nav_montecarlo.py"
 
-
-rule nav_scenarios:
-    input:
-        expand("results/navigation/shards/scenarios_{batch}.parquet", batch=NAV_BATCHES),
-    output:
-        "results/navigation/scenarios.parquet",
-    params:
-        artifact="nav_scenarios",
-        sort_by=["scenario", "designation", "ca_tdb_jd", "lpoint"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/navigation/scenarios.log",
-    script:
-        "../../scripts/gather_shards.py"

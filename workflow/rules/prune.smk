@@ -3,13 +3,13 @@
 
 rule prune:
     input:
-        targets="results/ingest/targets.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
-        manifolds="results/cr3bp/manifolds.parquet",
-        catalog="results/ingest/catalog.parquet",
+        targets=A("targets"),
+        ephemerides=A("ephemerides"),
+        manifolds=A("manifolds"),
+        catalog=A("catalog"),
     output:
-        candidates="results/prune/candidates.parquet",
-        all_pairs="results/prune/all_pairs.parquet",
+        candidates=A("candidates"),
+        all_pairs=A("prune_all_pairs"),
     params:
         threshold_au=config["prune"]["threshold_au"],
         moid_grid=config["prune"]["moid_grid"],

@@ -7,11 +7,11 @@ wildcard_constraints:
 
 rule multi_impulse:
     input:
-        impulsive="results/impulsive/{model}.parquet",
-        departures="results/cr3bp/departures.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        impulsive=A("impulsive_{model}"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
     output:
-        "results/refine/multi_impulse_{model}.parquet",
+        A("multi_impulse_{model}"),
     params:
         settings=config["refine"],
         ephemeris_model=config["ephemeris_model"],
@@ -27,12 +27,12 @@ rule multi_impulse:
 
 rule quasi_impulsive:
     input:
-        multi="results/refine/multi_impulse_{model}.parquet",
-        impulsive="results/impulsive/{model}.parquet",
-        departures="results/cr3bp/departures.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        multi=A("multi_impulse_{model}"),
+        impulsive=A("impulsive_{model}"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
     output:
-        "results/refine/quasi_impulsive_{model}.parquet",
+        A("quasi_impulsive_{model}"),
     params:
         settings=config["refine"],
         ephemeris_model=config["ephemeris_model"],
@@ -46,16 +46,13 @@ rule quasi_impulsive:
         "../../scripts/refine_quasi_impulsive.py"
 
 
-LT_BATCHES = list(range(config["low_thrust"]["n_batches"]))
-
-
 rule low_thrust_batch:
     input:
-        impulsive="results/impulsive/{model}.parquet",
-        departures="results/cr3bp/departures.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
+        impulsive=A("impulsive_{model}"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
     output:
-        temp("results/refine/shards/low_thrust_{model}_{batch}.parquet"),
+        shard("low_thrust_{model}"),
     params:
         batch=lambda wc: int(wc.batch),
         n_batches=config["low_thrust"]["n_batches"],
@@ -72,34 +69,17 @@ rule low_thrust_batch:
         "../../scripts/refine_low_thrust.py"
 
 
-rule low_thrust:
-    input:
-        expand("results/refine/shards/low_thrust_{{model}}_{batch}.parquet", batch=LT_BATCHES),
-    output:
-        "results/refine/low_thrust_{model}.parquet",
-    params:
-        artifact="low_thrust",
-        sort_by=["lpoint", "ca_tdb_jd", "designation", "departure_index"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/refine/low_thrust_{model}.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule refine_summary:
     input:
-        **{f"{k}_{m}": f"results/{d}/{f}{m}.parquet" for m in ("cr3bp", "ephemeris")
-           for k, d, f in (("impulsive", "impulsive", ""), ("multi", "refine", "multi_impulse_"),
-                           ("quasi", "refine", "quasi_impulsive_"), ("lt", "refine", "low_thrust_"))},
+        **{f"{k}_{m}": A(f"{n}_{m}") for m in ("cr3bp", "ephemeris")
+           for k, n in (("impulsive", "impulsive"), ("multi", "multi_impulse"), ("quasi", "quasi_impulsive"),
+                        ("lt", "low_thrust"))},
     output:
-        comparisons="results/refine/comparisons.parquet",
-        comparisons_csv=report("results/refine/comparisons.csv", caption="../report/refine_comparisons.rst",
-                               category="Thrusting models"),
-        facts="results/refine/low_thrust_facts.json",
-        per_departure="results/refine/per_departure.csv",
-        figures=directory("results/refine/figures"),
+        comparisons=A("refine_comparisons"),
+        comparisons_csv=A("comparisons_csv"),
+        facts=A("lt_facts"),
+        per_departure=A("per_departure_csv"),
+        figures=directory(A("refine_figures")),
     conda:
         "../envs/neoflyby.yaml"
     log:

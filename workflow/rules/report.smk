@@ -1,49 +1,22 @@
 # Report: one self-contained HTML page with every table and figure of the stages that exist.
 import os
 
+# the artifacts the report reads, by registry name (each section is skipped when its artifacts are absent)
+REPORT_INPUTS = ["catalog", "close_approaches", "targets", "covariances", "ephemerides", "halo", "halo_samples",
+                 "departures", "manifolds_png", "candidates", "impulsive_cr3bp", "impulsive_ephemeris",
+                 "flyby_catalogue_csv", "per_year_png", "cum_dv_png", "cum_tof_png", "dv_diff_png", "likelihood_csv",
+                 "agreement_json", "polar", "comparisons_csv", "per_departure_csv", "lt_facts", "refine_figures",
+                 "ground_campaign", "navigation_baseline", "navigation_scenarios", "initial_orbits", "sequences",
+                 "reference_tour", "acquisition", "reachable", "lidar_isr", "lidar_max_range", "mass_summary",
+                 "mass_sensitivity"]
 
 
 rule report:
     input:
-        catalog="results/ingest/catalog.parquet",
-        close_approaches="results/ingest/close_approaches.parquet",
-        targets="results/ingest/targets.parquet",
-        covariances="results/ingest/covariances.parquet",
-        ephemerides="results/ingest/ephemerides.parquet",
-        halo="results/cr3bp/halo.parquet",
-        halo_samples="results/cr3bp/halo_samples.parquet",
-        dep="results/cr3bp/departures.parquet",
-        manifolds_png="results/cr3bp/manifolds_xy.png",
-        candidates="results/prune/candidates.parquet",
-        imp_cr3bp="results/impulsive/cr3bp.parquet",
-        imp_ephemeris="results/impulsive/ephemeris.parquet",
-        per_asteroid="results/flyby_catalogue/per_asteroid.csv",
-        per_year_png="results/flyby_catalogue/reachable_per_year.png",
-        cum_dv_png="results/flyby_catalogue/cumulative_vs_dv_ms.png",
-        cum_tof_png="results/flyby_catalogue/cumulative_vs_tof_days.png",
-        dv_diff_png="results/flyby_catalogue/dv_difference.png",
-        likelihood="results/flyby_catalogue/likelihood.csv",
-        agreement="results/flyby_catalogue/agreement.json",
-        polar="results/flyby_catalogue/polar",
-        comparisons="results/refine/comparisons.csv",
-        per_departure="results/refine/per_departure.csv",
+        **{name: A(name) for name in REPORT_INPUTS},
         reproduction_spec=os.path.join(workflow.basedir, "workflow", "report", "reproduction.yaml"),
-        lt_facts="results/refine/low_thrust_facts.json",
-        refine_figures="results/refine/figures",
-        ground="results/navigation/ground_campaign.parquet",
-        montecarlo="results/navigation/montecarlo.parquet",
-        scenarios="results/navigation/scenarios.parquet",
-        initial_orbits="results/tours/initial_orbits.parquet",
-        sequences="results/tours/sequences.parquet",
-        reference_tour="results/tours/reference_tour.parquet",
-        acquisition="results/tours/acquisition.parquet",
-        reachable="results/tours/reachable.parquet",
-        isr="results/mass/lidar.parquet",
-        max_range="results/mass/lidar_max_range.parquet",
-        mass_summary="results/mass/summary.parquet",
-        sensitivity="results/mass/sensitivity.parquet",
     output:
-        directory("results/report"),
+        directory(A("report")),
     params:
         cfg={k: config[k] for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
                                     "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust",

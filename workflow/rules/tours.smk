@@ -1,15 +1,12 @@
 # Tours stage (03): tour population -> MOID census of initial orbits -> sequences -> approach, reference tour.
 # The sequence search is sharded by selected initial orbit (wildcard "slot").
 
-TOUR_SLOTS = list(range(config["tours"]["initial_orbits"]["n_top_pairs"]
-                        * config["tours"]["sequences"]["argp_per_pair"]))
-
 
 rule tours_catalog:
     input:
         catalog_input,
     output:
-        "results/tours/catalog.parquet",
+        A("tours_catalog"),
     params:
         source=config["ingest"]["source"],
         catalog_path=config["data"]["catalog_path"],
@@ -29,10 +26,10 @@ rule tours_catalog:
 
 rule initial_orbits:
     input:
-        catalog="results/tours/catalog.parquet",
+        catalog=A("tours_catalog"),
     output:
-        orbits="results/tours/initial_orbits.parquet",
-        pairs="results/tours/moid_pairs.parquet",
+        orbits=A("initial_orbits"),
+        pairs=A("moid_pairs"),
     params:
         grid=config["tours"]["initial_orbits"],
         diameter_max_m=config["tours"]["diameter_max_m"],
@@ -47,11 +44,11 @@ rule initial_orbits:
 
 rule sequences_batch:
     input:
-        orbits="results/tours/initial_orbits.parquet",
-        pairs="results/tours/moid_pairs.parquet",
-        catalog="results/tours/catalog.parquet",
+        orbits=A("initial_orbits"),
+        pairs=A("moid_pairs"),
+        catalog=A("tours_catalog"),
     output:
-        temp("results/tours/shards/sequences_{slot}.parquet"),
+        shard("sequences"),
     params:
         slot=lambda wc: int(wc.slot),
         seq=config["tours"]["sequences"],
@@ -65,31 +62,15 @@ rule sequences_batch:
         "../../scripts/tours_sequences.py"
 
 
-rule sequences:
-    input:
-        expand("results/tours/shards/sequences_{slot}.parquet", slot=TOUR_SLOTS),
-    output:
-        "results/tours/sequences.parquet",
-    params:
-        artifact="sequences",
-        sort_by=["start_tdb_jd", "initial_orbit_id", "n_asteroids", "dv_total_kms"],
-    conda:
-        "../envs/neoflyby.yaml"
-    log:
-        "logs/tours/sequences.log",
-    script:
-        "../../scripts/gather_shards.py"
-
-
 rule approach:
     input:
-        sequences="results/tours/sequences.parquet",
-        catalog="results/tours/catalog.parquet",
-        reference="results/tours/reference_tour.parquet",
+        sequences=A("sequences"),
+        catalog=A("tours_catalog"),
+        reference=A("reference_tour"),
     output:
-        acquisition="results/tours/acquisition.parquet",
-        reachable="results/tours/reachable.parquet",
-        covariances="results/tours/covariances.parquet",
+        acquisition=A("acquisition"),
+        reachable=A("reachable"),
+        covariances=A("tour_covariances"),
     params:
         camera=config["tours"]["approach"]["camera"],
         reach=config["tours"]["approach"]["reach"],
@@ -105,11 +86,11 @@ rule approach:
 
 rule reference_tour:
     input:
-        sequences="results/tours/sequences.parquet",
-        catalog="results/tours/catalog.parquet",
-        orbits="results/tours/initial_orbits.parquet",
+        sequences=A("sequences"),
+        catalog=A("tours_catalog"),
+        orbits=A("initial_orbits"),
     output:
-        "results/tours/reference_tour.parquet",
+        A("reference_tour"),
     params:
         settings=config["tours"]["reference_tour"],
     conda:

@@ -77,17 +77,17 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
 
 
 def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
-    from ..impulsive import corrector as dc
     from ..impulsive.stage import reprop_miss_cr3bp
+    from ..interpolation import hermite
 
-    P, _ = dc.hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    P, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, mu, P)
     return miss * L < miss_max_km and sol.tof * T_days <= tof_max_days + 1e-6 and sol.total_ms <= st.dv_max_ms + 1e-9
 
 
 def main(argv=None) -> int:
     from ..cr3bp.stage import units
-    from ..impulsive import problem
+    from ..flyby_problem import FlybyProblem
     from ..impulsive.stage import candidate_seed
     from ..io import read_parquet
 
@@ -123,7 +123,8 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     for k, (_, c) in enumerate(todo.iterrows()):
         d = dep.loc[(c["lpoint"], int(c["departure_index"]))]
-        st = problem.cr3bp_setup(d, groups[(c["designation"], c["ca_tdb_jd"])], mu, L, p["dv_max_ms"], p["tof_max_days"])
+        st = FlybyProblem.cr3bp(d, groups[(c["designation"], c["ca_tdb_jd"])], mu, L).impulsive_setup(
+            p["dv_max_ms"], p["tof_max_days"])
         t1 = time.perf_counter()
         sol, calls, found = wide_search(st, p, a.budget, candidate_seed(p["seed"] + 7919 + a.seed, c), a.tilt_rad)
         ok = sol is not None and verify(st, sol, mu, L, p["miss_max_km"], p["tof_max_days"], T_days)

@@ -43,10 +43,28 @@ cubic Hermite.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
 from ..dynamics import dop853, models
+from ..interpolation import hermite
+
+
+# Structured arguments of the compiled entry points (numba takes and builds named tuples); model units.
+# Dynamics: right-hand side id and context, departure time t0 and state s0 (before dv1), integrator tolerances.
+Dynamics = namedtuple("Dynamics", ["model", "ctx", "t0", "s0", "rtol", "atol"])
+# Track: asteroid samples (t, X, V per track-time unit) and the map from model time to track time,
+# t_track = t_dep_fixed + (t - t0) * time_scale (fixed-epoch model; the CR3BP's encounter is free).
+Track = namedtuple("Track", ["t", "X", "V", "t_dep_fixed", "time_scale"])
+# Guess: impulse magnitudes (held), directions (corrected), time of dv2 (absolute, held), TOF (corrected).
+Guess = namedtuple("Guess", ["mag1", "e1", "th1", "two", "t2", "mag2", "e2", "th2", "tof"])
+# Limits of the correction: free encounter epoch, TOF limit, iterations, re-selection iterations, miss
+# tolerance (model length), spacecraft samples of the closest-approach scans.
+Limits = namedtuple("Limits", ["free_epoch", "tof_max", "max_iter", "reselect_iters", "tol", "n_sc"])
+# Result of :func:`correct`: converged directions and TOF, encounter (track time), miss, iterations used.
+Correction = namedtuple("Correction", ["ok", "e1", "th1", "e2", "th2", "tof", "t_enc", "miss", "iterations"])
 
 
 @njit(cache=True)
@@ -70,43 +88,12 @@ def angles_of(v):
 
 
 @njit(cache=True)
-def hermite(ts, X, V, t):
-    """Cubic Hermite interpolation of a sampled curve at t (clamped to the span)."""
-    m = ts.size
-    if t <= ts[0]:
-        k = 0
-    elif t >= ts[m - 1]:
-        k = m - 2
-    else:
-        k = np.searchsorted(ts, t) - 1
-        if k < 0:
-            k = 0
-        if k > m - 2:
-            k = m - 2
-    h = ts[k + 1] - ts[k]
-    u = (t - ts[k]) / h
-    h00 = 2 * u**3 - 3 * u**2 + 1
-    h10 = u**3 - 2 * u**2 + u
-    h01 = -2 * u**3 + 3 * u**2
-    h11 = u**3 - u**2
-    d00 = (6 * u**2 - 6 * u) / h
-    d10 = 3 * u**2 - 4 * u + 1
-    d01 = (-6 * u**2 + 6 * u) / h
-    d11 = 3 * u**2 - 2 * u
-    p = np.empty(3)
-    v = np.empty(3)
-    for c in range(3):
-        p[c] = h00 * X[k, c] + h10 * h * V[k, c] + h01 * X[k + 1, c] + h11 * h * V[k + 1, c]
-        v[c] = d00 * X[k, c] + d10 * V[k, c] + d01 * X[k + 1, c] + d11 * V[k + 1, c]
-    return p, v
-
-
-@njit(cache=True)
-def fly(model, ctx, t0, s0, dv1, t2, dv2, two, t_end, rtol, atol, want_stm):
-    """Propagate: dv1 at t0, dv2 at t2 (if two and t0 < t2 < t_end), to t_end.
+def fly(D, dv1, t2, dv2, two, t_end, want_stm):
+    """Propagate from ``D`` (:data:`Dynamics`): dv1 at t0, dv2 at t2 (if two and t0 < t2 < t_end), to t_end.
 
     Returns (state at t_end, Phi(t_end, t0), Phi(t_end, t2), state just before t2, status).
     """
+    model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
     n = 42 if want_stm else 6
     mstm = models.CR3BP_STM if model == models.CR3BP else models.NBODY_STM
     mod = mstm if want_stm else model
@@ -145,8 +132,11 @@ def fly(model, ctx, t0, s0, dv1, t2, dv2, two, t_end, rtol, atol, want_stm):
 
 
 @njit(cache=True)
-def closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t_max, n_sc, ast_t, ast_X, ast_V, rtol, atol):
-    """Closest (spacecraft time, asteroid time) between the trajectory over [t0, t_max] and the asteroid track."""
+def closest_on_track(D, dv1, t2, dv2, two, t_max, n_sc, T):
+    """Closest (spacecraft time, asteroid time) between the trajectory over [t0, t_max] and the asteroid track
+    ``T`` (:data:`Track`); ``D``: :data:`Dynamics`."""
+    model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
+    ast_t, ast_X, ast_V = T.t, T.X, T.V
     grid = np.linspace(t0, t_max, n_sc)
     y = np.zeros(6)
     y[:] = s0
@@ -207,15 +197,16 @@ def closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t_max, n_sc, ast_t, 
 
 
 @njit(cache=True)
-def closest_simultaneous(model, ctx, t0, s0, dv1, t2, dv2, two, t_lo, t_hi, n_sc, t_dep_fixed, time_scale,
-                         ast_t, ast_X, ast_V, rtol, atol):
+def closest_simultaneous(D, dv1, t2, dv2, two, t_lo, t_hi, n_sc, T):
     """Spacecraft time in [t_lo, t_hi] of the smallest |r_sc(t) - r_ast(t)| (same epoch), and that distance.
 
     The trajectory (dv1 at t0, dv2 at t2 if ``two``) is sampled on ``n_sc``
     points; the minimum sample is refined by the vertex of a parabola
     through it and its neighbours in d^2 (the corrector's Newton step
-    removes what is left). Asteroid time = t_dep_fixed + (t - t0) * time_scale.
+    removes what is left). Asteroid time = t_dep_fixed + (t - t0) * time_scale (``T``: :data:`Track`).
     """
+    model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
+    ast_t, ast_X, ast_V, t_dep_fixed, time_scale = T.t, T.X, T.V, T.t_dep_fixed, T.time_scale
     grid = np.linspace(t_lo, t_hi, n_sc)
     y = np.zeros(6)
     y[:] = s0
@@ -244,16 +235,21 @@ def closest_simultaneous(model, ctx, t0, s0, dv1, t2, dv2, two, t_lo, t_hi, n_sc
 
 
 @njit(cache=True)
-def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_dep_fixed, ast_t, ast_X, ast_V,
-            free_epoch, time_scale, tof_max, max_iter, reselect_iters, tol, rtol, atol, n_sc):
-    """Differential correction; see the module docstring.
+def correct(D, T, G, L):
+    """Differential correction from the guess ``G`` (:data:`Guess`) of the flight ``D`` (:data:`Dynamics`) to
+    the track ``T`` (:data:`Track`) within the limits ``L`` (:data:`Limits`); see the module docstring.
 
-    time_scale converts the model's time to the asteroid track's time
-    (CR3BP: days per non-dimensional unit; n-body: 1). With ``free_epoch``
+    T.time_scale converts the model's time to the asteroid track's time
+    (CR3BP: days per non-dimensional unit; n-body: 1). With ``L.free_epoch``
     the encounter point is re-selected; otherwise the asteroid time is
     t_dep_fixed + tof * time_scale.
-    Returns (ok, e1, th1, e2, th2, tof, t_enc, miss, iterations).
+    Returns a :data:`Correction`.
     """
+    t0 = D.t0
+    ast_t, ast_X, ast_V, t_dep_fixed, time_scale = T.t, T.X, T.V, T.t_dep_fixed, T.time_scale
+    mag1, e1, th1, two, t2, mag2, e2, th2, tof = G.mag1, G.e1, G.th1, G.two, G.t2, G.mag2, G.e2, G.th2, G.tof
+    free_epoch, tof_max, max_iter, reselect_iters, tol, n_sc = (L.free_epoch, L.tof_max, L.max_iter,
+                                                                L.reselect_iters, L.tol, L.n_sc)
     nu = 5 if two else 3
     t_enc = 0.0
     P = np.zeros(3)
@@ -263,8 +259,7 @@ def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_de
         dv1 = dv_vector(mag1, e1, th1)
         dv2 = dv_vector(mag2, e2, th2) if two else np.zeros(3)
         if free_epoch and it < reselect_iters:
-            tsc, tast, dmin = closest_on_track(model, ctx, t0, s0, dv1, t2, dv2, two, t0 + tof_max, n_sc,
-                                               ast_t, ast_X, ast_V, rtol, atol)
+            tsc, tast, dmin = closest_on_track(D, dv1, t2, dv2, two, t0 + tof_max, n_sc, T)
             tof = tsc - t0
             t_enc = tast
             P, Va = hermite(ast_t, ast_X, ast_V, t_enc)
@@ -275,25 +270,24 @@ def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_de
                 t_lo = t2
             t_hi = t0 + min(tof_max, (ast_t[ast_t.size - 1] - t_dep_fixed) / time_scale)
             if t_hi > t_lo:
-                tsc, _ = closest_simultaneous(model, ctx, t0, s0, dv1, t2, dv2, two, t_lo, t_hi, n_sc,
-                                              t_dep_fixed, time_scale, ast_t, ast_X, ast_V, rtol, atol)
+                tsc, _ = closest_simultaneous(D, dv1, t2, dv2, two, t_lo, t_hi, n_sc, T)
                 tof = tsc - t0
         if tof <= 0.0 or tof > tof_max * 1.0000001 or (two and tof <= t2 - t0):
-            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+            return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, it)
         if not free_epoch:
             t_enc = t_dep_fixed + tof * time_scale
             if t_enc < ast_t[0] or t_enc > ast_t[ast_t.size - 1]:
-                return False, e1, th1, e2, th2, tof, t_enc, miss, it
+                return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, it)
             P, Va = hermite(ast_t, ast_X, ast_V, t_enc)
-        sf, Phi0, Phi2, pre, st = fly(model, ctx, t0, s0, dv1, t2, dv2, two, t0 + tof, rtol, atol, True)
+        sf, Phi0, Phi2, pre, st = fly(D, dv1, t2, dv2, two, t0 + tof, True)
         if st != 0:
-            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+            return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, it)
         F = sf[:3] - P
         miss = np.sqrt(F[0] ** 2 + F[1] ** 2 + F[2] ** 2)
         if not np.isfinite(miss):
-            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+            return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, it)
         if miss < tol and (not free_epoch or it >= reselect_iters):
-            return True, e1, th1, e2, th2, tof, t_enc, miss, it
+            return Correction(True, e1, th1, e2, th2, tof, t_enc, miss, it)
         J = np.zeros((3, nu))
         d1e, d1t = dv_partials(mag1, e1, th1)
         Jr1 = Phi0[:3, 3:6]
@@ -311,7 +305,7 @@ def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_de
         # minimum-norm step by SVD (rank-deficient geometry fails cleanly instead of raising)
         U, S, Vt = np.linalg.svd(J, full_matrices=False)
         if not np.all(np.isfinite(S)) or S[0] <= 0.0 or S[S.size - 1] < 1e-12 * S[0]:
-            return False, e1, th1, e2, th2, tof, t_enc, miss, it
+            return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, it)
         dz = -(Vt.T @ ((U.T @ F) / S))
         # damp large steps (angles in rad, tof in model units)
         big = np.max(np.abs(dz[: col]))
@@ -323,4 +317,4 @@ def correct(model, ctx, t0, s0, mag1, e1, th1, two, t2, mag2, e2, th2, tof, t_de
             e2 += dz[2]
             th2 += dz[3]
         tof += dz[col]
-    return False, e1, th1, e2, th2, tof, t_enc, miss, max_iter
+    return Correction(False, e1, th1, e2, th2, tof, t_enc, miss, max_iter)

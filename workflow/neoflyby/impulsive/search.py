@@ -41,6 +41,7 @@ import numpy as np
 
 from ..dynamics import models
 from . import corrector as dc
+from ..interpolation import hermite
 
 
 @dataclass
@@ -68,6 +69,18 @@ class Setup:
     max_iter: int = 40
     reselect_iters: int = 4
 
+    def dynamics(self, atol=None) -> dc.Dynamics:
+        """The compiled corrector's flight argument (model, context, departure, tolerances)."""
+        return dc.Dynamics(self.model, self.ctx, self.t0, self.s0, self.rtol, self.atol if atol is None else atol)
+
+    def track(self) -> dc.Track:
+        """The compiled corrector's asteroid-track argument."""
+        return dc.Track(self.ast_t, self.ast_X, self.ast_V, self.t_dep_fixed, self.time_scale)
+
+    def limits(self) -> dc.Limits:
+        """The compiled corrector's limits argument."""
+        return dc.Limits(self.free_epoch, self.tof_max, self.max_iter, self.reselect_iters, self.tol, self.n_sc)
+
 
 @dataclass
 class Solution:
@@ -91,8 +104,7 @@ class Solution:
 
 
 def _vel_at(st: Setup, dv1, t2):
-    s, _, _, pre, status = dc.fly(st.model, st.ctx, st.t0, st.s0, dv1, t2, np.zeros(3), False, t2, st.rtol,
-                                  st.atol[:6], False)
+    s, _, _, pre, status = dc.fly(st.dynamics(st.atol[:6]), dv1, t2, np.zeros(3), False, t2, False)
     return s[3:]
 
 
@@ -113,9 +125,7 @@ def solve_fixed(st: Setup, mag1_ms, two, t2_rel, mag2_ms, guess=None) -> Solutio
         e1, th1, e2, th2, tof = guess
         t2 = st.t0 + t2_rel
     ok, e1, th1, e2, th2, tof, t_enc, miss, it = dc.correct(
-        st.model, st.ctx, st.t0, st.s0, m1, e1, th1, two, t2, m2, e2, th2, tof, st.t_dep_fixed, st.ast_t,
-        st.ast_X, st.ast_V, st.free_epoch, st.time_scale, st.tof_max, st.max_iter, st.reselect_iters, st.tol,
-        st.rtol, st.atol, st.n_sc)
+        st.dynamics(), st.track(), dc.Guess(m1, e1, th1, two, t2, m2, e2, th2, tof), st.limits())
     return Solution(bool(ok), two, mag1_ms, mag2_ms if two else 0.0, t2, dc.dv_vector(m1, e1, th1),
                     dc.dv_vector(m2, e2, th2) if two else np.zeros(3), tof, t_enc, miss, int(it),
                     extra={"angles": (e1, th1, e2, th2)})
@@ -195,9 +205,8 @@ def _constraint(st: Setup, z, two, fixed_epoch):
     dv2 = z[4:7]
     tof = z[7]
     t_enc = st.t_dep_fixed + tof * st.time_scale if fixed_epoch else z[8]
-    sf, Phi0, Phi2, pre, status = dc.fly(st.model, st.ctx, st.t0, st.s0, dv1, t2, dv2, two, st.t0 + tof, st.rtol,
-                                         st.atol, True)
-    P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, t_enc)
+    sf, Phi0, Phi2, pre, status = dc.fly(st.dynamics(), dv1, t2, dv2, two, st.t0 + tof, True)
+    P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, t_enc)
     c = sf[:3] - P
     J = np.zeros((3, z.size))
     J[:, 0:3] = Phi0[:3, 3:6]

@@ -26,8 +26,10 @@ from .. import timescales as ts
 from ..cr3bp.stage import units
 from ..dynamics import cr3bp, nbody
 from ..runlog import Progress
-from . import corrector as dc
-from . import search as impulsive, problem
+from ..interpolation import hermite
+from . import search
+from ..constants import STATE_COLS
+from ..flyby_problem import FlybyProblem, synodic_vector_to_inertial
 
 log = logging.getLogger("neoflyby")
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
@@ -92,8 +94,8 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
-        st = problem.cr3bp_setup(d, e, mu, length_unit_km, p["dv_max_ms"], p["tof_max_days"])
-        best, info = impulsive.design(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
+        st = FlybyProblem.cr3bp(d, e, mu, length_unit_km).impulsive_setup(p["dv_max_ms"], p["tof_max_days"])
+        best, info = search.design(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
                                       p["one_impulse_step_ms"], p["polish"])
         prog.update()
         if best is None:
@@ -101,7 +103,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
             rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")})
             rows.append(rec)
             continue
-        P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+        P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
         sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
         miss_km = miss_nd * length_unit_km
         tof_days = best.tof * u["T_days"]
@@ -124,8 +126,8 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
             "tof_days": tof_days, "departure_tdb_jd": t_dep, "encounter_tdb_jd": best.t_enc, "miss_km": miss_km,
             "v_flyby_kms": float(np.linalg.norm(vrel)), "dc_iterations": best.iterations, "source": best.source,
             **_vec_cols("dv1_syn", dv1_ms), **_vec_cols("dv2_syn", dv2_ms),
-            **_vec_cols("dv1_in", problem.synodic_vector_to_inertial(dv1_ms, t_dep)),
-            **_vec_cols("dv2_in", problem.synodic_vector_to_inertial(
+            **_vec_cols("dv1_in", synodic_vector_to_inertial(dv1_ms, t_dep)),
+            **_vec_cols("dv2_in", synodic_vector_to_inertial(
                 dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
             "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
             "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
@@ -147,12 +149,11 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         e = _eph_block(groups, c)
         t_dep = float(c["departure_tdb_jd"])
         dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
-        st = problem.ephemeris_setup(d, e, t_dep, pe["bodies"], pe["gr"], p["dv_max_ms"], p["tof_max_days"],
-                                     cr3bp_dv1_dir_syn=dv1_dir,
-                                     reselect_iters=pe.get("encounter_reselect_iters", 4))
+        st = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir).impulsive_setup(
+            p["dv_max_ms"], p["tof_max_days"], reselect_iters=pe.get("encounter_reselect_iters", 4))
         t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
         seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
-        best, info = impulsive.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
+        best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
                                       p["one_impulse_step_ms"], p["polish"], seeds=seeds)
         prog.update()
         if best is None:
@@ -160,7 +161,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
             rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s")})
             rows.append(rec)
             continue
-        P, Va = dc.hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+        P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
         sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
         reason = ""
         if miss_km >= p["miss_max_km"]:
@@ -176,7 +177,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
             "encounter_tdb_jd": float(ts.et_to_jd(best.t_enc)), "miss_km": miss_km,
             "v_flyby_kms": float(np.linalg.norm(sf[3:] - Va)), "dc_iterations": best.iterations,
             "source": best.source, **_vec_cols("dv1_in", best.dv1 * 1e3), **_vec_cols("dv2_in", best.dv2 * 1e3),
-            **{f"dep_{k}": float(v) for k, v in zip(problem.STATE_COLS, st.s0)},
+            **{f"dep_{k}": float(v) for k, v in zip(STATE_COLS, st.s0)},
             "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
             "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
             "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],

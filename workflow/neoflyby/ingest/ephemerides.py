@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics import dop853, models, nbody
+from ..interpolation import hermite_many
 
 
 def encounter_grid(ca_et_s: float, dist_km: float, v_rel_kms: float, half_window_days: float,
@@ -97,22 +98,6 @@ class HermiteEphemeris:
         tq = np.atleast_1d(np.asarray(t_s, dtype=float))
         if tq.min() < self.t[0] - 1e-6 or tq.max() > self.t[-1] + 1e-6:
             raise ValueError(f"epoch outside the sampled ephemeris span [{self.t[0]}, {self.t[-1]}] s")
-        k = np.clip(np.searchsorted(self.t, tq, side="right") - 1, 0, self.t.size - 2)
-        t0 = self.t[k]
-        h = self.t[k + 1] - t0
-        u = ((tq - t0) / h)[:, None]
-        p0, v0 = self.s[k, :3], self.s[k, 3:]
-        p1, v1 = self.s[k + 1, :3], self.s[k + 1, 3:]
-        hh = h[:, None]
-        h00 = 2 * u**3 - 3 * u**2 + 1
-        h10 = u**3 - 2 * u**2 + u
-        h01 = -2 * u**3 + 3 * u**2
-        h11 = u**3 - u**2
-        pos = h00 * p0 + h10 * hh * v0 + h01 * p1 + h11 * hh * v1
-        d00 = (6 * u**2 - 6 * u) / hh
-        d10 = 3 * u**2 - 4 * u + 1
-        d01 = (-6 * u**2 + 6 * u) / hh
-        d11 = 3 * u**2 - 2 * u
-        vel = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
+        pos, vel = hermite_many(self.t, self.s[:, :3], self.s[:, 3:], tq)
         out = np.concatenate([pos, vel], axis=1)
         return out[0] if np.ndim(t_s) == 0 else out

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ingest.ephemerides import sample_orbit
-from ..impulsive.corrector import hermite
+from ..interpolation import hermite
 from ..dynamics import nbody
 
 

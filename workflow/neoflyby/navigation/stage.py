@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..impulsive.corrector import hermite
+from ..interpolation import hermite
 from ..dynamics import nbody
 from ..runlog import Progress
 from . import ground as gr

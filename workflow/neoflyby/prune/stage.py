@@ -35,6 +35,7 @@ from ..ingest.ephemerides import HermiteEphemeris
 from ..constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
 from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many
+from ..interpolation import hermite_many
 from ..runlog import Progress
 
 log = logging.getLogger("neoflyby")
@@ -46,17 +47,6 @@ def to_synodic(t_tdb_jd: np.ndarray, states_km: np.ndarray):
     emb = helio_ecl_state(3, ets)
     syn = inertial_to_synodic_many(states_km, emb, GM_SUN, GM_EMB)
     return syn, np.linalg.norm(emb[:, :3], axis=1)
-
-
-def _hermite_nd(t, X, V, tq):
-    k = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, t.size - 2)
-    h = (t[k + 1] - t[k])[:, None]
-    u = ((tq - t[k])[:, None]) / h
-    h00 = 2 * u**3 - 3 * u**2 + 1
-    h10 = u**3 - 2 * u**2 + u
-    h01 = -2 * u**3 + 3 * u**2
-    h11 = u**3 - u**2
-    return h00 * X[k] + h10 * h * V[k] + h01 * X[k + 1] + h11 * h * V[k + 1]
 
 
 class ManifoldSet:
@@ -83,7 +73,7 @@ class ManifoldSet:
         sq = eph(ts.jd_to_et(tq))
         syn, dkm = to_synodic(tq, sq)
         tau = np.linspace(t[ja], t[jb], 241)
-        M = _hermite_nd(t, X, V, tau)
+        M = hermite_many(t, X, V, tau, derivative=False)
         D = np.linalg.norm(syn[:, None, :3] - M[None, :, :], axis=2)
         a, b = np.unravel_index(np.argmin(D), D.shape)
         return {"min_dist_au": float(D[a, b] * dkm[a] / AU_KM), "closest_tdb_jd": float(tq[a]),

@@ -46,6 +46,7 @@ import numpy as np
 
 from ..dynamics import dop853, models, thrust
 from ..impulsive import corrector as dc
+from ..interpolation import hermite
 
 
 @dataclass
@@ -109,7 +110,7 @@ class Problem:
 
     def target(self, t_enc):
         """Asteroid position and velocity (per model time) at track time ``t_enc``."""
-        P, V = dc.hermite(self.ast_t, self.ast_X, self.ast_V, float(t_enc))
+        P, V = hermite(self.ast_t, self.ast_X, self.ast_V, float(t_enc))
         return P, V * self.time_scale
 
 

@@ -34,12 +34,11 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..cr3bp.stage import ND, units
 from ..dynamics import thrust
+from ..flyby_problem import FlybyProblem
 from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
-from ..impulsive import problem
 from .stage import feasible_with_context
 from ..impulsive.stage import KEY, _finish
 
@@ -51,32 +50,15 @@ def m_dry_kg(p: dict) -> float:
 
 
 def build_problem(row, model: str, dep, eph_block, mu: float, L: float, pe: dict, p: dict):
-    """(Problem, reference dict) for one impulsive row."""
-    thrust_n = p["thrust_max_un"] * 1e-6
-    tol_km = p["miss_max_km"] * 0.1
-    if model == "cr3bp":
-        u = units(L)
-        d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
-        s0 = pd.Series(d, index=d.index)[ND].to_numpy(dtype=float)
-        t, X, V = problem.synodic_track(eph_block)
-        pr = lt.Problem(True, thrust.cr3bp_ctx(mu, L, u["T_s"], p["isp_s"]), 0.0, s0, p["mass_kg"], m_dry_kg(p),
-                        thrust_n, p["tof_max_days"] / u["T_days"], t, X, V, float(row["encounter_tdb_jd"]),
-                        u["T_days"], 1.0 / u["T_days"], tol_km / L, sweep_piece_days=p["sweep_piece_days"])
-        dirs = [np.array([row[f"dv{k}_syn_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
-        ref = dict(L=L, time_unit_s=u["T_s"], V_kms=u["V_kms"], tof0=row["tof_days"] / u["T_days"],
-                   t_enc0=float(row["encounter_tdb_jd"]))
-    else:
-        e = eph_block.sort_values("tdb_jd")
-        tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
-        S = e[problem.STATE_COLS].to_numpy()
-        t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
-        s0 = np.array([row[f"dep_{c}"] for c in problem.STATE_COLS])
-        pr = lt.Problem(False, thrust.nbody_ctx(pe["bodies"], pe["gr"], p["isp_s"]), t0, s0, p["mass_kg"],
-                        m_dry_kg(p), thrust_n, p["tof_max_days"] * 86400.0, tt, np.ascontiguousarray(S[:, :3]),
-                        np.ascontiguousarray(S[:, 3:]), t0 + row["tof_days"] * 86400.0, 1.0, 86400.0, tol_km,
-                        sweep_piece_days=p["sweep_piece_days"])
-        dirs = [np.array([row[f"dv{k}_in_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
-        ref = dict(L=1.0, time_unit_s=1.0, V_kms=1.0, tof0=row["tof_days"] * 86400.0, t_enc0=pr.t_enc0)
+    """(low-thrust Problem, reference dict) for one impulsive row, from its
+    :class:`~neoflyby.flyby_problem.FlybyProblem`."""
+    d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
+    fp = FlybyProblem.from_row(row, model, pd.Series(d, index=d.index), eph_block, mu, L, pe["bodies"], pe["gr"])
+    pr = fp.low_thrust_problem(p["isp_s"], p["mass_kg"], m_dry_kg(p), p["thrust_max_un"] * 1e-6,
+                               p["tof_max_days"], p["miss_max_km"] * 0.1, p["sweep_piece_days"])
+    ax = "syn" if fp.is_cr3bp else "in"
+    dirs = [np.array([row[f"dv{k}_{ax}_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
+    ref = dict(L=fp.L, time_unit_s=fp.T_s, V_kms=fp.V_kms, tof0=fp.days(row["tof_days"]), t_enc0=pr.t_enc0)
     if row["n_impulses"] < 2 or not np.linalg.norm(dirs[1]) > 0:
         dirs = dirs[:1]
     ref["dirs"] = dirs

@@ -21,12 +21,9 @@ import logging
 import numpy as np
 import pandas as pd
 
-from .. import timescales as ts
-from ..cr3bp.stage import ND, units
-from ..dynamics import models, nbody, thrust
+from ..dynamics import models, thrust
 from ..runlog import Progress
-from ..impulsive import corrector as dc
-from ..impulsive import problem
+from ..flyby_problem import FlybyProblem
 from . import quasi_impulsive as qi
 from ..impulsive.stage import KEY, _finish
 
@@ -34,36 +31,16 @@ log = logging.getLogger("neoflyby")
 
 
 def _setup_rows(row, model, dep, eph_block, mu, L, pe, p):
-    """Model time origin, departure state, reference impulses, encounter target, scales."""
-    if model == "cr3bp":
-        u = units(L)
-        d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
-        s0 = pd.Series(d, index=d.index)[ND].to_numpy(dtype=float)
-        t, X, V = problem.synodic_track(eph_block)
-        P, Va = dc.hermite(t, X, V, float(row["encounter_tdb_jd"]))
-        dv_unit = 1e-3 / u["V_kms"]
-        dv1 = np.array([row[f"dv1_syn_{c}_ms"] for c in "xyz"]) * dv_unit
-        dv2 = np.array([row[f"dv2_syn_{c}_ms"] for c in "xyz"]) * dv_unit
-        t2 = (row["t_dv2_days"] / u["T_days"]) if row["n_impulses"] == 2 else 0.0
-        return dict(model=models.CR3BP, ctx=models.make_ctx(params=[mu]), t0=0.0, s0=s0, dv1=dv1, dv2=dv2, t2=t2,
-                    tf=row["tof_days"] / u["T_days"], P=P, Va_model=Va * u["T_days"], dv_unit=dv_unit,
-                    time_unit_s=u["T_s"], L=L, V_kms=u["V_kms"], atol=np.full(42, 1e-14),
-                    ctx_thrust=thrust.cr3bp_ctx(mu, L, u["T_s"], p["isp_s"]), cr3bp=True)
-    e = eph_block.sort_values("tdb_jd")
-    tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
-    S = e[problem.STATE_COLS].to_numpy()
-    t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
-    tf = t0 + row["tof_days"] * 86400.0
-    P, Va = dc.hermite(tt, np.ascontiguousarray(S[:, :3]), np.ascontiguousarray(S[:, 3:]), tf)
-    s0 = np.array([row[f"dep_{c}"] for c in problem.STATE_COLS])
-    dv1 = np.array([row[f"dv1_in_{c}_ms"] for c in "xyz"]) * 1e-3
-    dv2 = np.array([row[f"dv2_in_{c}_ms"] for c in "xyz"]) * 1e-3
-    t2 = t0 + row["t_dv2_days"] * 86400.0 if row["n_impulses"] == 2 else t0
-    atol = np.empty(42)
-    atol[:3], atol[3:6], atol[6:] = 1e-6, 1e-12, 1e-12
-    return dict(model=models.NBODY, ctx=nbody.make_context(bodies=pe["bodies"], gr=pe["gr"]), t0=t0, s0=s0, dv1=dv1,
-                dv2=dv2, t2=t2, tf=tf, P=P, Va_model=Va, dv_unit=1e-3, time_unit_s=1.0, L=1.0, V_kms=1.0, atol=atol,
-                ctx_thrust=thrust.nbody_ctx(pe["bodies"], pe["gr"], p["isp_s"]), cr3bp=False)
+    """The refinement context of one impulsive row: its :class:`~neoflyby.flyby_problem.FlybyProblem` in model
+    units (time origin, departure state, reference impulses, encounter target, scales) as the dict the
+    duty-cycled correctors take."""
+    d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
+    pr = FlybyProblem.from_row(row, model, pd.Series(d, index=d.index), eph_block, mu, L, pe["bodies"], pe["gr"])
+    ref = pr.reference()
+    P, Va = pr.target(ref["t_enc"])
+    return dict(model=pr.dynamics, ctx=pr.ctx, t0=pr.t0, s0=pr.s0, dv1=ref["dv1"], dv2=ref["dv2"], t2=ref["t2"],
+                tf=ref["tf"], P=P, Va_model=Va, dv_unit=pr.dv_unit, time_unit_s=pr.T_s, L=pr.L, V_kms=pr.V_kms,
+                atol=pr.atol, ctx_thrust=pr.thrust_context(p["isp_s"]), cr3bp=pr.is_cr3bp)
 
 
 def feasible_with_context(rows: pd.DataFrame, eph: pd.DataFrame, departures: pd.DataFrame):

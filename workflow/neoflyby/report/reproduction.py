@@ -29,7 +29,16 @@ SPEC = Path(__file__).resolve().parents[2] / "report" / "reproduction.yaml"
 
 
 class Missing(Exception):
-    """An artifact a measure needs is not part of the run."""
+    """An artifact a measure needs is not part of the run (the message is its path in the registry)."""
+
+    def __init__(self, key: str):
+        from ..artifacts import UnknownArtifact, path
+
+        try:
+            where = path(key)
+        except UnknownArtifact:
+            where = key
+        super().__init__(where)
 
 
 def _pq(inp: dict, key: str) -> pd.DataFrame:
@@ -56,15 +65,15 @@ def _near_manifold(inp, cfg):
 
 
 def _reachable_pairs(inp, cfg):
-    c = _pq(inp, "imp_cr3bp")
+    c = _pq(inp, "impulsive_cr3bp")
     f = c[c["feasible"]]
     n = int(len(f.drop_duplicates(["designation", "lpoint"])))
     return f"{n} pairs ({f['designation'].nunique()} asteroids, {len(f)} rows)", n
 
 
 def _survivors(inp):
-    cr = _pq(inp, "imp_cr3bp")
-    ep = _pq(inp, "imp_ephemeris")
+    cr = _pq(inp, "impulsive_cr3bp")
+    ep = _pq(inp, "impulsive_ephemeris")
     n_cr = int(cr["feasible"].sum())
     ok = ep[ep["feasible"]]
     return n_cr, ok
@@ -92,9 +101,9 @@ def _tof02(inp, cfg):
 
 def _per_departure(inp, model):
     """refine/per_departure.csv rows of one model: dV of every thrusting model per candidate key (m/s)."""
-    if "per_departure" not in inp or not Path(inp["per_departure"]).exists():
-        raise Missing("per_departure")
-    t = pd.read_csv(inp["per_departure"])
+    if "per_departure_csv" not in inp or not Path(inp["per_departure_csv"]).exists():
+        raise Missing("per_departure_csv")
+    t = pd.read_csv(inp["per_departure_csv"])
     return t[t["model"] == model]
 
 
@@ -133,7 +142,7 @@ def _lt_sub_over_opt(inp, cfg):
 
 
 def _nav_base(inp, cfg):
-    m = _pq(inp, "montecarlo")
+    m = _pq(inp, "navigation_baseline")
     nv = cfg.get("navigation", {})
     two = m[(m["strategy"] == "two_tcm") & m["visible"].astype(bool)]
     return m, two, float(nv.get("accurate_km", 100.0)), float(nv.get("max_over_budget_share", 0.01))
@@ -167,7 +176,7 @@ def _nav_ratio(inp, cfg):
 
 def _scenario(name):
     def f(inp, cfg):
-        sc = _pq(inp, "scenarios")
+        sc = _pq(inp, "navigation_scenarios")
         s = sc[sc["scenario"] == name]
         if s.empty:
             raise Missing(f"scenario {name}")
@@ -183,7 +192,7 @@ SHORT_ARC = ("2017 XC62", "2014 HK129", "2018 CC14")
 
 
 def _ground_short_arc(inp, cfg):
-    g = _pq(inp, "ground")
+    g = _pq(inp, "ground_campaign")
     parts = []
     for des in SHORT_ARC:
         r = g[g["designation"].str.contains(des, regex=False)]
@@ -220,7 +229,7 @@ def _ref_tour(inp, cfg):
 
 
 def _isr(inp, cfg):
-    isr = _pq(inp, "isr")
+    isr = _pq(inp, "lidar_isr")
     from ..mass.stage import isr_row
 
     r = isr_row(isr, 2.0 * float(cfg.get("mass", {}).get("flyby", {}).get("flyby_km", 1.0)))
@@ -229,7 +238,7 @@ def _isr(inp, cfg):
 
 
 def _ranging_reach(inp, cfg):
-    mx = _pq(inp, "max_range")
+    mx = _pq(inp, "lidar_max_range")
     e = mx[mx["energy_uj"] == mx["energy_uj"].max()]
     parts = [f"P_det {r.p_detect_level:g}: {r.max_range_km:g} km" for r in e.itertuples()]
     return f"at {e['energy_uj'].iat[0]:g} uJ: " + ", ".join(parts), None

@@ -1,0 +1,21 @@
+# Gather rules, generated from the artifact registry (neoflyby/artifacts.py): one per sharded artifact.
+# Each concatenates its shards, sorts the rows by the registry's sort_by and sums the shards' counts.
+
+for _art in _artifacts.sharded():
+
+    rule:
+        name:
+            _art.rule_name
+        input:
+            expand(_art.shards, allow_missing=True, **{_art.batch_wildcard: shard_indices(_art.name)}),
+        output:
+            _art.path,
+        params:
+            artifact=_art.name,
+            sort_by=list(_art.sort_by),
+        conda:
+            "../envs/neoflyby.yaml"
+        log:
+            _art.log,
+        script:
+            "../../scripts/gather_shards.py"
