@@ -1,7 +1,7 @@
 """Rule `close_approaches_batch`: Earth encounters of one catalogue batch."""
 import numba
 
-from neoflyby.ingest import live, stage as stages
+from neoflyby.ingest import live, stage as ingest
 from neoflyby.ingest.rulectx import de421_identity, model_context, window_tdb_jd
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
@@ -11,7 +11,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
     numba.set_num_threads(sm.threads)
     cat = read_parquet(sm.input.catalog)
-    part = cat.iloc[stages.batch_slice(len(cat), p.n_batches, p.batch)]
+    part = cat.iloc[ingest.batch_slice(len(cat), p.n_batches, p.batch)]
     log.info("read %s: %d orbits in batch %d/%d", sm.input.catalog, len(part), p.batch, p.n_batches)
     start, end = window_tdb_jd(p.start_utc, p.end_utc)
     if p.source == "live":
@@ -22,7 +22,7 @@ with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
         inputs = {"cneos_cad": ident}
     else:
         ctx = model_context(p.propagator)
-        ca, failed = stages.close_approaches(part, ctx, start, end, p.dist_max_au, p.propagator["rtol"],
+        ca, failed = ingest.close_approaches(part, ctx, start, end, p.dist_max_au, p.propagator["rtol"],
                                              albedo_default=p.albedo_default)
         inputs = {"catalog": read_meta(sm.input.catalog).get("inputs", {}).get("catalog"), "de421": de421_identity()}
     log.info("found %d encounters below %.3f au; %d propagations failed", len(ca), p.dist_max_au, len(failed))

@@ -1,7 +1,7 @@
 """Rule `covariances_batch`: a priori covariance of each target at each encounter, one batch."""
 import numba
 
-from neoflyby.ingest import live, stage as stages
+from neoflyby.ingest import live, stage as ingest
 from neoflyby.ingest.rulectx import de421_identity, model_context
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
@@ -11,7 +11,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
     numba.set_num_threads(sm.threads)
     targets = read_parquet(sm.input.targets)
-    part = targets.iloc[stages.batch_slice(len(targets), p.n_batches, p.batch)]
+    part = targets.iloc[ingest.batch_slice(len(targets), p.n_batches, p.batch)]
     cat = read_parquet(sm.input.catalog)
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
     ctx = model_context(p.propagator)
@@ -20,7 +20,7 @@ with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
         inputs = {"sbdb": ident}
     else:
         s = p.settings
-        cov = stages.covariances(part, cat, ctx, s["n_sim_obs"], s["min_elongation_deg"], s["default_rms_arcsec"],
+        cov = ingest.covariances(part, cat, ctx, s["n_sim_obs"], s["min_elongation_deg"], s["default_rms_arcsec"],
                                  s["prior_sigma_pos_au"], s["prior_sigma_vel_kms"])
         inputs = {**read_meta(sm.input.targets).get("inputs", {}), "de421": de421_identity()}
     log.info("computed %d covariances; median 3-sigma position %.0f km", len(cov),

@@ -1,7 +1,7 @@
 """Rule `ephemerides_batch`: target states around their encounters, one batch."""
 import numba
 
-from neoflyby.ingest import live, stage as stages
+from neoflyby.ingest import live, stage as ingest
 from neoflyby.ingest.rulectx import de421_identity, model_context
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
@@ -11,7 +11,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"ephemerides_batch {p.batch}") as log:
     numba.set_num_threads(sm.threads)
     targets = read_parquet(sm.input.targets)
-    part = targets.iloc[stages.batch_slice(len(targets), p.n_batches, p.batch)]
+    part = targets.iloc[ingest.batch_slice(len(targets), p.n_batches, p.batch)]
     cat = read_parquet(sm.input.catalog)
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
     if p.source == "live":
@@ -19,7 +19,7 @@ with rule_logging(sm.log[0], f"ephemerides_batch {p.batch}") as log:
             part, p.half_window_days, p.step_hours)
         inputs = {"horizons": ident}
     else:
-        eph = stages.ephemerides(part, cat, model_context(p.propagator), p.half_window_days, p.step_hours,
+        eph = ingest.ephemerides(part, cat, model_context(p.propagator), p.half_window_days, p.step_hours,
                                  p.propagator["rtol"])
         inputs = {**read_meta(sm.input.targets).get("inputs", {}), "de421": de421_identity()}
     log.info("sampled %d states", len(eph))

@@ -1,5 +1,5 @@
 """Rule `targets`: encounters of asteroids with H <= h_max, with diameters."""
-from neoflyby.ingest import stage as stages
+from neoflyby.ingest import stage as ingest
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 
@@ -8,7 +8,7 @@ p = sm.params
 with rule_logging(sm.log[0], "targets") as log:
     ca = read_parquet(sm.input.close_approaches)
     log.info("read %s: %d encounters", sm.input.close_approaches, len(ca))
-    t, counts = stages.select_targets(ca, p.h_max, p.albedo_default)
+    t, counts = ingest.select_targets(ca, p.h_max, p.albedo_default)
     log.info("kept %d encounters of %d asteroids (H <= %.2f); %d above H max, %d without H (left out)",
              len(t), t["designation"].nunique(), p.h_max, counts["h_above_max"], counts["h_missing"])
     up = read_meta(sm.input.close_approaches)

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 
 from neoflyby import timescales as ts
-from neoflyby.ingest import stage as stages
+from neoflyby.ingest import stage as ingest
 from neoflyby.ingest.rulectx import model_context
 from neoflyby.dynamics import nbody, thrust
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
@@ -29,7 +29,7 @@ with rule_logging(sm.log[0], "approach") as log:
              acq.star_background_hz_px.iat[0], acq.star_uniform_from_mag.iat[0], cam["dark_hz"])
     # modelled 3-sigma ephemeris ellipsoids at the flyby times (the ingest stage's covariance model)
     tgt = pd.DataFrame({"designation": geo.designation, "ca_tdb_jd": geo.flyby_tdb_jd})
-    cov = stages.covariances(tgt, cat, model_context(p.propagator), **p.covariances)
+    cov = ingest.covariances(tgt, cat, model_context(p.propagator), **p.covariances)
     ctx = nbody.make_context(bodies=[], gr=False)
     tctx = thrust.nbody_ctx([], False, rc["low_isp_s"])
     dirs = ap.fibonacci_sphere(rc["n_directions"])

@@ -6,7 +6,7 @@ from neoflyby.interpolation import hermite
 
 from neoflyby.cr3bp import stage
 from neoflyby.impulsive import corrector as dc
-from neoflyby.impulsive import search as impulsive
+from neoflyby.impulsive import search
 from neoflyby.impulsive.stage import reprop_miss_cr3bp
 from neoflyby.dynamics import cr3bp, models
 
@@ -33,7 +33,7 @@ def _constructed(departure, dv_ms=30.0, off_rad=0.08, tof_days=110.0):
     t = 2460000.0 + np.linspace(-60, 60, 481)
     X = P + np.outer(t - 2460000.0, w)
     V = np.tile(w, (t.size, 1))
-    st = impulsive.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
+    st = search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
                          ast_t=t, ast_X=np.ascontiguousarray(X), ast_V=np.ascontiguousarray(V), free_epoch=True,
                          time_scale=U["T_days"], t_dep_fixed=0.0, tof_max=150.0 / U["T_days"],
                          dv_unit=1e-3 / U["V_kms"], dv_max_ms=80.0, rtol=1e-12, atol=np.full(42, 1e-14),
@@ -43,7 +43,7 @@ def _constructed(departure, dv_ms=30.0, off_rad=0.08, tof_days=110.0):
 
 def test_corrector_converges_on_constructed_flyby(departure):
     st, P = _constructed(departure)
-    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
     assert sol.ok, sol.miss * L
     # independent re-propagation reaches the asteroid track point at the encounter epoch
     Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
@@ -54,7 +54,7 @@ def test_corrector_converges_on_constructed_flyby(departure):
 
 def test_two_impulse_corrector_converges(departure):
     st, P = _constructed(departure)
-    sol = impulsive.solve_fixed(st, 28.0, True, 20.0 / U["T_days"], 5.0)
+    sol = search.solve_fixed(st, 28.0, True, 20.0 / U["T_days"], 5.0)
     assert sol.ok
     Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, Pt)
@@ -65,19 +65,19 @@ def test_polish_constraint_jacobian_matches_finite_differences(departure):
     st, P = _constructed(departure)
     z = np.concatenate([dc.dv_vector(20e-3 / U["V_kms"], 0.1, 0.5), [50.0 / U["T_days"]],
                         dc.dv_vector(8e-3 / U["V_kms"], -0.2, 1.0), [100.0 / U["T_days"]], [2460010.0]])
-    c, J, st_ = impulsive._constraint(st, z, True, False)
+    c, J, st_ = search._constraint(st, z, True, False)
     h = np.abs(z) * 1e-6 + 1e-9
     for k in range(z.size):
         dz = np.zeros_like(z)
         dz[k] = h[k]
-        fd = (impulsive._constraint(st, z + dz, True, False)[0] - impulsive._constraint(st, z - dz, True, False)[0]) / (2 * h[k])
+        fd = (search._constraint(st, z + dz, True, False)[0] - search._constraint(st, z - dz, True, False)[0]) / (2 * h[k])
         assert np.linalg.norm(J[:, k] - fd) <= 1e-5 * max(np.linalg.norm(fd), 1e-12), k
 
 
 def test_polish_is_feasible_and_not_worse(departure):
     st, P = _constructed(departure)
-    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
-    pol = impulsive.polish(st, sol)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    pol = search.polish(st, sol)
     assert pol is not None
     assert pol.total_ms <= sol.total_ms + 1e-9
     Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, pol.t_enc)
@@ -164,7 +164,7 @@ def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
     from neoflyby.impulsive.stage import reprop_miss_nbody
 
     st, P, ctx = _ephemeris_constructed(departure, tof_days, reselect=4)
-    sol = impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
     assert sol.ok
     Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, st.t_dep_fixed + sol.tof)
     _, miss = reprop_miss_nbody(ctx, st.t0, st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, Pt)
@@ -175,4 +175,4 @@ def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
 def test_fixed_epoch_start_at_tof_max_misses_short_flybys(departure):
     """The diagnosis behind the re-selection: started at TOF = 150 d the corrector cannot reach a 60-day flyby."""
     st, _, _ = _ephemeris_constructed(departure, 60.0, reselect=0)
-    assert not impulsive.solve_fixed(st, 30.0, False, 0.0, 0.0).ok
+    assert not search.solve_fixed(st, 30.0, False, 0.0, 0.0).ok

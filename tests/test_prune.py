@@ -4,7 +4,7 @@ import pytest
 
 from neoflyby import timescales as ts
 from neoflyby.prune import stage as prune
-from neoflyby.ingest import stage as stages
+from neoflyby.ingest import stage as ingest
 from neoflyby.ingest.ephemerides import HermiteEphemeris
 from neoflyby.ingest.mpc import select_asteroids
 from neoflyby.constants import AU_KM
@@ -18,9 +18,9 @@ WIN = tuple(ts.utc_to_tdb_jd(["2019-01-01", "2030-12-31"]))
 @pytest.fixture(scope="module")
 def pruned(catalog, ctx):
     cat = select_asteroids(catalog, ["2017 XC62", "2011 GA"])
-    ca, _ = stages.close_approaches(cat, ctx, *WIN, 0.1, 1e-12)
-    targets, _ = stages.select_targets(ca, 22.5, 0.154)
-    eph = stages.ephemerides(targets, cat, ctx, 120.0, 6.0, 1e-12)
+    ca, _ = ingest.close_approaches(cat, ctx, *WIN, 0.1, 1e-12)
+    targets, _ = ingest.select_targets(ca, 22.5, 0.154)
+    eph = ingest.ephemerides(targets, cat, ctx, 120.0, 6.0, 1e-12)
     H, _, _ = stage.compute_halos(["L2"], "northern", (500000, 1500000, 800000), MU, L, 501)
     dep = stage.compute_departures(H, "northern", 9, L)
     man = stage.compute_manifolds(dep, MU, [80.0], 150.0, 0.25, L)
@@ -40,7 +40,7 @@ def test_candidate_geometry_is_traceable(pruned):
     u = stage.units(L)
     for _, c in pairs.iterrows():
         e = eph[(eph.designation == c.designation) & (eph.ca_tdb_jd == c.ca_tdb_jd)].sort_values("tdb_jd")
-        he = HermiteEphemeris(ts.jd_to_et(e.tdb_jd.to_numpy()), e[stages.STATE_COLS].to_numpy())
+        he = HermiteEphemeris(ts.jd_to_et(e.tdb_jd.to_numpy()), e[ingest.STATE_COLS].to_numpy())
         syn, dkm = prune.to_synodic(np.array([c.closest_tdb_jd]), he(ts.jd_to_et(np.array([c.closest_tdb_jd]))))
         assert np.allclose(syn[0, :3], [c.ast_x, c.ast_y, c.ast_z], atol=1e-10)
         # manifold point by independent propagation from the departure state plus the impulse
@@ -59,7 +59,7 @@ def test_minimum_distance_against_brute_force(pruned):
     u = stage.units(L)
     for _, c in pairs.sort_values("min_dist_au").head(4).iterrows():
         e = eph[(eph.designation == c.designation) & (eph.ca_tdb_jd == c.ca_tdb_jd)].sort_values("tdb_jd")
-        he = HermiteEphemeris(ts.jd_to_et(e.tdb_jd.to_numpy()), e[stages.STATE_COLS].to_numpy())
+        he = HermiteEphemeris(ts.jd_to_et(e.tdb_jd.to_numpy()), e[ingest.STATE_COLS].to_numpy())
         tj = np.arange(e.tdb_jd.iloc[0], e.tdb_jd.iloc[-1], 1 / 24)
         syn, dkm = prune.to_synodic(tj, he(ts.jd_to_et(tj)))
         d = dep[dep.departure_index == c.departure_index].iloc[0]

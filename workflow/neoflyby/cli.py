@@ -192,7 +192,7 @@ def _cmd_design(a) -> dict:
     import pandas as pd
 
     from . import timescales as ts
-    from .ingest import stage as stages
+    from .ingest import stage as ingest
     from .ingest.mpc import parse_catalog, select_asteroids
     from .ingest.rulectx import model_context, window_tdb_jd
     from .config import load_config
@@ -208,14 +208,14 @@ def _cmd_design(a) -> dict:
                          f"(give a designation, name or number)") from None
     win = window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"])
     ctx = model_context(cfg["propagator"])
-    ca, _ = stages.close_approaches(one, ctx, *win, cfg["close_approaches"]["dist_max_au"], cfg["propagator"]["rtol"])
+    ca, _ = ingest.close_approaches(one, ctx, *win, cfg["close_approaches"]["dist_max_au"], cfg["propagator"]["rtol"])
     if a.encounter:
         ca = ca[ca["ca_utc"].str.startswith(a.encounter)]
     if ca.empty:
         raise ValueError(f"{a.asteroid}: no Earth encounter below {cfg['close_approaches']['dist_max_au']} au "
                          f"in the window{' on ' + a.encounter if a.encounter else ''}")
     enc = ca.iloc[[0]]
-    eph = stages.ephemerides(enc, one, ctx, cfg["ephemerides"]["half_window_days"], cfg["ephemerides"]["step_hours"],
+    eph = ingest.ephemerides(enc, one, ctx, cfg["ephemerides"]["half_window_days"], cfg["ephemerides"]["step_hours"],
                              cfg["propagator"]["rtol"])
     mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     H, _, _ = cstage.compute_halos([a.lpoint], cfg["halo"]["family"], cfg["halo"]["extents_km"], mu, L, 501)

@@ -58,7 +58,7 @@ def _classify(sol, st) -> str:
 
 def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
     from ..flyby_problem import FlybyProblem
-    from ..impulsive import search as impulsive
+    from ..impulsive import search
     from ..io import read_parquet
 
     cr = read_parquet(results / "impulsive" / "cr3bp.parquet")
@@ -83,7 +83,7 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
             st = FlybyProblem.ephemeris(d, e, float(c["departure_tdb_jd"]), pe["bodies"], pe["gr"],
                                         dv1_dir_syn=dv1_dir).impulsive_setup(p["dv_max_ms"], p["tof_max_days"],
                                                                              reselect_iters=k)
-            sol = impulsive.solve_fixed(st, float(c["dv1_ms"]), two, t2, float(c["dv2_ms"]) if two else 0.0)
+            sol = search.solve_fixed(st, float(c["dv1_ms"]), two, t2, float(c["dv2_ms"]) if two else 0.0)
             rec[f"{mode}_outcome"] = _classify(sol, st)
             rec[f"{mode}_tof_days"] = sol.tof / 86400.0 if sol.ok else np.nan
         rec["track_end_before_tof_max"] = bool(st.t_dep_fixed + st.tof_max > st.ast_t[-1])

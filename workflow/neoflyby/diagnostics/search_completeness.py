@@ -42,7 +42,7 @@ import yaml
 def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     """Best converged Solution over the three searches (or None) and the number of corrector calls."""
     from ..impulsive import corrector as dc
-    from ..impulsive import search as impulsive
+    from ..impulsive import search
 
     best, calls, found = None, 0, {}
 
@@ -53,7 +53,7 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
             if best is None or sol.total_ms < best.total_ms:
                 best = sol
 
-    ga, n = impulsive.ga_search(st, 2 * p["ga_pop_size"], max(1, p["ga_n_gen"] * budget // 2), seed)
+    ga, n = search.ga_search(st, 2 * p["ga_pop_size"], max(1, p["ga_n_gen"] * budget // 2), seed)
     calls += n
     keep(ga, "ga")
     e0, th0 = dc.angles_of(st.v_unstable)
@@ -61,16 +61,16 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     for m in np.arange(2.0, st.dv_max_ms + 1e-9, 2.0):
         for e, th in starts:
             calls += 1
-            keep(impulsive.solve_fixed(st, float(m), False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, st.tof_max)),
+            keep(search.solve_fixed(st, float(m), False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, st.tof_max)),
                  "one-impulse" if (e, th) == (e0, th0) else "one-impulse tilted")
     for f in (0.1, 0.3, 0.5, 0.7, 0.9):
         for m1 in (5.0, 20.0, 40.0, 60.0):
             for m2 in (5.0, 15.0, 30.0):
                 if m1 + m2 <= st.dv_max_ms:
                     calls += 1
-                    keep(impulsive.solve_fixed(st, m1, True, f * st.tof_max, m2), "two-impulse grid")
+                    keep(search.solve_fixed(st, m1, True, f * st.tof_max, m2), "two-impulse grid")
     if best is not None and p.get("polish", True):
-        pol = impulsive.polish(st, best)
+        pol = search.polish(st, best)
         if pol is not None and pol.total_ms < best.total_ms:
             best = pol
     return best, calls, found

@@ -8,7 +8,8 @@ from numba import njit
 
 @njit(cache=True)
 def _grad(mu, x, y, z):
-    """Potential gradient terms: returns (ax, ay, az, d, r) without Coriolis."""
+    """Gradient of the CR3BP effective potential at (x, y, z): (ax, ay, az), synodic non-dimensional units,
+    without the Coriolis terms (added by the right-hand side)."""
     dx = x + mu
     rx = x - 1.0 + mu
     d2 = dx * dx + y * y + z * z

@@ -1,4 +1,6 @@
-"""Helpers shared by the ingest rule scripts: model context and provenance inputs."""
+"""Helpers shared by the ingest rule scripts: the propagation context of ``propagator`` settings, the
+analysis window in TDB (checked against DE421's coverage), the catalogue file a rule reads (live or the
+configured file) with its provenance identity, and the identity of the DE421 kernel."""
 
 from __future__ import annotations
 

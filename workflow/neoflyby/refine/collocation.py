@@ -1,6 +1,7 @@
 """Low-thrust flyby trajectories, step 2: direct collocation with CasADi + IPOPT (01 section 5).
 
-Transcription: Hermite-Simpson (separated form) on ``n_intervals``
+Transcription: Hermite-Simpson (separated form; the package's one
+transcription, :func:`neoflyby.transcription.hermite_simpson_solver`) on ``n_intervals``
 intervals of the fixed flight [t_dep, t_dep + TOF] of the step-1 guess,
 states [r, v, m] at the 2N+1 nodes and midpoints, controls at the nodes
 and linear across each interval (the midpoint control is the mean of its
@@ -54,9 +55,6 @@ import numpy as np
 from ..constants import AU_KM, GM_SUN
 from . import low_thrust as lt
 
-_SOLVERS: dict = {}
-
-
 @dataclass
 class Result:
     ok: bool
@@ -94,49 +92,32 @@ def _rhs_nbody(ca, x, u, g, gm_c, gms, B, acc, mdot):
 
 
 def _solver(cr3bp: bool, n_int: int, nb: int, max_iter: int, tol: float):
-    key = (cr3bp, n_int, nb, max_iter, tol)
-    if key in _SOLVERS:
-        return _SOLVERS[key]
-    import casadi as ca
+    """The cached NLP of one structure (model, intervals, perturbing bodies): (solver, nc, n_defects).
+
+    Parameters: acc, mdot, mu (or GM_c / GM_sun), spare, the interval lengths; in the ephemeris model also
+    the bodies' GMs and their positions at every collocation point."""
+    from ..transcription import hermite_simpson_solver
+
+    n_fix = 4 + n_int
+
+    def rhs(x, u, g, j, prm):
+        if cr3bp:
+            return _rhs_cr3bp(_ca(), x, u, g, prm[2], prm[0], prm[1])
+        gms = [prm[n_fix + b] for b in range(nb)]
+        off = n_fix + nb + 3 * nb * j
+        return _rhs_nbody(_ca(), x, u, g, prm[2], gms, prm[off:off + 3 * nb], prm[0], prm[1])
 
     nc = 2 * n_int + 1
-    X = ca.SX.sym("X", 7, nc)          # states at nodes (even columns) and midpoints (odd)
-    U = ca.SX.sym("U", 3, n_int + 1)   # thrust / T_max at the nodes
-    Gm = ca.SX.sym("G", 1, n_int + 1)  # throttle slack at the nodes
-    n_fix = 4 + n_int                  # acc, mdot, mu (or GM_c / GM_sun), spare, interval lengths
-    prm = ca.SX.sym("p", n_fix + (0 if cr3bp else nb + 3 * nb * nc))
-    acc, mdot, mu = prm[0], prm[1], prm[2]
-    hs = [prm[4 + k] for k in range(n_int)]
+    S, nc, n_def, _ = hermite_simpson_solver(
+        (cr3bp, n_int, nb), "lt_collocation", 7, 3, n_int, n_fix + (0 if cr3bp else nb + 3 * nb * nc), rhs,
+        lambda k, prm: prm[4 + k], max_iter, tol, {"ipopt.hessian_approximation": "exact"})
+    return S, nc, n_def
 
-    def ctrl(j):  # controls at collocation point j: nodes stored, midpoints the mean of their nodes
-        if j % 2 == 0:
-            return U[:, j // 2], Gm[0, j // 2]
-        return 0.5 * (U[:, j // 2] + U[:, j // 2 + 1]), 0.5 * (Gm[0, j // 2] + Gm[0, j // 2 + 1])
 
-    F = []
-    for j in range(nc):
-        u, g = ctrl(j)
-        if cr3bp:
-            F.append(_rhs_cr3bp(ca, X[:, j], u, g, mu, acc, mdot))
-        else:
-            gms = [prm[n_fix + b] for b in range(nb)]
-            off = n_fix + nb + 3 * nb * j
-            F.append(_rhs_nbody(ca, X[:, j], u, g, mu, gms, prm[off:off + 3 * nb], acc, mdot))
-    g = []
-    for k in range(n_int):
-        a, c, b = 2 * k, 2 * k + 1, 2 * k + 2
-        h = hs[k]
-        g.append(X[:, c] - (0.5 * (X[:, a] + X[:, b]) + h / 8 * (F[a] - F[b])))
-        g.append(X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[c] + F[b]))
-    path = [ca.sumsqr(U[:, j]) - Gm[0, j] ** 2 for j in range(n_int + 1)]
-    w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(Gm))
-    nlp = {"x": w, "p": prm, "f": -X[6, nc - 1], "g": ca.vertcat(*g, *path)}
-    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter),
-            "ipopt.tol": float(tol), "ipopt.hessian_approximation": "exact", "ipopt.mu_strategy": "adaptive"}
-    S = ca.nlpsol("lt_collocation", "ipopt", nlp, opts)
-    out = (S, nc, 14 * n_int)
-    _SOLVERS[key] = out
-    return out
+def _ca():
+    import casadi
+
+    return casadi
 
 
 def _scales(pr: lt.Problem):

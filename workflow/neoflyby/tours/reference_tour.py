@@ -16,9 +16,9 @@ Transcription: Hermite-Simpson (separated), one interval per about
 ``interval_days`` in each phase between consecutive fixed events, controls u = T / T_max(r) at
 nodes (linear across intervals), throttle slack Gamma with |u|^2 <=
 Gamma^2 <= 1 and m' = -T_max(r) Gamma / (Isp g0), CasADi + IPOPT (MUMPS),
-non-dimensional units (au, sqrt(au^3/GM_sun), m0). The NLP is cached per
-(intervals per phase, iteration limit, tolerance), as the refinement
-stage's collocation is. Mesh: a zero-thrust Kepler arc re-flown from
+non-dimensional units (au, sqrt(au^3/GM_sun), m0); the defects are built by
+the package's one transcription (:func:`neoflyby.transcription.hermite_simpson_solver`), which caches the
+NLP per (intervals per phase, iteration limit, tolerance). Mesh: a zero-thrust Kepler arc re-flown from
 3.3-day intervals misses by about 40 km after 500 days (39 km in the
 test), and the error falls as the fourth power of the interval. Warm start: Lambert arcs between consecutive
 events (the revolution count closest to the incoming velocity), sampled on
@@ -61,7 +61,6 @@ from ..constants import AU_KM, DAY_S, GM_SUN
 from .search import cheapest, lambert_options
 
 G0 = 9.80665
-_SOLVERS: dict = {}
 
 
 @dataclass
@@ -91,21 +90,15 @@ class Result:
 
 
 def _solver(n_ints: tuple, max_iter: int, tol: float):
-    key = (n_ints, max_iter, tol)
-    if key in _SOLVERS:
-        return _SOLVERS[key]
+    """The cached NLP of one phase structure: (solver, nc, n_defects, n_path). Parameters: thrust
+    acceleration at 1 au / m0 and the mdot coefficient (non-dimensional), then each phase's interval h."""
     import casadi as ca
 
-    n_phase = len(n_ints)
-    N = int(sum(n_ints))
-    phase_of = np.repeat(np.arange(n_phase), n_ints)
-    nc = 2 * N + 1
-    X = ca.SX.sym("X", 5, nc)
-    U = ca.SX.sym("U", 2, N + 1)
-    Gm = ca.SX.sym("G", 1, N + 1)
-    P = ca.SX.sym("p", 2 + n_phase)     # [thrust accel at 1 au / m0 (nd), mdot coefficient (nd), phase interval h]
+    from ..transcription import hermite_simpson_solver
 
-    def f(x, u, g):
+    phase_of = np.repeat(np.arange(len(n_ints)), n_ints)
+
+    def rhs(x, u, g, j, P):
         r2 = x[0] ** 2 + x[1] ** 2
         r = ca.sqrt(r2)
         scale = 1.0 / r2            # (1 au / r)^2 in au units
@@ -113,26 +106,8 @@ def _solver(n_ints: tuple, max_iter: int, tol: float):
         ay = -x[1] / (r2 * r) + P[0] * scale * u[1] / x[4]
         return ca.vertcat(x[2], x[3], ax, ay, -P[1] * scale * g)
 
-    def ctrl(j):
-        if j % 2 == 0:
-            return U[:, j // 2], Gm[0, j // 2]
-        return 0.5 * (U[:, j // 2] + U[:, j // 2 + 1]), 0.5 * (Gm[0, j // 2] + Gm[0, j // 2 + 1])
-
-    F = [f(X[:, j], *ctrl(j)) for j in range(nc)]
-    g = []
-    for k in range(N):
-        h = P[2 + int(phase_of[k])]
-        a, c, b = 2 * k, 2 * k + 1, 2 * k + 2
-        g.append(X[:, c] - (0.5 * (X[:, a] + X[:, b]) + h / 8 * (F[a] - F[b])))
-        g.append(X[:, b] - X[:, a] - h / 6 * (F[a] + 4 * F[c] + F[b]))
-    path = [ca.sumsqr(U[:, j]) - Gm[0, j] ** 2 for j in range(N + 1)]
-    w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(Gm))
-    nlp = {"x": w, "p": P, "f": -X[4, nc - 1], "g": ca.vertcat(*g, *path)}
-    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter),
-            "ipopt.tol": float(tol), "ipopt.mu_strategy": "adaptive"}
-    out = (ca.nlpsol("tour_collocation", "ipopt", nlp, opts), nc, 10 * N, N + 1)
-    _SOLVERS[key] = out
-    return out
+    return hermite_simpson_solver(tuple(n_ints), "tour_collocation", 5, 2, int(sum(n_ints)), 2 + len(n_ints), rhs,
+                                  lambda k, P: P[2 + int(phase_of[k])], max_iter, tol)
 
 
 def _kepler_samples(r1, v1, t_s: np.ndarray) -> np.ndarray:

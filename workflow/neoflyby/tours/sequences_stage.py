@@ -35,7 +35,15 @@ def validate_legs(legs_r1, legs_v1, legs_r2, legs_t1_jd, legs_t2_jd, ctx) -> np.
 def run(io_row, cat: pd.DataFrame, pair_desig: list[str], start_dates_jd: np.ndarray, m0_deg: np.ndarray,
         st: search.Settings, phasing_max_au: float, diameter_min_m: float, large_min_m: float,
         n_large_min: int, keep_per_n: int, progress=None):
-    """Sequences of one IO over all start dates. Returns (DataFrame, stats dict)."""
+    """Sequences of one initial orbit ``io_row`` over the start dates ``start_dates_jd`` (TDB JD) and IO
+    phases ``m0_deg`` (mean anomaly at the start, deg), among the asteroids ``pair_desig`` of ``cat`` larger
+    than ``diameter_min_m`` (m) with a node within ``phasing_max_au`` (au) of the IO's radius range.
+
+    Returns ``(sequences, stats, events)``: one row per distinct member sequence (its cheapest IO phase),
+    at least ``n_large_min`` members above ``large_min_m`` (m), the best ``keep_per_n`` per start date and
+    length (dV km/s, flyby speeds km/s, epochs TDB JD; ``_legs`` keeps the legs for
+    :func:`leg_geometry`); counts (asteroids, node events, search roots, Lambert solves); the node events.
+    ``progress`` is called once per start date."""
     sub = cat[cat["designation"].isin(set(pair_desig))]
     sub = sub[sub["diameter_m"] > diameter_min_m].reset_index(drop=True)
     el = sub[["a_au", "e", "i_deg", "node_deg", "peri_deg", "M_deg"]].to_numpy()
