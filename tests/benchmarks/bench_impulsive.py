@@ -172,7 +172,7 @@ def main():
     from neoflyby.config import load_config
     from neoflyby.flyby_problem import FlybyProblem
     from neoflyby.impulsive import search as impulsive
-    from neoflyby.impulsive.stage import candidate_seed
+    from neoflyby.seeds import candidate_seed
 
     cfg = load_config()
     for name in ("cr3bp", "ephemeris"):

@@ -246,6 +246,7 @@ def _cmd_navigate(a) -> dict:
     from .config import load_config
     from .io import read_parquet
     from .navigation import montecarlo as mc
+    from . import seeds
     from .navigation import stage as ns
 
     cfg = load_config(a.config)
@@ -283,7 +284,7 @@ def _cmd_navigate(a) -> dict:
     if s.visible_h <= pn["min_visible_h"]:
         return out | {"visible": False}
     budget = (pn["dv_budget_ms"] - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
-    o = mc.simulate(model, out["strategy"], a.runs, ns.case_seed(pn["seed"], "cli", des, a.lpoint), budget)
+    o = mc.simulate(model, out["strategy"], a.runs, seeds.derive(pn["seed"], "cli", des, a.lpoint), budget)
     return out | {"visible": True} | mc.summarize(o)
 
 

@@ -16,7 +16,6 @@ the asteroid at the stored encounter epoch; only rows that pass within
 
 from __future__ import annotations
 
-import hashlib
 import logging
 
 import numpy as np
@@ -30,15 +29,10 @@ from ..interpolation import hermite
 from . import search
 from ..constants import STATE_COLS
 from ..flyby_problem import FlybyProblem, synodic_vector_to_inertial
+from ..seeds import candidate_seed
 
 log = logging.getLogger("neoflyby")
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
-
-
-def candidate_seed(base: int, row) -> int:
-    h = hashlib.sha256(f"{base}|{row['designation']}|{row['ca_tdb_jd']:.6f}|{row['lpoint']}|{int(row['departure_index'])}"
-                       .encode()).hexdigest()
-    return int(h[:8], 16)
 
 
 def _blank(row, reason):

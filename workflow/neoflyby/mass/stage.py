@@ -1,7 +1,7 @@
 """Mass stage tables (study 03 section 5): LIDAR runs, flyby-distance Monte Carlo, dual-flyby mass fits.
 
 Tables in, tables out; no file I/O (the rule scripts ``scripts/mass_*.py``
-read, call these, write). Every random draw comes from ``rng_for(seed, ...)``
+read, call these, write). Every random draw comes from ``generator(seed, ...)``
 with a fixed per-job key, so results do not depend on the number of workers.
 
 Units: ranges km, energies uJ, noise mm (ISR) / m (direct ranging), masses kg,
@@ -16,7 +16,8 @@ import logging
 import numpy as np
 import pandas as pd
 
-from ..tours.parallel import pmap, rng_for
+from ..seeds import generator
+from ..tours.parallel import pmap
 from . import dual_flyby as dfm
 from . import lidar as L
 
@@ -33,17 +34,17 @@ def lidar_tables(lid: "L.Lidar", rg: dict, isr: dict, seed: int, threads: int):
 
     def dark(k_r):
         k, R = k_r
-        rng = rng_for(seed, 1, k)
+        rng = generator(seed, 1, k)
         return [L.simulate_ranging(lid, 0.0, R, rg["diameter_m"], rng)[0] for _ in range(rg["n_dark"])]
 
     def pulses(args):
         ke, kr, E, R = args
-        rng = rng_for(seed, 2, ke, kr)
+        rng = generator(seed, 2, ke, kr)
         return [L.simulate_ranging(lid, E * 1e-6, R, rg["diameter_m"], rng) for _ in range(rg["n_pulses"])]
 
     def isr_run(args):
         k, R = args
-        rng = rng_for(seed, 3, k)
+        rng = generator(seed, 3, k)
         return [L.simulate_isr(lid, isr["energy_uj"] * 1e-6, R, rng) for _ in range(isr["n_pulses"])]
 
     darks = pmap(dark, list(enumerate(ranges)), threads)
@@ -105,7 +106,7 @@ def sensitivity_tables(geo: pd.DataFrame, fl: dict, se: dict, seed: int, threads
     def run(args):
         km, kk, mass = args
         g = geo.iloc[km]
-        rng = rng_for(seed, 10, km, kk)
+        rng = generator(seed, 10, km, kk)
         return dfm.flyby_distances(g.r_km, g.v_ast_kms, g.v_sc_kms, fl["flyby_km"], mass, se["sigma_pos_km"],
                                    se["sigma_vel_kms"], win, rng, se["n_runs"])
 
@@ -163,7 +164,7 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         km, kk, mass, dist, case, side = args
         g = geo.iloc[km]
         # the noise-free side keeps the seeds it had before Eq. 16 was added; Eq. 16 draws its own stream
-        rng = rng_for(seed, 20, km, kk, 0 if case == "nominal" else 1, *(() if side == "noise_free" else (1,)))
+        rng = generator(seed, 20, km, kk, 0 if case == "nominal" else 1, *(() if side == "noise_free" else (1,)))
         return dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rng,
                             fl["n_noise_runs"], side)
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import logging
 import time as _time
-import zlib
 
 import numpy as np
 import pandas as pd
@@ -27,12 +26,10 @@ from . import montecarlo as mc
 from . import reference
 from . import schedule as sch
 
+from ..seeds import derive
+
 log = logging.getLogger("neoflyby")
 CASE_KEY = ["designation", "ca_tdb_jd", "lpoint", "case"]
-
-
-def case_seed(seed: int, *parts) -> int:
-    return int((seed * 1_000_003 + zlib.crc32("|".join(map(str, parts)).encode())) % 2**31)
 
 
 def analysed_cases(imp: pd.DataFrame, p: dict) -> pd.DataFrame:
@@ -167,7 +164,7 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
         budget_kms = (budget_ms - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
         for st in strategies:
             t1 = _time.perf_counter()
-            o = mc.simulate(model, st, runs, case_seed(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
+            o = mc.simulate(model, st, runs, derive(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
             out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
                                "sim_wall_s": _time.perf_counter() - t1})
         out[-1]["case_wall_s"] = _time.perf_counter() - t_start

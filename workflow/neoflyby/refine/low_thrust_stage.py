@@ -36,6 +36,7 @@ import pandas as pd
 from .. import timescales as ts
 from ..dynamics import thrust
 from ..flyby_problem import FlybyProblem
+from ..seeds import row_seed
 from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
@@ -121,9 +122,9 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
     base.update({"dv_impulsive_ms": float(r["dv_total_ms"]), "tof_impulsive_days": float(r["tof_days"]),
                  "departure_tdb_jd": float(r["departure_tdb_jd"]), "m_dry_kg": pr.m_dry_kg})
     day_s = ref["time_unit_s"] / 86400.0
-    row_seed = _stable_seed(seed, r)
+    ga_seed = row_seed(seed, r)
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-    sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"], p["ga_gen"], row_seed,
+    sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"], p["ga_gen"], ga_seed,
                               allow_linear=p["linear_direction"])
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
                  info["evaluations_linear"], "subopt_wall_s": info["seconds"]})
@@ -185,11 +186,3 @@ def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
             "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
             "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": peak * 1e6,
             **_profile_columns("opt", pr, seg, ref["time_unit_s"])}
-
-
-def _stable_seed(seed: int, r) -> int:
-    """Deterministic per-candidate seed (Python's hash() is salted per process)."""
-    import zlib
-
-    key = f"{r['designation']}|{r['lpoint']}|{int(r['departure_index'])}|{float(r['ca_tdb_jd']):.6f}"
-    return int((seed * 1_000_003 + zlib.crc32(key.encode())) % 2**31)

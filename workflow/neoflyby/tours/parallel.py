@@ -10,13 +10,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 
-import numpy as np
 
 _FN = None
-
-
-def rng_for(seed: int, *key: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence([int(seed), *map(int, key)]))
 
 
 def _call(item):
