@@ -208,10 +208,10 @@ def test_derived_values_follow_the_spacecraft_and_cannot_be_set_apart():
 
     import yaml
 
-    from neoflyby.config import DEFAULT_CONFIG, DERIVED, ConfigError, validate_config
+    from neoflyby.config import DEFAULT_CONFIG, DERIVED, ConfigError, _get, validate_config
 
     raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
-    assert not any(_has(raw, k) for k in DERIVED), "config/config.yaml writes a derived key"
+    assert not any(_get(raw, k) is not None for k in DERIVED), "config/config.yaml writes a derived key"
     cfg = validate_config(copy.deepcopy(raw))
     assert cfg["refine"]["impulse_cap_ms"] == pytest.approx(5e-3 * 20 * 60 / 4.0)     # 5 mN x 20 min / 4 kg
     assert cfg["low_thrust"]["mass_kg"] == cfg["refine"]["mass_kg"] == 4.0
@@ -227,11 +227,3 @@ def test_derived_values_follow_the_spacecraft_and_cannot_be_set_apart():
     with pytest.raises(ConfigError, match=r"'low_thrust.isp_s': derived from spacecraft.cubesat.low_thrust.isp_s"):
         validate_config(bad)
 
-
-def _has(cfg, key):
-    node = cfg
-    for k in key.split("."):
-        if not isinstance(node, dict) or k not in node:
-            return False
-        node = node[k]
-    return True

@@ -57,6 +57,11 @@ class Artifact:
         stem = self.path.rsplit("/", 1)[-1].split(".", 1)[0]
         return f"logs/{self.stage}/{stem}.log"
 
+    @property
+    def benchmark(self) -> str:
+        """Benchmark record (Snakemake ``benchmark:``) of the writing rule: benchmarks/<stage>/<file stem>.tsv."""
+        return "benchmarks/" + self.log[len("logs/"):-len(".log")] + ".tsv"
+
     def shard_count(self, config: dict) -> int:
         n = 1
         for key in self.n_shards:

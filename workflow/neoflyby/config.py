@@ -202,36 +202,40 @@ def _cross(cfg: dict, jd: dict) -> list[str]:
     return errs
 
 
-def _sc(cfg: dict, key: str):
-    return _get(cfg, "spacecraft." + key)
-
-
 def _mu(cfg: dict) -> float:
     from .constants import GM_EMB, GM_SUN
 
     return GM_EMB / (GM_SUN + GM_EMB)
 
 
-# derived key: (value from the configuration, what it is derived from)
+def _impulse_cap(cfg: dict) -> float:
+    """One arc of the high-thrust engine on the CubeSat (m/s): thrust (mN) x arc (min) / mass (kg)."""
+    return (_get(cfg, "spacecraft.cubesat.high_thrust.thrust_mn") * 1e-3 * _get(cfg, "refine.arc_min") * 60.0
+            / _get(cfg, "spacecraft.cubesat.mass_kg"))
+
+
+# keys that copy one spacecraft value: derived key -> the spacecraft key it takes
+SPACECRAFT_KEYS = {
+    "refine.mass_kg": "spacecraft.cubesat.mass_kg",
+    "refine.thrust_max_mn": "spacecraft.cubesat.high_thrust.thrust_mn",
+    "refine.isp_s": "spacecraft.cubesat.high_thrust.isp_s",
+    "low_thrust.mass_kg": "spacecraft.cubesat.mass_kg",
+    "low_thrust.isp_s": "spacecraft.cubesat.low_thrust.isp_s",
+    "low_thrust.thrust_max_un": "spacecraft.cubesat.low_thrust.thrust_un",
+    "tours.reference_tour.thrust_1au_mn": "spacecraft.tour.thrust_1au_mn",
+    "tours.reference_tour.isp_s": "spacecraft.tour.isp_s",
+    "tours.reference_tour.mass_kg": "spacecraft.tour.mass_kg",
+    "tours.approach.reach.low_thrust_1au_mn": "spacecraft.tour.thrust_1au_mn",
+    "tours.approach.reach.low_isp_s": "spacecraft.tour.isp_s",
+    "tours.approach.reach.mass_kg": "spacecraft.tour.mass_kg",
+}
+
+# every derived key: (value from the configuration, what it is derived from)
 DERIVED = {
     "cr3bp.mu": (_mu, "the DE421 GMs, GM_EMB / (GM_Sun + GM_EMB)"),
-    "refine.mass_kg": (lambda c: _sc(c, "cubesat.mass_kg"), "spacecraft.cubesat.mass_kg"),
-    "refine.thrust_max_mn": (lambda c: _sc(c, "cubesat.high_thrust.thrust_mn"),
-                             "spacecraft.cubesat.high_thrust.thrust_mn"),
-    "refine.isp_s": (lambda c: _sc(c, "cubesat.high_thrust.isp_s"), "spacecraft.cubesat.high_thrust.isp_s"),
-    "refine.impulse_cap_ms": (lambda c: _sc(c, "cubesat.high_thrust.thrust_mn") * 1e-3 * _get(c, "refine.arc_min")
-                              * 60.0 / _sc(c, "cubesat.mass_kg"),
-                              "spacecraft.cubesat.high_thrust.thrust_mn x refine.arc_min / spacecraft.cubesat.mass_kg"),
-    "low_thrust.mass_kg": (lambda c: _sc(c, "cubesat.mass_kg"), "spacecraft.cubesat.mass_kg"),
-    "low_thrust.isp_s": (lambda c: _sc(c, "cubesat.low_thrust.isp_s"), "spacecraft.cubesat.low_thrust.isp_s"),
-    "low_thrust.thrust_max_un": (lambda c: _sc(c, "cubesat.low_thrust.thrust_un"),
-                                 "spacecraft.cubesat.low_thrust.thrust_un"),
-    "tours.reference_tour.thrust_1au_mn": (lambda c: _sc(c, "tour.thrust_1au_mn"), "spacecraft.tour.thrust_1au_mn"),
-    "tours.reference_tour.isp_s": (lambda c: _sc(c, "tour.isp_s"), "spacecraft.tour.isp_s"),
-    "tours.reference_tour.mass_kg": (lambda c: _sc(c, "tour.mass_kg"), "spacecraft.tour.mass_kg"),
-    "tours.approach.reach.low_thrust_1au_mn": (lambda c: _sc(c, "tour.thrust_1au_mn"), "spacecraft.tour.thrust_1au_mn"),
-    "tours.approach.reach.low_isp_s": (lambda c: _sc(c, "tour.isp_s"), "spacecraft.tour.isp_s"),
-    "tours.approach.reach.mass_kg": (lambda c: _sc(c, "tour.mass_kg"), "spacecraft.tour.mass_kg"),
+    "refine.impulse_cap_ms": (_impulse_cap, "spacecraft.cubesat.high_thrust.thrust_mn x refine.arc_min / "
+                                            "spacecraft.cubesat.mass_kg"),
+    **{k: ((lambda c, src=src: _get(c, src)), src) for k, src in SPACECRAFT_KEYS.items()},
 }
 
 

@@ -16,6 +16,8 @@ rule halo:
         "../envs/neoflyby.yaml"
     log:
         "logs/cr3bp/halo.log",
+    benchmark:
+        "benchmarks/cr3bp/halo.tsv",
     script:
         "../../scripts/cr3bp_halo.py"
 
@@ -33,6 +35,8 @@ rule departures:
         "../envs/neoflyby.yaml"
     log:
         "logs/cr3bp/departures.log",
+    benchmark:
+        "benchmarks/cr3bp/departures.tsv",
     script:
         "../../scripts/cr3bp_departures.py"
 
@@ -54,5 +58,7 @@ rule manifolds:
         "../envs/neoflyby.yaml"
     log:
         "logs/cr3bp/manifolds.log",
+    benchmark:
+        "benchmarks/cr3bp/manifolds.tsv",
     script:
         "../../scripts/cr3bp_manifolds.py"

@@ -34,5 +34,7 @@ rule flyby_catalogue:
         "../envs/neoflyby.yaml"
     log:
         "logs/flyby_catalogue/flyby_catalogue.log",
+    benchmark:
+        "benchmarks/flyby_catalogue/flyby_catalogue.tsv",
     script:
         "../../scripts/flyby_catalogue.py"

@@ -17,5 +17,7 @@ for _art in _artifacts.sharded():
             "../envs/neoflyby.yaml"
         log:
             _art.log,
+        benchmark:
+            _art.benchmark,
         script:
             "../../scripts/gather_shards.py"

@@ -21,6 +21,8 @@ rule impulsive_cr3bp_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/impulsive/cr3bp_{batch}.log",
+    benchmark:
+        "benchmarks/impulsive/cr3bp_{batch}.tsv",
     script:
         "../../scripts/impulsive_cr3bp.py"
 
@@ -42,6 +44,8 @@ rule impulsive_ephemeris_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/impulsive/ephemeris_{batch}.log",
+    benchmark:
+        "benchmarks/impulsive/ephemeris_{batch}.tsv",
     script:
         "../../scripts/impulsive_ephemeris.py"
 

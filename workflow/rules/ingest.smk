@@ -18,6 +18,8 @@ rule catalog:
         "../envs/neoflyby.yaml"
     log:
         "logs/ingest/catalog.log",
+    benchmark:
+        "benchmarks/ingest/catalog.tsv",
     script:
         "../../scripts/ingest_catalog.py"
 
@@ -43,6 +45,8 @@ rule close_approaches_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/ingest/close_approaches_{batch}.log",
+    benchmark:
+        "benchmarks/ingest/close_approaches_{batch}.tsv",
     script:
         "../../scripts/ingest_close_approaches.py"
 
@@ -59,6 +63,8 @@ rule targets:
         "../envs/neoflyby.yaml"
     log:
         "logs/ingest/targets.log",
+    benchmark:
+        "benchmarks/ingest/targets.tsv",
     script:
         "../../scripts/ingest_targets.py"
 
@@ -83,6 +89,8 @@ rule ephemerides_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/ingest/ephemerides_{batch}.log",
+    benchmark:
+        "benchmarks/ingest/ephemerides_{batch}.tsv",
     script:
         "../../scripts/ingest_ephemerides.py"
 
@@ -106,6 +114,8 @@ rule covariances_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/ingest/covariances_{batch}.log",
+    benchmark:
+        "benchmarks/ingest/covariances_{batch}.tsv",
     script:
         "../../scripts/ingest_covariances.py"
 

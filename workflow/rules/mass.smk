@@ -16,6 +16,8 @@ rule lidar:
         "../envs/neoflyby.yaml"
     log:
         "logs/mass/lidar.log",
+    benchmark:
+        "benchmarks/mass/lidar.tsv",
     script:
         "../../scripts/mass_lidar.py"
 
@@ -37,6 +39,8 @@ rule mass_sensitivity:
         "../envs/neoflyby.yaml"
     log:
         "logs/mass/sensitivity.log",
+    benchmark:
+        "benchmarks/mass/sensitivity.tsv",
     script:
         "../../scripts/mass_sensitivity.py"
 
@@ -59,5 +63,7 @@ rule mass_estimates:
         "../envs/neoflyby.yaml"
     log:
         "logs/mass/estimates.log",
+    benchmark:
+        "benchmarks/mass/estimates.tsv",
     script:
         "../../scripts/mass_estimates.py"

@@ -15,6 +15,8 @@ rule ground_campaign:
         "../envs/neoflyby.yaml"
     log:
         "logs/navigation/ground_campaign.log",
+    benchmark:
+        "benchmarks/navigation/ground_campaign.tsv",
     script:
         "../../scripts/nav_ground_campaign.py"
 
@@ -37,6 +39,8 @@ rule montecarlo_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/navigation/montecarlo_{batch}.log",
+    benchmark:
+        "benchmarks/navigation/montecarlo_{batch}.tsv",
     script:
         "../../scripts/nav_montecarlo.py"
 
@@ -59,6 +63,8 @@ rule nav_scenarios_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/navigation/scenarios_{batch}.log",
+    benchmark:
+        "benchmarks/navigation/scenarios_{batch}.tsv",
     script:
         "../../scripts/nav_montecarlo.py"
 

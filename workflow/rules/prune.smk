@@ -20,5 +20,7 @@ rule prune:
         "../envs/neoflyby.yaml"
     log:
         "logs/prune/prune.log",
+    benchmark:
+        "benchmarks/prune/prune.tsv",
     script:
         "../../scripts/prune_candidates.py"

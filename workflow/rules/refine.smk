@@ -21,6 +21,8 @@ rule multi_impulse:
         "../envs/neoflyby.yaml"
     log:
         "logs/refine/multi_impulse_{model}.log",
+    benchmark:
+        "benchmarks/refine/multi_impulse_{model}.tsv",
     script:
         "../../scripts/refine_multi_impulse.py"
 
@@ -42,6 +44,8 @@ rule quasi_impulsive:
         "../envs/neoflyby.yaml"
     log:
         "logs/refine/quasi_impulsive_{model}.log",
+    benchmark:
+        "benchmarks/refine/quasi_impulsive_{model}.tsv",
     script:
         "../../scripts/refine_quasi_impulsive.py"
 
@@ -65,6 +69,8 @@ rule low_thrust_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/refine/low_thrust_{model}_{batch}.log",
+    benchmark:
+        "benchmarks/refine/low_thrust_{model}_{batch}.tsv",
     script:
         "../../scripts/refine_low_thrust.py"
 
@@ -84,5 +90,7 @@ rule refine_summary:
         "../envs/neoflyby.yaml"
     log:
         "logs/refine/summary.log",
+    benchmark:
+        "benchmarks/refine/summary.tsv",
     script:
         "../../scripts/refine_summary.py"

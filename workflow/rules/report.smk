@@ -25,5 +25,7 @@ rule report:
         "../envs/neoflyby.yaml"
     log:
         "logs/report/report.log",
+    benchmark:
+        "benchmarks/report/report.tsv",
     script:
         "../../scripts/report.py"

@@ -20,6 +20,8 @@ rule tours_catalog:
         "../envs/neoflyby.yaml"
     log:
         "logs/tours/catalog.log",
+    benchmark:
+        "benchmarks/tours/catalog.tsv",
     script:
         "../../scripts/tours_catalog.py"
 
@@ -38,6 +40,8 @@ rule initial_orbits:
         "../envs/neoflyby.yaml"
     log:
         "logs/tours/initial_orbits.log",
+    benchmark:
+        "benchmarks/tours/initial_orbits.tsv",
     script:
         "../../scripts/tours_initial_orbits.py"
 
@@ -58,6 +62,8 @@ rule sequences_batch:
         "../envs/neoflyby.yaml"
     log:
         "logs/tours/sequences_{slot}.log",
+    benchmark:
+        "benchmarks/tours/sequences_{slot}.tsv",
     script:
         "../../scripts/tours_sequences.py"
 
@@ -80,6 +86,8 @@ rule approach:
         "../envs/neoflyby.yaml"
     log:
         "logs/tours/approach.log",
+    benchmark:
+        "benchmarks/tours/approach.tsv",
     script:
         "../../scripts/tours_approach.py"
 
@@ -97,5 +105,7 @@ rule reference_tour:
         "../envs/neoflyby.yaml"
     log:
         "logs/tours/reference_tour.log",
+    benchmark:
+        "benchmarks/tours/reference_tour.tsv",
     script:
         "../../scripts/tours_reference_tour.py"
