@@ -4,6 +4,11 @@ from neoflyby import artifacts as _artifacts
 
 LIVE = config["ingest"]["source"] == "live"
 
+# scheduling priority per stage: the design chain (ingest -> impulsive -> refine/navigation) is the run's
+# critical path; tours and mass run in the cores it leaves free (Snakemake starts the highest ready first)
+STAGE_PRIORITY = {"ingest": 60, "cr3bp": 55, "prune": 55, "impulsive": 50, "flyby_catalogue": 40, "refine": 30,
+                  "navigation": 30, "tours": 10, "mass": 0, "report": 0}
+
 def A(name, **wildcards):
     """Run-relative path of the registered artifact `name` (neoflyby.artifacts.REGISTRY)."""
     return _artifacts.path(name, **wildcards)

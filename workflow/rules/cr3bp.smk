@@ -14,6 +14,7 @@ rule halo:
         n_samples=config["halo"]["n_samples"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["cr3bp"]
     log:
         "logs/cr3bp/halo.log",
     benchmark:
@@ -33,6 +34,7 @@ rule departures:
         length_unit_km=config["cr3bp"]["length_unit_km"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["cr3bp"]
     log:
         "logs/cr3bp/departures.log",
     benchmark:
@@ -56,6 +58,7 @@ rule manifolds:
         sample_days=config["manifolds"]["sample_days"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["cr3bp"]
     log:
         "logs/cr3bp/manifolds.log",
     benchmark:

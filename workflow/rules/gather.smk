@@ -15,6 +15,7 @@ for _art in _artifacts.sharded():
             sort_by=list(_art.sort_by),
         conda:
             "../envs/neoflyby.yaml"
+        priority: STAGE_PRIORITY[_art.stage]
         log:
             _art.log,
         benchmark:

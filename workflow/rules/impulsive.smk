@@ -19,6 +19,7 @@ rule impulsive_cr3bp_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["impulsive"]
     log:
         "logs/impulsive/cr3bp_{batch}.log",
     benchmark:
@@ -42,6 +43,7 @@ rule impulsive_ephemeris_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["impulsive"]
     log:
         "logs/impulsive/ephemeris_{batch}.log",
     benchmark:

@@ -16,6 +16,7 @@ rule catalog:
         timeout_s=config["ingest"]["timeout_s"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["ingest"]
     log:
         "logs/ingest/catalog.log",
     benchmark:
@@ -43,6 +44,7 @@ rule close_approaches_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["ingest"]
     log:
         "logs/ingest/close_approaches_{batch}.log",
     benchmark:
@@ -61,6 +63,7 @@ rule targets:
         albedo_default=config["targets"]["albedo_default"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["ingest"]
     log:
         "logs/ingest/targets.log",
     benchmark:
@@ -87,6 +90,7 @@ rule ephemerides_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["ingest"]
     log:
         "logs/ingest/ephemerides_{batch}.log",
     benchmark:
@@ -112,6 +116,7 @@ rule covariances_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["ingest"]
     log:
         "logs/ingest/covariances_{batch}.log",
     benchmark:

@@ -14,6 +14,7 @@ rule lidar:
     threads: workflow.cores
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["mass"]
     log:
         "logs/mass/lidar.log",
     benchmark:
@@ -37,6 +38,7 @@ rule mass_sensitivity:
     threads: workflow.cores
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["mass"]
     log:
         "logs/mass/sensitivity.log",
     benchmark:
@@ -61,6 +63,7 @@ rule mass_estimates:
     threads: workflow.cores
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["mass"]
     log:
         "logs/mass/estimates.log",
     benchmark:

@@ -13,6 +13,7 @@ rule ground_campaign:
         settings=config["navigation"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["navigation"]
     log:
         "logs/navigation/ground_campaign.log",
     benchmark:
@@ -37,6 +38,7 @@ rule montecarlo_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["navigation"]
     log:
         "logs/navigation/montecarlo_{batch}.log",
     benchmark:
@@ -61,6 +63,7 @@ rule nav_scenarios_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["navigation"]
     log:
         "logs/navigation/scenarios_{batch}.log",
     benchmark:

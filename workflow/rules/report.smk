@@ -23,6 +23,7 @@ rule report:
                                     "navigation", "tours", "mass")},
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["report"]
     log:
         "logs/report/report.log",
     benchmark:

@@ -18,6 +18,7 @@ rule tours_catalog:
         albedo_default=config["targets"]["albedo_default"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["tours"]
     log:
         "logs/tours/catalog.log",
     benchmark:
@@ -38,6 +39,7 @@ rule initial_orbits:
     threads: workflow.cores
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["tours"]
     log:
         "logs/tours/initial_orbits.log",
     benchmark:
@@ -60,6 +62,7 @@ rule sequences_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["tours"]
     log:
         "logs/tours/sequences_{slot}.log",
     benchmark:
@@ -84,6 +87,7 @@ rule approach:
         covariances=config["covariances"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["tours"]
     log:
         "logs/tours/approach.log",
     benchmark:
@@ -103,6 +107,7 @@ rule reference_tour:
         settings=config["tours"]["reference_tour"],
     conda:
         "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["tours"]
     log:
         "logs/tours/reference_tour.log",
     benchmark:
