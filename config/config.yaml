@@ -88,6 +88,8 @@ impulsive:
   ga_n_gen: 10
   one_impulse_step_ms: 2.0  # scan step of the one-impulse minimum (then bisection)
   polish: true              # SLSQP on the continuous problem from the best solutions
+  polish_basins: 8          # polish starts: the cheapest GA solution of each of this many (TOF, epoch) basins
+  polish_tilt_rad: 0.2      # and, where a solution exists, one-impulse minima from 4 directions tilted this much
   seed: 20190101            # per-candidate seeds derive from this and the candidate key
   n_batches: 8
 

@@ -195,7 +195,7 @@ class FlybyProblem:
         """The STM corrector's set-up (:class:`neoflyby.impulsive.search.Setup`)."""
         from .impulsive.search import Setup
 
-        kw = {} if self.is_cr3bp else {"reselect_iters": int(reselect_iters)}
+        kw = {} if self.is_cr3bp else {"reselect_iters": int(reselect_iters), "track_day": DAY_S}
         return Setup(model=self.dynamics, ctx=self.ctx, t0=self.t0, s0=self.s0, v_unstable=self.v_unstable,
                      ast_t=self.ast_t, ast_X=self.ast_X, ast_V=self.ast_V, free_epoch=self.free_epoch,
                      time_scale=self.time_scale, t_dep_fixed=0.0 if self.is_cr3bp else self.t0,

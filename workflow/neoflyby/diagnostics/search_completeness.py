@@ -53,7 +53,7 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
             if best is None or sol.total_ms < best.total_ms:
                 best = sol
 
-    ga, n = search.ga_search(st, 2 * p["ga_pop_size"], max(1, p["ga_n_gen"] * budget // 2), seed)
+    ga, n, _ = search.ga_search(st, 2 * p["ga_pop_size"], max(1, p["ga_n_gen"] * budget // 2), seed)
     calls += n
     keep(ga, "ga")
     e0, th0 = dc.angles_of(st.v_unstable)

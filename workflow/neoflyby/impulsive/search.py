@@ -68,6 +68,7 @@ class Setup:
     n_sc: int = 301
     max_iter: int = 40
     reselect_iters: int = 4
+    track_day: float = 1.0    # track-time units per day (CR3BP: TDB JD, 1; ephemeris model: s, 86400)
 
     def dynamics(self, atol=None) -> dc.Dynamics:
         """The compiled corrector's flight argument (model, context, departure, tolerances)."""
@@ -132,13 +133,15 @@ def solve_fixed(st: Setup, mag1_ms, two, t2_rel, mag2_ms, guess=None) -> Solutio
 
 
 def ga_search(st: Setup, pop_size: int, n_gen: int, seed: int, seeds=None):
-    """NSGA-II over (t_dv2, |dv1|, |dv2|). Returns (best Solution or None, n_evaluations)."""
+    """NSGA-II over (t_dv2, |dv1|, |dv2|). Returns (best Solution or None, n_evaluations, every converged
+    solution within the dV budget)."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import ElementwiseProblem
     from pymoo.optimize import minimize
 
     best = {"sol": None}
     count = {"n": 0}
+    converged = []
 
     class Flyby(ElementwiseProblem):
         def __init__(self):
@@ -153,6 +156,8 @@ def ga_search(st: Setup, pop_size: int, n_gen: int, seed: int, seeds=None):
             if sol.ok:
                 out["F"] = [m1 + m2]
                 within = m1 + m2 <= st.dv_max_ms
+                if within:
+                    converged.append(sol)
                 if within and (best["sol"] is None or sol.total_ms < best["sol"].total_ms):
                     best["sol"] = sol
             else:
@@ -170,7 +175,20 @@ def ga_search(st: Setup, pop_size: int, n_gen: int, seed: int, seeds=None):
         kw["sampling"] = Population.new(X=X)
     alg = NSGA2(pop_size=pop_size, **kw)
     minimize(Flyby(), alg, ("n_gen", n_gen), seed=seed, verbose=False)
-    return best["sol"], count["n"]
+    return best["sol"], count["n"], converged
+
+
+def basins(st: Setup, sols, width_days: float = 2.0) -> list:
+    """The cheapest solution of each basin among ``sols``, cheapest first; a basin is a (TOF, encounter epoch)
+    cell of ``width_days`` days - the GA's converged individuals cluster in a few such families, and the
+    cheapest of the whole population need not lie in the family the polish of the single best reaches."""
+    out, seen = [], set()
+    for s in sorted(sols, key=lambda s: s.total_ms):
+        key = (round(s.tof * st.time_scale / st.track_day / width_days), round(s.t_enc / st.track_day / width_days))
+        if key not in seen:
+            seen.add(key)
+            out.append(s)
+    return out
 
 
 def one_impulse_min(st: Setup, step_ms: float, tol_ms: float = 0.05):
@@ -287,15 +305,43 @@ def polish(st: Setup, sol: Solution, max_iter: int = 60):
                     t_enc, miss, int(res.nit), source="polish")
 
 
+def tilted_one_impulse(st: Setup, step_ms: float, tilt_rad: float) -> list:
+    """One-impulse minima started from the unstable direction tilted by ``tilt_rad`` up, down, left and
+    right (elevation / azimuth, propagation frame): other one-impulse families than the scan's."""
+    import dataclasses
+
+    e0, th0 = dc.angles_of(st.v_unstable)
+    out = []
+    for de, dt in ((tilt_rad, 0.0), (-tilt_rad, 0.0), (0.0, tilt_rad), (0.0, -tilt_rad)):
+        s = one_impulse_min(dataclasses.replace(st, v_unstable=dc.dv_vector(1.0, e0 + de, th0 + dt)), step_ms)
+        if s is not None:
+            out.append(s)
+    return out
+
+
 def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float, do_polish: bool = True,
-           seeds=None):
-    """Full per-candidate search. Returns (best Solution or None, info dict)."""
+           seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0):
+    """Full per-candidate search. Returns (best Solution or None, info dict).
+
+    The polish starts from the one-impulse minimum and from the cheapest converged GA individual of each of
+    the ``polish_basins`` cheapest basins (:func:`basins`; 1 = the GA's best only). On the 2019 catalogue
+    the single-start polish left Apophis L2 departure 2 at 50.55 m/s where a ten-times wider search finds
+    0.51 m/s; the basin starts reach 0.51 m/s from the same GA population
+    (``neoflyby.diagnostics.search_completeness``).
+
+    With ``tilt_rad`` > 0, a candidate that has any solution also gets the one-impulse minima from four
+    tilted directions (:func:`tilted_one_impulse`) as polish starts: the search for optimality is spent only
+    where the search for feasibility succeeded (1997 XF11 L1 departure 3: 9.37 -> 0.24 m/s; the scan of
+    the unstable direction alone never starts in that family)."""
     t0 = _time.perf_counter()
-    ga, n_eval = ga_search(st, pop_size, n_gen, seed, seeds)
+    ga, n_eval, converged = ga_search(st, pop_size, n_gen, seed, seeds)
     one = one_impulse_min(st, one_impulse_step_ms)
-    cands = [s for s in (ga, one) if s is not None]
+    starts = basins(st, converged)[:max(1, int(polish_basins))] if converged else []
+    cands = [s for s in (ga, one) if s is not None] + [s for s in starts if s is not ga]
+    if cands and tilt_rad > 0.0:
+        cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
-            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0}
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
         return None, info

@@ -90,7 +90,8 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
         e = _eph_block(groups, c)
         st = FlybyProblem.cr3bp(d, e, mu, length_unit_km).impulsive_setup(p["dv_max_ms"], p["tof_max_days"])
         best, info = search.design(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
-                                      p["one_impulse_step_ms"], p["polish"])
+                                   p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
+                                   tilt_rad=p["polish_tilt_rad"])
         prog.update()
         if best is None:
             rec = _blank(c, "no converged trajectory within the dV budget and TOF limit")
@@ -148,7 +149,8 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
         seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
         best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
-                                      p["one_impulse_step_ms"], p["polish"], seeds=seeds)
+                                   p["one_impulse_step_ms"], p["polish"], seeds=seeds,
+                                   polish_basins=p["polish_basins"], tilt_rad=p["polish_tilt_rad"])
         prog.update()
         if best is None:
             rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
