@@ -18,11 +18,17 @@
   agree_within: 2
   finding: >-
     The count agrees; which pairs is not checked here (the study's Appendix 1 list is not part of
-    shared/methods). Search completeness: a seeded sample of 100 candidates the stage declares infeasible,
-    searched again with 4 x the GA budget, 200 multi-start one-impulse and 60 grid two-impulse corrections, gave
-    0 feasible (miss rate 0 of 100); on 10 sampled feasible rows the wide search was more than 1 m/s cheaper once
-    (2001 WN5, L1, departure 1: 4.0 against 23.6 m/s), so the per-row dV is not always the global minimum.
-  diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results"
+    shared/methods). Search completeness at ten times the GA budget (2,255 corrections per candidate: NSGA-II
+    40 x 50, 200 multi-start one-impulse, 55 grid two-impulse): a seeded sample of 100 candidates the stage
+    declares infeasible gave 0 feasible (miss rate 0 of 100, 95 % upper bound 3 %); all 18 Apophis candidates
+    0 missed; on the 16 + 20 rows feasible in both, the wide search was cheaper by more than 1 m/s in 3
+    (Apophis L2 dep. 2: 0.51 against 50.55 m/s; Apophis L2 dep. 5: 5.55 / 8.07; 1997 XF11 L1 dep. 3: 0.24 /
+    9.37). Fixed in the stage: polish starts from every basin the GA reached (impulsive.polish_basins) and,
+    where a solution exists, from tilted one-impulse starts (impulsive.polish_tilt_rad) reach 0.51, 5.55 and
+    0.24 m/s on those rows (measured with the 2019 run's inputs, the full rerun of the stage pending). An
+    earlier 4x search also found 2001 WN5 L1 dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor
+    the new starts reach.
+  diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 --feasible 20 --asteroids '(99942) Apophis'"
 - key: ephemeris_survival
   study: "01"
   section: "4.1, 6.2"
@@ -59,8 +65,8 @@
   finding: >-
     168 of 169 CR3BP rows agree within 3 m/s (median +0.15 m/s); the one outlier is the other way round: for
     Apophis from L2, departure point 2, the duty-cycled design found a flyby at 5.05 m/s where the impulsive
-    row costs 50.55 m/s - the impulsive search's per-row minimum is not always global (the search-completeness
-    diagnosis found the same: 1 of 10 sampled feasible rows 19.6 m/s too expensive).
+    row costs 50.55 m/s - the impulsive search's per-row minimum was not global there (the ten-times wider search
+    finds 0.51 m/s; the basin polish starts now reach it, see the reachable-pairs row).
   diagnosis: "results/refine/comparisons.csv; python -m neoflyby.diagnostics.search_completeness --results results --feasible 10"
 - key: quasi_vs_impulsive_ephemeris
   study: "01"
