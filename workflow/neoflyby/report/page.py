@@ -92,6 +92,15 @@ class Page:
     def section(self, anchor: str, title: str):
         self.sections.append([anchor, title, []])
 
+    def begin(self, anchor: str, title: str, inp: dict, *needed: str, missing: str) -> bool:
+        """Open a section; False (and the ``missing`` text on the page) unless every ``needed`` artifact is
+        in ``inp``."""
+        self.section(anchor, title)
+        if all(n in inp for n in needed):
+            return True
+        self.missing(missing)
+        return False
+
     def add(self, html_text: str):
         self.sections[-1][2].append(html_text)
 

@@ -60,9 +60,8 @@ def data(page: Page, inp: dict, counts: dict):
 
 
 def cr3bp(page: Page, inp: dict):
-    page.section("cr3bp", "Halo orbits, departures and manifolds (Sun-EMB CR3BP)")
-    if "halo" not in inp:
-        page.missing("Three-body stage not built.")
+    if not page.begin("cr3bp", "Halo orbits, departures and manifolds (Sun-EMB CR3BP)", inp,
+                      "halo", missing="Three-body stage not built."):
         return
     h = _read(inp, "halo")
     cols = [c for c in ["lpoint", "family", "period_days", "extent_x_km", "extent_y_km", "extent_z_km", "jacobi",
@@ -73,9 +72,8 @@ def cr3bp(page: Page, inp: dict):
 
 
 def prune(page: Page, inp: dict):
-    page.section("prune", "Pruning")
-    if "candidates" not in inp:
-        page.missing("Pruning not built.")
+    if not page.begin("prune", "Pruning", inp,
+                      "candidates", missing="Pruning not built."):
         return
     c = _read(inp, "candidates")
     g = c.groupby("lpoint").agg(rows=("designation", "size"), asteroids=("designation", "nunique"),
@@ -92,9 +90,8 @@ def _impulsive_param(cfg: dict) -> str:
 def impulsive(page: Page, inp: dict):
     """Impulsive designs and the flyby catalogue built from them (01 sections 4.1-4.2)."""
     cfg = page.cfg
-    page.section("impulsive", "Impulsive flyby catalogue (CR3BP and ephemeris model)")
-    if "impulsive_cr3bp" not in inp:
-        page.missing("Impulsive stage not built.")
+    if not page.begin("impulsive", "Impulsive flyby catalogue (CR3BP and ephemeris model)", inp,
+                      "impulsive_cr3bp", missing="Impulsive stage not built."):
         return
     param = _impulsive_param(cfg)
     cr, ep = _read(inp, "impulsive_cr3bp"), _read(inp, "impulsive_ephemeris")
@@ -133,9 +130,8 @@ def impulsive(page: Page, inp: dict):
 
 
 def refine(page: Page, inp: dict):
-    page.section("refine", "Thrusting models: intermediate, quasi-impulsive, low thrust")
-    if "comparisons_csv" not in inp:
-        page.missing("Refinement stage not built.")
+    if not page.begin("refine", "Thrusting models: intermediate, quasi-impulsive, low thrust", inp,
+                      "comparisons_csv", missing="Refinement stage not built."):
         return
     page.table(pd.read_csv(inp["comparisons_csv"]), "refine_comparisons", page.cap("refine_comparisons"))
     if "lt_facts" in inp:
@@ -157,9 +153,8 @@ def _navigation_param(nv: dict) -> str:
 
 def navigation(page: Page, inp: dict):
     """Ground campaign, B-plane accuracy per strategy and the sensitivity scenarios (02)."""
-    page.section("navigation", "Navigation and guidance: ground campaign, B-plane accuracy, feasibility")
-    if not ("ground_campaign" in inp and "navigation_baseline" in inp):
-        page.missing("Navigation stage not built.")
+    if not page.begin("navigation", "Navigation and guidance: ground campaign, B-plane accuracy, feasibility", inp,
+                      "ground_campaign", "navigation_baseline", missing="Navigation stage not built."):
         return
     nparam = _navigation_param(page.cfg.get("navigation", {}))
     gcamp = _read(inp, "ground_campaign")

@@ -95,9 +95,8 @@ def _approach(page: Page, inp: dict):
 
 def tours(page: Page, inp: dict):
     """Initial orbits, tree-search sequences, the reference tour and the approach (03 sections 2-4)."""
-    page.section("tours", "Multi-asteroid tours")
-    if "initial_orbits" not in inp:
-        page.missing("Tours stage not built.")
+    if not page.begin("tours", "Multi-asteroid tours", inp,
+                      "initial_orbits", missing="Tours stage not built."):
         return
     _initial_orbits(page, inp)
     _sequences(page, inp)
