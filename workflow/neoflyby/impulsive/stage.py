@@ -131,7 +131,34 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
     return _finish(rows)
 
 
+def warm_design(st, c, p: dict, max_iter: int = 200):
+    """Ephemeris-model solution continued from the CR3BP row ``c``: its impulses mapped to ECLIPJ2000 axes
+    (the row's ``dv*_in_*`` columns), its t_dv2 and TOF, as the start of the polish (SLSQP on impulses, t_dv2
+    and TOF under the flyby constraint; magnitudes free). Returns (Solution, info), or (None, info) when the
+    polish does not end on a flyby within the dV budget (the caller then runs the full search)."""
+    import time as _t
+
+    t0 = _t.perf_counter()
+    two = bool(c["n_impulses"] == 2 and c["dv2_ms"] > 0)
+    dv1 = np.array([c[f"dv1_in_{a}_ms"] for a in "xyz"]) * 1e-3
+    dv2 = np.array([c[f"dv2_in_{a}_ms"] for a in "xyz"]) * 1e-3 if two else np.zeros(3)
+    t2 = st.t0 + (float(c["t_dv2_days"]) * 86400.0 if two else 0.0)
+    tof = float(c["tof_days"]) * 86400.0
+    start = search.Solution(True, two, float(c["dv1_ms"]), float(c["dv2_ms"]) if two else 0.0, t2, dv1, dv2, tof,
+                            st.t0 + tof, np.nan, 0, source="warm")
+    sol = search.polish(st, start, max_iter=max_iter)
+    info = {"n_eval": 0, "ga_total_ms": np.nan, "one_impulse_ms": np.nan, "polish_gain_ms": 0.0,
+            "solve_wall_s": _t.perf_counter() - t0}
+    if sol is None or not sol.ok or sol.total_ms > st.dv_max_ms:
+        return None, info
+    sol.source = "warm"
+    return sol, info
+
+
 def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, pe: dict) -> pd.DataFrame:
+    """Ephemeris-model rows of the feasible CR3BP rows (01 section 4.1; fixed departure epoch). With
+    ``ephemeris_model.warm_start`` the CR3BP solution is first continued by the corrector
+    (:func:`warm_design`) and the GA search runs only where that fails."""
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
     rows = []
@@ -148,9 +175,13 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
             p["dv_max_ms"], p["tof_max_days"], reselect_iters=pe.get("encounter_reselect_iters", 4))
         t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
         seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
-        best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
-                                   p["one_impulse_step_ms"], p["polish"], seeds=seeds,
-                                   polish_basins=p["polish_basins"], tilt_rad=p["polish_tilt_rad"])
+        best = None
+        if pe.get("warm_start", False):
+            best, info = warm_design(st, c, p)
+        if best is None:
+            best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
+                                       p["one_impulse_step_ms"], p["polish"], seeds=seeds,
+                                       polish_basins=p["polish_basins"], tilt_rad=p["polish_tilt_rad"])
         prog.update()
         if best is None:
             rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
