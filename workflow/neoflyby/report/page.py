@@ -124,6 +124,20 @@ class Page:
             self.add(h)
         return h
 
+    def json_block(self, caption: str, path) -> None:
+        """A captioned JSON document (a stage's facts file) as preformatted text."""
+        self.add(f"<p class='cap'>{caption}</p>" + fmt_json(json.loads(Path(path).read_text())))
+
+    def gallery(self, heading: str, folder, prefix: str, text: str | None = None) -> None:
+        """Every PNG of ``folder`` as a gallery under figures/<prefix>/, headed by ``heading`` (and ``text``)."""
+        pngs = sorted(Path(folder).glob("*.png"))
+        self.add(f"<h3>{heading} ({len(pngs)})</h3>")
+        if text:
+            self.text(text)
+        self.add('<div class="gallery">' + "".join(
+            self.figure(p, html.escape(p.stem.replace("_", " ")), name=f"{prefix}/{p.name}", gallery=True)
+            for p in pngs) + "</div>")
+
     def table(self, df: pd.DataFrame, name: str, caption: str, max_rows: int = 60, floatfmt: str = "{:.4g}",
               css_class: str | None = None):
         """Inline HTML (first ``max_rows`` rows) and the full table as tables/<name>.csv."""

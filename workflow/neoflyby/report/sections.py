@@ -9,14 +9,13 @@ Captions are the templates of ``workflow/report/captions.yaml``.
 from __future__ import annotations
 
 import html
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from . import figures
-from .page import Page, fmt_json
+from .page import Page
 
 
 def _read(inp: dict, name: str) -> pd.DataFrame:
@@ -116,15 +115,10 @@ def impulsive(page: Page, inp: dict):
         lk = pd.read_csv(inp["likelihood_csv"])
         page.table(lk[lk["start_year"] == -1] if "start_year" in lk else lk, "likelihood", page.cap("likelihood"))
     if "agreement_json" in inp:
-        page.add(f"<p class='cap'>{page.cap('agreement')}</p>"
-                 + fmt_json(json.loads(Path(inp["agreement_json"]).read_text())))
+        page.json_block(page.cap("agreement"), inp["agreement_json"])
     if "polar" in inp:
-        pngs = sorted(Path(inp["polar"]).glob("*.png"))
-        page.add(f"<h3>dV/TOF maps along the halo, per asteroid ({len(pngs)})</h3>")
-        page.text(page.cap("polar", impulsive_param=param))
-        page.add('<div class="gallery">' + "".join(
-            page.figure(pth, html.escape(pth.stem.replace("_", " ")), name=f"polar/{pth.name}", gallery=True)
-            for pth in pngs) + "</div>")
+        page.gallery("dV/TOF maps along the halo, per asteroid", inp["polar"], "polar",
+                     page.cap("polar", impulsive_param=param))
     page.text(f"Feasible rows: CR3BP {int(cr['feasible'].sum())} of {len(cr)}, ephemeris model "
               f"{int(ep['feasible'].sum()) if len(ep) else 0} of {len(ep)}.")
 
@@ -135,14 +129,9 @@ def refine(page: Page, inp: dict):
         return
     page.table(pd.read_csv(inp["comparisons_csv"]), "refine_comparisons", page.cap("refine_comparisons"))
     if "lt_facts" in inp:
-        page.add(f"<p class='cap'>{page.cap('lt_facts')}</p>"
-                 + fmt_json(json.loads(Path(inp["lt_facts"]).read_text())))
+        page.json_block(page.cap("lt_facts"), inp["lt_facts"])
     if "refine_figures" in inp:
-        pngs = sorted(Path(inp["refine_figures"]).glob("*.png"))
-        page.add(f"<h3>dV and TOF along the halo per asteroid and thrusting model ({len(pngs)})</h3>")
-        page.add('<div class="gallery">' + "".join(
-            page.figure(pth, html.escape(pth.stem.replace("_", " ")), name=f"refine/{pth.name}", gallery=True)
-            for pth in pngs) + "</div>")
+        page.gallery("dV and TOF along the halo per asteroid and thrusting model", inp["refine_figures"], "refine")
 
 
 def _navigation_param(nv: dict) -> str:
