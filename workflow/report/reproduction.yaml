@@ -25,9 +25,12 @@
     (Apophis L2 dep. 2: 0.51 against 50.55 m/s; Apophis L2 dep. 5: 5.55 / 8.07; 1997 XF11 L1 dep. 3: 0.24 /
     9.37). Fixed in the stage: polish starts from every basin the GA reached (impulsive.polish_basins) and,
     where a solution exists, from tilted one-impulse starts (impulsive.polish_tilt_rad) reach 0.51, 5.55 and
-    0.24 m/s on those rows (measured with the 2019 run's inputs, the full rerun of the stage pending). An
-    earlier 4x search also found 2001 WN5 L1 dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor
-    the new starts reach.
+    0.24 m/s on those rows. Full CR3BP stage rerun with them: 169 of 1,765 rows feasible as before (none
+    lost, none gained), 41 pairs; 7 rows cheaper by more than 0.01 m/s (the three above, 1998 ST27 L2 dep. 0
+    39.41 -> 31.69, 2001 WN5 L2 dep. 1 32.69 -> 29.12 and dep. 2 13.24 -> 12.96, 2009 XO L2 dep. 4 45.13
+    -> 43.56), one dearer (2015 DG200 L1 dep. 1 73.33 -> 74.64: the exact DE421 mu, 4e-9 relative, sends its
+    GA another way; the single-start search gives 74.64 too). An earlier 4x search also found 2001 WN5 L1
+    dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor the new starts reach.
   diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 --feasible 20 --asteroids '(99942) Apophis'"
 - key: ephemeris_survival
   study: "01"
