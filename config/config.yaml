@@ -101,6 +101,7 @@ ephemeris_model:
   ga_n_gen: 5
   encounter_reselect_iters: 4  # corrector iterations that reset TOF to the closest simultaneous approach (0: start at tof_max)
   warm_start: false         # continue the CR3BP solution (polish from its mapped impulses); the GA search only where that fails
+  polish_tilt_rad: 0.0      # tilted one-impulse polish starts (impulsive.polish_tilt_rad): off, about 2x the stage in n-body
 
 refine:
   # spacecraft.cubesat.high_thrust; the intermediate impulse cap is one arc of it (derived)

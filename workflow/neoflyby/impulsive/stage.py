@@ -181,7 +181,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         if best is None:
             best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
                                        p["one_impulse_step_ms"], p["polish"], seeds=seeds,
-                                       polish_basins=p["polish_basins"], tilt_rad=p["polish_tilt_rad"])
+                                       polish_basins=p["polish_basins"], tilt_rad=pe["polish_tilt_rad"])
         prog.update()
         if best is None:
             rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
