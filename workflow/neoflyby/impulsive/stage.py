@@ -17,6 +17,7 @@ the asteroid at the stored encounter epoch; only rows that pass within
 from __future__ import annotations
 
 import logging
+import time
 
 import numpy as np
 import pandas as pd
@@ -136,9 +137,7 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     (the row's ``dv*_in_*`` columns), its t_dv2 and TOF, as the start of the polish (SLSQP on impulses, t_dv2
     and TOF under the flyby constraint; magnitudes free). Returns (Solution, info), or (None, info) when the
     polish does not end on a flyby within the dV budget (the caller then runs the full search)."""
-    import time as _t
-
-    t0 = _t.perf_counter()
+    t0 = time.perf_counter()
     two = bool(c["n_impulses"] == 2 and c["dv2_ms"] > 0)
     dv1 = np.array([c[f"dv1_in_{a}_ms"] for a in "xyz"]) * 1e-3
     dv2 = np.array([c[f"dv2_in_{a}_ms"] for a in "xyz"]) * 1e-3 if two else np.zeros(3)
@@ -148,7 +147,7 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
                             st.t0 + tof, np.nan, 0, source="warm")
     sol = search.polish(st, start, max_iter=max_iter)
     info = {"n_eval": 0, "ga_total_ms": np.nan, "one_impulse_ms": np.nan, "polish_gain_ms": 0.0,
-            "solve_wall_s": _t.perf_counter() - t0}
+            "solve_wall_s": time.perf_counter() - t0}
     if sol is None or not sol.ok or sol.total_ms > st.dv_max_ms:
         return None, info
     sol.source = "warm"
