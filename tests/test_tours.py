@@ -70,6 +70,26 @@ def test_annulus_bound_is_a_lower_bound_and_census_is_exact():
         assert D_full[i, j] == pytest.approx(_brute_moid(a[i], e[i], w[i], el[j]), abs=3e-4)
 
 
+@pytest.mark.parametrize("threshold", [0.01, 0.05])
+def test_orbit_bound_is_a_lower_bound_and_keeps_every_pair_below(threshold):
+    el = _random_neas(300, 11)
+    el[:, 2] = np.linspace(0.2, 12.0, len(el))            # low inclinations: many points near the ecliptic
+    rp, ra, w, a, e = iog.grid(0.8, 1.2, 0.1, 20.0)      # up to e = 0.2: the angular term of the bound counts
+    m = rp.size
+    el_io = np.ascontiguousarray(np.column_stack([a, e, np.zeros(m), np.zeros(m), np.deg2rad(w)]))
+    el_rad = np.ascontiguousarray(np.column_stack([el[:, :2], np.deg2rad(el[:, 2:])]))
+    D_full, _ = iog.census(rp, ra, w, a, e, el, threshold, 96, use_bound=False)
+    lb = iog.orbit_lower_bound(el_io, el_rad, np.ones((m, len(el)), dtype=np.bool_), threshold, 4096)
+    above = lb > threshold
+    assert above.sum() > 0.3 * above.size             # it excludes most pairs ...
+    assert np.all(lb[above] <= D_full[above] + 1e-12)  # ... each with a true lower bound of its MOID
+    assert not np.any(above & (D_full < threshold))    # and never a pair below the threshold
+    D_b, n_b = iog.census(rp, ra, w, a, e, el, threshold, 96, use_bound=True)
+    assert n_b < (~above).sum() + 1
+    assert np.array_equal(np.nan_to_num(D_b, nan=1.0) < threshold, D_full < threshold)
+    assert np.array_equal(D_b[~np.isnan(D_b)], D_full[~np.isnan(D_b)])
+
+
 def test_top_pairs_rank_by_the_best_orbit():
     rp = np.array([1.0, 1.0, 1.0, 1.05])
     ra = np.array([1.0, 1.1, 1.1, 1.1])

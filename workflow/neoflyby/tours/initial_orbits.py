@@ -20,9 +20,25 @@ asteroid orbit to S,
 is a lower bound of its MOID with every IO of that pair. ``d_S`` is taken
 on a grid of eccentric anomaly and lowered by the largest distance an orbit
 point can be from the nearest grid point (a * dE / 2, since |dr/dE| <= a),
-so the bound stays a bound. Pairs with bound above the threshold are not
+so the bound stays a bound.
+
+The pairs the annulus keeps are then bounded per orbit
+(:func:`orbit_lower_bound`): only asteroid grid points G with |z_G| <= T + h
+(T the threshold, h = a dE / 2 the grid error) can be within T of a planar
+orbit; for such a point at (rho, phi, z) and the IO's polar curve
+r(theta) = p / (1 + e cos(theta - omega)),
+
+    |G - Q(theta)|^2 = z^2 + (rho - r)^2 + 4 rho r sin^2(dtheta / 2),
+
+so a curve point more than delta away in angle is at least
+2 min(rho, rp) sin(delta / 2) away, and one within delta at least
+|rho - r(phi)| - delta max|dr/dtheta| (max|dr/dtheta| = e ra^2 / p). With
+delta chosen so that the first is 1.5 (T + h) the bound is one cosine per
+point and orbit. Pairs with either bound above the threshold are not
 computed (their MOID is not needed for a count below the threshold); the
-artifact says how many were computed.
+artifact says how many were computed. The bounds only decide which pairs are
+computed: every MOID that is computed is the exact one, so the counts are
+those of computing every pair (tested).
 
 Inputs: elements in au and degrees, ecliptic J2000. Outputs in au.
 """
@@ -98,6 +114,82 @@ def annulus_lower_bound(el_ast, rp, ra, n_grid):
 
 
 @njit(cache=True, parallel=True)
+def orbit_lower_bound(el_io, el_ast, need, threshold_au, n_grid):
+    """Lower bound (au) of the MOID of IO i and asteroid j where need[i, j] (+inf elsewhere).
+
+    The scan of a pair stops at the first grid point whose bound is at or below ``threshold_au``: the pair
+    must be computed then, and the value returned only says "at or below the threshold". A value above
+    the threshold is a full scan and a lower bound of the MOID.
+
+    el_io: (m, 5) a_au, e, i (= 0), node (= 0), argp (radians). el_ast: (n, 5) a_au, e, i, node, peri
+    (radians). need: (m, n) bool. Returns (m, n) au.
+    """
+    na, nb = el_io.shape[0], el_ast.shape[0]
+    out = np.full((na, nb), np.inf)
+    dE = 2.0 * np.pi / n_grid
+    rp_min = np.inf
+    for i in range(na):
+        rp_min = min(rp_min, el_io[i, 0] * (1.0 - el_io[i, 1]))
+    for k in prange(nb):
+        a, e, inc, node, peri = el_ast[k, 0], el_ast[k, 1], el_ast[k, 2], el_ast[k, 3], el_ast[k, 4]
+        cO, sO, cw, sw, ci, si = np.cos(node), np.sin(node), np.cos(peri), np.sin(peri), np.cos(inc), np.sin(inc)
+        P0, P1, P2 = cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si
+        Q0, Q1, Q2 = -cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si
+        b = a * np.sqrt(1.0 - e * e)
+        h = 0.5 * a * dE
+        s = threshold_au + h
+        sp = 1.5 * s
+        z2 = np.empty(n_grid)
+        rho = np.empty(n_grid)
+        phi = np.empty(n_grid)
+        delta = np.empty(n_grid)
+        nk = 0
+        far = np.inf                    # smallest |z| of the points left out: they are at least that far
+        for j in range(n_grid):
+            E = j * dE
+            xp = a * (np.cos(E) - e)
+            yp = b * np.sin(E)
+            z = xp * P2 + yp * Q2
+            if abs(z) > s:
+                far = min(far, abs(z))
+                continue
+            x = xp * P0 + yp * Q0
+            y = xp * P1 + yp * Q1
+            z2[nk] = z * z
+            rho[nk] = np.sqrt(x * x + y * y)
+            phi[nk] = np.arctan2(y, x)
+            m = min(rho[nk], rp_min)    # min(rho, rp) >= this for every IO: delta only grows, still a bound
+            delta[nk] = 2.0 * np.arcsin(sp / (2.0 * m)) if 2.0 * m > sp else -1.0
+            nk += 1
+        for i in range(na):
+            if not need[i, k]:
+                continue
+            ai, ei, wi = el_io[i, 0], el_io[i, 1], el_io[i, 4]
+            p = ai * (1.0 - ei * ei)
+            rp = ai * (1.0 - ei)
+            ra = ai * (1.0 + ei)
+            K = ei * ra * ra / p
+            best = far - h
+            for q in range(nk):
+                r_ = rho[q]
+                lp = 0.0
+                if r_ < rp:
+                    lp = rp - r_
+                elif r_ > ra:
+                    lp = r_ - ra
+                if lp < sp and delta[q] > 0.0:
+                    inner = abs(r_ - p / (1.0 + ei * np.cos(phi[q] - wi))) - delta[q] * K
+                    lp = max(lp, min(sp, inner))
+                d = np.sqrt(z2[q] + lp * lp) - h
+                if d < best:
+                    best = d
+                    if best <= threshold_au:
+                        break
+            out[i, k] = best
+    return out
+
+
+@njit(cache=True, parallel=True)
 def moid_where(el_io, el_ast, need, n_grid):
     """MOID (au) of IO i and asteroid j where need[i, j]; NaN elsewhere. Radians in."""
     na = el_io.shape[0]
@@ -127,6 +219,8 @@ def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: floa
         lb = annulus_lower_bound(el_ast, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]),
                                  N_BOUND_GRID)
         need = np.ascontiguousarray((lb <= threshold_au).T[inv.ravel()])
+        lb_orbit = orbit_lower_bound(np.ascontiguousarray(el_io), el_ast, need, threshold_au, N_BOUND_GRID)
+        need &= lb_orbit <= threshold_au
     else:
         need = np.ones((m, el_ast.shape[0]), dtype=np.bool_)
     D = moid_where(np.ascontiguousarray(el_io), el_ast, need, n_grid)
