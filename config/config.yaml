@@ -5,6 +5,9 @@ data:
   # MPC orbit catalogue (MPCORB fixed-column format); read, never copied.
   catalog_path: ../shared/data/mpc/NEA_epoch2019-07-02.txt
 
+resources:
+  parallel_threads: 2       # threads of the rules that parallelise inside one job (tours census, LIDAR, mass)
+
 ingest:
   source: snapshot          # snapshot (offline files) | live (CNEOS, SBDB, Horizons, NEODyS, MPC)
   cache_dir: resources/cache

@@ -1,6 +1,7 @@
 """Rule `initial_orbits`: MOID census of the grid of initial orbits (study 03 §3.1)."""
 import time
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -12,6 +13,7 @@ sm = snakemake  # noqa: F821
 p = sm.params
 g = p.grid
 with rule_logging(sm.log[0], "initial_orbits") as log:
+    numba.set_num_threads(sm.threads)
     cat = read_parquet(sm.input.catalog)
     rp, ra, w, a, e = iog.grid(g["r_min_au"], g["r_max_au"], g["r_step_au"], g["argp_step_deg"])
     log.info("%d initial orbits x %d asteroids (D < %.0f m)", len(rp), len(cat), p.diameter_max_m)

@@ -11,7 +11,7 @@ rule lidar:
         ranging=config["mass"]["ranging"],
         isr=config["mass"]["isr"],
         seed=config["mass"]["seed"],
-    threads: workflow.cores
+    threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["mass"]
@@ -35,7 +35,7 @@ rule mass_sensitivity:
         flyby={k: config["mass"]["flyby"][k] for k in ("flyby_km", "before_days", "after_days", "cadence_s")},
         sensitivity=config["mass"]["sensitivity"],
         seed=config["mass"]["seed"],
-    threads: workflow.cores
+    threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["mass"]
@@ -60,7 +60,7 @@ rule mass_estimates:
     params:
         flyby=config["mass"]["flyby"],
         seed=config["mass"]["seed"],
-    threads: workflow.cores
+    threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["mass"]

@@ -36,7 +36,7 @@ rule initial_orbits:
     params:
         grid=config["tours"]["initial_orbits"],
         diameter_max_m=config["tours"]["diameter_max_m"],
-    threads: workflow.cores
+    threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["tours"]
