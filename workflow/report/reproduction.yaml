@@ -218,13 +218,15 @@
   study_number: 15
   agree_within: 2
   finding: >-
-    Not explained yet; what it is not: on the most populated initial orbit (rp 1.00, ra 1.05 au, 4,470 asteroids
-    with MOID < 0.01 au) over the 24 start dates, a 10x beam, 2 Lambert revolutions and first legs of 90 or 365
-    days find exactly the configured sequences (3 dates: longest 4 in every variant); longer tours add sequences
-    but no longer ones (3 years: longest 4, 7 of 4; 5 years: longest 5, 4 of 5; 10 years: longest 5, 21 of 5).
-    The nodal-phasing screen (< 0.01 au at the node passage, two-body) and the 2 km/s total are the remaining
-    suspects.
-  diagnosis: "python -m neoflyby.diagnostics.tour_search --results results --dates 24"
+    Explained: the study's 15 is its unfiltered search ("no limitations on the size of the NEO", "a mission
+    lifetime of over seven years", section 3); with the size filters the pipeline applies by default (D > 50 m,
+    at least one member > 150 m, section 3.2) and a 3-year tour the study's longest in 2023 is 5, as here.
+    The stage's own search on the 2019 catalogue, most populated IO (rp 1.00, ra 1.05 au, argp 110 deg), 4
+    start dates x 360 M0: configured longest 4 (1,006 asteroids searched); D < 500 m only and 7 years longest
+    14 (4,470 asteroids); 10 years longest 17. On the study's IO 4 (rp 1.00, ra 1.10 au, argp 95 deg) at its
+    date 2023-11-30: configured 3, unfiltered 3 years 8, unfiltered 7 years 12, and 12 again with a 10x beam,
+    so the beam does not limit it; the tour lifetime does.
+  diagnosis: "python -m neoflyby.diagnostics.tour_search --results results --dates 4 --only configured 'no size filter, 7 years' 'no size filter, 10 years'; ... --io 1.0 1.1 95 --start 2023-11-30 --dates 1"
 - key: reference_tour_dv
   study: "03"
   section: "3.4"
