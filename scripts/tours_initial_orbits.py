@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
-from neoflyby.runlog import rule_logging
+from neoflyby.runlog import Progress, rule_logging
 from neoflyby.tours import initial_orbits as iog
 
 sm = snakemake  # noqa: F821
@@ -19,7 +19,8 @@ with rule_logging(sm.log[0], "initial_orbits") as log:
     log.info("%d initial orbits x %d asteroids (D < %.0f m)", len(rp), len(cat), p.diameter_max_m)
     el = cat[["a_au", "e", "i_deg", "node_deg", "peri_deg"]].to_numpy()
     t0 = time.perf_counter()
-    D, n_computed = iog.census(rp, ra, w, a, e, el, g["moid_max_au"], g["moid_grid"])
+    prog = Progress(log, len(el), "MOID census (asteroids)")
+    D, n_computed = iog.census(rp, ra, w, a, e, el, g["moid_max_au"], g["moid_grid"], progress=prog.update)
     dt = time.perf_counter() - t0
     below = np.nan_to_num(D, nan=np.inf) < g["moid_max_au"]
     log.info("MOID census: %d of %d pairs computed (the rest bounded above %.3f au) in %.1f s",

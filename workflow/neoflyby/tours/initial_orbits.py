@@ -205,26 +205,37 @@ def moid_where(el_io, el_ast, need, n_grid):
 
 
 def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: float, n_grid: int,
-           use_bound: bool = True):
+           use_bound: bool = True, progress=None, n_chunks: int = 20, orbit_bound: bool = True):
     """MOID census of the IO grid against asteroids.
 
-    ast_el_deg: (n, 5) a_au, e, i_deg, node_deg, peri_deg (ecliptic J2000).
-    Returns (moid_au (m, n) with NaN for pairs the bound excluded, n_computed).
+    ast_el_deg: (n, 5) a_au, e, i_deg, node_deg, peri_deg (ecliptic J2000). The asteroids are processed in
+    ``n_chunks`` chunks; ``progress(k)`` is called after each with the number of asteroids done (results do
+    not depend on the chunking). ``use_bound`` False computes every pair; ``orbit_bound`` False keeps the
+    annulus bound alone (for benchmarks).
+    Returns (moid_au (m, n) with NaN for pairs the bounds excluded, n_computed).
     """
     m = rp.size
-    el_io = np.column_stack([a_au, e, np.zeros(m), np.zeros(m), np.deg2rad(argp_deg)])
+    el_io = np.ascontiguousarray(np.column_stack([a_au, e, np.zeros(m), np.zeros(m), np.deg2rad(argp_deg)]))
     el_ast = np.ascontiguousarray(np.column_stack([ast_el_deg[:, :2], np.deg2rad(ast_el_deg[:, 2:5])]))
-    if use_bound:
-        pairs, inv = np.unique(np.column_stack([rp, ra]), axis=0, return_inverse=True)
-        lb = annulus_lower_bound(el_ast, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]),
-                                 N_BOUND_GRID)
-        need = np.ascontiguousarray((lb <= threshold_au).T[inv.ravel()])
-        lb_orbit = orbit_lower_bound(np.ascontiguousarray(el_io), el_ast, need, threshold_au, N_BOUND_GRID)
-        need &= lb_orbit <= threshold_au
-    else:
-        need = np.ones((m, el_ast.shape[0]), dtype=np.bool_)
-    D = moid_where(np.ascontiguousarray(el_io), el_ast, need, n_grid)
-    return D, int(need.sum())
+    pairs, inv = np.unique(np.column_stack([rp, ra]), axis=0, return_inverse=True)
+    inv = inv.ravel()
+    D = np.full((m, el_ast.shape[0]), np.nan)
+    n_computed = 0
+    for idx in np.array_split(np.arange(el_ast.shape[0]), max(1, min(n_chunks, el_ast.shape[0]))):
+        el_k = np.ascontiguousarray(el_ast[idx])
+        if use_bound:
+            lb = annulus_lower_bound(el_k, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]),
+                                     N_BOUND_GRID)
+            need = np.ascontiguousarray((lb <= threshold_au).T[inv])
+            if orbit_bound:
+                need &= orbit_lower_bound(el_io, el_k, need, threshold_au, N_BOUND_GRID) <= threshold_au
+        else:
+            need = np.ones((m, idx.size), dtype=np.bool_)
+        D[:, idx] = moid_where(el_io, el_k, need, n_grid)
+        n_computed += int(need.sum())
+        if progress is not None:
+            progress(idx.size)
+    return D, n_computed
 
 
 def top_pairs(rp, ra, below: np.ndarray, n_top: int):
