@@ -24,6 +24,7 @@ include: "workflow/rules/report.smk"
 
 
 rule all:
+    localrule: True
     input:
         rules.covariances.output,
         rules.ephemerides.output,

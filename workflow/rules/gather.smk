@@ -1,5 +1,6 @@
 # Gather rules, generated from the artifact registry (neoflyby/artifacts.py): one per sharded artifact.
-# Each concatenates its shards, sorts the rows by the registry's sort_by and sums the shards' counts.
+# Each concatenates its shards, sorts the rows by the registry's sort_by and sums the shards' counts; a second
+# of work, so on a cluster it runs in the Snakemake process (localrule) instead of as a job.
 
 for _art in _artifacts.sharded():
 
@@ -16,6 +17,7 @@ for _art in _artifacts.sharded():
         conda:
             "../envs/neoflyby.yaml"
         priority: STAGE_PRIORITY[_art.stage]
+        localrule: True
         log:
             _art.log,
         benchmark:
