@@ -43,7 +43,8 @@ def _squeue() -> list[tuple[str, str, str]]:
 
 def _accounted(since: str) -> list[tuple[str, str, str]]:
     """(job id, state, comment) of every job accounted since ``since`` (sacct, i.e. through slurmdbd)."""
-    r = subprocess.run(["sacct", "-X", "-n", "-P", "-S", since, "-o", "JobID,State,Comment%200"],
+    r = subprocess.run(["sacct", "-X", "-n", "-P", "-S", since, "-u", os.environ.get("USER", "root"),
+                        "-o", "JobID,State,Comment%200"],
                        capture_output=True, text=True, timeout=60)
     return [tuple(line.split("|", 2)) for line in r.stdout.splitlines() if line.count("|") == 2]
 
@@ -103,13 +104,12 @@ def test_test_configuration_through_slurm_with_scancel_and_resume(cluster, tmp_p
     assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
     _say(f"resume finished after {t2 - t1:.0f} s (total {t2 - t0:.0f} s)")
 
-    jobs = _accounted(since)
-    ours = [j for j in jobs if j[2].startswith("rule_")]
-    states = {}
+    ours = _accounted(since)       # this user's jobs since the start (the Comment names the rule where the
+    states = {}                    # cluster stores comments: AccountingStoreFlags=job_comment)
     for _, state, _ in ours:
         states[state.split()[0]] = states.get(state.split()[0], 0) + 1
     _say(f"SLURM jobs accounted: {len(ours)} ({states})")
-    assert any(j[0] == cancelled[0] and j[1].startswith("CANCELLED") for j in ours), jobs
+    assert any(j[0] == cancelled[0] and j[1].startswith("CANCELLED") for j in ours), ours
     n_submitted = len(re.findall(r"Job \d+ has been submitted with SLURM jobid", first + r.stdout + r.stderr))
     _say(f"jobs submitted (Snakemake log lines): {n_submitted}")
     assert states.get("COMPLETED", 0) >= 30
