@@ -53,6 +53,11 @@
   study_value: "about 80 %"
   study_number: 80
   agree_within: 10
+  finding: >-
+    Differs in the direction of closer agreement: 92 % of the 157 surviving rows are within +-15 m/s of their
+    CR3BP dV (median |difference| 4.6 m/s) against the study's about 80 %. Not diagnosed further: the per-row
+    differences are in results/impulsive/ephemeris.parquet beside results/impulsive/cr3bp.parquet; the study's
+    search (its GA settings and DE403) is not described in enough detail to rerun it.
   diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
 - key: ephemeris_tof_within_02
   study: "01"
@@ -66,10 +71,10 @@
   item: "quasi-impulsive dV minus impulsive dV, CR3BP (max |difference|)"
   study_value: "within 3 m/s"
   finding: >-
-    168 of 169 CR3BP rows agree within 3 m/s (median +0.15 m/s); the one outlier is the other way round: for
-    Apophis from L2, departure point 2, the duty-cycled design found a flyby at 5.05 m/s where the impulsive
-    row costs 50.55 m/s - the impulsive search's per-row minimum was not global there (the ten-times wider search
-    finds 0.51 m/s; the basin polish starts now reach it, see the reachable-pairs row).
+    Agrees: all 168 CR3BP rows with a quasi-impulsive design are within 3 m/s of the impulsive one (max 2.62 m/s,
+    median +0.16 m/s). A run before the basin polish had one outlier the other way round (Apophis L2 departure
+    point 2: quasi-impulsive 5.05 m/s against an impulsive 50.55 m/s, the impulsive search's minimum not global
+    there); the polish starts now find 0.51 m/s for that row (see the reachable-pairs row).
   diagnosis: "results/refine/comparisons.csv; python -m neoflyby.diagnostics.search_completeness --results results --feasible 10"
 - key: quasi_vs_impulsive_ephemeris
   study: "01"
@@ -86,27 +91,34 @@
   item: "optimal low-thrust dV minus impulsive dV, CR3BP (p5 .. p95, m/s)"
   study_value: "-20 .. +15 m/s"
   finding: >-
-    142 of 169 CR3BP rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV has median
-    +3.05 m/s, 10-90 % +0.15 .. +17.3 m/s, range -49.7 .. +36.2 m/s; 86.6 % lie inside the study's -20 .. +15.
-  diagnosis: "results/refine/low_thrust_cr3bp.parquet"
+    143 of 169 CR3BP rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV has median
+    +3.32 m/s, 5-95 % +0.09 .. +22.2 m/s, range -4.7 .. +33.5 m/s; 86.7 % lie inside the study's -20 .. +15. Why
+    the rest differ: see the ephemeris row (the same pattern: every row below 20 m/s impulsive is solved and
+    within +15; the 19 above +15 are 20-60 m/s impulsive rows, the 26 without a design 37-77 m/s).
+  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, ephemeris model (p5 .. p95, m/s)"
   study_value: "+-15 m/s"
   finding: >-
-    129 of the 157 ephemeris-model rows have a validated optimal low-thrust flyby; its dV minus the impulsive
-    dV has median +3.21 m/s, 5-95 % -0.58 .. +19.4 m/s, range -6.6 .. +31.0 m/s; 88.4 % within +-15 m/s.
-    Why the 11.6 % above +15 m/s and the 28 rows without a solution differ is not yet diagnosed.
-  diagnosis: "results/refine/low_thrust_ephemeris.parquet"
+    129 of the 157 ephemeris-model rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV
+    has median +3.22 m/s, 5-95 % -0.09 .. +19.8 m/s, range -6.6 .. +31.0 m/s; 86.8 % within +-15 m/s. The excess
+    over impulsive grows with the impulsive dV (median +0.46 m/s below 20 m/s, +6.55 for 20-40, +10.27 for 40-50
+    m/s): the 100 uN thruster spreads the manoeuvre over weeks where the impulse acts at one point, and with 80
+    m/s of propellant that excess leaves no design for 28 rows, all 45.8-76.0 m/s impulsive (every row below 40
+    m/s has one). The 17 rows above +15 m/s are all 20-60 m/s impulsive. The thrust-limited reach (T/m0 x TOF) is
+    not what limits: 122 of the 129 solved rows need less than a quarter of it. The study's +-15 m/s holds for 87
+    % of the solved rows; it does not say how many of its rows had no low-thrust solution.
+  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_suboptimal_over_optimal
   study: "01"
   section: "5, 6.4"
   item: "suboptimal minus optimal low-thrust dV (share below 10 m/s, both models)"
   study_value: "generally less than 10 m/s"
   finding: >-
-    Agrees: 98.2 % of the 271 optimal low-thrust rows of both models are within 10 m/s of their suboptimal
-    guess (CR3BP 99.3 %, median 0.05 m/s; ephemeris 96.9 %, median 0.60 m/s; largest 23.8 m/s).
+    Agrees: 98.5 % of the 272 optimal low-thrust rows of both models are within 10 m/s of their suboptimal guess
+    (CR3BP 99.3 %, median 0.05 m/s; ephemeris 97.7 %, median 0.59 m/s; largest 18.7 m/s).
   diagnosis: "results/refine/low_thrust_*.parquet"
 - key: nav_cases_analysed
   study: "02"
@@ -164,6 +176,11 @@
   study_value: "3"
   study_number: 3
   agree_within: 1
+  finding: >-
+    Differs: 7 by the 3-sigma criterion against the study's 3, none of them within budget. A fainter limit detects
+    later, so TCM2 must fire closer to the flyby and correct more; the cause of the overspend is the one of the
+    two-TCM row (deviation along the departure's unstable direction, weak deep-space knowledge). The 3-sigma count
+    above the study's is not diagnosed further.
   diagnosis: "results/navigation/scenarios.parquet"
 - key: nav_scenario_vlim15
   study: "02"
@@ -196,6 +213,11 @@
   study_value: "20"
   study_number: 20
   agree_within: 2
+  finding: >-
+    Differs: 15 by the 3-sigma criterion (11 within budget) against the study's 20. Monthly two-way ranging is the
+    scenario that most improves the budget-respecting count (11 against 5 at the baseline), as expected from the
+    two-TCM row's diagnosis (TCM1 is limited by what deep-space navigation knows); the remaining gap to 20 is not
+    diagnosed further.
   diagnosis: "results/navigation/scenarios.parquet"
 - key: ground_short_arc
   study: "02"
@@ -206,7 +228,7 @@
     Partly fixed. The campaign searched only 400 days before departure and missed asteroids whose last bright
     apparition came earlier: it now searches every night from the catalogue's date (and after its last
     observation) up to departure - on the 2019 catalogue 25 instead of 19 of 41 analysed cases are observable (9 gain a campaign, 3 that left in 2019 lose one that lay in the past),
-    2018 CC14 goes from 692,974 km to 73 km (3-sigma). 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22
+    2018 CC14 (L1, 2023 flyby) goes from 1,074,616 km to 23 km (3-sigma) in the current run. 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22
     and elongation >= 50 deg they are first observable 96 and 67 days before their Earth approach, after the
     departure of every trajectory found (TOF 145-155 d); the study's campaign for them implies a later departure.
   diagnosis: "python -m neoflyby.diagnostics.ground_visibility --results results"
