@@ -368,3 +368,13 @@ def test_reference_tour_controls_close_on_the_flown_trajectory_within_10_m():
     assert cl.io_dv_miss_kms < 1e-6                              # 1 mm/s at the junction
     assert np.all(np.hypot(closed.u[:, 0], closed.u[:, 1]) <= 1 + 1e-6)     # IPOPT's own feasibility tolerance
     assert cl.du_max < 0.05 and abs(closed.dv_kms - res.dv_kms) < 0.02
+
+
+def test_pmap_keeps_order_and_counts_progress_whatever_the_workers():
+    from neoflyby.tours.parallel import pmap
+
+    for workers in (1, 2):
+        calls = []
+        out = pmap(lambda x: (x, x * x), list(range(9)), workers, lambda: calls.append(1))
+        assert out == [(x, x * x) for x in range(9)]
+        assert len(calls) == 9

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..seeds import generator
+from ..runlog import Progress
 from ..tours.parallel import pmap
 from . import dual_flyby as dfm
 from . import lidar as L
@@ -47,13 +48,13 @@ def lidar_tables(lid: "L.Lidar", rg: dict, isr: dict, seed: int, threads: int):
         rng = generator(seed, 3, k)
         return [L.simulate_isr(lid, isr["energy_uj"] * 1e-6, R, rng) for _ in range(isr["n_pulses"])]
 
-    darks = pmap(dark, list(enumerate(ranges)), threads)
+    darks = pmap(dark, list(enumerate(ranges)), threads, Progress(log, len(ranges), "dark-gate runs").update)
     thr = {R: float(np.mean(a) + rg["threshold_sigma"] * np.std(a, ddof=1)) for R, a in zip(ranges, darks)}
     for R in ranges:
         log.info("dark threshold at %.0f km: %.4g triggers/bin (%d dark gates, %.1f sigma)", R, thr[R],
                  rg["n_dark"], rg["threshold_sigma"])
     jobs = [(ke, kr, E, R) for ke, E in enumerate(energies) for kr, R in enumerate(ranges)]
-    res = pmap(pulses, jobs, threads)
+    res = pmap(pulses, jobs, threads, Progress(log, len(jobs), "ranging runs (energy x range)").update)
     rows = []
     for (ke, kr, E, R), out in zip(jobs, res):
         a = np.array(out)
@@ -76,7 +77,8 @@ def lidar_tables(lid: "L.Lidar", rg: dict, isr: dict, seed: int, threads: int):
     maxr = pd.DataFrame(mx)
     for _, r in maxr.iterrows():
         log.info("E %.0f uJ, P_det >= %.2f: max range %.0f km", r.energy_uj, r.p_detect_level, r.max_range_km)
-    ires = pmap(isr_run, list(enumerate(isr["ranges_km"])), threads)
+    ires = pmap(isr_run, list(enumerate(isr["ranges_km"])), threads,
+                Progress(log, len(isr["ranges_km"]), "ISR runs").update)
     irows = []
     for R, out in zip(isr["ranges_km"], ires):
         a = np.array(out)
@@ -111,7 +113,7 @@ def sensitivity_tables(geo: pd.DataFrame, fl: dict, se: dict, seed: int, threads
                                    se["sigma_vel_kms"], win, rng, se["n_runs"])
 
     jobs = [(km, kk, float(m)) for km in range(len(geo)) for kk, m in enumerate(se["masses_kg"])]
-    res = pmap(run, jobs, threads)
+    res = pmap(run, jobs, threads, Progress(log, len(jobs), "flyby-distance Monte Carlo (asteroid x mass)").update)
     rows, summ = [], []
     for (km, kk, mass), d in zip(jobs, res):
         des = geo.designation.iat[km]
@@ -168,7 +170,7 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         return dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rng,
                             fl["n_noise_runs"], side)
 
-    res = pmap(run, jobs, threads)
+    res = pmap(run, jobs, threads, Progress(log, len(jobs), "mass fits (asteroid x mass x case x side)").update)
     rows = []
     for (km, kk, mass, dist, case, side), (est, signal_mm) in zip(jobs, res):
         for r, e in enumerate(est):

@@ -18,14 +18,24 @@ def _call(item):
     return _FN(item)
 
 
-def pmap(fn, items: list, workers: int) -> list:
-    """[fn(item) for item in items] over ``workers`` forked processes (in order)."""
+def pmap(fn, items: list, workers: int, progress=None) -> list:
+    """[fn(item) for item in items] over ``workers`` forked processes (in order); ``progress()`` is called
+    once per finished item (in order of the items)."""
     global _FN
+    out = []
     if workers <= 1 or len(items) <= 1:
-        return [fn(x) for x in items]
+        for x in items:
+            out.append(fn(x))
+            if progress is not None:
+                progress()
+        return out
     _FN = fn
     try:
         with mp.get_context("fork").Pool(workers) as pool:
-            return pool.map(_call, items, chunksize=1)
+            for r in pool.imap(_call, items, chunksize=1):
+                out.append(r)
+                if progress is not None:
+                    progress()
+        return out
     finally:
         _FN = None
