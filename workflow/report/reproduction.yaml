@@ -232,13 +232,24 @@
     and elongation >= 50 deg they are first observable 96 and 67 days before their Earth approach, after the
     departure of every trajectory found (TOF 145-155 d); the study's campaign for them implies a later departure.
   diagnosis: "python -m neoflyby.diagnostics.ground_visibility --results results"
+- key: tour_max_length_filtered
+  study: "03"
+  section: "3.2"
+  item: "largest number of asteroids in one tour with the size filters (D > 50 m, at least one > 150 m), 2023 start dates"
+  study_value: "5 (June 30 and October 15, 2023; 3-4 typical)"
+  study_number: 5
+  agree_within: 0
+  finding: >-
+    Agrees: the pipeline's default search applies these filters (tours.sequences.diameter_min_m, large_min_m,
+    n_large_min) over 24 start dates from 2023-01-01; its longest tours have 5 asteroids, as the study's.
+  diagnosis: "results/tours/sequences.parquet"
 - key: tour_max_length
   study: "03"
   section: "3.3"
-  item: "largest number of asteroids in one tour (dV < 2 km/s, flybys < 10 km/s)"
+  item: "largest number of asteroids in one tour (dV < 2 km/s, flybys < 10 km/s), no size limit, over seven years"
   study_value: "up to 15 (3-5 typical)"
-  study_number: 15
-  agree_within: 2
+  # no study_number: the run's own search applies the size filters (previous row); the unfiltered 7-year
+  # figure comes from the diagnosis, so this row is read against its finding
   finding: >-
     Explained: the study's 15 is its unfiltered search ("no limitations on the size of the NEO", "a mission
     lifetime of over seven years", section 3); with the size filters the pipeline applies by default (D > 50 m,

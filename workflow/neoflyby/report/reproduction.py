@@ -287,6 +287,7 @@ MEASURES: dict[str, Callable] = {
     "nav_scenario_doppler": _scenario("doppler"),
     "ground_short_arc": _ground_short_arc,
     "tour_max_length": _tour_len,
+    "tour_max_length_filtered": _tour_len,
     "reference_tour_dv": _ref_tour,
     "isr_noise": _isr,
     "ranging_reach": _ranging_reach,
