@@ -73,6 +73,14 @@ def grid(r_min_au: float, r_max_au: float, r_step_au: float, argp_step_deg: floa
     return rp, ra, w, 0.5 * (rp + ra), (ra - rp) / (ra + rp)
 
 
+@njit(cache=True)
+def _axes(inc, node, peri):
+    """Perifocal unit vectors P (to perihelion) and Q of an orbit, ecliptic components (radians in)."""
+    cO, sO, cw, sw, ci, si = np.cos(node), np.sin(node), np.cos(peri), np.sin(peri), np.cos(inc), np.sin(inc)
+    return (cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si,
+            -cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si)
+
+
 @njit(cache=True, parallel=True)
 def annulus_lower_bound(el_ast, rp, ra, n_grid):
     """Lower bound (au) of the MOID between each asteroid and every IO of each (rp, ra).
@@ -86,9 +94,7 @@ def annulus_lower_bound(el_ast, rp, ra, n_grid):
     dE = 2.0 * np.pi / n_grid
     for k in prange(n):
         a, e, inc, node, peri = el_ast[k, 0], el_ast[k, 1], el_ast[k, 2], el_ast[k, 3], el_ast[k, 4]
-        cO, sO, cw, sw, ci, si = np.cos(node), np.sin(node), np.cos(peri), np.sin(peri), np.cos(inc), np.sin(inc)
-        P0, P1, P2 = cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si
-        Q0, Q1, Q2 = -cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si
+        P0, P1, P2, Q0, Q1, Q2 = _axes(inc, node, peri)
         b = a * np.sqrt(1.0 - e * e)
         best = np.full(m, np.inf)
         for j in range(n_grid):
@@ -132,9 +138,7 @@ def orbit_lower_bound(el_io, el_ast, need, threshold_au, n_grid):
         rp_min = min(rp_min, el_io[i, 0] * (1.0 - el_io[i, 1]))
     for k in prange(nb):
         a, e, inc, node, peri = el_ast[k, 0], el_ast[k, 1], el_ast[k, 2], el_ast[k, 3], el_ast[k, 4]
-        cO, sO, cw, sw, ci, si = np.cos(node), np.sin(node), np.cos(peri), np.sin(peri), np.cos(inc), np.sin(inc)
-        P0, P1, P2 = cO * cw - sO * sw * ci, sO * cw + cO * sw * ci, sw * si
-        Q0, Q1, Q2 = -cO * sw - sO * cw * ci, -sO * sw + cO * cw * ci, cw * si
+        P0, P1, P2, Q0, Q1, Q2 = _axes(inc, node, peri)
         b = a * np.sqrt(1.0 - e * e)
         h = 0.5 * a * dE
         s = threshold_au + h
