@@ -39,7 +39,7 @@ install_missing() {
     apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-alive() { [ -f "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
+alive() { [ -f "$1" ] && kill -0 "$(cat "$1" 2>/dev/null)" 2>/dev/null; }
 
 wait_for() {   # wait_for SECONDS DESCRIPTION COMMAND...
     local t=$1 what=$2; shift 2
@@ -179,7 +179,7 @@ down() {
         if alive "$pid"; then
             kill "$(cat "$pid")"
             for _ in $(seq 1 80); do alive "$pid" || break; sleep 0.25; done
-            alive "$pid" && kill -9 "$(cat "$pid")"
+            alive "$pid" && kill -9 "$(cat "$pid" 2>/dev/null)" 2>/dev/null
             log "stopped $name"
         fi
         rm -f "$pid"
