@@ -20,7 +20,7 @@ with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
     for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
         log.info("infeasible: %d x %s", n, reason)
     log.info("%d of %d candidates feasible; polish improved %d", n_ok, len(out),
-             int((out.get("polish_gain_ms", 0) > 0).sum()) if len(out) else 0)
+             int((out["polish_gain_ms"] > 0).sum()) if "polish_gain_ms" in out else 0)  # absent: no row designed
     cfg = {"settings": dict(p.settings), "mu": p.mu, "length_unit_km": p.length_unit_km,
            "window": [p.start_utc, p.end_utc], "upstream": read_meta(sm.input.candidates).get("config")}
     write_parquet(out, sm.output[0], provenance("impulsive_cr3bp", cfg, read_meta(sm.input.candidates).get("inputs", {}),
