@@ -44,5 +44,5 @@ set-resources:
   sequences_batch: {runtime: 30}
   reference_tour: {mem_mb: 2000, runtime: 30}
   mass_sensitivity: {runtime: 30}
-  mass_estimates: {mem_mb: 2000, runtime: 45}
+  mass_estimates: {mem_mb: 2000, runtime: 65}   # 1,256 s with both model sides
   report: {mem_mb: 3000}
