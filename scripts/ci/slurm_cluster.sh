@@ -39,6 +39,8 @@ install_missing() {
     apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
+running() { ps -eo stat=,pid=,comm= | awk -v re="^($1)\$" '$1 !~ /^Z/ && $3 ~ re'; }   # live, not zombies
+
 alive() { [ -f "$1" ] && kill -0 "$(cat "$1" 2>/dev/null)" 2>/dev/null; }
 
 wait_for() {   # wait_for SECONDS DESCRIPTION COMMAND...
@@ -48,7 +50,7 @@ wait_for() {   # wait_for SECONDS DESCRIPTION COMMAND...
 }
 
 start_munge() {
-    if ps -eo stat=,comm= | awk '$1 !~ /^Z/ && $2 == "munged"' | grep -q .; then
+    if running munged | grep -q .; then
         log "munged already running (left alone)"; return
     fi
     [ -s /etc/munge/munge.key ] || { /usr/sbin/mungekey --create --force >/dev/null 2>&1 || \
@@ -189,7 +191,7 @@ down() {
         [ -e "$ETC/$f" ] && head -1 "$ETC/$f" | grep -qF "$MARK" && rm -f "$ETC/$f"
     done
     local left
-    left=$(ps -eo stat=,pid=,comm= | awk '$1 !~ /^Z/ && $3 ~ /^(slurmctld|slurmd|slurmdbd|mariadbd|munged)$/' || true)
+    left=$(running 'slurmctld|slurmd|slurmdbd|mariadbd|munged' || true)
     [ -z "$left" ] || log "still running (not started here): $left"
 }
 
