@@ -142,3 +142,56 @@ def test_a_table_breaking_its_registry_entry_is_not_written(tmp_path):
     with pytest.raises(ArtifactError, match="1 row\\(s\\) with a repeated key"):
         _write(tmp_path, pd.concat([df, df.iloc[:1]], ignore_index=True))
     assert not list(tmp_path.rglob("*.parquet"))
+
+
+def test_rows_in_another_order_are_paired_by_key_and_a_change_is_found_at_its_key(pair, capsys, tmp_path):
+    """The hash join (rows not in the same order on both sides) pairs each row with its key, not its position."""
+    a, b, df = pair
+    d2 = df.sample(frac=1.0, random_state=3).reset_index(drop=True)
+    _write(b, d2)
+    assert _run(a, b) == 0
+    i = int(np.nonzero(d2["designation"].to_numpy() == "2019 A4")[0][0])
+    d2.loc[i, "miss_km"] += 1.0
+    d2.at[(i + 1) % len(d2), "imp_t_days"] = [0.1, 0.2]          # ragged: a list of another length
+    _write(b, d2)
+    assert _run(a, b, "--json", tmp_path / "r.json") == 1
+    rep = json.loads((tmp_path / "r.json").read_text())
+    art = [r for r in rep["artifacts"] if r["artifact"] == "impulsive/cr3bp.parquet"][0]
+    vals = {v["column"]: v for v in art["values"]}
+    assert vals["miss_km"]["n_differ"] == 1 and vals["miss_km"]["examples"][0]["key"].startswith("2019 A4|")
+    assert vals["imp_t_days"]["n_differ"] == 1
+    assert set(vals) == {"miss_km", "imp_t_days"}
+
+
+def test_large_float_keys_and_julian_dates_match_through_json(tmp_path):
+    """Float keys are matched to 1e-6 after a JSON round trip, also where v * 1e6 leaves the int64 range
+    (masses of 1e13 kg: a key made by scaling to integers would overflow and collide)."""
+    from neoflyby import diff
+
+    fa = pd.DataFrame({"designation": ["A"] * 4 + ["B"] * 4,
+                       "true_mass_kg": [1e9, 1e11, 1e13, 3.2e13] * 2, "v": np.arange(8.0)})
+    fb = pd.DataFrame(json.loads(json.dumps(fa.to_dict("records"))))
+    m = diff._match_rows(fa, fb, ["designation", "true_mass_kg"])
+    assert m["dup"] == 0 and m["n_only_a"] == 0 and list(m["ia"]) == list(range(8))
+    fb2 = fb.iloc[::-1].reset_index(drop=True)
+    fb2.loc[0, "true_mass_kg"] = 3.3e13
+    m = diff._match_rows(fa, fb2, ["designation", "true_mass_kg"])
+    assert m["n_only_a"] == m["n_only_b"] == 1
+    assert m["only_a"] == ["B|32000000000000.000000"]
+    assert sorted(zip(m["ia"], m["ib"])) == [(i, 7 - i) for i in range(7)]
+
+
+def test_vectorised_list_comparison_equals_the_row_by_row_rule():
+    from neoflyby import diff
+
+    rng = np.random.default_rng(1)
+    a = [list(rng.normal(size=int(rng.integers(0, 5)))) for _ in range(200)] + [None, None, [1.0], ["x", "y"]]
+    b = [list(v) if v is not None else None for v in a]
+    for i in rng.choice(200, 30, replace=False):
+        if b[i]:
+            b[i][0] += float(rng.choice([1e-12, 1e-3]))
+    b[200], b[202], b[203] = [1.0], None, ["x", "z"]
+    sa, sb = pd.Series(a, dtype=object), pd.Series(b, dtype=object)
+    got = diff._lists_close_many(sa, sb, 0.0, 1e-9)
+    want = np.array([diff._lists_close(x, y, 0.0, 1e-9) for x, y in zip(a, b)])
+    assert (got == want).all() and (~want).sum() >= 10

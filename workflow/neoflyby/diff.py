@@ -52,6 +52,7 @@ KEYS = _fallback_keys()
 WALL_CLOCK_PATTERN = "*_wall_s"
 DEFAULT_IGNORE = [WALL_CLOCK_PATTERN]
 MAX_SUMMARY_ROWS = 300
+MAX_ONLY_LABELS = 1000  # labels made of rows only on one side (the report prints 5)
 
 
 class DiffError(Exception):
@@ -303,35 +304,26 @@ def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: 
         fa = fa.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
         fb = fb.reset_index(drop=True).assign(_row=lambda d: np.arange(len(d)))
         key = ["_row"]
-    ka = fa[key].astype(str).agg("|".join, axis=1) if len(fa) else pd.Series([], dtype=str)
-    kb = fb[key].astype(str).agg("|".join, axis=1) if len(fb) else pd.Series([], dtype=str)
-    ka = _round_keys(fa, key, ka)
-    kb = _round_keys(fb, key, kb)
-    only_a = sorted(set(ka) - set(kb))
-    only_b = sorted(set(kb) - set(ka))
-    dup = int(ka.duplicated().sum() + kb.duplicated().sum())
+    m = _match_rows(fa, fb, key)
+    only_a, only_b = m["only_a"], m["only_b"]
     res["rows"] = {"key": key, "only_in_a": only_a[:max_examples], "only_in_b": only_b[:max_examples],
-                   "n_only_in_a": len(only_a), "n_only_in_b": len(only_b), "n_a": int(len(fa)), "n_b": int(len(fb)),
-                   "duplicate_keys": dup}
-    if only_a or only_b or dup:
+                   "n_only_in_a": m["n_only_a"], "n_only_in_b": m["n_only_b"], "n_a": int(len(fa)),
+                   "n_b": int(len(fb)), "duplicate_keys": m["dup"]}
+    if m["n_only_a"] or m["n_only_b"] or m["dup"]:
         res["ok"] = False
-    ia = pd.Series(np.arange(len(fa)), index=ka.to_numpy())
-    ib = pd.Series(np.arange(len(fb)), index=kb.to_numpy())
-    ia = ia[~ia.index.duplicated()]
-    ib = ib[~ib.index.duplicated()]
-    kb_set = set(ib.index)
-    both = [k for k in ia.index if k in kb_set]
-    if not both:
+    ia, ib = m["ia"], m["ib"]
+    if not len(ia):
         return res
-    xa = fa.iloc[ia.loc[both].to_numpy()].reset_index(drop=True)
-    xb = fb.iloc[ib.loc[both].to_numpy()].reset_index(drop=True)
+    xa = fa.iloc[ia].reset_index(drop=True)
+    xb = fb.iloc[ib].reset_index(drop=True)
+    both = _KeyLabels(xa, key)
     for c in common:
         if c in key or c not in xa.columns or c not in xb.columns:  # a summary keeps scalar columns only
             continue
         atol, rtol, unit = tol.for_column(rel, c)
         a, b = xa[c], xb[c]
         if _is_list_col(a) or _is_list_col(b):
-            bad = [i for i in range(len(a)) if not _lists_close(a.iloc[i], b.iloc[i], atol, rtol)]
+            bad = list(np.nonzero(~_lists_close_many(a, b, atol, rtol))[0])
         elif _numeric_like(a) and _numeric_like(b):
             ok = _close(_as_float(a), _as_float(b), atol, rtol)
             bad = list(np.nonzero(~ok)[0])
@@ -346,7 +338,7 @@ def compare_artifact(rel: str, A: dict, B: dict, tol: Tolerances, max_examples: 
                 d = np.abs(_as_float(a) - _as_float(b))
                 entry["max_abs_diff"] = float(np.nanmax(d[bad])) if np.isfinite(d[bad]).any() else None
             for i in bad[:max_examples]:
-                entry["examples"].append({"key": both[i], "a": _jsonable(_scalar(a.iloc[i])),
+                entry["examples"].append({"key": both[int(i)], "a": _jsonable(_scalar(a.iloc[i])),
                                           "b": _jsonable(_scalar(b.iloc[i]))})
             res["values"].append(entry)
     return res
@@ -363,6 +355,9 @@ def _numeric_like(s: pd.Series) -> bool:
 
 
 def _as_float(s: pd.Series) -> np.ndarray:
+    if s.dtype != object and (pd.api.types.is_float_dtype(s) or pd.api.types.is_integer_dtype(s)
+                              or pd.api.types.is_bool_dtype(s)) and not pd.api.types.is_extension_array_dtype(s):
+        return s.to_numpy(dtype=float)
     return pd.to_numeric(s.astype(object).where(s.notna(), np.nan), errors="coerce").astype(float).to_numpy()
 
 
@@ -372,13 +367,100 @@ def _scalar(v):
     return v
 
 
-def _round_keys(df, key, keys):
-    """Float key columns (Julian dates) are matched to 1e-6 so a JSON round trip keeps them equal."""
-    if not any(pd.api.types.is_float_dtype(df[k]) for k in key) or not len(df):
-        return keys
-    parts = [df[k].map(lambda v: f"{v:.6f}") if pd.api.types.is_float_dtype(df[k]) else df[k].astype(str)
-             for k in key]
-    return pd.concat(parts, axis=1).agg("|".join, axis=1)
+def _key_columns(fa: pd.DataFrame, fb: pd.DataFrame, key: list[str]):
+    """The key columns of both sides in one comparable form: a float key column (a Julian date, a mass) on
+    either side is rounded to 6 decimals on both, so a JSON round trip keeps it equal (matching to 1e-6; NaN
+    matches NaN); integer keys stay integers; anything else is compared as its string."""
+    ca, cb = {}, {}
+    for k in key:
+        a, b = fa[k], fb[k]
+        if _numeric_like(a) and _numeric_like(b) and (pd.api.types.is_float_dtype(a)
+                                                      or pd.api.types.is_float_dtype(b)):
+            ca[k], cb[k] = np.round(_as_float(a), 6), np.round(_as_float(b), 6)
+        elif pd.api.types.is_integer_dtype(a) and pd.api.types.is_integer_dtype(b):
+            ca[k], cb[k] = a.to_numpy(np.int64), b.to_numpy(np.int64)
+        else:
+            ca[k], cb[k] = a.astype(str).to_numpy(), b.astype(str).to_numpy()
+    return pd.DataFrame(ca), pd.DataFrame(cb)
+
+
+def _label(row: dict, key: list[str], frame_types: dict) -> str:
+    parts = []
+    for k in key:
+        v = row[k]
+        parts.append(f"{v:.6f}" if frame_types[k] and isinstance(v, (float, np.floating)) else str(v))
+    return "|".join(parts)
+
+
+class _KeyLabels:
+    """``labels[i]``: the printable key of row i of a frame (``a|b|c``, float keys with 6 decimals), made only
+    for the rows a report names."""
+
+    def __init__(self, df: pd.DataFrame, key: list[str]):
+        self.df, self.key = df, key
+        self.types = {k: pd.api.types.is_float_dtype(df[k]) for k in key}
+
+    def __getitem__(self, i: int) -> str:
+        return _label({k: self.df[k].iloc[i] for k in self.key}, self.key, self.types)
+
+    def many(self, idx) -> list[str]:
+        return [self[int(i)] for i in idx]
+
+
+def _match_rows(fa: pd.DataFrame, fb: pd.DataFrame, key: list[str]) -> dict:
+    """Rows of A and B paired by their key, vectorised (hash join, no per-row Python).
+
+    Returns ``ia``, ``ib`` (positions of the paired rows, in A's order; the first row of a duplicated key),
+    the counts and up to :data:`MAX_ONLY_LABELS` sorted labels of the rows only in A / only in B, and the
+    number of duplicated keys on both sides. When both sides hold the same keys in the same order (two runs
+    of the same code) the pairing is the identity and no join is made."""
+    ka, kb = _key_columns(fa, fb, key)
+    da, db = ka.duplicated(), kb.duplicated()
+    dup = int(da.sum() + db.sum())
+    if len(ka) == len(kb) and not dup and all(np.array_equal(ka[k].to_numpy(), kb[k].to_numpy()) for k in key):
+        ident = np.arange(len(ka))
+        return {"ia": ident, "ib": ident, "only_a": [], "only_b": [], "n_only_a": 0, "n_only_b": 0, "dup": 0}
+    ka = ka.assign(_ia=np.arange(len(ka)))[~da.to_numpy()]
+    kb = kb.assign(_ib=np.arange(len(kb)))[~db.to_numpy()]
+    j = ka.merge(kb, on=key, how="outer", sort=False)
+    paired = j[j["_ia"].notna() & j["_ib"].notna()].sort_values("_ia")
+    oa = j.loc[j["_ib"].isna(), "_ia"].to_numpy(np.int64)
+    ob = j.loc[j["_ia"].isna(), "_ib"].to_numpy(np.int64)
+    la, lb = _KeyLabels(fa, key), _KeyLabels(fb, key)
+    only_a = sorted(la.many(oa[:MAX_ONLY_LABELS]))
+    only_b = sorted(lb.many(ob[:MAX_ONLY_LABELS]))
+    return {"ia": paired["_ia"].to_numpy(np.int64), "ib": paired["_ib"].to_numpy(np.int64),
+            "only_a": only_a, "only_b": only_b, "n_only_a": int(oa.size), "n_only_b": int(ob.size), "dup": dup}
+
+
+def _lists_close_many(a: pd.Series, b: pd.Series, atol, rtol) -> np.ndarray:
+    """Element-wise :func:`_lists_close` of two aligned list columns; numeric lists of equal lengths are
+    compared in one flattened array."""
+    n = len(a)
+    av, bv = a.to_numpy(dtype=object), b.to_numpy(dtype=object)
+    none_a = np.fromiter((v is None or (isinstance(v, float) and math.isnan(v)) for v in av), bool, n)
+    none_b = np.fromiter((v is None or (isinstance(v, float) and math.isnan(v)) for v in bv), bool, n)
+    ok = none_a & none_b
+    live = ~none_a & ~none_b
+    la = np.fromiter((len(v) if live[i] else -1 for i, v in enumerate(av)), np.int64, n)
+    lb = np.fromiter((len(v) if live[i] else -1 for i, v in enumerate(bv)), np.int64, n)
+    cand = live & (la == lb)
+    idx = np.nonzero(cand)[0]
+    if idx.size:
+        try:
+            fa_ = np.concatenate([np.asarray(av[i], dtype=float).ravel() for i in idx])
+            fb_ = np.concatenate([np.asarray(bv[i], dtype=float).ravel() for i in idx])
+            if fa_.size != fb_.size:
+                raise ValueError("ragged")
+            good = _close(fa_, fb_, atol, rtol)
+            bounds = np.cumsum(la[idx])
+            bad_el = np.nonzero(~good)[0]
+            row_bad = np.zeros(idx.size, bool)
+            row_bad[np.searchsorted(bounds, bad_el, side="right")] = True
+            ok[idx] = ~row_bad
+        except (TypeError, ValueError):
+            ok[idx] = [_lists_close(av[i], bv[i], atol, rtol) for i in idx]
+    return ok
 
 
 def _lists_close(a, b, atol, rtol):
