@@ -47,12 +47,16 @@ def _pqw(i, node, peri):
 
 
 @njit(cache=True)
-def _root(r0, z0, z1):
-    """Eberly's root s of G(s) = (r0 z0/(s+r0))^2 + (z1/(s+1))^2 - 1 (z0, z1 > 0, r0 >= 1)."""
+def _root(r0, z0, z1, s0):
+    """Eberly's root s of G(s) = (r0 z0/(s+r0))^2 + (z1/(s+1))^2 - 1 (z0, z1 > 0, r0 >= 1).
+
+    Newton steps safeguarded by bisection on Eberly's bracket [z1 - 1, |(r0 z0, z1)| - 1]; ``s0`` (the
+    root of a neighbouring point) starts the iteration when it lies inside the bracket, else its left end.
+    The same root either way, to the 1e-16 relative stopping rule."""
     n0 = r0 * z0
     lo = z1 - 1.0
     hi = np.sqrt(n0 * n0 + z1 * z1) - 1.0
-    s = lo
+    s = s0 if lo < s0 < hi else lo
     for _ in range(200):
         a = n0 / (s + r0)
         b = z1 / (s + 1.0)
@@ -74,8 +78,9 @@ def _root(r0, z0, z1):
 
 
 @njit(cache=True)
-def point_ellipse_distance(e0, e1, y0, y1):
-    """Distance from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0."""
+def _point_ellipse(e0, e1, y0, y1, s0):
+    """(distance, Eberly root) from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0; the
+    root is NaN where the closed forms answer; ``s0`` warm-starts the root (:func:`_root`)."""
     y0 = abs(y0)
     y1 = abs(y1)
     if y1 > 0.0:
@@ -85,24 +90,31 @@ def point_ellipse_distance(e0, e1, y0, y1):
             g = z0 * z0 + z1 * z1 - 1.0
             if g != 0.0:
                 r0 = (e0 / e1) ** 2
-                s = _root(r0, z0, z1)
+                s = _root(r0, z0, z1, s0)
                 x0 = r0 * y0 / (s + r0)
                 x1 = y1 / (s + 1.0)
-                return np.sqrt((x0 - y0) ** 2 + (x1 - y1) ** 2)
-            return 0.0
-        return abs(y1 - e1)
+                return np.sqrt((x0 - y0) ** 2 + (x1 - y1) ** 2), s
+            return 0.0, np.nan
+        return abs(y1 - e1), np.nan
     numer0 = e0 * y0
     denom0 = e0 * e0 - e1 * e1
     if numer0 < denom0:
         xde0 = numer0 / denom0
         x0 = e0 * xde0
         x1 = e1 * np.sqrt(max(0.0, 1.0 - xde0 * xde0))
-        return np.sqrt((x0 - y0) ** 2 + x1 * x1)
-    return abs(y0 - e0)
+        return np.sqrt((x0 - y0) ** 2 + x1 * x1), np.nan
+    return abs(y0 - e0), np.nan
 
 
 @njit(cache=True)
-def _dist_to_orbit2(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
+def point_ellipse_distance(e0, e1, y0, y1):
+    """Distance from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0."""
+    return _point_ellipse(e0, e1, y0, y1, np.nan)[0]
+
+
+@njit(cache=True)
+def _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
+    """D(u) of the module docstring and the Eberly root of its in-plane distance (warm start ``s0``)."""
     cu = np.cos(u)
     su = np.sin(u)
     rx = a1 * (cu - e1) * P1[0] + b1 * su * Q1[0] - c2[0]
@@ -111,8 +123,13 @@ def _dist_to_orbit2(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
     X = rx * P2[0] + ry * P2[1] + rz * P2[2]
     Y = rx * Q2[0] + ry * Q2[1] + rz * Q2[2]
     h = rx * W2[0] + ry * W2[1] + rz * W2[2]
-    d = point_ellipse_distance(a2, b2, X, Y)
-    return np.sqrt(h * h + d * d)
+    d, s = _point_ellipse(a2, b2, X, Y, s0)
+    return np.sqrt(h * h + d * d), s
+
+
+@njit(cache=True)
+def _dist_to_orbit2(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
+    return _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, np.nan)[0]
 
 
 @njit(cache=True)
@@ -182,12 +199,16 @@ def moid_pair(a1, e1, i1, node1, peri1, a2, e2, i2, node2, peri2, n_grid):
     c2 = -a2 * e2 * P2
     du = 2.0 * np.pi / n_grid
     D = np.empty(n_grid)
+    s_prev = np.nan                         # each grid point's root starts the next one's iteration
     for k in range(n_grid):
-        D[k] = _dist_to_orbit2(k * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
-    best = np.inf
-    second = np.inf
-    ubest = 0.0
-    usecond = 0.0
+        D[k], s_prev = _dist_to_orbit2_ws(k * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s_prev)
+    # grid local minima (cyclically), refined smallest grid value first; a minimum whose rigorous lower
+    # bound on its bracket is above the best refined value (with the flag's 1e-6 margin) cannot hold the
+    # MOID nor be the near-equal second one, and is not refined. Bound: D is Lipschitz in u with constant
+    # L = a1 (|dr1/du| <= a1, and the distance to a fixed set is 1-Lipschitz), so on a cell [u_k, u_k+du]
+    # D >= (D_k + D_k+1 - L du) / 2.
+    kmin = np.empty(n_grid, dtype=np.int64)
+    nmin = 0
     flat = False
     for k in range(n_grid):
         dm = D[(k - 1) % n_grid]
@@ -195,12 +216,25 @@ def moid_pair(a1, e1, i1, node1, peri1, a2, e2, i2, node2, peri2, n_grid):
         if D[k] <= dm and D[k] <= dp:
             if D[k] == dm and D[k] == dp:
                 flat = True
-            u, f = _brent((k - 1) * du, (k + 1) * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
-            if f < best:
-                second, usecond = best, ubest
-                best, ubest = f, u
-            elif f < second:
-                second, usecond = f, u
+            kmin[nmin] = k
+            nmin += 1
+    order = np.argsort(D[kmin[:nmin]], kind="mergesort")
+    half_ldu = 0.5 * a1 * du
+    best = np.inf
+    second = np.inf
+    ubest = 0.0
+    usecond = 0.0
+    for q in range(nmin):
+        k = kmin[order[q]]
+        lb = min(D[(k - 1) % n_grid], D[(k + 1) % n_grid]) * 0.5 + 0.5 * D[k] - half_ldu
+        if lb > best * (1.0 + 2e-6):
+            continue
+        u, f = _brent((k - 1) * du, (k + 1) * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
+        if f < best:
+            second, usecond = best, ubest
+            best, ubest = f, u
+        elif f < second:
+            second, usecond = f, u
     flag = 0
     if flat:
         flag = 2
