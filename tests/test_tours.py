@@ -208,6 +208,32 @@ def test_mass_fit_recovers_the_mass_from_noise_free_ranges():
     assert signal > 1.0                       # mm
 
 
+def test_shared_model_ranges_change_no_estimate_and_save_propagations():
+    """Both model sides of one flyby against one ModelRanges give, bit for bit, the estimates of one call per
+    side (which propagates every test mass of every fit), with fewer propagations than cost evaluations."""
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([1.0, 29.0, 4.0])
+    win = dfm.Window(cadence_s=3600.0)
+    grid = dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2)
+    sides = ("eq16", "noise_free")
+    alone = {s: dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid, np.random.default_rng(k), 3, s)[0]
+             for k, s in enumerate(sides)}
+    shared, _ = dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid,
+                             tuple(np.random.default_rng(k) for k in range(2)), 3, sides)
+    for s in sides:
+        assert np.array_equal(alone[s], shared[s])
+    y0 = dfm.propagate(dfm.state_at_flyby(r, v, 8.0, 1.0), 0.0, -win.before_s, dfm.G_KM3_KG_S2 * 3e10)
+    t = win.grid()
+    model = dfm.ModelRanges(y0, -win.before_s, t)
+    meas = model(3e10) + np.random.default_rng(1).normal(0.0, 5e-7, t.size)
+    for _ in range(3):
+        dfm.fit_mass(y0, -win.before_s, t, meas, grid, model=model)
+    assert model.n_calls == 3 * (13 + 2 * 7) + 1 and model.n_propagations < model.n_calls / 2
+    assert np.array_equal(model(1e9), dfm.ranges_km(y0, -win.before_s, t, dfm.G_KM3_KG_S2 * 1e9))
+    with pytest.raises(ValueError, match="one generator per model side"):
+        dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid, (np.random.default_rng(0),), 3, sides)
+
+
 def test_periapsis_tends_to_the_impact_parameter():
     s = np.array([3.0, 100.0, 0.0])
     w = np.array([0.0, -9.0, 0.0])

@@ -176,18 +176,56 @@ class FitGrid:
 MODEL_SIDES = ("eq16", "noise_free")
 
 
-def cost(y0, t0, t_grid, measured, mass_kg: float, model_sigma_km: float = 0.0, rng=None) -> float:
-    """Eq. 15 at test mass ``mass_kg``; with ``model_sigma_km`` > 0 the model side carries Eq. 16's fresh noise."""
-    r = ranges_km(y0, t0, t_grid, G_KM3_KG_S2 * mass_kg)
+def cost(y0, t0, t_grid, measured, mass_kg: float, model_sigma_km: float = 0.0, rng=None,
+         model=None) -> float:
+    """Eq. 15 at test mass ``mass_kg``; with ``model_sigma_km`` > 0 the model side carries Eq. 16's fresh noise.
+
+    ``model``: a :class:`ModelRanges` of the same (y0, t0, t_grid) to take R_sc(t, z) from (a cache);
+    ``None`` propagates."""
+    r = model(mass_kg) if model is not None else ranges_km(y0, t0, t_grid, G_KM3_KG_S2 * mass_kg)
     if model_sigma_km > 0.0:
         r = r + rng.normal(0.0, model_sigma_km, r.size)
     return float(np.sum((measured - r) ** 2))
 
 
-def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.0, rng=None) -> float:
-    """Grid then finer grid on the test mass (Eq. 15; Eq. 16 when model_sigma_km > 0). Returns kg."""
+class ModelRanges:
+    """R_sc(t_i, z): the noise-free model ranges (km) of one flyby at test mass z (kg), each z propagated once.
+
+    The model side of Eq. 15/16 depends on the test mass only (the initial state y0 at -T_c1 and the sample
+    times are those of the flyby), not on the noise realisation: the coarse grid and, mostly, the first finer
+    grids are the same test masses for every realisation and both model sides, so one flyby's fits share
+    them. Values are exactly those of :func:`ranges_km` (the same propagation); ``n_propagations`` counts
+    the ones made. Memory: one float array of the sample count per distinct z."""
+
+    def __init__(self, y0, t0_s: float, t_grid_s):
+        self.y0, self.t0, self.t = y0, float(t0_s), np.asarray(t_grid_s, dtype=float)
+        self._cache: dict[float, np.ndarray] = {}
+        self.n_calls = 0
+
+    @property
+    def n_propagations(self) -> int:
+        return len(self._cache)
+
+    def __call__(self, mass_kg: float) -> np.ndarray:
+        self.n_calls += 1
+        z = float(mass_kg)
+        r = self._cache.get(z)
+        if r is None:
+            r = ranges_km(self.y0, self.t0, self.t, G_KM3_KG_S2 * z)
+            r.setflags(write=False)
+            self._cache[z] = r
+        return r
+
+
+def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.0, rng=None,
+             model: ModelRanges | None = None) -> float:
+    """Grid then finer grid on the test mass (Eq. 15; Eq. 16 when model_sigma_km > 0). Returns kg.
+
+    ``model``: a shared :class:`ModelRanges` of this flyby (same estimates, fewer propagations)."""
+    model = model if model is not None else ModelRanges(y0, t0, t_grid)
+
     def e_of(z):
-        return np.array([cost(y0, t0, t_grid, measured, m, model_sigma_km, rng) for m in z])
+        return np.array([cost(y0, t0, t_grid, measured, m, model_sigma_km, rng, model) for m in z])
 
     z = np.logspace(grid.log10_min, grid.log10_max, grid.n_coarse)
     e = e_of(z)
@@ -200,14 +238,21 @@ def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.
 
 
 def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
-             rng: np.random.Generator, n_runs: int, model_side: str = "eq16"):
+             rng, n_runs: int, model_side="eq16"):
     """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), signal mm).
 
     ``model_side``: ``eq16`` (fresh ISR noise on the model at every cost evaluation, the study's Eq. 16)
-    or ``noise_free`` (see the module docstring).
+    or ``noise_free`` (see the module docstring). A tuple of sides (with a tuple of generators, one per
+    side, in ``rng``) fits every side of this flyby against one shared :class:`ModelRanges` and returns
+    ({side: estimates}, signal mm); each side's estimates are those of a call with that side alone.
     """
-    if model_side not in MODEL_SIDES:
-        raise ValueError(f"model_side must be one of {MODEL_SIDES}, got {model_side!r}")
+    sides = tuple(model_side) if isinstance(model_side, (tuple, list)) else (model_side,)
+    rngs = tuple(rng) if isinstance(model_side, (tuple, list)) else (rng,)
+    for side in sides:
+        if side not in MODEL_SIDES:
+            raise ValueError(f"model_side must be one of {MODEL_SIDES}, got {side!r}")
+    if len(rngs) != len(sides):
+        raise ValueError(f"one generator per model side: {len(sides)} sides, {len(rngs)} generators")
     yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
     gm = G_KM3_KG_S2 * mass_kg
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
@@ -216,11 +261,17 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
     unperturbed = ranges_km(y0, -win.before_s, t, 0.0)
     signal_mm = float(np.max(np.abs(truth - unperturbed)) * 1e6)
     sigma_km = sigma_isr_mm * 1e-6
-    est = np.empty(n_runs)
-    for k in range(n_runs):
-        meas = truth + rng.normal(0.0, sigma_km, truth.size)
-        est[k] = fit_mass(y0, -win.before_s, t, meas, grid, sigma_km if model_side == "eq16" else 0.0, rng)
-    return est, signal_mm
+    model = ModelRanges(y0, -win.before_s, t)
+    out = {}
+    for side, g in zip(sides, rngs):
+        est = np.empty(n_runs)
+        for k in range(n_runs):
+            meas = truth + g.normal(0.0, sigma_km, truth.size)
+            est[k] = fit_mass(y0, -win.before_s, t, meas, grid, sigma_km if side == "eq16" else 0.0, g, model)
+        out[side] = est
+    if isinstance(model_side, (tuple, list)):
+        return out, signal_mm
+    return out[sides[0]], signal_mm
 
 
 def periapsis_km(rel_r, rel_v, gm_ast: float) -> float:

@@ -11,6 +11,8 @@ speeds km/s; times s; frame heliocentric ECLIPJ2000 (the flyby geometry of
 
 from __future__ import annotations
 
+import itertools
+
 import logging
 
 import numpy as np
@@ -154,26 +156,34 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         s = sens[sens.designation == des]
         return float(s.iloc[int(np.argmin(np.abs(np.log10(s.true_mass_kg) - np.log10(mass))))]["most_likely_km"])
 
+    # one job per flyby (asteroid, mass, case): its model sides share the model ranges of its test masses
+    # (dual_flyby.ModelRanges); each side keeps its own generator, so the estimates are those of one job
+    # per side
+    sides = tuple(fl["model_side"])
     jobs = []
     for km in range(len(geo)):
         des = geo.designation.iat[km]
         for kk, m in enumerate(fl["masses_kg"]):
-            for side in fl["model_side"]:
-                jobs.append((km, kk, float(m), float(fl["flyby_km"]), "nominal", side))
-                jobs.append((km, kk, float(m), mode_for(des, m), "most_likely", side))
+            jobs.append((km, kk, float(m), float(fl["flyby_km"]), "nominal"))
+            jobs.append((km, kk, float(m), mode_for(des, m), "most_likely"))
 
     def run(args):
-        km, kk, mass, dist, case, side = args
+        km, kk, mass, dist, case = args
         g = geo.iloc[km]
         # the noise-free side keeps the seeds it had before Eq. 16 was added; Eq. 16 draws its own stream
-        rng = generator(seed, 20, km, kk, 0 if case == "nominal" else 1, *(() if side == "noise_free" else (1,)))
-        return dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rng,
-                            fl["n_noise_runs"], side)
+        rngs = tuple(generator(seed, 20, km, kk, 0 if case == "nominal" else 1,
+                               *(() if side == "noise_free" else (1,))) for side in sides)
+        return dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rngs,
+                            fl["n_noise_runs"], sides)
 
-    res = pmap(run, jobs, threads, Progress(log, len(jobs), "mass fits (asteroid x mass x case x side)").update)
+    res = pmap(run, jobs, threads, Progress(log, len(jobs), "mass fits (asteroid x mass x case, every model side)").update)
     rows = []
-    for (km, kk, mass, dist, case, side), (est, signal_mm) in zip(jobs, res):
-        for r, e in enumerate(est):
+    by_job = {(km, kk, case): (mass, dist, out) for (km, kk, mass, dist, case), out in zip(jobs, res)}
+    # rows in the order asteroid, mass, side, case, run
+    for km, kk, side, case in itertools.product(range(len(geo)), range(len(fl["masses_kg"])), sides,
+                                                ("nominal", "most_likely")):
+        mass, dist, (est_by_side, signal_mm) = by_job[(km, kk, case)]
+        for r, e in enumerate(est_by_side[side]):
             rows.append({"designation": geo.designation.iat[km], "diameter_m": geo.diameter_m.iat[km],
                          "true_mass_kg": mass, "flyby_km": dist, "case": case, "model_side": side,
                          "v_rel_kms": geo.vflyby_kms.iat[km],
