@@ -13,6 +13,7 @@ ingest:
   cache_dir: resources/cache
   n_batches: 8              # shards of the catalogue / target list (parallel jobs)
   timeout_s: 60             # live services only
+  retries: 2                # live services: further attempts after a failure (doubling pause from 1 s)
 
 catalog:
   max_bad_fraction: 0.01    # more malformed records than this share stops the run
@@ -40,6 +41,7 @@ ephemerides:
   step_hours: 6
 
 covariances:
+  source: modelled          # modelled (offline model) | sbdb | neocc | neodys (service covariance, mapped to the encounter)
   n_sim_obs: 120
   min_elongation_deg: 60
   default_rms_arcsec: 0.5

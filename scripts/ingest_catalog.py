@@ -7,7 +7,7 @@ from neoflyby.runlog import rule_logging
 sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "catalog") as log:
-    path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s)
+    path, ident = catalog_file(p.source, p.catalog_path, p.cache_dir, p.timeout_s, p.retries)
     df, bad, info = mpc.parse_catalog_logged(path, p.max_bad_fraction, log)
     n_parsed = len(df)
     if p.select:

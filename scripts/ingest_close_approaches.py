@@ -15,7 +15,7 @@ with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
     log.info("read %s: %d orbits in batch %d/%d", sm.input.catalog, len(part), p.batch, p.n_batches)
     start, end = window_tdb_jd(p.start_utc, p.end_utc)
     if p.source == "live":
-        ca, ident = live.CneosClient(p.cache_dir, p.timeout_s).close_approaches(
+        ca, ident = live.CneosClient(p.cache_dir, p.timeout_s, retries=p.retries).close_approaches(
             p.start_utc, p.end_utc, p.dist_max_au, designations=list(part["designation"]))
         ca = live.attach_catalog_columns(ca, part, p.albedo_default)
         failed = []

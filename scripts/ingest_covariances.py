@@ -15,11 +15,13 @@ with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
     cat = read_parquet(sm.input.catalog)
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
     ctx = model_context(p.propagator)
-    if p.source == "live":
-        cov, ident = live.SbdbClient(p.cache_dir, p.timeout_s).covariances(part, cat, ctx)
-        inputs = {"sbdb": ident}
+    s = p.settings
+    if s["source"] != "modelled":
+        # a service's covariance (SBDB, NEOCC, NEODyS), converted and mapped to each encounter
+        cov, ident = live.service_covariances(s["source"], part, ctx, p.cache_dir, p.timeout_s, retries=p.retries,
+                                              log=log)
+        inputs = {s["source"]: ident}
     else:
-        s = p.settings
         cov = ingest.covariances(part, cat, ctx, s["n_sim_obs"], s["min_elongation_deg"], s["default_rms_arcsec"],
                                  s["prior_sigma_pos_au"], s["prior_sigma_vel_kms"])
         inputs = {**read_meta(sm.input.targets).get("inputs", {}), "de421": de421_identity()}

@@ -15,7 +15,7 @@ with rule_logging(sm.log[0], f"ephemerides_batch {p.batch}") as log:
     cat = read_parquet(sm.input.catalog)
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
     if p.source == "live":
-        eph, ident = live.HorizonsClient(p.cache_dir, p.timeout_s).encounter_vectors(
+        eph, ident = live.HorizonsClient(p.cache_dir, p.timeout_s, retries=p.retries).encounter_vectors(
             part, p.half_window_days, p.step_hours)
         inputs = {"horizons": ident}
     else:

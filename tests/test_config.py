@@ -227,3 +227,19 @@ def test_derived_values_follow_the_spacecraft_and_cannot_be_set_apart():
     with pytest.raises(ConfigError, match=r"'low_thrust.isp_s': derived from spacecraft.cubesat.low_thrust.isp_s"):
         validate_config(bad)
 
+
+
+def test_live_overlay_validates_alone_and_over_the_test_configuration():
+    """config/live.yaml (the README's "today's sky") merges and validates over the main configuration and
+    over the small test overlay; it switches the sources and the window only."""
+    import yaml
+
+    from neoflyby.config import load_overlay, merge, validate_config
+
+    live = load_overlay(ROOT / "config" / "live.yaml")
+    assert live["ingest"]["source"] == "live" and live["covariances"]["source"] == "sbdb"
+    assert live["window"] == {"start_utc": "2027-01-01", "end_utc": "2035-12-31"}
+    small = load_overlay(ROOT / "tests" / "config" / "config.yaml")
+    both = merge(small, yaml.safe_load((ROOT / "config" / "live.yaml").read_text()))
+    validate_config(both)
+    assert both["catalog"]["select"] == small["catalog"]["select"] and both["ingest"]["source"] == "live"

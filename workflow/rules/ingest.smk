@@ -14,6 +14,7 @@ rule catalog:
         select=config["catalog"]["select"],
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["ingest"]
@@ -41,6 +42,7 @@ rule close_approaches_batch:
         propagator=propagator_params(),
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
@@ -87,6 +89,7 @@ rule ephemerides_batch:
         propagator=propagator_params(),
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
@@ -113,6 +116,7 @@ rule covariances_batch:
         propagator=propagator_params(),
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     threads: 1
     conda:
         "../envs/neoflyby.yaml"

@@ -13,6 +13,7 @@ rule tours_catalog:
         max_bad_fraction=config["catalog"]["max_bad_fraction"],
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
         catalog_stride=config["tours"]["catalog_stride"],
         diameter_max_m=config["tours"]["diameter_max_m"],
         albedo_default=config["targets"]["albedo_default"],

@@ -23,14 +23,14 @@ def window_tdb_jd(start_utc: str, end_utc: str) -> tuple[float, float]:
     return float(a), float(b)
 
 
-def catalog_file(source: str, catalog_path, cache_dir, timeout_s) -> tuple:
+def catalog_file(source: str, catalog_path, cache_dir, timeout_s, retries: int = 2) -> tuple:
     """(path, identity) of the MPC orbit file a rule reads: the live NEA.txt (cached) or the configured file."""
     from ..io import file_sha256
 
     if source == "live":
         from . import live
 
-        return live.MpcClient(cache_dir, timeout_s).nea_txt()
+        return live.MpcClient(cache_dir, timeout_s, retries=retries).nea_txt()
     return catalog_path, {"file": str(catalog_path), "sha256": file_sha256(catalog_path)}
 
 

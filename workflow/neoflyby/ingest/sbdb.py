@@ -1,0 +1,141 @@
+"""JPL Small-Body Database through ``astroquery.jplsbdb``: orbit solution, covariance, physical parameters.
+
+Transport and parsing are astroquery's: the query is built and sent by ``SBDBClass.query_async``
+(``full_precision``, ``covariance='mat'``, ``phys``) and the answer read by the class's own parser (the one
+``SBDB.query`` applies), so the raw text can sit in the verified cache (:mod:`.raw_cache`) between the two.
+
+The covariance (``orbit.covariance``) is given for the cometary set (e, q, tp, node, peri, i) and any
+non-gravitational parameters (``A1``, ``A2``, ``A3``, ``RHO``, ``AMRAT``) at its own epoch, with the elements
+at that epoch in ``covariance.elements`` when it differs from the orbit's epoch (else the orbit's elements
+are those). It is converted to the pipeline's heliocentric ECLIPJ2000 Cartesian covariance with the
+analytic Jacobian of :mod:`neoflyby.element_covariance` (non-gravitational parameters marginalised).
+Epochs are TDB Julian dates (SBDB's ``epoch`` and ``tp`` are TDB).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import GM_SUN
+from ..element_covariance import covariance_to_cartesian
+from .raw_cache import LiveSourceError, RawCache
+
+URL = "https://ssd-api.jpl.nasa.gov/sbdb.api"
+COMETARY = ["e", "q", "tp", "node", "peri", "i"]          # covariance labels
+_ELEMENT_KEYS = {"e": "e", "q": "q", "tp": "tp", "node": "om", "peri": "w", "i": "i"}
+_UNITS = {"e": None, "q": "AU", "tp": "d", "node": "deg", "peri": "deg", "i": "deg"}
+
+
+class _Response:
+    """The piece of ``requests.Response`` astroquery's parser reads."""
+
+    def __init__(self, text: str, url: str = URL):
+        self.text, self.url, self.status_code = text, url, 200
+        self.content = text.encode()
+
+    def raise_for_status(self):
+        return None
+
+
+def _value(x, unit: str | None):
+    if hasattr(x, "to_value"):
+        return float(x.to_value(unit)) if unit else float(x.value)
+    return float(x)
+
+
+def parse(text: str, designation: str = "") -> dict:
+    """An SBDB API answer (JSON text) -> astroquery's parsed dictionary; LiveSourceError on a wrong-shaped
+    answer or an object the service does not know."""
+    from astroquery.jplsbdb import SBDBClass
+
+    q = SBDBClass()
+    q._return_raw, q._uri = False, None
+    try:
+        d = q._parse_result(_Response(text))
+    except ValueError as exc:                 # astroquery: unreadable answer or an error code of the API
+        raise LiveSourceError(f"sbdb: answer for {designation!r} not usable ({exc})") from None
+    if "orbit" not in d:
+        msg = d.get("message") or (f"{len(d['list'])} objects match" if "list" in d else "no orbit in the answer")
+        raise LiveSourceError(f"sbdb does not know object {designation!r} as one body ({msg})")
+    return d
+
+
+def solution(d: dict, designation: str = "") -> dict:
+    """Orbit solution with covariance from a parsed answer: {designation, solution_id, producer,
+    epoch_tdb_jd, labels, elements (6,) cometary, cov (n x n, service units), state (6,) km km/s,
+    P (6, 6) Cartesian, H, diameter_m, albedo}."""
+    orb = d["orbit"]
+    cov = orb.get("covariance")
+    if not cov or "data" not in cov:
+        raise LiveSourceError(f"sbdb: no covariance for {designation!r} (asked with cov=mat); its orbit "
+                              f"{orb.get('orbit_id')} has none")
+    labels = [str(x) for x in cov["labels"]]
+    if labels[:6] != COMETARY:
+        raise LiveSourceError(f"sbdb: covariance labels {labels} for {designation!r}; expected {COMETARY} first")
+    C = np.asarray(cov["data"], dtype=float)
+    if C.shape != (len(labels), len(labels)):
+        raise LiveSourceError(f"sbdb: covariance of shape {C.shape} for {len(labels)} labels ({designation!r})")
+    epoch = _value(cov["epoch"], "d")
+    src = cov.get("elements") or orb["elements"]
+    if "elements" not in cov and abs(_value(orb["epoch"], "d") - epoch) > 1e-6:
+        raise LiveSourceError(f"sbdb: covariance epoch {epoch} differs from the orbit epoch and the answer "
+                              f"gives no elements at it ({designation!r})")
+    try:
+        el = np.array([_value(src[_ELEMENT_KEYS[k]], _UNITS[k]) for k in COMETARY])
+        x, P = covariance_to_cartesian("cometary", el, C, epoch, GM_SUN)
+    except (KeyError, ValueError) as exc:
+        raise LiveSourceError(f"sbdb: covariance of {designation!r} not usable ({exc})") from None
+    phys = d.get("phys_par") or {}
+
+    def phys_value(k, unit=None):
+        try:
+            return _value(phys[k], unit) if k in phys and phys[k] is not None else None
+        except (TypeError, ValueError):
+            return None
+
+    diam = phys_value("diameter", "km")
+    return {"designation": designation, "solution_id": str(orb.get("orbit_id")), "producer": orb.get("producer"),
+            "epoch_tdb_jd": epoch, "labels": labels, "kind": "cometary", "elements": el, "cov": C, "state": x,
+            "P": P, "H": phys_value("H"), "diameter_m": None if diam is None else 1000.0 * diam,
+            "albedo": phys_value("albedo")}
+
+
+class SbdbClient:
+    SERVICE = "sbdb"
+
+    def __init__(self, cache_dir, timeout_s=60.0, session=None, retries=2):
+        self.cache = RawCache(cache_dir, self.SERVICE, timeout_s, session, retries)
+        self.timeout_s = timeout_s
+
+    def query_payload(self, sstr: str) -> dict:
+        from astroquery.jplsbdb import SBDBClass
+
+        return dict(SBDBClass().query_async(sstr, full_precision=True, covariance="mat", phys=True,
+                                            get_query_payload=True))
+
+    def orbit(self, designation: str) -> tuple[dict, dict]:
+        """(solution dict of :func:`solution`, response identity) of one object."""
+        from astroquery.jplsbdb import SBDBClass
+        from astroquery.jplsbdb import core as sbdb_core
+
+        sstr = search_string(designation)
+        payload = self.query_payload(sstr)
+
+        def transport():
+            sbdb_core.TIMEOUT = self.timeout_s
+            return SBDBClass().query_async(sstr, full_precision=True, covariance="mat", phys=True, cache=False)
+
+        def validate(text):
+            return solution(parse(text, designation), designation)
+
+        text, ident = self.cache.get(URL, payload, transport=transport, validate=validate)
+        return solution(parse(text, designation), designation), ident
+
+
+def search_string(designation: str) -> str:
+    """SBDB search string: the number of a numbered object (``(99942) Apophis`` -> ``99942``), else the
+    designation."""
+    d = str(designation).strip()
+    if d.startswith("(") and ")" in d:
+        return d[1: d.index(")")]
+    return d
