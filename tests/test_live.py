@@ -243,3 +243,34 @@ def test_a_wrong_shaped_answer_is_never_cached(tmp_path):
     assert not (tmp_path / "cneos_cad").exists()
     with pytest.raises(LiveSourceError, match="count 3 but holds 0 rows"):
         cad.parse(json.dumps({"count": "3", "fields": cad.NEED, "data": []}))
+
+
+def test_a_neocc_covariance_reaches_the_encounter_row_naming_its_solution(tmp_path):
+    """covariances.source neocc end to end on the recorded Apophis .ke1: parsed, converted, mapped to the
+    2029 encounter by the ingest n-body STM; the row names the service, the file and the solution epoch.
+    The linear map is checked against two propagated neighbours of the nominal state (1-sigma offsets)."""
+    from neoflyby import timescales as ts
+    from neoflyby.dynamics.nbody import propagate_state
+    from neoflyby.ingest.rulectx import model_context
+
+    ctx = model_context({"bodies": ["mercury", "venus", "earth", "moon", "mars", "jupiter", "saturn", "uranus",
+                                    "neptune"], "gr": True})
+    ca = 2462240.4071873766
+    text = (FIX / "oef" / "neocc" / "99942.ke1").read_text()
+    targets = pd.DataFrame({"designation": ["(99942) Apophis"], "ca_tdb_jd": [ca]})
+    cov, ident = live.service_covariances("neocc", targets, ctx, tmp_path, session=Replay(text))
+    r = cov.iloc[0]
+    assert r["source"] == "neocc" and r["solution_id"].startswith("99942.ke1")
+    assert r["solution_epoch_tdb_jd"] == pytest.approx(2461000.5, abs=1e-6) and ident["queries"] == 1
+    P = r[[f"cov_{i}{j}" for i in range(6) for j in range(6)]].to_numpy(float).reshape(6, 6)
+    assert np.allclose(P, P.T) and 1.0 < r["sigma3_pos_km"] < 20.0
+    # linearity: a 1-sigma offset along the epoch covariance's main axis lands where Phi maps it
+    sol, _ = live.service_solution(oef.NeoccClient(tmp_path, session=NoNetwork()), "(99942) Apophis")
+    w, V = np.linalg.eigh(sol["P"])
+    dx = V[:, -1] * np.sqrt(w[-1])
+    et0, et1 = float(ts.jd_to_et(sol["epoch_tdb_jd"])), float(ts.jd_to_et(ca))
+    x0, Phi = propagate_state(ctx, et0, sol["state"], et1, stm=True)
+    xp, _ = propagate_state(ctx, et0, sol["state"] + dx, et1, stm=True)
+    lin = Phi @ dx
+    assert np.linalg.norm((np.asarray(xp) - np.asarray(x0))[:3] - lin[:3]) < 0.01 * np.linalg.norm(lin[:3])
+    assert np.allclose(Phi @ sol["P"] @ Phi.T, P, rtol=1e-9, atol=1e-12 * np.abs(P).max())

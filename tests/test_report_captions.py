@@ -42,4 +42,4 @@ def test_a_missing_caption_or_field_is_an_error_naming_it(tmp_path):
     with pytest.raises(CaptionError, match="no caption named 'nope'"):
         page.cap("nope")
     with pytest.raises(CaptionError, match="'sigma3_histogram' needs 'n'"):
-        page.cap("sigma3_histogram", model="x", median_km=1.0)
+        page.cap("sigma3_histogram", model="x", method="y", median_km=1.0)

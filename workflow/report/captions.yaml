@@ -15,9 +15,16 @@ data_counts: >-
   Ingest counts. Window {window[start_utc]} to {window[end_utc]}; {src}.
 
 sigma3_histogram: >-
-  A-priori 3-sigma position uncertainty at the Earth encounter for {n} target encounters (model <code>{model}</code>:
-  simulated astrometry over the observed arc with the catalogue r.m.s., mapped through the STM); median
-  {median_km:.0f} km. {src}.
+  A-priori 3-sigma position uncertainty at the Earth encounter for {n} target encounters (source <code>{model}</code>:
+  {method}); median {median_km:.0f} km. {src}.
+
+cad_crosscheck: >-
+  Live mode: the pipeline's own close approaches (the same catalogue orbits propagated in the ingest n-body
+  model) against the CNEOS close-approach table for the window and distance limit ({close_approaches[dist_max_au]}
+  au): each CNEOS approach paired with the pipeline's approach of the same object nearest in time within a day.
+  A large difference or a miss comes mostly from orbits that changed between the catalogue's solution and JPL's
+  (short arcs); <code>python -m neoflyby.diagnostics.cad_crosscheck</code> splits them by the MPC uncertainty
+  parameter. {src}.
 
 halo: >-
   Corrected halo orbits (mu = {cr3bp[mu]}, target extents {halo[extents_km]} km, family {halo[family]}).

@@ -30,7 +30,9 @@ rule close_approaches_batch:
     input:
         catalog=A("catalog"),
     output:
-        shard("close_approaches"),
+        ca=shard("close_approaches"),
+        # live mode: the CNEOS rows paired with the pipeline's own approaches of the same orbits
+        **({"crosscheck": shard("cad_crosscheck")} if LIVE else {}),
     params:
         source=config["ingest"]["source"],
         batch=lambda wc: int(wc.batch),

@@ -8,7 +8,7 @@ REPORT_INPUTS = ["catalog", "close_approaches", "targets", "covariances", "ephem
                  "agreement_json", "polar", "comparisons_csv", "per_departure_csv", "lt_facts", "refine_figures",
                  "ground_campaign", "navigation_baseline", "navigation_scenarios", "initial_orbits", "sequences",
                  "reference_tour", "acquisition", "reachable", "lidar_isr", "lidar_max_range", "mass_summary",
-                 "mass_sensitivity"]
+                 "mass_sensitivity"] + (["cad_crosscheck"] if LIVE else [])
 
 
 rule report:

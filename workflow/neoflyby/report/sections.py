@@ -53,9 +53,28 @@ def data(page: Page, inp: dict, counts: dict):
         cov = _read(inp, "covariances")
         p = page.new_figure("sigma3_histogram.png")
         figures.sigma_histogram(cov, p)
+        src = str(cov["source"].iloc[0]) if len(cov) else "none"
+        method = ("simulated astrometry over the observed arc with the catalogue r.m.s., mapped through the STM"
+                  if src.startswith("modelled") else
+                  "the service's published covariance of its solution, converted to Cartesian with an analytic "
+                  "Jacobian and mapped through the STM")
         page.drawn(p, "uncertainty histogram", page.cap(
-            "sigma3_histogram", n=len(cov), model=html.escape(str(cov["source"].iloc[0])),
+            "sigma3_histogram", n=len(cov), model=html.escape(src), method=method,
             median_km=float(np.median(cov["sigma3_pos_km"]))))
+    if "cad_crosscheck" in inp:
+        xc = _read(inp, "cad_crosscheck")
+        f = xc[xc["found"]]
+        ad = np.abs(f["ddist_km"].to_numpy())
+        page.table(pd.DataFrame([
+            {"quantity": "CNEOS approaches of catalogue objects", "value": len(xc)},
+            {"quantity": "found by the pipeline (within 1 day)", "value": len(f)},
+            {"quantity": "missed", "value": int((~xc["found"]).sum())},
+            {"quantity": "median |distance difference| (km)", "value": f"{np.median(ad):.1f}" if len(f) else "-"},
+            {"quantity": "95th percentile |distance difference| (km)",
+             "value": f"{np.percentile(ad, 95):.1f}" if len(f) else "-"},
+            {"quantity": "median |time difference| (min)",
+             "value": f"{np.median(np.abs(f['dt_min'])):.2f}" if len(f) else "-"}]), "cad_crosscheck",
+            page.cap("cad_crosscheck"))
 
 
 def cr3bp(page: Page, inp: dict):
