@@ -469,3 +469,33 @@ def _planned_rules(out: str) -> set[str]:
             break
         names.add(parts[0])
     return names
+
+
+def test_query_commands_answer_from_the_finished_run(run, capsys, tmp_path):
+    """`neoflyby flybys` lists every feasible design of both models with its refinements and navigation
+    class; filters select; `neoflyby show` names the asteroid's encounters; a missing run is exit 2."""
+    import json
+
+    from neoflyby import cli
+
+    wd = run[0] if isinstance(run, tuple) else run
+    res = wd / "results"
+    feas = sum(int(pd.read_parquet(res / f"impulsive/{m}.parquet")["feasible"].sum()) for m in ("cr3bp", "ephemeris"))
+    assert cli.main(["flybys", "--results", str(res), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n"] == feas > 0
+    rows = out["rows"]
+    assert {r["model"] for r in rows} <= {"cr3bp", "ephemeris"} and all(r["navigation"] for r in rows)
+    cheap = min(r["dv_ms"] for r in rows)
+    assert cli.main(["flybys", "--results", str(res), "--dv-max", str(cheap), "--csv"]) == 0
+    csv = capsys.readouterr().out.strip().splitlines()
+    assert len(csv) == 1 + sum(r["dv_ms"] <= cheap for r in rows) and csv[0].startswith("designation,")
+    des = rows[0]["designation"]
+    assert cli.main(["show", des, "--results", str(res), "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["designation"] == des and len(shown["flybys"]) == sum(r["designation"] == des for r in rows)
+    assert shown["encounters"]
+    assert cli.main(["show", "1999 NOPE", "--results", str(res)]) == 2
+    assert "not a target" in capsys.readouterr().err
+    assert cli.main(["flybys", "--results", str(tmp_path / "none")]) == 2
+    assert "no results directory" in capsys.readouterr().err

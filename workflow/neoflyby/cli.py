@@ -396,6 +396,111 @@ def _cmd_config_doc(a) -> int:
     return 0
 
 
+# --- questions to a finished run: neoflyby flybys / neoflyby show -------------------------------------------------
+
+_TABLE_COLS = [("designation", "asteroid", "{}"), ("encounter_utc", "encounter (UTC)", "{:.16}"),
+               ("lpoint", "L", "{}"), ("departure_index", "dep", "{:d}"), ("model", "model", "{}"),
+               ("dv_ms", "dV m/s", "{:.1f}"), ("tof_days", "TOF d", "{:.1f}"), ("v_flyby_kms", "v km/s", "{:.2f}"),
+               ("quasi_impulsive_dv_ms", "QI m/s", "{:.1f}"), ("low_thrust_dv_ms", "LT m/s", "{:.1f}"),
+               ("navigation", "navigation", "{}")]
+
+
+def _text_table(df, cols=_TABLE_COLS) -> str:
+    import pandas as pd
+
+    cells = [[head for _, head, _ in cols]]
+    for r in df.itertuples(index=False):
+        row = []
+        for c, _, fmt in cols:
+            v = getattr(r, c)
+            if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
+                row.append("-")
+            else:
+                row.append(fmt.format(int(v) if fmt == "{:d}" else v))
+        cells.append(row)
+    w = [max(len(row[k]) for row in cells) for k in range(len(cols))]
+    lines = ["  ".join(x.ljust(w[k]) for k, x in enumerate(row)).rstrip() for row in cells]
+    lines.insert(1, "  ".join("-" * n for n in w))
+    return "\n".join(lines)
+
+
+def _emit(df, a) -> None:
+    if a.json:
+        dump_json({"n": int(len(df)), "rows": json.loads(df.to_json(orient="records"))}, sys.stdout)
+    elif a.csv:
+        df.to_csv(sys.stdout, index=False)
+    else:
+        print(_text_table(df) if len(df) else "no flyby matches")
+
+
+def _cmd_flybys(a) -> int:
+    from .flyby_catalogue import view
+
+    try:
+        df = view.flyby_rows(a.results)
+    except view.RunIncomplete as exc:
+        print(f"neoflyby flybys: {exc}", file=sys.stderr)
+        return 2
+    out = view.select(df, a.lpoint, a.year, a.dv_max, a.model, a.asteroid)
+    out = out.sort_values(a.sort, kind="mergesort").reset_index(drop=True) if a.sort else out
+    if a.limit:
+        out = out.head(a.limit)
+    _emit(out, a)
+    if not (a.json or a.csv):
+        print(f"{len(out)} of {len(df)} feasible designs in {a.results}", file=sys.stderr)
+    return 0
+
+
+def _cmd_show(a) -> int:
+    from .flyby_catalogue import view
+    from .io import read_parquet
+
+    try:
+        df = view.flyby_rows(a.results)
+    except view.RunIncomplete as exc:
+        print(f"neoflyby show: {exc}", file=sys.stderr)
+        return 2
+    rows = view.select(df, asteroid=a.asteroid)
+    root = __import__("pathlib").Path(a.results)
+    tg = read_parquet(root / "ingest/targets.parquet") if (root / "ingest/targets.parquet").is_file() else None
+    known = tg[view.matches(tg["designation"], a.asteroid)] if tg is not None else rows.iloc[0:0]
+    if not len(rows) and not len(known):
+        print(f"neoflyby show: {a.asteroid!r} is not a target of {a.results} (no encounter in the window, or "
+              f"fainter than targets.h_max)", file=sys.stderr)
+        return 2
+    des = (rows["designation"].iloc[0] if len(rows) else known["designation"].iloc[0])
+    gc = read_parquet(root / "navigation/ground_campaign.parquet") if (root / "navigation/ground_campaign.parquet").is_file() else None
+    camp = gc[gc["designation"] == des] if gc is not None else None
+    if a.json:
+        out = {"designation": des,
+               "encounters": json.loads(known[["ca_utc", "ca_tdb_jd", "ca_dist_au", "v_rel_kms", "H", "diameter_m"]]
+                                        .to_json(orient="records")) if len(known) else [],
+               "flybys": json.loads(rows.to_json(orient="records")),
+               "ground_campaign": json.loads(camp[["lpoint", "observable", "sigma3_before_km", "sigma3_after_km",
+                                                   "n_campaign_obs"]].to_json(orient="records")) if camp is not None else []}
+        dump_json(out, sys.stdout)
+        return 0
+    print(des)
+    for r in known.itertuples(index=False):
+        print(f"  Earth encounter {r.ca_utc} at {r.ca_dist_au:.4f} au, {r.v_rel_kms:.2f} km/s; H {r.H:.2f}, "
+              f"D ~{r.diameter_m:.0f} m")
+    if len(rows):
+        print()
+        print(_text_table(rows, [c for c in _TABLE_COLS if c[0] != "designation"]))
+        best = rows.loc[rows["dv_ms"].idxmin()]
+        print(f"\ncheapest: {best['dv_ms']:.1f} m/s from {best['lpoint']} departure point {int(best['departure_index'])} "
+              f"({best['model']}), {best['tof_days']:.1f} d, flyby at {best['v_flyby_kms']:.2f} km/s")
+    else:
+        print("  no feasible flyby within the run's dV budget")
+    if camp is not None and len(camp):
+        print()
+        for r in camp.itertuples(index=False):
+            print(f"  ground campaign before the {r.lpoint} departure: "
+                  + (f"observable, a priori 3-sigma {r.sigma3_before_km:,.0f} km -> {r.sigma3_after_km:,.0f} km "
+                     f"({int(r.n_campaign_obs)} observations)" if r.observable else "not observable before departure"))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
@@ -461,6 +566,24 @@ def build_parser() -> argparse.ArgumentParser:
     cd = sub.add_parser("config-doc", help="the configuration reference (every key, default, bounds, meaning) as Markdown")
     cd.add_argument("--write", default=None, metavar="FILE", help="write it here (e.g. config/README.md) instead of stdout")
     cd.set_defaults(func=_cmd_config_doc)
+    fl = sub.add_parser("flybys", help="feasible flybys of a finished run, filtered (table, --json or --csv)")
+    fl.add_argument("--results", default="results", help="results directory of a pipeline run")
+    fl.add_argument("--lpoint", choices=["L1", "L2"], default=None)
+    fl.add_argument("--year", type=_count(1900), default=None, help="encounter year (UTC)")
+    fl.add_argument("--dv-max", type=_positive, default=None, help="largest total dV (m/s)")
+    fl.add_argument("--model", choices=["cr3bp", "ephemeris"], default=None)
+    fl.add_argument("--asteroid", default=None, help="designation, name or number")
+    fl.add_argument("--sort", choices=["dv_ms", "tof_days", "v_flyby_kms", "ca_tdb_jd", "designation"], default=None)
+    fl.add_argument("--limit", type=_count(1), default=None, help="at most this many rows")
+    fo = fl.add_mutually_exclusive_group()
+    fo.add_argument("--json", action="store_true")
+    fo.add_argument("--csv", action="store_true")
+    fl.set_defaults(func=_cmd_flybys)
+    sh = sub.add_parser("show", help="everything a finished run knows about one asteroid")
+    sh.add_argument("asteroid", help="designation, name or number")
+    sh.add_argument("--results", default="results", help="results directory of a pipeline run")
+    sh.add_argument("--json", action="store_true")
+    sh.set_defaults(func=_cmd_show)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -472,7 +595,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
-    if args.command in ("diff", "resume", "config-doc"):
+    if args.command in ("diff", "resume", "config-doc", "flybys", "show"):
         return args.func(args)
     try:
         out = args.func(args)
