@@ -305,3 +305,7 @@ mass:
     sigma_pos_km: 5
     sigma_vel_kms: 1.0e-4
     n_grid: 400                 # density grid of the most-likely flyby distance (KDE maximum)
+
+report:
+  compare_with: ""            # a previous run's results/ or summary JSON: adds a "what changed" page (empty: none)
+  compare_tolerances: ""      # its neoflyby diff tolerance file (empty: the diff defaults)

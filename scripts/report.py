@@ -23,3 +23,7 @@ with rule_logging(sm.log[0], "report") as log:
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     log.info("wrote %s/index.html: %d figures, %d tables, %d of %d caption templates used, %.1f MB in all, %.1f s",
              out, n["figures"], n["tables"], n["captions"], n["caption_templates"], size / 1e6, time.perf_counter() - t0)
+    log.info("unused caption templates: %s", ", ".join(n["unused_captions"]) or "none")
+    log.info("flyby catalogue: %d designs, %d asteroid pages%s", n["catalogue_rows"], n["asteroid_pages"],
+             f"; what changed: {n['changes_differ']} of {n['changes_compared']} artifacts differ"
+             if "changes_compared" in n else "")

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 
 from neoflyby import timescales as ts
-from neoflyby.ingest import stage as ingest
+from neoflyby.ingest import live, stage as ingest
 from neoflyby.ingest.rulectx import model_context
 from neoflyby.dynamics import nbody, thrust
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
@@ -27,9 +27,16 @@ with rule_logging(sm.log[0], "approach") as log:
     acq = pd.DataFrame(acq)
     log.info("acquisition: star background %.3g Hz/px (bands from m = %s blend), dark %.0f Hz/px",
              acq.star_background_hz_px.iat[0], acq.star_uniform_from_mag.iat[0], cam["dark_hz"])
-    # modelled 3-sigma ephemeris ellipsoids at the flyby times (the ingest stage's covariance model)
+    # 3-sigma ephemeris ellipsoids at the flyby times, from the run's covariance source (covariances.source:
+    # the ingest stage's model, or a service's published covariance mapped to the flyby)
     tgt = pd.DataFrame({"designation": geo.designation, "ca_tdb_jd": geo.flyby_tdb_jd})
-    cov = ingest.covariances(tgt, cat, model_context(p.propagator), **p.covariances)
+    settings = dict(p.covariances)
+    source = settings.pop("source", "modelled")
+    if source == "modelled":
+        cov = ingest.covariances(tgt, cat, model_context(p.propagator), **settings)
+    else:
+        cov, _ = live.service_covariances(source, tgt, model_context(p.propagator), p.cache_dir, p.timeout_s,
+                                          retries=p.retries, log=log)
     ctx = nbody.make_context(bodies=[], gr=False)
     tctx = thrust.nbody_ctx([], False, rc["low_isp_s"])
     dirs = ap.fibonacci_sphere(rc["n_directions"])

@@ -337,9 +337,28 @@ def test_report_is_self_contained(run):
         assert f'id="{anchor}"' in page
     assert "sha256" in page and "Selected flyby" in page
     assert (rep / "tables/refine_comparisons.csv").is_file()
-    # every caption template of workflow/report/captions.yaml is used by this run's report (none is dead text)
-    used = re.search(r"(\d+) of (\d+) caption templates used", (wd / "logs/report/report.log").read_text())
-    assert used and used.group(1) == used.group(2), used
+    # every caption template of workflow/report/captions.yaml is used by this run's report (none is dead text),
+    # but for the live-only ones
+    from neoflyby.report.sections import LIVE_ONLY_CAPTIONS
+
+    log = (wd / "logs/report/report.log").read_text()
+    unused = re.search(r"unused caption templates: (.*)", log).group(1).strip()
+    assert set() if unused == "none" else set(unused.split(", ")) <= set(LIVE_ONLY_CAPTIONS), unused
+    # the browsable part: the catalogue, a page per asteroid with a feasible design, the plotting bundle; every
+    # link relative and present, no script from the network
+    cat = (rep / "catalogue.html").read_text()
+    feas = pd.concat([pd.read_parquet(wd / f"results/impulsive/{m}.parquet") for m in ("cr3bp", "ephemeris")])
+    feas = feas[feas["feasible"]]
+    assert cat.count("<tr data-asteroid=") == len(feas)
+    pages = sorted((rep / "asteroids").glob("*.html"))
+    assert len(pages) == feas["designation"].nunique() and (rep / "assets/plotly.min.js").stat().st_size > 1e6
+    for html_file in [rep / "catalogue.html", *pages]:
+        text = html_file.read_text()
+        refs = re.findall(r"""(?:src|href)=['"]([^'"#]+)['"]""", text)
+        assert refs and all(not r.startswith(("http:", "https:", "/", "//")) for r in refs), html_file
+        gone = [r for r in refs if not (html_file.parent / r).is_file()]
+        assert not gone, (html_file.name, gone[:3])
+    assert "js-plotly-plot" in pages[0].read_text() or "plotly-graph-div" in pages[0].read_text()
 
 
 def test_navigation_artifacts_follow_the_contract(run):

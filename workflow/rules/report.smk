@@ -14,13 +14,16 @@ REPORT_INPUTS = ["catalog", "close_approaches", "targets", "covariances", "ephem
 rule report:
     input:
         **{name: A(name) for name in REPORT_INPUTS},
+        # the flyby catalogue pages read the refinements of both models
+        **{f"{kind}_{m}": A(f"{kind}_{{model}}", model=m) for kind in ("quasi_impulsive", "low_thrust")
+           for m in ("cr3bp", "ephemeris")},
         reproduction_spec=os.path.join(workflow.basedir, "workflow", "report", "reproduction.yaml"),
     output:
         directory(A("report")),
     params:
-        cfg={k: config[k] for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
+        cfg={k: config.get(k, {}) for k in ("window", "close_approaches", "targets", "cr3bp", "halo", "departures",
                                     "manifolds", "prune", "impulsive", "ephemeris_model", "refine", "low_thrust",
-                                    "navigation", "tours", "mass")},
+                                    "navigation", "tours", "mass", "report")},
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["report"]

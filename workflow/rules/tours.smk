@@ -86,6 +86,9 @@ rule approach:
         reach=config["tours"]["approach"]["reach"],
         propagator=propagator_params(),
         covariances=config["covariances"],
+        cache_dir=config["ingest"]["cache_dir"],
+        timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["tours"]

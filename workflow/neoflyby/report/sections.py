@@ -18,6 +18,10 @@ from . import figures
 from .page import Page
 
 
+# captions of tables only a live-mode run has (the CNEOS cross-check): unused in a snapshot run's report
+LIVE_ONLY_CAPTIONS = ("cad_crosscheck",)
+
+
 def _read(inp: dict, name: str) -> pd.DataFrame:
     from ..io import read_parquet
 

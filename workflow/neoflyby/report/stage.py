@@ -44,6 +44,25 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
              f"{html.escape(str(meta_cat.get('package_version', '?')))}; catalogue config sha256 "
              f"{html.escape(str(meta_cat.get('config_sha256', '?'))[:16])}&hellip;. "
              f"Every table is also a CSV under <code>tables/</code>; click a figure for full size.</p>")
+    from . import browse
+
+    b = {"catalogue_rows": 0, "asteroid_pages": 0}
+    if "impulsive_cr3bp" in inp:
+        b = browse.write(out, Path(inp["impulsive_cr3bp"]).parents[1], inp, cfg, page.src)
+    rc = cfg.get("report") or {}
+    if rc.get("compare_with") and "impulsive_cr3bp" in inp:
+        from . import changes
+
+        body, c = changes.build(Path(inp["impulsive_cr3bp"]).parents[1], rc["compare_with"],
+                                rc.get("compare_tolerances") or None)
+        (out / "changes.html").write_text(browse._page("What changed since the previous run", body))
+        b.update(changes_compared=c["compared"], changes_differ=c["differ"])
+        intro += (f"<p><b><a href='changes.html'>What changed</a></b> since <code>{html.escape(str(rc['compare_with']))}"
+                  f"</code>: {c['differ']} of {c['compared']} artifacts differ.</p>")
+    intro += (f"<p><b><a href='catalogue.html'>Flyby catalogue</a></b>: the {b['catalogue_rows']} feasible designs "
+              f"as a sortable, filterable table, and a page per asteroid ({b['asteroid_pages']}) with its options, "
+              f"interactive trajectories and navigation.</p>")
     (out / "index.html").write_text(page.render("neoflyby: NEA flybys from Sun-Earth L1/L2", intro))
+    unused = sorted(set(page.captions) - set(page.used))
     return {"figures": page.n_fig, "tables": page.n_tab, "captions": len(page.used),
-            "caption_templates": len(page.captions)}
+            "caption_templates": len(page.captions), "unused_captions": unused, **b}
