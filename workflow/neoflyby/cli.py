@@ -433,13 +433,22 @@ def _emit(df, a) -> None:
         print(_text_table(df) if len(df) else "no flyby matches")
 
 
-def _cmd_flybys(a) -> int:
+def _run_rows(a):
+    """The flyby rows of the run ``a.results``, or None after the one-line message of a missing/incomplete run."""
     from .flyby_catalogue import view
 
     try:
-        df = view.flyby_rows(a.results)
+        return view.flyby_rows(a.results)
     except view.RunIncomplete as exc:
-        print(f"neoflyby flybys: {exc}", file=sys.stderr)
+        print(f"neoflyby {a.command}: {exc}", file=sys.stderr)
+        return None
+
+
+def _cmd_flybys(a) -> int:
+    from .flyby_catalogue import view
+
+    df = _run_rows(a)
+    if df is None:
         return 2
     out = view.select(df, a.lpoint, a.year, a.dv_max, a.model, a.asteroid)
     out = out.sort_values(a.sort, kind="mergesort").reset_index(drop=True) if a.sort else out
@@ -452,16 +461,16 @@ def _cmd_flybys(a) -> int:
 
 
 def _cmd_show(a) -> int:
+    from pathlib import Path
+
     from .flyby_catalogue import view
     from .io import read_parquet
 
-    try:
-        df = view.flyby_rows(a.results)
-    except view.RunIncomplete as exc:
-        print(f"neoflyby show: {exc}", file=sys.stderr)
+    df = _run_rows(a)
+    if df is None:
         return 2
     rows = view.select(df, asteroid=a.asteroid)
-    root = __import__("pathlib").Path(a.results)
+    root = Path(a.results)
     tg = read_parquet(root / "ingest/targets.parquet") if (root / "ingest/targets.parquet").is_file() else None
     known = tg[view.matches(tg["designation"], a.asteroid)] if tg is not None else rows.iloc[0:0]
     if not len(rows) and not len(known):
@@ -596,7 +605,11 @@ def main(argv: list[str] | None = None) -> int:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
     if args.command in ("diff", "resume", "config-doc", "flybys", "show"):
-        return args.func(args)
+        try:
+            return args.func(args)
+        except BrokenPipeError:             # the reader stopped early (| head): not an error of this command
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
     try:
         out = args.func(args)
     except (ValueError, KeyError, RuntimeError, OSError) as exc:

@@ -13,20 +13,11 @@ import numpy as np
 import pandas as pd
 
 from ..constants import AU_KM, DAY_S
-from .raw_cache import LiveSourceError, RawCache
+from .raw_cache import LiveSourceError, RawCache, TextResponse
 from .sbdb import search_string
 
 URL = "https://ssd.jpl.nasa.gov/api/horizons.api"
 COLS = ["tdb_jd", "x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
-
-
-class _Response:
-    def __init__(self, text: str, url: str = URL):
-        self.text, self.url, self.status_code = text, url, 200
-        self.content = text.encode()
-
-    def raise_for_status(self):
-        return None
 
 
 def _query(designation: str, start_tdb_jd: float, stop_tdb_jd: float, step_min: int):
@@ -45,7 +36,7 @@ def parse(text: str, designation: str, query=None) -> pd.DataFrame:
         first = " ".join(ln.strip() for ln in text.strip().splitlines()[:4])
         raise LiveSourceError(f"horizons has no ephemeris of {designation!r}: {first[:300]}")
     try:
-        tab = q._parse_result(_Response(text))
+        tab = q._parse_result(TextResponse(text, URL))
     except Exception as exc:  # astroquery raises ValueError/IndexError/KeyError on malformed tables
         raise LiveSourceError(f"horizons: answer for {designation!r} not readable ({type(exc).__name__}: {exc})") \
             from None

@@ -27,6 +27,18 @@ SNAPSHOT_HINT = ("set ingest.source: snapshot in config/config.yaml (or --config
                  "to run from the offline catalogue")
 
 
+class TextResponse:
+    """A cached answer in the shape a client library's parser reads (``text``, ``content``, ``url``,
+    ``status_code``, ``raise_for_status``): astroquery's parsers are handed the verified cache text this way."""
+
+    def __init__(self, text: str, url: str = ""):
+        self.text, self.url, self.status_code = text, url, 200
+        self.content = text.encode()
+
+    def raise_for_status(self):
+        return None
+
+
 class LiveSourceError(RuntimeError):
     """A live service could not give a usable answer; the message names the service and the way back."""
 

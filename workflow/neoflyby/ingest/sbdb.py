@@ -18,23 +18,12 @@ import numpy as np
 
 from ..constants import GM_SUN
 from ..element_covariance import covariance_to_cartesian
-from .raw_cache import LiveSourceError, RawCache
+from .raw_cache import LiveSourceError, RawCache, TextResponse
 
 URL = "https://ssd-api.jpl.nasa.gov/sbdb.api"
 COMETARY = ["e", "q", "tp", "node", "peri", "i"]          # covariance labels
 _ELEMENT_KEYS = {"e": "e", "q": "q", "tp": "tp", "node": "om", "peri": "w", "i": "i"}
 _UNITS = {"e": None, "q": "AU", "tp": "d", "node": "deg", "peri": "deg", "i": "deg"}
-
-
-class _Response:
-    """The piece of ``requests.Response`` astroquery's parser reads."""
-
-    def __init__(self, text: str, url: str = URL):
-        self.text, self.url, self.status_code = text, url, 200
-        self.content = text.encode()
-
-    def raise_for_status(self):
-        return None
 
 
 def _value(x, unit: str | None):
@@ -51,7 +40,7 @@ def parse(text: str, designation: str = "") -> dict:
     q = SBDBClass()
     q._return_raw, q._uri = False, None
     try:
-        d = q._parse_result(_Response(text))
+        d = q._parse_result(TextResponse(text, URL))
     except ValueError as exc:                 # astroquery: unreadable answer or an error code of the API
         raise LiveSourceError(f"sbdb: answer for {designation!r} not usable ({exc})") from None
     if "orbit" not in d:
