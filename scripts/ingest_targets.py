@@ -1,5 +1,5 @@
 """Rule `targets`: encounters of asteroids with H <= h_max, with diameters."""
-from neoflyby.ingest import stage as ingest
+from neoflyby.ingest import live, stage as ingest
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 
@@ -12,7 +12,12 @@ with rule_logging(sm.log[0], "targets") as log:
     log.info("kept %d encounters of %d asteroids (H <= %.2f); %d above H max, %d without H (left out)",
              len(t), t["designation"].nunique(), p.h_max, counts["h_above_max"], counts["h_missing"])
     up = read_meta(sm.input.close_approaches)
-    meta = provenance("targets", {"h_max": p.h_max, "albedo_default": p.albedo_default, "upstream": up.get("config")},
-                      up.get("inputs", {}), counts=counts)
+    inputs = dict(up.get("inputs", {}))
+    if p.source == "live":      # the published albedo and diameter where SBDB has them
+        t, sizes = live.published_sizes(t, p.cache_dir, p.timeout_s, retries=p.retries, log=log)
+        counts.update(sizes)
+        inputs["sbdb_physical"] = {"service": "sbdb", "queries": sizes["asteroids"]}
+    meta = provenance("targets", {"h_max": p.h_max, "albedo_default": p.albedo_default, "source": p.source,
+                                  "upstream": up.get("config")}, inputs, counts=counts)
     write_parquet(t, sm.output[0], meta)
     log.info("wrote %s", sm.output[0])

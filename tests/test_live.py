@@ -274,3 +274,20 @@ def test_a_neocc_covariance_reaches_the_encounter_row_naming_its_solution(tmp_pa
     lin = Phi @ dx
     assert np.linalg.norm((np.asarray(xp) - np.asarray(x0))[:3] - lin[:3]) < 0.01 * np.linalg.norm(lin[:3])
     assert np.allclose(Phi @ sol["P"] @ Phi.T, P, rtol=1e-9, atol=1e-12 * np.abs(P).max())
+
+
+def test_published_albedo_and_diameter_replace_the_defaults_in_live_mode(tmp_path, monkeypatch):
+    """Apophis's recorded SBDB answer (astroquery transport mocked) publishes albedo and diameter: the target
+    takes both, naming SBDB; values equal the answer's."""
+    from astroquery.jplsbdb import SBDBClass
+
+    f = FIX / "sbdb_api" / "astroquery-0.4.11_jplsbdb_apophis.json"
+    _astroquery_transport(monkeypatch, SBDBClass, f)
+    raw = {e["name"]: e["value"] for e in json.loads(f.read_text())["phys_par"]}
+    t = pd.DataFrame({"designation": ["(99942) Apophis"] * 2, "ca_tdb_jd": [2462240.4, 2466000.0], "H": [19.09] * 2,
+                      "albedo": [0.154] * 2, "albedo_source": ["default"] * 2, "diameter_m": [400.0] * 2})
+    out, n = live.published_sizes(t, tmp_path)
+    assert n == {"asteroids": 1, "sbdb_albedo": 1, "sbdb_diameter": 1}
+    assert (out["albedo"] == float(raw["albedo"])).all() and (out["albedo_source"] == "sbdb").all()
+    assert out["diameter_m"].tolist() == pytest.approx([1000.0 * float(raw["diameter"])] * 2)
+    assert (out["diameter_source"] == "sbdb").all()

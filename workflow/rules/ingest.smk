@@ -65,6 +65,10 @@ rule targets:
     params:
         h_max=config["targets"]["h_max"],
         albedo_default=config["targets"]["albedo_default"],
+        source=config["ingest"]["source"],
+        cache_dir=config["ingest"]["cache_dir"],
+        timeout_s=config["ingest"]["timeout_s"],
+        retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["ingest"]

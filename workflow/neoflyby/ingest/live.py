@@ -143,3 +143,34 @@ def service_covariances(source: str, targets: pd.DataFrame, ctx, cache_dir, time
                                                                       "solution_epoch_tdb_jd"]
     return pd.DataFrame(rows, columns=cols), {"service": source, "queries": len(idents),
                                               "sha256": sorted(i["sha256"] for i in idents)}
+
+
+def published_sizes(targets: pd.DataFrame, cache_dir, timeout_s: float = 60.0, session=None, retries: int = 2,
+                    log=None) -> tuple[pd.DataFrame, dict]:
+    """Live mode: the targets with JPL SBDB's published geometric albedo and diameter where it has them
+    (``albedo_source`` / ``diameter_source`` ``sbdb``); elsewhere the albedo stays the configured default and
+    the diameter follows from H and that albedo (``default`` / ``H``). One SBDB answer per asteroid, the same
+    query (and cache entry) as the ``sbdb`` covariance source. Returns the table and counts."""
+    from .stage import diameter_m
+
+    client = SbdbClient(cache_dir, timeout_s, session, retries)
+    t = targets.copy()
+    t["diameter_source"] = "H"
+    n_alb = n_diam = 0
+    for des in t["designation"].unique():
+        ph, _ = client.physical(des)
+        m = t["designation"] == des
+        if ph["albedo"] is not None and 0.0 < ph["albedo"] <= 1.0:
+            t.loc[m, "albedo"] = ph["albedo"]
+            t.loc[m, "albedo_source"] = "sbdb"
+            t.loc[m, "diameter_m"] = diameter_m(t.loc[m, "H"].to_numpy(), ph["albedo"])
+            n_alb += 1
+        if ph["diameter_m"] is not None and ph["diameter_m"] > 0:
+            t.loc[m, "diameter_m"] = ph["diameter_m"]
+            t.loc[m, "diameter_source"] = "sbdb"
+            n_diam += 1
+    counts = {"asteroids": int(t["designation"].nunique()), "sbdb_albedo": n_alb, "sbdb_diameter": n_diam}
+    if log is not None:
+        log.info("SBDB physical parameters: albedo for %d, diameter for %d of %d asteroids", n_alb, n_diam,
+                 counts["asteroids"])
+    return t, counts

@@ -74,19 +74,10 @@ def solution(d: dict, designation: str = "") -> dict:
         x, P = covariance_to_cartesian("cometary", el, C, epoch, GM_SUN)
     except (KeyError, ValueError) as exc:
         raise LiveSourceError(f"sbdb: covariance of {designation!r} not usable ({exc})") from None
-    phys = d.get("phys_par") or {}
-
-    def phys_value(k, unit=None):
-        try:
-            return _value(phys[k], unit) if k in phys and phys[k] is not None else None
-        except (TypeError, ValueError):
-            return None
-
-    diam = phys_value("diameter", "km")
+    ph = physical(d)
     return {"designation": designation, "solution_id": str(orb.get("orbit_id")), "producer": orb.get("producer"),
             "epoch_tdb_jd": epoch, "labels": labels, "kind": "cometary", "elements": el, "cov": C, "state": x,
-            "P": P, "H": phys_value("H"), "diameter_m": None if diam is None else 1000.0 * diam,
-            "albedo": phys_value("albedo")}
+            "P": P, **ph}
 
 
 class SbdbClient:
@@ -102,8 +93,9 @@ class SbdbClient:
         return dict(SBDBClass().query_async(sstr, full_precision=True, covariance="mat", phys=True,
                                             get_query_payload=True))
 
-    def orbit(self, designation: str) -> tuple[dict, dict]:
-        """(solution dict of :func:`solution`, response identity) of one object."""
+    def answer(self, designation: str) -> tuple[dict, dict]:
+        """(astroquery's parsed answer, response identity) of one object: orbit, covariance, physical
+        parameters; the answer is cached only when it names one known object."""
         from astroquery.jplsbdb import SBDBClass
         from astroquery.jplsbdb import core as sbdb_core
 
@@ -114,11 +106,32 @@ class SbdbClient:
             sbdb_core.TIMEOUT = self.timeout_s
             return SBDBClass().query_async(sstr, full_precision=True, covariance="mat", phys=True, cache=False)
 
-        def validate(text):
-            return solution(parse(text, designation), designation)
+        text, ident = self.cache.get(URL, payload, transport=transport, validate=lambda t: parse(t, designation))
+        return parse(text, designation), ident
 
-        text, ident = self.cache.get(URL, payload, transport=transport, validate=validate)
-        return solution(parse(text, designation), designation), ident
+    def orbit(self, designation: str) -> tuple[dict, dict]:
+        """(solution dict of :func:`solution`, response identity) of one object."""
+        d, ident = self.answer(designation)
+        return solution(d, designation), ident
+
+    def physical(self, designation: str) -> tuple[dict, dict]:
+        """({H, diameter_m, albedo}, identity): the published values, None where SBDB has none."""
+        d, ident = self.answer(designation)
+        return physical(d), ident
+
+
+def physical(d: dict) -> dict:
+    """H (mag), diameter (m) and geometric albedo of a parsed answer's ``phys_par`` (None where absent)."""
+    phys = d.get("phys_par") or {}
+
+    def value(k, unit=None):
+        try:
+            return _value(phys[k], unit) if phys.get(k) is not None else None
+        except (TypeError, ValueError):
+            return None
+
+    diam = value("diameter", "km")
+    return {"H": value("H"), "diameter_m": None if diam is None else 1000.0 * diam, "albedo": value("albedo")}
 
 
 def search_string(designation: str) -> str:
