@@ -404,3 +404,18 @@ def test_pmap_keeps_order_and_counts_progress_whatever_the_workers():
         out = pmap(lambda x: (x, x * x), list(range(9)), workers, lambda: calls.append(1))
         assert out == [(x, x * x) for x in range(9)]
         assert len(calls) == 9
+
+
+def test_flyby_distance_read_100_s_before_equals_the_propagation_to_the_flyby():
+    """The Monte Carlo's periapsis read PERIAPSIS_EVAL_S before T0 matches the one at T0 (full propagation
+    through the encounter zones) to 1e-6 km (a millimetre), for masses of 1e9 to 1e20 kg."""
+    r = np.array([1.02 * AU_KM, 0.0, 0.0])
+    va, vs = np.array([0.0, 29.5, 1.0]), np.array([3.0, 33.9, 2.0])
+    win = dfm.Window()
+    for mass in (1e9, 1e16, 1e20):
+        a = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4)
+        b = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=0.0)
+        assert np.max(np.abs(a - b)) < 1e-6 and np.all(b > 0.5), (mass, a - b)
+        # read far out (20,000 s) the Sun's tide does show: the reading time is the one asked for
+        c = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=2e4)
+        assert np.max(np.abs(c - b)) > 1e-5

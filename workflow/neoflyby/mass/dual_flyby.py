@@ -29,8 +29,9 @@ then on a finer linear grid around the coarse minimum. Model side, two modes
 Sensitivity: identical initial-condition errors on both spacecraft at -T_c1
 (sigma per component in position and velocity); the true closest-approach
 distance is the periapsis of each spacecraft's two-body hyperbola about the
-asteroid at T0 (exact for the asteroid-spacecraft pair, Sun tides over the
-flyby second are negligible), averaged over the pair.
+asteroid, read 100 s before T0 (:data:`PERIAPSIS_EVAL_S`: a constant of the
+asteroid-spacecraft motion; the Sun's tide over those 100 s moves it by well
+under a millimetre), averaged over the pair.
 
 Units: km, km/s, s; masses kg; G in km^3 kg^-1 s^-2.
 """
@@ -286,9 +287,19 @@ def periapsis_km(rel_r, rel_v, gm_ast: float) -> float:
     return float(h * h / gm_ast / (1.0 + e))
 
 
+# the flyby-distance Monte Carlo reads each spacecraft's hyperbola about the asteroid this long before T0 (s):
+# the two-body periapsis is a constant of the asteroid-spacecraft motion, and what else acts over the last
+# 100 s — the Sun's tide, 2 GM_sun / r^3 x d ~ 8e-14 s^-2 x 1000 km, for ~0.2 mm — is far below the km-scale
+# distances; it spares the two finest step zones of the encounter (test: against the propagation to T0)
+PERIAPSIS_EVAL_S = 100.0
+
+
 def flyby_distances(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_pos_km, sigma_vel_kms,
-                    win: Window, rng: np.random.Generator, n_runs: int) -> np.ndarray:
-    """True closest-approach distance (km, mean of the pair) for n_runs identical IC errors at -T_c1."""
+                    win: Window, rng: np.random.Generator, n_runs: int, eval_before_s: float = PERIAPSIS_EVAL_S
+                    ) -> np.ndarray:
+    """True closest-approach distance (km, mean of the pair) for n_runs identical IC errors at -T_c1: the
+    periapsis of each spacecraft's two-body hyperbola about the asteroid, read ``eval_before_s`` before the
+    flyby (:data:`PERIAPSIS_EVAL_S`; 0 propagates to T0)."""
     gm = G_KM3_KG_S2 * mass_kg
     yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
@@ -297,7 +308,7 @@ def flyby_distances(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_pos_km,
         y = y0.copy()
         y[0:3] += rng.normal(0.0, sigma_pos_km, 3)      # both spacecraft shifted alike: d unchanged
         y[3:6] += rng.normal(0.0, sigma_vel_kms, 3)
-        y1 = propagate(y, -win.before_s, 0.0, gm)
+        y1 = propagate(y, -win.before_s, -float(eval_before_s), gm)
         s2 = y1[0:3]
         w2 = y1[3:6]
         s1 = s2 + y1[6:9]
