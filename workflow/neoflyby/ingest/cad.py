@@ -21,7 +21,8 @@ NEED = ["des", "jd", "dist", "v_rel", "h"]
 
 
 def match_key(designation: str) -> str:
-    """The number for numbered objects (``(99942) Apophis`` -> ``99942``), else the designation."""
+    """The services' key of an object: the number for numbered objects (``(99942) Apophis`` -> ``99942``),
+    else the designation — CNEOS's ``des``, SBDB's search string, Horizons' small-body id."""
     d = str(designation).strip()
     if d.startswith("(") and ")" in d:
         return d[1: d.index(")")]

@@ -14,7 +14,7 @@ import pandas as pd
 
 from ..constants import AU_KM, DAY_S
 from .raw_cache import LiveSourceError, RawCache, TextResponse
-from .sbdb import search_string
+from .cad import match_key
 
 URL = "https://ssd.jpl.nasa.gov/api/horizons.api"
 COLS = ["tdb_jd", "x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
@@ -23,7 +23,7 @@ COLS = ["tdb_jd", "x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 def _query(designation: str, start_tdb_jd: float, stop_tdb_jd: float, step_min: int):
     from astroquery.jplhorizons import Horizons
 
-    return Horizons(id=search_string(designation), id_type="smallbody", location="500@10",
+    return Horizons(id=match_key(designation), id_type="smallbody", location="500@10",
                     epochs={"start": f"JD{start_tdb_jd:.6f}", "stop": f"JD{stop_tdb_jd:.6f}", "step": f"{step_min}m"})
 
 
@@ -62,16 +62,11 @@ class HorizonsClient:
 
     def vectors(self, designation: str, start_tdb_jd: float, stop_tdb_jd: float, step_min: int):
         q = _query(designation, start_tdb_jd, stop_tdb_jd, step_min)
+        q.TIMEOUT = self.timeout_s
         payload = dict(q.vectors_async(get_query_payload=True, refplane="ecliptic"))
-
-        def transport():
-            q.TIMEOUT = self.timeout_s
-            return _query(designation, start_tdb_jd, stop_tdb_jd, step_min).vectors_async(
-                refplane="ecliptic", cache=False)
-
-        text, ident = self.cache.get(URL, payload, transport=transport,
-                                     validate=lambda t: parse(t, designation, _query(designation, start_tdb_jd,
-                                                                                     stop_tdb_jd, step_min)))
+        text, ident = self.cache.get(URL, payload,
+                                     transport=lambda: q.vectors_async(refplane="ecliptic", cache=False),
+                                     validate=lambda t: parse(t, designation, q))
         return parse(text, designation, q), ident
 
     def encounter_vectors(self, targets: pd.DataFrame, half_window_days: float, step_hours: float):

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..constants import GM_SUN
 from ..element_covariance import covariance_to_cartesian
+from .cad import match_key
 from .raw_cache import LiveSourceError, RawCache, TextResponse
 
 URL = "https://ssd-api.jpl.nasa.gov/sbdb.api"
@@ -99,7 +100,7 @@ class SbdbClient:
         from astroquery.jplsbdb import SBDBClass
         from astroquery.jplsbdb import core as sbdb_core
 
-        sstr = search_string(designation)
+        sstr = match_key(designation)        # SBDB's search string: the number, else the designation
         payload = self.query_payload(sstr)
 
         def transport():
@@ -132,12 +133,3 @@ def physical(d: dict) -> dict:
 
     diam = value("diameter", "km")
     return {"H": value("H"), "diameter_m": None if diam is None else 1000.0 * diam, "albedo": value("albedo")}
-
-
-def search_string(designation: str) -> str:
-    """SBDB search string: the number of a numbered object (``(99942) Apophis`` -> ``99942``), else the
-    designation."""
-    d = str(designation).strip()
-    if d.startswith("(") and ")" in d:
-        return d[1: d.index(")")]
-    return d

@@ -28,7 +28,7 @@ def build(results: Path, previous: str, tolerances: str | None = None) -> tuple[
     n_bad = sum(not r["ok"] for r in rep["artifacts"]) + len(rep["only_in_a"]) + len(rep["only_in_b"])
     head = (f"<p class='cap'>This run (B, <code>{html.escape(str(results))}</code>) against "
             f"<code>{html.escape(str(previous))}</code> (A): {len(rep['artifacts'])} artifacts compared, "
-            f"<b>{n_bad} differ</b>{'' if rep['ok'] else ''}. Tolerances: "
+            f"<b>{n_bad} differ</b>. Tolerances: "
             f"{html.escape(str(tolerances)) if tolerances else 'the diff defaults (relative 1e-9)'}; wall-clock "
             f"columns never count.</p>")
     rows = []
@@ -38,7 +38,7 @@ def build(results: Path, previous: str, tolerances: str | None = None) -> tuple[
         rows.append((n, "new", "", "only in this run"))
     for r in rep["artifacts"]:
         ro = r.get("rows") or {}
-        counts = f"{ro.get('n_a', '')} &rarr; {ro.get('n_b', '')}" if "n_a" in ro else ""
+        counts = f"{ro.get('n_a', '')} → {ro.get('n_b', '')}" if "n_a" in ro else ""
         what = []
         sc = r.get("schema") or {}
         if sc.get("added"):
@@ -51,15 +51,14 @@ def build(results: Path, previous: str, tolerances: str | None = None) -> tuple[
             what.append(f"{ro['n_only_in_b']} rows only now, e.g. {', '.join(map(str, ro['only_in_b'][:3]))}")
         for v in r.get("values", []):
             if "stat" in v:
-                what.append(f"{v['column']}.{v['stat']}: {v['a']} &rarr; {v['b']}")
+                what.append(f"{v['column']}.{v['stat']}: {v['a']} → {v['b']}")
             else:
                 ex = v["examples"][0] if v["examples"] else {}
                 mx = f", largest {v['max_abs_diff']:.3g} {v['unit']}" if v.get("max_abs_diff") is not None else ""
-                what.append(f"{v['column']}: {v['n_differ']} rows{mx} (e.g. {ex.get('key')}: {ex.get('a')} &rarr; "
+                what.append(f"{v['column']}: {v['n_differ']} rows{mx} (e.g. {ex.get('key')}: {ex.get('a')} → "
                             f"{ex.get('b')})")
-        rows.append((r["artifact"], "same" if r["ok"] else "changed", counts, "<br>".join(html.escape(w, quote=False)
-                                                                                      .replace("&amp;rarr;", "&rarr;")
-                                                                                      for w in what)))
+        rows.append((r["artifact"], "same" if r["ok"] else "changed", counts,
+                     "<br>".join(html.escape(w, quote=False) for w in what)))
     order = {"changed": 0, "new": 1, "removed": 2, "same": 3}
     rows.sort(key=lambda t: (order[t[1]], t[0]))
     trs = "".join(f"<tr class='{st}'><td>{html.escape(n)}</td><td>{st}</td><td>{c}</td><td>{w}</td></tr>"
