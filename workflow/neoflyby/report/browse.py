@@ -246,7 +246,7 @@ class Context:
         self.halo = rd("halo_samples")
         self.eph = rd("ephemerides")
         self.targets = rd("targets")
-        self.mc = read_parquet(Path(inp["navigation_baseline"])) if "navigation_baseline" in inp else None
+        self.mc = rd("navigation_baseline")
         self.ground = rd("ground_campaign")
         cr = cfg.get("cr3bp", {})
         self.mu = cr.get("mu")
@@ -257,6 +257,29 @@ class Context:
             from ..dynamics import nbody
 
             self.ctx = nbody.make_context(bodies=em["bodies"], gr=em.get("gr", True))
+
+
+def _cheapest(rows: pd.DataFrame, table: pd.DataFrame | None, lp: str, model: str):
+    """(catalogue row, design row of ``table``) of the cheapest ``model`` design from L-point ``lp``, the design
+    found by the full key (asteroid, encounter, L-point, departure point); None when there is none."""
+    from ..flyby_catalogue.view import KEY
+
+    g = rows[(rows["lpoint"] == lp) & (rows["model"] == model)]
+    if table is None or not len(g):
+        return None
+    best = g.loc[g["dv_ms"].idxmin()]
+    m = table["feasible"].astype(bool) & (np.abs(table["ca_tdb_jd"] - best["ca_tdb_jd"]) < 1e-6)
+    for k in KEY:
+        if k != "ca_tdb_jd":
+            m &= table[k] == best[k]
+    return (best, table[m].iloc[0]) if m.any() else None
+
+
+def _encounter_eph(cx: "Context", des: str, ca_tdb_jd: float) -> pd.DataFrame:
+    """The run's ephemeris block of one encounter (empty when the run has none)."""
+    if cx.eph is None:
+        return pd.DataFrame()
+    return cx.eph[(cx.eph["designation"] == des) & (np.abs(cx.eph["ca_tdb_jd"] - ca_tdb_jd) < 1e-6)]
 
 
 def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
@@ -271,16 +294,13 @@ def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
     x_emb = 1.0 - cx.mu
     ext = []                                # the spacecraft paths and halos set the initial view
     for lp in sorted(rows["lpoint"].unique()):
-        g = rows[(rows["lpoint"] == lp) & (rows["model"] == "cr3bp")]
-        if not len(g):
+        hit = _cheapest(rows, cx.cr, lp, "cr3bp")
+        if hit is None:
             continue
-        best = g.loc[g["dv_ms"].idxmin()]
-        r = cx.cr[(cx.cr["designation"] == des) & (cx.cr["lpoint"] == lp) &
-                  (cx.cr["departure_index"] == best["departure_index"]) & cx.cr["feasible"].astype(bool)]
+        best, r = hit
         d = cx.dep[(cx.dep["lpoint"] == lp) & (cx.dep["departure_index"] == best["departure_index"])]
-        if not len(r) or not len(d):
+        if not len(d):
             continue
-        r = r.iloc[0]
         P = cr3bp_path(r, d.iloc[0], cx.mu, cx.u)
         ext.append(np.column_stack([(P[:, 0] - x_emb) * L, P[:, 1] * L]))
         fig.add_trace(go.Scatter(x=(P[:, 0] - x_emb) * L, y=P[:, 1] * L, mode="lines",
@@ -290,13 +310,12 @@ def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
             h = h[h["family"] == h["family"].iloc[0]] if len(h) else h
             fig.add_trace(go.Scatter(x=(h["x"] - x_emb) * L, y=h["y"] * L, mode="lines", line=dict(width=1, dash="dot"),
                                      name=f"{lp} halo"))
-        if cx.eph is not None:
-            e = cx.eph[(cx.eph["designation"] == des) & (np.abs(cx.eph["ca_tdb_jd"] - r["ca_tdb_jd"]) < 1e-6)]
-            if len(e):
-                t, X, _ = synodic_track(e)
-                k = (t >= r["departure_tdb_jd"] - 5) & (t <= r["encounter_tdb_jd"] + 5)
-                fig.add_trace(go.Scatter(x=(X[k, 0] - x_emb) * L, y=X[k, 1] * L, mode="lines",
-                                         line=dict(width=1, color="#999"), name=f"{des} ({lp} window)"))
+        e = _encounter_eph(cx, des, r["ca_tdb_jd"])
+        if len(e):
+            t, X, _ = synodic_track(e)
+            k = (t >= r["departure_tdb_jd"] - 5) & (t <= r["encounter_tdb_jd"] + 5)
+            fig.add_trace(go.Scatter(x=(X[k, 0] - x_emb) * L, y=X[k, 1] * L, mode="lines",
+                                     line=dict(width=1, color="#999"), name=f"{des} ({lp} window)"))
     if not ext:
         return None
     fig.add_trace(go.Scatter(x=[0], y=[0], mode="markers", marker=dict(size=8, color="#2a6fdb"), name="Earth-Moon barycentre"))
@@ -321,21 +340,16 @@ def _inertial_figure(des: str, rows: pd.DataFrame, cx: Context):
     fig = go.Figure()
     tmin, tmax = np.inf, -np.inf
     for lp in sorted(rows["lpoint"].unique()):
-        g = rows[(rows["lpoint"] == lp) & (rows["model"] == "ephemeris")]
-        if not len(g):
+        hit = _cheapest(rows, cx.ep, lp, "ephemeris")
+        if hit is None:
             continue
-        best = g.loc[g["dv_ms"].idxmin()]
-        r = cx.ep[(cx.ep["designation"] == des) & (cx.ep["lpoint"] == lp) &
-                  (cx.ep["departure_index"] == best["departure_index"]) & cx.ep["feasible"].astype(bool)]
-        if not len(r):
-            continue
-        r = r.iloc[0]
+        best, r = hit
         P = ephemeris_path(r, cx.ctx) / AU_KM
         tmin, tmax = min(tmin, r["departure_tdb_jd"]), max(tmax, r["encounter_tdb_jd"])
         fig.add_trace(go.Scatter(x=P[:, 0], y=P[:, 1], mode="lines",
                                  name=f"{lp} dep. {int(best['departure_index'])}: {best['dv_ms']:.1f} m/s (ephemeris)"))
-        if cx.eph is not None:
-            e = cx.eph[(cx.eph["designation"] == des) & (np.abs(cx.eph["ca_tdb_jd"] - r["ca_tdb_jd"]) < 1e-6)]
+        e = _encounter_eph(cx, des, r["ca_tdb_jd"])
+        if len(e):
             e = e[(e["tdb_jd"] >= r["departure_tdb_jd"]) & (e["tdb_jd"] <= r["encounter_tdb_jd"] + 2)]
             if len(e):
                 fig.add_trace(go.Scatter(x=e["x_km"] / AU_KM, y=e["y_km"] / AU_KM, mode="lines",
