@@ -97,6 +97,12 @@ impulsive:
   polish_tilt_rad: 0.2      # and, where a solution exists, one-impulse minima from 4 directions tilted this much
   seed: 20190101            # per-candidate seeds derive from this and the candidate key
   n_batches: 8
+  reach:                    # reachable-set screen before the search (neoflyby.impulsive.reach)
+    screen: true
+    n_traj: 1000              # sampled trajectories per departure point
+    n_check: 300              # independent trajectories that measure the cloud's gap
+    n_t: 301                  # samples per trajectory over the TOF limit
+    factor: 3.0               # screen when the track is more than this many gaps from the cloud
 
 ephemeris_model:
   # design bodies of the ephemeris model (Sun is the central body), DE421

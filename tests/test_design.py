@@ -176,3 +176,113 @@ def test_fixed_epoch_start_at_tof_max_misses_short_flybys(departure):
     """The diagnosis behind the re-selection: started at TOF = 150 d the corrector cannot reach a 60-day flyby."""
     st, _, _ = _ephemeris_constructed(departure, 60.0, reselect=0)
     assert not search.solve_fixed(st, 30.0, False, 0.0, 0.0).ok
+
+
+def _nearest_pair_plain(Y, X):
+    best, bi, bj = np.inf, 0, 0
+    for i in range(Y.shape[0]):
+        for j in range(X.shape[0]):
+            d = (Y[i, 0] - X[j, 0]) ** 2 + (Y[i, 1] - X[j, 1]) ** 2 + (Y[i, 2] - X[j, 2]) ** 2
+            if d < best:
+                best, bi, bj = d, i, j
+    return bi, bj, best
+
+
+@pytest.mark.parametrize("case", ["track", "ties", "nan"])
+def test_nearest_pair_is_the_plain_double_loop(case):
+    """The block-pruned closest pair of the encounter search returns exactly the pair of the plain double loop
+    (same indices, same distance, the first of tied pairs), on a curved track, on a lattice full of exact ties
+    and with non-finite spacecraft samples."""
+    rng = np.random.default_rng(7)
+    if case == "track":
+        s = np.linspace(-3, 3, 1561)
+        X = np.column_stack([s, 0.3 * s**2, 0.05 * np.sin(4 * s)])
+        Y = rng.normal(0.0, 0.05, (301, 3)) + [0.4, 0.1, 0.0]
+    else:
+        X = np.array([[i, j, 0.0] for i in range(-4, 5) for j in range(-4, 5)], dtype=float)[rng.permutation(81)]
+        Y = np.array([[0.5, 0.5, 0.0], [1.5, -0.5, 0.0], [0.5, 0.5, 0.0], [3.0, 3.0, 1.0]])
+        if case == "nan":
+            Y[0] = np.nan
+    for block in (1, 7, 32, 4096):
+        assert dc.nearest_pair(Y, X, block) == _nearest_pair_plain(Y, X)
+
+
+# --- reachable-set screen (neoflyby.impulsive.reach) ----------------------------------------------------------
+from neoflyby.impulsive import reach as rs  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cloud(departure):
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    return rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 400, 150, 151, 11, 12)
+
+
+def test_reach_gap_bounds_independent_reachable_points(departure, cloud):
+    """Points of W drawn independently of both clouds (a third seed) lie within the gap of the cloud, and the
+    gap is far smaller than the region the cloud spans (else the screen would be empty)."""
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    third = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 100, 10, 151, 99, 98)
+    d = cloud.tree.query(third.points, k=1)[0]
+    assert np.quantile(d, 0.999) <= cloud.gap
+    span = np.linalg.norm(cloud.points.max(axis=0) - cloud.points.min(axis=0))
+    assert cloud.gap < 0.2 * span
+
+
+def test_reach_keeps_a_constructed_flyby_and_screens_a_distant_track(departure, cloud):
+    """A flyby that exists by construction (30 m/s, TOF 110 d) has a reach ratio below 1, so no factor >= 1
+    screens it; the same track moved 0.05 au (7.5 million km) off the L-point region is beyond 3 gaps."""
+    st, P = _constructed(departure)
+    d = cloud.distance(st.ast_t, st.ast_X, st.ast_V, cloud.gap / 10)
+    assert d <= cloud.gap
+    far = st.ast_X + np.array([0.0, 0.0, 0.05])
+    assert cloud.distance(st.ast_t, far, st.ast_V, cloud.gap / 10) > 3 * cloud.gap
+
+
+def test_reach_distance_is_a_lower_bound_of_the_dense_distance(cloud):
+    """The screen's distance (samples, then only the intervals that can hold a closer point) is never above
+    the distance of the track evaluated densely everywhere, and at most one spacing below it."""
+    rng = np.random.default_rng(5)
+    c = cloud.points.mean(axis=0)
+    for _ in range(5):
+        w = rng.normal(size=3) * 2e-4   # nd per day
+        t = np.linspace(-120, 120, 241)
+        X = c + rng.normal(size=3) * 5e-3 + np.outer(t, w) + np.outer(t**2, rng.normal(size=3) * 1e-7)
+        V = np.gradient(X, t, axis=0)
+        spacing = cloud.gap / 10
+        d = cloud.distance(t, X, V, spacing)
+        tq = np.linspace(t[0], t[-1], 200001)
+        from neoflyby.interpolation import hermite_many
+        dense = cloud.tree.query(hermite_many(t, X, V, tq, derivative=False), k=1)[0].min()
+        assert d <= dense + 1e-15
+        assert d >= dense - spacing
+
+
+def test_reach_draws_respect_the_budget_and_the_ga_range():
+    dv1, t2, dv2 = rs.draw_impulses(2000, 2.0, 10.0, np.random.default_rng(3))
+    tot = np.linalg.norm(dv1, axis=1) + np.linalg.norm(dv2, axis=1)
+    assert tot.max() <= 2.0 + 1e-12 and tot.min() >= 0.0
+    one = np.arange(2000) % 2 == 0
+    assert np.all(dv2[one] == 0) and np.all(t2[one] == 0)
+    assert t2[~one].min() >= 0.2 and t2[~one].max() <= 9.8
+    # uniform over the ball of one-impulse vectors: |dv1|^3 / dv_max^3 uniform on [0, 1]
+    u = (np.linalg.norm(dv1[one], axis=1) / 2.0) ** 3
+    assert abs(u.mean() - 0.5) < 0.03
+
+
+def test_cr3bp_batches_share_the_searched_candidates():
+    """Every candidate lands in exactly one CR3BP batch, and the searched (unscreened) ones are spread evenly."""
+    import pandas as pd
+    from neoflyby.impulsive.stage import KEY, cr3bp_batch
+
+    n = 103
+    cands = pd.DataFrame({"designation": [f"A{i:03d}" for i in range(n)], "ca_tdb_jd": 2460000.5 + np.arange(n),
+                          "lpoint": "L2", "departure_index": np.arange(n) % 3})
+    reach_rows = cands[KEY].copy()
+    reach_rows["screened"] = np.arange(n) < 80       # the searched ones all at the end of the key order
+    parts = [cr3bp_batch(cands, reach_rows, 4, b) for b in range(4)]
+    allk = pd.concat(parts)["designation"]
+    assert sorted(allk) == sorted(cands["designation"]) and allk.is_unique
+    searched = [int((~p["screened"]).sum()) for p in parts]
+    assert max(searched) - min(searched) <= 1 and sum(searched) == 23
+    with pytest.raises(KeyError, match="reach table has no row"):
+        cr3bp_batch(cands, reach_rows.iloc[1:], 4, 0)

@@ -158,6 +158,11 @@ REGISTRY: tuple[Artifact, ...] = (
              "closest manifold distance of every (target, departure point)", keys=PLAN_KEYS, units=_PRUNE,
              required=("min_dist_au",)),
     # impulsive (01 section 4.1)
+    Artifact("impulsive_reach", "results/impulsive/reach.parquet", "impulsive",
+             "reach distance of every candidate: its asteroid track from the sampled reachable region of its "
+             "departure point, and whether the screen skips its search", keys=PLAN_KEYS,
+             units={"reach_km": "km", "reach_gap_km": "km", "reach_ratio": "dimensionless"},
+             required=("reach_km", "reach_gap_km", "reach_ratio", "screened")),
     Artifact("impulsive_cr3bp", "results/impulsive/cr3bp.parquet", "impulsive",
              "impulsive flyby design per candidate, CR3BP", keys=PLAN_KEYS, sort_by=PLAN_SORT,
              units={"departure_tdb_jd": "TDB Julian date", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes",

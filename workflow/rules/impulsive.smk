@@ -1,11 +1,35 @@
 # Impulsive flyby design in the CR3BP and in the ephemeris model, sharded by candidate batches.
 
 
+rule impulsive_reach:
+    input:
+        candidates=A("candidates"),
+        departures=A("departures"),
+        ephemerides=A("ephemerides"),
+    output:
+        A("impulsive_reach"),
+    params:
+        settings=config["impulsive"],
+        mu=config["cr3bp"]["mu"],
+        length_unit_km=config["cr3bp"]["length_unit_km"],
+    threads: 1
+    conda:
+        "../envs/neoflyby.yaml"
+    priority: STAGE_PRIORITY["impulsive"]
+    log:
+        "logs/impulsive/reach.log",
+    benchmark:
+        "benchmarks/impulsive/reach.tsv",
+    script:
+        "../../scripts/impulsive_reach.py"
+
+
 rule impulsive_cr3bp_batch:
     input:
         candidates=A("candidates"),
         departures=A("departures"),
         ephemerides=A("ephemerides"),
+        reach=A("impulsive_reach"),
     output:
         shard("impulsive_cr3bp"),
     params:

@@ -132,6 +132,56 @@ def fly(D, dv1, t2, dv2, two, t_end, want_stm):
 
 
 @njit(cache=True)
+def nearest_pair(Y, X, block=32):
+    """Indices (i, j) of the smallest |Y[i, :3] - X[j, :3]|^2 and that squared distance; the first such pair in
+    row-major (i, j) order, exactly as the plain double loop finds it.
+
+    The rows of ``X`` (an asteroid track, consecutive samples close together) are cut into blocks of
+    ``block`` with their axis-aligned boxes; a block whose box is farther from Y[i] than the best pair so far
+    cannot hold a strictly closer pair and is skipped (the box distance is a floating-point lower bound of
+    every sample's: |y - x| >= |y - bound| per axis under monotone rounding). Same result, a fraction of the
+    distance evaluations: the spacecraft samples lie close together next to a track that is mostly far away.
+    """
+    m = X.shape[0]
+    nb = (m + block - 1) // block
+    lo = np.empty((nb, 3))
+    hi = np.empty((nb, 3))
+    for b in range(nb):
+        for c in range(3):
+            lo[b, c] = np.inf
+            hi[b, c] = -np.inf
+        for j in range(b * block, min(m, (b + 1) * block)):
+            for c in range(3):
+                x = X[j, c]
+                if x < lo[b, c]:
+                    lo[b, c] = x
+                if x > hi[b, c]:
+                    hi[b, c] = x
+    best = np.inf
+    bi = 0
+    bj = 0
+    for i in range(Y.shape[0]):
+        y0, y1, y2 = Y[i, 0], Y[i, 1], Y[i, 2]
+        for b in range(nb):
+            g = 0.0
+            for c in range(3):
+                y = Y[i, c]
+                if y < lo[b, c]:
+                    g += (y - lo[b, c]) ** 2
+                elif y > hi[b, c]:
+                    g += (y - hi[b, c]) ** 2
+            if g > best:
+                continue
+            for j in range(b * block, min(m, (b + 1) * block)):
+                d = (y0 - X[j, 0]) ** 2 + (y1 - X[j, 1]) ** 2 + (y2 - X[j, 2]) ** 2
+                if d < best:
+                    best = d
+                    bi = i
+                    bj = j
+    return bi, bj, best
+
+
+@njit(cache=True)
 def closest_on_track(D, dv1, t2, dv2, two, t_max, n_sc, T):
     """Closest (spacecraft time, asteroid time) between the trajectory over [t0, t_max] and the asteroid track
     ``T`` (:data:`Track`); ``D``: :data:`Dynamics`."""
@@ -154,17 +204,8 @@ def closest_on_track(D, dv1, t2, dv2, two, t_max, n_sc, T):
         Y[k2:] = Yb
     else:
         Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, abs(t_max - t0), 5_000_000)
-    # coarse: every spacecraft sample against every asteroid sample
-    best = np.inf
-    bi = 0
-    bj = 0
-    for i in range(n_sc):
-        for j in range(ast_t.size):
-            d = (Y[i, 0] - ast_X[j, 0]) ** 2 + (Y[i, 1] - ast_X[j, 1]) ** 2 + (Y[i, 2] - ast_X[j, 2]) ** 2
-            if d < best:
-                best = d
-                bi = i
-                bj = j
+    # coarse: the closest (spacecraft sample, asteroid sample) pair
+    bi, bj, best = nearest_pair(Y, ast_X)
     # local refinement: spacecraft position linear in its samples is too coarse, so re-sample
     # the asteroid densely around bj against the spacecraft chord around bi
     ja = max(bj - 1, 0)

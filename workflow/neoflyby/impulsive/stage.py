@@ -23,13 +23,14 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..cr3bp.stage import units
+from ..cr3bp.stage import ND as ND_STATE, units
 from ..dynamics import cr3bp, nbody
+from ..ingest.stage import batch_slice
 from ..runlog import Progress
 from ..interpolation import hermite
-from . import search
+from . import reach, search
 from ..constants import STATE_COLS
-from ..flyby_problem import FlybyProblem, synodic_vector_to_inertial
+from ..flyby_problem import FlybyProblem, synodic_track, synodic_vector_to_inertial
 from ..seeds import candidate_seed
 
 log = logging.getLogger("neoflyby")
@@ -78,14 +79,89 @@ def _eph_block(eph_groups, row):
     return eph_groups[key]
 
 
+SCREENED = "outside the sampled reachable region of its departure point (reach screen)"
+
+
+def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
+                length_unit_km: float) -> pd.DataFrame:
+    """Reach distance of every candidate (:mod:`.reach`): one cloud per departure point that has candidates,
+    one synodic track per encounter. Columns: the key, ``reach_km`` (lower bound of the track's distance from
+    the cloud, km), ``reach_gap_km`` (the cloud's gap, km), ``reach_ratio`` (their ratio) and ``screened``
+    (ratio above ``impulsive.reach.factor`` and the screen on). ``p``: the ``impulsive`` settings."""
+    r = p["reach"]
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    deps = departures.set_index(["lpoint", "departure_index"])
+    clouds = {}
+    keys = sorted({(lp, int(i)) for lp, i in zip(cands["lpoint"], cands["departure_index"])})
+    prog = Progress(log, len(keys) + len(cands), "reach clouds and candidate distances")
+    for lp, i in keys:
+        d = deps.loc[(lp, i)]
+        s0 = pd.Series(d, index=d.index)[list(ND_STATE)].to_numpy(dtype=float)
+        u = units(length_unit_km)
+        dv_unit = 1e-3 / u["V_kms"]
+        clouds[(lp, i)] = reach.Reach(s0, mu, p["dv_max_ms"] * dv_unit, p["tof_max_days"] / u["T_days"], r["n_traj"],
+                                      r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, i, "cloud"),
+                                      reach.departure_seed(p["seed"], lp, i, "check"))
+        log.info("reach cloud %s %d: %d points, gap %.4g km", lp, i, len(clouds[(lp, i)].points),
+                 clouds[(lp, i)].gap * length_unit_km)
+        prog.update()
+    rows = []
+    for (des, ca), g in cands.groupby(["designation", "ca_tdb_jd"], sort=False):
+        t, X, V = synodic_track(_eph_block(groups, {"designation": des, "ca_tdb_jd": ca}))
+        for _, c in g.iterrows():
+            cl = clouds[(c["lpoint"], int(c["departure_index"]))]
+            dist = cl.distance(t, X, V, cl.gap / 10.0)
+            rows.append({**{k: c[k] for k in KEY}, "reach_km": dist * length_unit_km,
+                         "reach_gap_km": cl.gap * length_unit_km, "reach_ratio": dist / cl.gap})
+            prog.update()
+    out = pd.DataFrame(rows, columns=KEY + ["reach_km", "reach_gap_km", "reach_ratio"])
+    out["screened"] = bool(r["screen"]) & (out["reach_ratio"] > float(r["factor"]))
+    return out.sort_values(KEY).reset_index(drop=True)
+
+
+def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
+    """Candidates of CR3BP batch ``batch`` of ``n_batches`` (with their ``screened`` flag): contiguous slices of
+    the searched candidates and, separately, of the screened ones (both in key order), so that every batch
+    gets its share of the searched ones - a screened candidate costs nothing. Every candidate is in exactly
+    one batch."""
+    flags = reach_rows.set_index(KEY)["screened"]
+    keys = list(cands[KEY].itertuples(index=False, name=None))
+    missing = [k for k in keys if k not in flags.index]
+    if missing:
+        raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. {missing[0]}")
+    c = cands.sort_values(KEY).reset_index(drop=True)
+    c["screened"] = flags.loc[list(c[KEY].itertuples(index=False, name=None))].to_numpy(dtype=bool)
+    parts = [g.iloc[batch_slice(len(g), n_batches, batch)] for g in (c[~c["screened"]], c[c["screened"]])]
+    return pd.concat(parts).sort_values(KEY).reset_index(drop=True)
+
+
 def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
-                 length_unit_km: float, window_tdb_jd) -> pd.DataFrame:
+                 length_unit_km: float, window_tdb_jd, reach_rows: pd.DataFrame | None = None) -> pd.DataFrame:
+    """CR3BP rows of the candidates (01 section 4.1). With ``reach_rows`` (:func:`reach_table`) a screened
+    candidate gets an infeasible row with reason :data:`SCREENED` and no search; every row carries its reach
+    columns."""
+    screened = {}
+    if reach_rows is not None:
+        rr = reach_rows.set_index(KEY)
+        missing = [k for k in cands[KEY].itertuples(index=False, name=None) if k not in rr.index]
+        if missing:
+            raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. {missing[0]}")
+        screened = {k: v for k, v in rr[["reach_km", "reach_gap_km", "reach_ratio", "screened"]].iterrows()}
     u = units(length_unit_km)
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
     rows = []
     prog = Progress(log, len(cands), "CR3BP candidates designed")
     for _, c in cands.iterrows():
+        extra = {}
+        if screened:
+            rc = screened[tuple(c[k] for k in KEY)]
+            extra = {"reach_km": float(rc["reach_km"]), "reach_gap_km": float(rc["reach_gap_km"]),
+                     "reach_ratio": float(rc["reach_ratio"])}
+            if rc["screened"]:
+                rows.append({**_blank(c, SCREENED), **extra, "n_eval": 0, "solve_wall_s": 0.0})
+                prog.update()
+                continue
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
@@ -96,7 +172,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
         prog.update()
         if best is None:
             rec = _blank(c, "no converged trajectory within the dV budget and TOF limit")
-            rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")})
+            rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")}, **extra)
             rows.append(rec)
             continue
         P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
@@ -127,6 +203,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
                 dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
             "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
             "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
+            **extra,
         })
         rows.append(rec)
     return _finish(rows)

@@ -1,0 +1,73 @@
+"""How much margin the reachable-set screen of the CR3BP search leaves, on a finished run.
+
+The screen (:mod:`neoflyby.impulsive.reach`) skips the search of a candidate
+whose asteroid track stays more than ``impulsive.reach.factor`` gaps from the
+sampled reachable region of its departure point. A feasible flyby's track
+passes through the reachable region, so its reach ratio (distance / gap)
+should be at most about 1; the screen is safe as long as every feasible row's
+ratio stays well below the factor. This script reads the run's reach table
+and CR3BP rows and prints
+
+* per L-point: candidates, screened, feasible, and the largest reach ratio of
+  a feasible row (the margin is factor / that ratio);
+* the feasible rows with the largest ratios;
+* for a run made with the screen off (``impulsive.reach.screen: false``;
+  every candidate searched), what the screen would have skipped: candidates,
+  feasible ones among them (must be 0) and the search time (solve_wall_s) it
+  would have saved, at factors 1.5, 2, 3 and 4.
+
+    python -m neoflyby.diagnostics.reach_screen --results results [--config config/config.yaml]
+
+Units: km for distances, seconds for search times; ratios dimensionless.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import yaml
+
+from . import missing, parser
+from ..config import validate_config
+from ..impulsive.stage import KEY
+
+
+def main(argv=None) -> int:
+    a = parser(__doc__).parse_args(argv)
+    R = a.results
+    reach_p, cr_p = R / "impulsive/reach.parquet", R / "impulsive/cr3bp.parquet"
+    if missing("reach_screen", (reach_p, cr_p), "impulsive"):
+        return 2
+    factor = float(validate_config(yaml.safe_load(a.config.read_text()))["impulsive"]["reach"]["factor"])
+    reach = pd.read_parquet(reach_p)
+    cr = pd.read_parquet(cr_p).drop(columns=[c for c in ("reach_km", "reach_gap_km", "reach_ratio") if c in
+                                             pd.read_parquet(cr_p).columns])
+    df = cr.merge(reach, on=KEY, how="left", validate="one_to_one")
+    if df["reach_ratio"].isna().any():
+        print(f"reach_screen: {int(df['reach_ratio'].isna().sum())} CR3BP rows have no reach row", flush=True)
+    print(f"configured factor {factor:g}")
+    print(f"{'L-point':8s} {'candidates':>10s} {'screened':>9s} {'feasible':>9s} {'max feasible ratio':>19s} {'margin':>7s}")
+    for lp, g in df.groupby("lpoint"):
+        f = g[g["feasible"]]
+        mx = float(f["reach_ratio"].max()) if len(f) else float("nan")
+        print(f"{lp:8s} {len(g):10d} {int(g['screened'].sum()):9d} {len(f):9d} {mx:19.3f} {factor / mx:7.1f}")
+    f = df[df["feasible"]].sort_values("reach_ratio", ascending=False)
+    print("feasible rows with the largest reach ratios:")
+    for _, r in f.head(5).iterrows():
+        print(f"  {r['designation']:24s} {r['lpoint']} {int(r['departure_index'])}: reach {r['reach_km']:.0f} km, "
+              f"gap {r['reach_gap_km']:.0f} km, ratio {r['reach_ratio']:.3f}, dV {r['dv_total_ms']:.2f} m/s")
+    searched = df[df["reason"] != "outside the sampled reachable region of its departure point (reach screen)"]
+    if len(searched) == len(df):
+        print("screen off in this run - what each factor would have skipped:")
+        for k in (1.5, 2.0, 3.0, 4.0):
+            s = df[df["reach_ratio"] > k]
+            print(f"  factor {k:3.1f}: {len(s)} of {len(df)} candidates, {int(s['feasible'].sum())} feasible, "
+                  f"{s['solve_wall_s'].sum():.0f} s of {df['solve_wall_s'].sum():.0f} s search time")
+    bad = df[df["feasible"] & df["screened"]]
+    if len(bad):
+        print(f"reach_screen: {len(bad)} feasible rows are marked screened - the screen is unsafe here")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
