@@ -99,8 +99,8 @@ impulsive:
   n_batches: 8
   reach:                    # reachable-set screen before the search (neoflyby.impulsive.reach)
     screen: true
-    n_traj: 1000              # sampled trajectories per departure point
-    n_check: 300              # independent trajectories that measure the cloud's gap
+    n_traj: 4000              # sampled trajectories per departure point
+    n_check: 1000             # independent trajectories that measure the cloud's gap
     n_t: 301                  # samples per trajectory over the TOF limit
     factor: 3.0               # screen when the track is more than this many gaps from the cloud
 

@@ -12,7 +12,7 @@ with rule_logging(sm.log[0], "impulsive_reach") as log:
     eph = eph[eph["designation"].isin(set(cand["designation"]))]
     log.info("read %s: %d candidates at %d departure points", sm.input.candidates, len(cand),
              cand[["lpoint", "departure_index"]].drop_duplicates().shape[0])
-    out = stage.reach_table(cand, dep, eph, dict(p.settings), p.mu, p.length_unit_km)
+    out = stage.reach_table(cand, dep, eph, dict(p.settings), p.mu, p.length_unit_km, threads=sm.threads)
     n_scr = int(out["screened"].sum())
     log.info("%d of %d candidates screened (reach distance > %g gaps; screen %s)", n_scr, len(out),
              p.settings["reach"]["factor"], "on" if p.settings["reach"]["screen"] else "off")

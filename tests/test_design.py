@@ -286,3 +286,31 @@ def test_cr3bp_batches_share_the_searched_candidates():
     assert max(searched) - min(searched) <= 1 and sum(searched) == 23
     with pytest.raises(KeyError, match="reach table has no row"):
         cr3bp_batch(cands, reach_rows.iloc[1:], 4, 0)
+
+
+def test_screened_candidates_get_an_infeasible_row_without_a_search():
+    """A candidate the reach table screens gets an infeasible row with the screen's reason and distances and no
+    corrector call (n_eval 0); a reach table that misses a candidate is refused by name."""
+    import pandas as pd
+    from neoflyby.impulsive.stage import KEY, SCREENED, design_cr3bp
+
+    cands = pd.DataFrame({"designation": ["A", "B"], "ca_tdb_jd": [2460000.5, 2460100.5], "lpoint": "L2",
+                          "departure_index": [0, 1]})
+    reach_rows = cands[KEY].assign(reach_km=[4.0e6, 5.0e6], reach_gap_km=[1.0e5, 1.0e5], reach_ratio=[40.0, 50.0],
+                                   screened=True)
+    eph = pd.DataFrame(columns=["designation", "ca_tdb_jd", "tdb_jd"])
+    p = {"dv_max_ms": 80.0, "tof_max_days": 150.0}
+    out = design_cr3bp(cands, pd.DataFrame({"lpoint": [], "departure_index": []}), eph, p, MU, L, (0, 1e9),
+                       reach_rows=reach_rows)
+    assert list(out["reason"]) == [SCREENED, SCREENED] and not out["feasible"].any()
+    assert list(out["n_eval"]) == [0, 0] and list(out["reach_ratio"]) == [40.0, 50.0]
+    with pytest.raises(KeyError, match="reach table has no row for 1 candidates"):
+        design_cr3bp(cands, pd.DataFrame({"lpoint": [], "departure_index": []}), eph, p, MU, L, (0, 1e9),
+                     reach_rows=reach_rows.iloc[:1])
+
+
+def test_reach_cloud_does_not_depend_on_the_thread_count(departure):
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    a = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=1)
+    b = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=2)
+    assert np.array_equal(a.points, b.points) and a.gap == b.gap

@@ -12,7 +12,8 @@ rule impulsive_reach:
         settings=config["impulsive"],
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
-    threads: 1
+    # on the critical path: every CR3BP batch waits for it
+    threads: 2
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["impulsive"]

@@ -42,6 +42,7 @@ km (``length_unit_km`` per unit). Deterministic: the draws come from
 from __future__ import annotations
 
 import hashlib
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import njit
@@ -72,7 +73,7 @@ def draw_impulses(n: int, dv_max: float, tof_max: float, rng: np.random.Generato
     return dv1, t2, dv2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def cloud_positions(model, ctx, s0, dv1, t2, dv2, grid, rtol, atol):
     """Positions (n * grid.size, 3) of the trajectories from ``s0`` with impulses dv1 at grid[0], dv2 at t2 (when
     grid[0] < t2 < grid[-1] and dv2 != 0), sampled at ``grid``; model units. Rows of a trajectory whose
@@ -116,14 +117,23 @@ class Reach:
     """
 
     def __init__(self, s0, mu: float, dv_max: float, tof_max: float, n_traj: int, n_check: int, n_t: int,
-                 seed_cloud: int, seed_check: int, rtol: float = 1e-10):
+                 seed_cloud: int, seed_check: int, rtol: float = 1e-10, threads: int = 1):
         ctx = models.make_ctx(params=[mu])
         grid = np.linspace(0.0, tof_max, int(n_t))
         atol = np.full(6, 1e-12)
+        s0 = np.asarray(s0, dtype=float)
+        self.threads = max(1, int(threads))
 
         def sample(n, seed):
+            # the draws first (one stream per seed), then the propagations in ``threads`` chunks (the compiled
+            # kernel releases the GIL): the same points whatever the thread count
             dv1, t2, dv2 = draw_impulses(int(n), dv_max, tof_max, np.random.default_rng(seed))
-            P = cloud_positions(models.CR3BP, ctx, np.asarray(s0, dtype=float), dv1, t2, dv2, grid, rtol, atol)
+            cuts = np.linspace(0, int(n), self.threads + 1).round().astype(int)
+            with ThreadPoolExecutor(self.threads) as ex:
+                parts = list(ex.map(lambda ab: cloud_positions(models.CR3BP, ctx, s0, dv1[ab[0]:ab[1]], t2[ab[0]:ab[1]],
+                                                               dv2[ab[0]:ab[1]], grid, rtol, atol),
+                                    zip(cuts[:-1], cuts[1:])))
+            P = np.vstack(parts)
             return P[np.all(np.isfinite(P), axis=1)]
 
         self.points = sample(n_traj, seed_cloud)
@@ -131,7 +141,7 @@ class Reach:
             raise ValueError("reach screen: no trajectory of the cloud could be propagated")
         self.tree = cKDTree(self.points)
         check = sample(n_check, seed_check)
-        self.gap = float(self.tree.query(check, k=1)[0].max()) if len(check) else np.inf
+        self.gap = float(self.tree.query(check, k=1, workers=self.threads)[0].max()) if len(check) else np.inf
         self.n_dropped = int(n_traj) * int(n_t) - len(self.points)
 
     def distance(self, ast_t, ast_X, ast_V, spacing: float) -> float:
@@ -144,7 +154,12 @@ class Reach:
         evaluated at points at most ``spacing`` apart. Returned: the smallest distance found minus
         ``spacing`` / 2 (a track point lies within half a spacing of an evaluated one)."""
         ast_t = np.asarray(ast_t, dtype=float)
-        d = self.tree.query(ast_X, k=1)[0]
+        # samples beyond ``far`` come back as inf at a fraction of a full search; ``far`` bounds them below
+        far = 50.0 * self.gap
+        d = self.tree.query(ast_X, k=1, distance_upper_bound=far, workers=self.threads)[0]
+        if not np.isfinite(d).any():
+            d = self.tree.query(ast_X, k=1, workers=self.threads)[0]
+        d = np.minimum(d, far)
         best = float(d.min())
         h = np.diff(ast_t)
         arc = np.maximum.reduce([np.linalg.norm(np.diff(ast_X, axis=0), axis=1),
@@ -155,5 +170,5 @@ class Reach:
             n_sub = np.maximum(2, np.ceil(arc[ks] / spacing).astype(int))
             tq = np.concatenate([ast_t[k] + h[k] * np.arange(1, n) / n for k, n in zip(ks, n_sub)])
             P = hermite_many(ast_t, ast_X, ast_V, tq, derivative=False)
-            best = min(best, float(self.tree.query(P, k=1)[0].min()))
+            best = min(best, float(self.tree.query(P, k=1, distance_upper_bound=best)[0].min()))
         return max(0.0, best - 0.5 * spacing)

@@ -83,11 +83,12 @@ SCREENED = "outside the sampled reachable region of its departure point (reach s
 
 
 def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
-                length_unit_km: float) -> pd.DataFrame:
+                length_unit_km: float, threads: int = 1) -> pd.DataFrame:
     """Reach distance of every candidate (:mod:`.reach`): one cloud per departure point that has candidates,
     one synodic track per encounter. Columns: the key, ``reach_km`` (lower bound of the track's distance from
     the cloud, km), ``reach_gap_km`` (the cloud's gap, km), ``reach_ratio`` (their ratio) and ``screened``
-    (ratio above ``impulsive.reach.factor`` and the screen on). ``p``: the ``impulsive`` settings."""
+    (ratio above ``impulsive.reach.factor`` and the screen on). ``p``: the ``impulsive`` settings; ``threads``:
+    propagation threads of the clouds (the table does not depend on it)."""
     r = p["reach"]
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
@@ -101,7 +102,7 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
         dv_unit = 1e-3 / u["V_kms"]
         clouds[(lp, i)] = reach.Reach(s0, mu, p["dv_max_ms"] * dv_unit, p["tof_max_days"] / u["T_days"], r["n_traj"],
                                       r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, i, "cloud"),
-                                      reach.departure_seed(p["seed"], lp, i, "check"))
+                                      reach.departure_seed(p["seed"], lp, i, "check"), threads=threads)
         log.info("reach cloud %s %d: %d points, gap %.4g km", lp, i, len(clouds[(lp, i)].points),
                  clouds[(lp, i)].gap * length_unit_km)
         prog.update()

@@ -144,6 +144,15 @@ def impulsive(page: Page, inp: dict):
                      page.cap("polar", impulsive_param=param))
     page.text(f"Feasible rows: CR3BP {int(cr['feasible'].sum())} of {len(cr)}, ephemeris model "
               f"{int(ep['feasible'].sum()) if len(ep) else 0} of {len(ep)}.")
+    if "reach_ratio" in cr:
+        from ..impulsive.stage import SCREENED
+
+        f = cr.loc[cr["feasible"], "reach_ratio"]
+        page.text(f"Reach screen (neoflyby.impulsive.reach): {int((cr['reason'] == SCREENED).sum())} of {len(cr)} "
+                  f"CR3BP candidates not searched, their asteroid track more than "
+                  f"{cfg['impulsive']['reach']['factor']:g} gaps from the sampled reachable region of their "
+                  f"departure point; the largest reach ratio (distance / gap) of a feasible row is "
+                  f"{f.max() if len(f) else float('nan'):.2f}.")
 
 
 def refine(page: Page, inp: dict):
