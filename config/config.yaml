@@ -6,7 +6,7 @@ data:
   catalog_path: ../shared/data/mpc/NEA_epoch2019-07-02.txt
 
 resources:
-  parallel_threads: 2       # threads of the rules that parallelise inside one job (tours census, LIDAR, mass)
+  parallel_threads: 2       # threads of the rules that parallelise inside one job (reach screen, tours census, LIDAR, mass)
 
 ingest:
   source: snapshot          # snapshot (offline files) | live (CNEOS, SBDB, Horizons, NEODyS, MPC)

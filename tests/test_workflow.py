@@ -431,6 +431,16 @@ def test_artifacts_match_the_committed_expected_summary(run):
     assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
 
 
+def test_reach_screen_diagnosis_runs_on_the_finished_run(run):
+    """The screen's diagnosis reads the run's reach table and CR3BP rows, prints the margin per L-point and exits
+    0 (no feasible row screened)."""
+    wd, p, _ = run
+    r = subprocess.run([sys.executable, "-m", "neoflyby.diagnostics.reach_screen", "--results", str(wd / "results"),
+                        "--config", str(p)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
+    assert "max feasible ratio" in r.stdout and "L2" in r.stdout
+
+
 def test_second_invocation_does_nothing(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n")
@@ -456,7 +466,7 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
 def test_command_line_config_reruns_the_stage_and_downstream_only(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--config", "impulsive={dv_max_ms: 90}")
-    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp_batch", "impulsive_cr3bp",
+    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_reach", "impulsive_cr3bp_batch", "impulsive_cr3bp",
                                                    "impulsive_ephemeris_batch", "impulsive_ephemeris", "flyby_catalogue",
                                                    "multi_impulse", "quasi_impulsive", "low_thrust_batch",
                                                    "low_thrust", "refine_summary", "ground_campaign",
@@ -465,7 +475,7 @@ def test_command_line_config_reruns_the_stage_and_downstream_only(run):
 
 
 @pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
-                                  "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "flyby_catalogue",
+                                  "impulsive_reach", "impulsive_cr3bp_batch", "impulsive_ephemeris_batch", "flyby_catalogue",
                                   "multi_impulse", "quasi_impulsive", "low_thrust_batch", "refine_summary",
                                   "ground_campaign", "montecarlo_batch", "nav_scenarios_batch", "report",
                                   "tours_catalog", "initial_orbits", "sequences_batch", "reference_tour", "approach",

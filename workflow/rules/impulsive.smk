@@ -13,7 +13,7 @@ rule impulsive_reach:
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
     # on the critical path: every CR3BP batch waits for it
-    threads: 2
+    threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
     priority: STAGE_PRIORITY["impulsive"]

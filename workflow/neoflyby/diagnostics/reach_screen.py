@@ -32,12 +32,15 @@ from ..impulsive.stage import KEY
 
 
 def main(argv=None) -> int:
-    a = parser(__doc__).parse_args(argv)
+    ap = parser(__doc__)
+    ap.add_argument("--tail", type=int, default=0, help="further trajectories per departure point (0: skip)")
+    a = ap.parse_args(argv)
     R = a.results
     reach_p, cr_p = R / "impulsive/reach.parquet", R / "impulsive/cr3bp.parquet"
     if missing("reach_screen", (reach_p, cr_p), "impulsive"):
         return 2
-    factor = float(validate_config(yaml.safe_load(a.config.read_text()))["impulsive"]["reach"]["factor"])
+    cfg = validate_config(yaml.safe_load(a.config.read_text()))
+    factor = float(cfg["impulsive"]["reach"]["factor"])
     reach = pd.read_parquet(reach_p)
     cr = pd.read_parquet(cr_p).drop(columns=[c for c in ("reach_km", "reach_gap_km", "reach_ratio") if c in
                                              pd.read_parquet(cr_p).columns])
@@ -62,11 +65,41 @@ def main(argv=None) -> int:
             s = df[df["reach_ratio"] > k]
             print(f"  factor {k:3.1f}: {len(s)} of {len(df)} candidates, {int(s['feasible'].sum())} feasible, "
                   f"{s['solve_wall_s'].sum():.0f} s of {df['solve_wall_s'].sum():.0f} s search time")
+    if a.tail > 0:
+        _tail(cfg, R, a.tail)
     bad = df[df["feasible"] & df["screened"]]
     if len(bad):
         print(f"reach_screen: {len(bad)} feasible rows are marked screened - the screen is unsafe here")
         return 1
     return 0
+
+
+def _tail(cfg: dict, R, n: int) -> None:
+    """Largest distance of ``n`` further trajectories per departure point from the run's cloud, in gaps."""
+    import numpy as np
+
+    from ..cr3bp.stage import ND, units
+    from ..dynamics import models
+    from ..impulsive import reach as rs
+
+    p, mu, L = cfg["impulsive"], cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
+    r, u = p["reach"], units(L)
+    dv_max, tof_max = p["dv_max_ms"] * 1e-3 / u["V_kms"], p["tof_max_days"] / u["T_days"]
+    grid = np.linspace(0.0, tof_max, int(r["n_t"]))
+    ctx = models.make_ctx(params=[mu])
+    print(f"tail: {n} further trajectories per departure point (seed stream 'tail')")
+    for _, d in pd.read_parquet(R / "cr3bp/departures.parquet").iterrows():
+        lp, i = d["lpoint"], int(d["departure_index"])
+        s0 = d[ND].to_numpy(dtype=float)
+        cl = rs.Reach(s0, mu, dv_max, tof_max, r["n_traj"], r["n_check"], r["n_t"],
+                      rs.departure_seed(p["seed"], lp, i, "cloud"), rs.departure_seed(p["seed"], lp, i, "check"),
+                      threads=2)
+        dv1, t2, dv2 = rs.draw_impulses(n, dv_max, tof_max, np.random.default_rng(rs.departure_seed(p["seed"], lp, i,
+                                                                                                     "tail")))
+        P = rs.cloud_positions(models.CR3BP, ctx, s0, dv1, t2, dv2, grid, 1e-10, np.full(6, 1e-12))
+        dd = cl.tree.query(P[np.all(np.isfinite(P), axis=1)], k=1, workers=2)[0] / cl.gap
+        print(f"  {lp} {i}: gap {cl.gap * L:.0f} km; largest distance {dd.max():.3f} gaps; beyond "
+              f"{r['factor']:g} gaps: {np.mean(dd > r['factor']):.2e} of the points", flush=True)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,10 @@ feasible) / (sampled candidates); on the rows the stage found feasible
 cheaper dV.
 
     python -m neoflyby.diagnostics.search_completeness --results results --sample 100 [--budget 10]
-        [--asteroids "2017 XC62" ...] [--feasible 20] [--csv out.csv]
+        [--asteroids "2017 XC62" ...] [--feasible 20] [--csv out.csv] [--screened]
+
+With ``--screened`` the sample is drawn from the candidates the reach screen
+skipped: the wide search must find none of them feasible.
 
 Units: m/s for dV, days for TOF; CR3BP non-dimensional synodic inside.
 """
@@ -101,6 +104,8 @@ def main(argv=None) -> int:
     ap.add_argument("--asteroids", nargs="*", default=[], help="also every candidate of these designations")
     ap.add_argument("--feasible", type=int, default=0, help="also this many feasible rows (dV comparison)")
     ap.add_argument("--csv", type=Path, default=None)
+    ap.add_argument("--screened", action="store_true",
+                    help="draw the sample from the candidates the reach screen skipped (neoflyby.impulsive.reach)")
     a = ap.parse_args(argv)
     f = a.results / "impulsive" / "cr3bp.parquet"
     if missing("search_completeness", [f], "impulsive_cr3bp"):
@@ -110,6 +115,11 @@ def main(argv=None) -> int:
     T_days = units(L)["T_days"]
     cr = read_parquet(f)
     inf = cr[~cr["feasible"]]
+    if a.screened:
+        from ..impulsive.stage import SCREENED
+
+        inf = inf[inf["reason"] == SCREENED]
+        print(f"sample drawn from the {len(inf)} candidates the reach screen skipped")
     rng = np.random.default_rng(a.seed)
     pick = inf.iloc[np.sort(rng.choice(len(inf), size=min(a.sample, len(inf)), replace=False))]
     extra = cr[cr["designation"].isin(a.asteroids) & ~cr.index.isin(pick.index)]

@@ -28,11 +28,16 @@ the margin for that sampling). A screened candidate gets an infeasible row
 with the reason and both distances; nothing else about the search changes.
 
 This is a statistical bound, not a proof: the gap is the largest of
-``n_check`` x ``n_t`` sampled points, not the supremum over W. Its margin on
-the 2019 catalogue is shown by ``neoflyby.diagnostics.reach_screen`` (reach
-distances of all feasible rows of a run without the screen against the
-gap) and by the full-run ``neoflyby diff`` in the closing note of the speed
-work.
+``n_check`` x ``n_t`` sampled points, not the supremum over W, and the
+distribution of distances from the cloud has a heavy tail (trajectories that
+swing by the Earth are thrown far and are rarely drawn). On the 2019
+catalogue with a 1,000-trajectory cloud and a 300-trajectory check, points of
+10,000 further trajectories lay up to 2.1 gaps from the cloud; with the
+configured 4,000 / 1,000 at most 1.39 gaps (three departure points), and no
+feasible row of a run without the screen has a reach ratio above 0.32.
+``neoflyby.diagnostics.reach_screen`` prints both for a finished run (the
+ratios of the feasible rows, and with ``--tail N`` the largest distance of N
+further trajectories per departure point, in gaps).
 
 Units: model units (CR3BP synodic, non-dimensional) inside; the tables carry
 km (``length_unit_km`` per unit). Deterministic: the draws come from

@@ -92,29 +92,30 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
     r = p["reach"]
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
-    clouds = {}
-    keys = sorted({(lp, int(i)) for lp, i in zip(cands["lpoint"], cands["departure_index"])})
-    prog = Progress(log, len(keys) + len(cands), "reach clouds and candidate distances")
-    for lp, i in keys:
-        d = deps.loc[(lp, i)]
-        s0 = pd.Series(d, index=d.index)[list(ND_STATE)].to_numpy(dtype=float)
-        u = units(length_unit_km)
-        dv_unit = 1e-3 / u["V_kms"]
-        clouds[(lp, i)] = reach.Reach(s0, mu, p["dv_max_ms"] * dv_unit, p["tof_max_days"] / u["T_days"], r["n_traj"],
-                                      r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, i, "cloud"),
-                                      reach.departure_seed(p["seed"], lp, i, "check"), threads=threads)
-        log.info("reach cloud %s %d: %d points, gap %.4g km", lp, i, len(clouds[(lp, i)].points),
-                 clouds[(lp, i)].gap * length_unit_km)
-        prog.update()
+    u = units(length_unit_km)
+    dv_unit = 1e-3 / u["V_kms"]
+    tracks = {}
     rows = []
-    for (des, ca), g in cands.groupby(["designation", "ca_tdb_jd"], sort=False):
-        t, X, V = synodic_track(_eph_block(groups, {"designation": des, "ca_tdb_jd": ca}))
+    prog = Progress(log, len(cands), "candidates' reach distances")
+    # one departure point at a time: its cloud (about 1.2 million points and their KD tree at 4,000 x 301)
+    # is dropped before the next one is built
+    for (lp, i), g in cands.groupby(["lpoint", "departure_index"], sort=True):
+        d = deps.loc[(lp, int(i))]
+        s0 = pd.Series(d, index=d.index)[list(ND_STATE)].to_numpy(dtype=float)
+        cl = reach.Reach(s0, mu, p["dv_max_ms"] * dv_unit, p["tof_max_days"] / u["T_days"], r["n_traj"],
+                         r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, int(i), "cloud"),
+                         reach.departure_seed(p["seed"], lp, int(i), "check"), threads=threads)
+        log.info("reach cloud %s %d: %d points, gap %.4g km", lp, int(i), len(cl.points), cl.gap * length_unit_km)
         for _, c in g.iterrows():
-            cl = clouds[(c["lpoint"], int(c["departure_index"]))]
+            key = (c["designation"], c["ca_tdb_jd"])
+            if key not in tracks:
+                tracks[key] = synodic_track(_eph_block(groups, c))
+            t, X, V = tracks[key]
             dist = cl.distance(t, X, V, cl.gap / 10.0)
             rows.append({**{k: c[k] for k in KEY}, "reach_km": dist * length_unit_km,
                          "reach_gap_km": cl.gap * length_unit_km, "reach_ratio": dist / cl.gap})
             prog.update()
+        del cl
     out = pd.DataFrame(rows, columns=KEY + ["reach_km", "reach_gap_km", "reach_ratio"])
     out["screened"] = bool(r["screen"]) & (out["reach_ratio"] > float(r["factor"]))
     return out.sort_values(KEY).reset_index(drop=True)
