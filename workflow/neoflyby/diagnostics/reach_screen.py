@@ -42,8 +42,8 @@ def main(argv=None) -> int:
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     factor = float(cfg["impulsive"]["reach"]["factor"])
     reach = pd.read_parquet(reach_p)
-    cr = pd.read_parquet(cr_p).drop(columns=[c for c in ("reach_km", "reach_gap_km", "reach_ratio") if c in
-                                             pd.read_parquet(cr_p).columns])
+    cr = pd.read_parquet(cr_p)
+    cr = cr.drop(columns=[c for c in ("reach_km", "reach_gap_km", "reach_ratio") if c in cr.columns])
     df = cr.merge(reach, on=KEY, how="left", validate="one_to_one")
     if df["reach_ratio"].isna().any():
         print(f"reach_screen: {int(df['reach_ratio'].isna().sum())} CR3BP rows have no reach row", flush=True)
@@ -52,7 +52,8 @@ def main(argv=None) -> int:
     for lp, g in df.groupby("lpoint"):
         f = g[g["feasible"]]
         mx = float(f["reach_ratio"].max()) if len(f) else float("nan")
-        print(f"{lp:8s} {len(g):10d} {int(g['screened'].sum()):9d} {len(f):9d} {mx:19.3f} {factor / mx:7.1f}")
+        margin = factor / mx if mx > 0 else float("inf")   # a feasible track through a cloud point: ratio 0
+        print(f"{lp:8s} {len(g):10d} {int(g['screened'].sum()):9d} {len(f):9d} {mx:19.3f} {margin:7.1f}")
     f = df[df["feasible"]].sort_values("reach_ratio", ascending=False)
     print("feasible rows with the largest reach ratios:")
     for _, r in f.head(5).iterrows():
