@@ -35,6 +35,10 @@ catalogue with a 1,000-trajectory cloud and a 300-trajectory check, points of
 10,000 further trajectories lay up to 2.1 gaps from the cloud; with the
 configured 4,000 / 1,000 at most 1.39 gaps (three departure points), and no
 feasible row of a run without the screen has a reach ratio above 0.32.
+The trajectories are sampled every TOF_max / (n_t - 1) (0.5 d at 301): a
+spacecraft at 1 km/s in the synodic frame moves about 22,000 km in half a
+step, well inside a gap of 100,000-260,000 km, and the check samples the same
+times, so that part of the discretisation is inside the gap too.
 ``neoflyby.diagnostics.reach_screen`` prints both for a finished run (the
 ratios of the feasible rows, and with ``--tail N`` the largest distance of N
 further trajectories per departure point, in gaps).

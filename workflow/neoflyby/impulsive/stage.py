@@ -106,6 +106,9 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
                          r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, int(i), "cloud"),
                          reach.departure_seed(p["seed"], lp, int(i), "check"), threads=threads)
         log.info("reach cloud %s %d: %d points, gap %.4g km", lp, int(i), len(cl.points), cl.gap * length_unit_km)
+        if not (np.isfinite(cl.gap) and cl.gap > 0.0):
+            raise ValueError(f"reach screen: departure point {lp} {int(i)} has gap {cl.gap!r} (expected a positive "
+                             f"finite distance; impulsive.reach.n_check = {r['n_check']})")
         for _, c in g.iterrows():
             key = (c["designation"], c["ca_tdb_jd"])
             if key not in tracks:
