@@ -454,7 +454,8 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     p2.write_text(yaml.safe_dump(cfg))
     r = _smk(wd, p2, "-n")
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
-                                                   "covariances_batch", "covariances", "prune", "impulsive_cr3bp_batch",
+                                                   "covariances_batch", "covariances", "prune", "impulsive_reach",
+                                                   "impulsive_cr3bp_batch",
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
                                                    "impulsive_ephemeris", "flyby_catalogue", "multi_impulse",
                                                    "quasi_impulsive", "low_thrust_batch", "low_thrust",
