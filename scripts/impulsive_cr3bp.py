@@ -7,18 +7,17 @@ from neoflyby.runlog import rule_logging
 sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
-    cand = read_parquet(sm.input.candidates).sort_values(stage.KEY).reset_index(drop=True)
+    cand = read_parquet(sm.input.candidates)
     reach = read_parquet(sm.input.reach)
     part = stage.cr3bp_batch(cand, reach, p.n_batches, p.batch)
     dep = read_parquet(sm.input.departures)
     eph = read_parquet(sm.input.ephemerides)
     eph = eph[eph["designation"].isin(set(part["designation"]))]
     n_scr = int(part["screened"].sum())
-    part = part.drop(columns="screened")
     log.info("read %s: %d candidates in batch %d/%d, %d of them screened by %s (not searched)",
              sm.input.candidates, len(part), p.batch, p.n_batches, n_scr, sm.input.reach)
     out = stage.design_cr3bp(part, dep, eph, dict(p.settings), p.mu, p.length_unit_km,
-                             window_tdb_jd(p.start_utc, p.end_utc), reach_rows=reach)
+                             window_tdb_jd(p.start_utc, p.end_utc))
     n_ok = int(out["feasible"].sum()) if len(out) else 0
     for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
         log.info("infeasible: %d x %s", n, reason)

@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
-from neoflyby.interpolation import hermite
+from neoflyby.interpolation import hermite, hermite_many
 
 from neoflyby.cr3bp import stage
 from neoflyby.impulsive import corrector as dc
+from neoflyby.impulsive import reach as rs
 from neoflyby.impulsive import search
 from neoflyby.impulsive.stage import reprop_miss_cr3bp
 from neoflyby.dynamics import cr3bp, models
@@ -208,7 +209,6 @@ def test_nearest_pair_is_the_plain_double_loop(case):
 
 
 # --- reachable-set screen (neoflyby.impulsive.reach) ----------------------------------------------------------
-from neoflyby.impulsive import reach as rs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -251,7 +251,6 @@ def test_reach_distance_is_a_lower_bound_of_the_dense_distance(cloud):
         spacing = cloud.gap / 10
         d = cloud.distance(t, X, V, spacing)
         tq = np.linspace(t[0], t[-1], 200001)
-        from neoflyby.interpolation import hermite_many
         dense = cloud.tree.query(hermite_many(t, X, V, tq, derivative=False), k=1)[0].min()
         assert d <= dense + 1e-15
         assert d >= dense - spacing
@@ -277,7 +276,7 @@ def test_cr3bp_batches_share_the_searched_candidates():
     n = 103
     cands = pd.DataFrame({"designation": [f"A{i:03d}" for i in range(n)], "ca_tdb_jd": 2460000.5 + np.arange(n),
                           "lpoint": "L2", "departure_index": np.arange(n) % 3})
-    reach_rows = cands[KEY].copy()
+    reach_rows = cands[KEY].assign(reach_km=1.0, reach_gap_km=1.0, reach_ratio=1.0)
     reach_rows["screened"] = np.arange(n) < 80       # the searched ones all at the end of the key order
     parts = [cr3bp_batch(cands, reach_rows, 4, b) for b in range(4)]
     allk = pd.concat(parts)["designation"]
@@ -290,9 +289,9 @@ def test_cr3bp_batches_share_the_searched_candidates():
 
 def test_screened_candidates_get_an_infeasible_row_without_a_search():
     """A candidate the reach table screens gets an infeasible row with the screen's reason and distances and no
-    corrector call (n_eval 0); a reach table that misses a candidate is refused by name."""
+    corrector call (n_eval 0)."""
     import pandas as pd
-    from neoflyby.impulsive.stage import KEY, SCREENED, design_cr3bp
+    from neoflyby.impulsive.stage import KEY, SCREENED, cr3bp_batch, design_cr3bp
 
     cands = pd.DataFrame({"designation": ["A", "B"], "ca_tdb_jd": [2460000.5, 2460100.5], "lpoint": "L2",
                           "departure_index": [0, 1]})
@@ -300,13 +299,11 @@ def test_screened_candidates_get_an_infeasible_row_without_a_search():
                                    screened=True)
     eph = pd.DataFrame(columns=["designation", "ca_tdb_jd", "tdb_jd"])
     p = {"dv_max_ms": 80.0, "tof_max_days": 150.0}
-    out = design_cr3bp(cands, pd.DataFrame({"lpoint": [], "departure_index": []}), eph, p, MU, L, (0, 1e9),
-                       reach_rows=reach_rows)
+    out = design_cr3bp(cr3bp_batch(cands, reach_rows, 1, 0), pd.DataFrame({"lpoint": [], "departure_index": []}),
+                       eph, p, MU, L, (0, 1e9))
     assert list(out["reason"]) == [SCREENED, SCREENED] and not out["feasible"].any()
     assert list(out["n_eval"]) == [0, 0] and list(out["reach_ratio"]) == [40.0, 50.0]
-    with pytest.raises(KeyError, match="reach table has no row for 1 candidates"):
-        design_cr3bp(cands, pd.DataFrame({"lpoint": [], "departure_index": []}), eph, p, MU, L, (0, 1e9),
-                     reach_rows=reach_rows.iloc[:1])
+    assert "screened" not in out.columns
 
 
 def test_reach_cloud_does_not_depend_on_the_thread_count(departure):

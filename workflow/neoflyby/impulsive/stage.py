@@ -124,49 +124,42 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
     return out.sort_values(KEY).reset_index(drop=True)
 
 
+REACH_COLS = ["reach_km", "reach_gap_km", "reach_ratio", "screened"]
+
+
 def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
-    """Candidates of CR3BP batch ``batch`` of ``n_batches`` (with their ``screened`` flag): contiguous slices of
-    the searched candidates and, separately, of the screened ones (both in key order), so that every batch
-    gets its share of the searched ones - a screened candidate costs nothing. Every candidate is in exactly
-    one batch."""
-    flags = reach_rows.set_index(KEY)["screened"]
-    keys = list(cands[KEY].itertuples(index=False, name=None))
-    missing = [k for k in keys if k not in flags.index]
-    if missing:
-        raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. {missing[0]}")
-    c = cands.sort_values(KEY).reset_index(drop=True)
-    c["screened"] = flags.loc[list(c[KEY].itertuples(index=False, name=None))].to_numpy(dtype=bool)
+    """Candidates of CR3BP batch ``batch`` of ``n_batches`` with their reach columns (:func:`reach_table`):
+    contiguous slices of the searched candidates and, separately, of the screened ones (both in key order), so
+    that every batch gets its share of the searched ones - a screened candidate costs nothing. Every candidate
+    is in exactly one batch; a candidate without a reach row is refused."""
+    c = cands.drop(columns=[k for k in REACH_COLS if k in cands.columns]).merge(
+        reach_rows[KEY + REACH_COLS], on=KEY, how="left", validate="one_to_one")
+    missing = c[c["reach_ratio"].isna()]
+    if len(missing):
+        raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. "
+                       f"{tuple(missing.iloc[0][KEY])}")
+    c = c.sort_values(KEY).reset_index(drop=True)
+    c["screened"] = c["screened"].astype(bool)
     parts = [g.iloc[batch_slice(len(g), n_batches, batch)] for g in (c[~c["screened"]], c[c["screened"]])]
     return pd.concat(parts).sort_values(KEY).reset_index(drop=True)
 
 
 def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
-                 length_unit_km: float, window_tdb_jd, reach_rows: pd.DataFrame | None = None) -> pd.DataFrame:
-    """CR3BP rows of the candidates (01 section 4.1). With ``reach_rows`` (:func:`reach_table`) a screened
-    candidate gets an infeasible row with reason :data:`SCREENED` and no search; every row carries its reach
-    columns."""
-    screened = {}
-    if reach_rows is not None:
-        rr = reach_rows.set_index(KEY)
-        missing = [k for k in cands[KEY].itertuples(index=False, name=None) if k not in rr.index]
-        if missing:
-            raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. {missing[0]}")
-        screened = {k: v for k, v in rr[["reach_km", "reach_gap_km", "reach_ratio", "screened"]].iterrows()}
+                 length_unit_km: float, window_tdb_jd) -> pd.DataFrame:
+    """CR3BP rows of the candidates (01 section 4.1). Candidates with reach columns (:func:`cr3bp_batch`) keep
+    them in their rows, and a screened one gets an infeasible row with reason :data:`SCREENED` and no search."""
+    has_reach = "screened" in cands.columns
     u = units(length_unit_km)
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
     rows = []
     prog = Progress(log, len(cands), "CR3BP candidates designed")
     for _, c in cands.iterrows():
-        extra = {}
-        if screened:
-            rc = screened[tuple(c[k] for k in KEY)]
-            extra = {"reach_km": float(rc["reach_km"]), "reach_gap_km": float(rc["reach_gap_km"]),
-                     "reach_ratio": float(rc["reach_ratio"])}
-            if rc["screened"]:
-                rows.append({**_blank(c, SCREENED), **extra, "n_eval": 0, "solve_wall_s": 0.0})
-                prog.update()
-                continue
+        extra = {k: float(c[k]) for k in REACH_COLS[:3]} if has_reach else {}
+        if has_reach and c["screened"]:
+            rows.append({**_blank(c, SCREENED), **extra, "n_eval": 0, "solve_wall_s": 0.0})
+            prog.update()
+            continue
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
