@@ -94,6 +94,7 @@ def main(argv=None) -> int:
     from ..seeds import candidate_seed
     from ..io import read_parquet
 
+    from ..config import validate_config
     from . import missing, parser
 
     ap = parser(__doc__)
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
     f = a.results / "impulsive" / "cr3bp.parquet"
     if missing("search_completeness", [f], "impulsive_cr3bp"):
         return 2
-    cfg = yaml.safe_load(a.config.read_text())
+    cfg = validate_config(yaml.safe_load(a.config.read_text()))   # derives cr3bp.mu
     p, mu, L = cfg["impulsive"], float(cfg["cr3bp"]["mu"]), float(cfg["cr3bp"]["length_unit_km"])
     T_days = units(L)["T_days"]
     cr = read_parquet(f)

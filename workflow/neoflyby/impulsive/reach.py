@@ -32,16 +32,26 @@ This is a statistical bound, not a proof: the gap is the largest of
 distribution of distances from the cloud has a heavy tail (trajectories that
 swing by the Earth are thrown far and are rarely drawn). On the 2019
 catalogue with a 1,000-trajectory cloud and a 300-trajectory check, points of
-10,000 further trajectories lay up to 2.1 gaps from the cloud; with the
-configured 4,000 / 1,000 at most 1.39 gaps (three departure points), and no
-feasible row of a run without the screen has a reach ratio above 0.32.
+10,000 further trajectories lay up to 2.1 gaps from the cloud on three
+departure points; with the configured 4,000 / 1,000, 10,000 further
+trajectories on each of the 18 departure points lay within 1.6 gaps on 13,
+within 2.2-2.8 gaps on 3, and up to 3.39 (L1 6) and 5.64 gaps (L2 1) on two,
+where 5e-6 and 1.6e-5 of their points are beyond 3 gaps. So the screen can
+skip a candidate whose track meets W only in such a rarely drawn filament.
+What it skips in practice is measured, not derived: a full run without the
+screen found no feasible row among the 1,267 candidates it skips (the
+largest reach ratio of a feasible row is 0.32), and the wide search of
+``neoflyby.diagnostics.search_completeness --screened`` finds none either.
+Set ``factor`` higher (6: 1,033 skipped instead of 1,267, about 5 min more
+of the stage on 2 cores) or ``screen: false`` to trade time for that risk.
+``neoflyby.diagnostics.reach_screen --tail N`` measures the tail of a run.
+
 The trajectories are sampled every TOF_max / (n_t - 1) (0.5 d at 301): a
 spacecraft at 1 km/s in the synodic frame moves about 22,000 km in half a
-step, well inside a gap of 100,000-260,000 km, and the check samples the same
+step, well inside a gap of 98,000-340,000 km, and the check samples the same
 times, so that part of the discretisation is inside the gap too.
-``neoflyby.diagnostics.reach_screen`` prints both for a finished run (the
-ratios of the feasible rows, and with ``--tail N`` the largest distance of N
-further trajectories per departure point, in gaps).
+``neoflyby.diagnostics.reach_screen`` prints the ratios of the feasible rows
+of a finished run.
 
 Units: model units (CR3BP synodic, non-dimensional) inside; the tables carry
 km (``length_unit_km`` per unit). Deterministic: the draws come from
