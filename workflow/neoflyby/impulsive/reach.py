@@ -168,8 +168,8 @@ class Reach:
         ``ast_t``, ``ast_X``, ``ast_V`` per track-time unit, cubic Hermite in between).
 
         The track's samples are measured first; an interval between samples k and k+1 can hold a closer
-        point only if min(d_k, d_k+1) - l_k / 2 is below the closest sample (l_k: the larger of the chord and
-        the interval times either end's speed - the arc's length bound), and only those intervals are
+        point only if min(d_k, d_k+1) - l_k / 2 is below the closest sample (l_k: the arc's length, estimated
+        as the larger of the chord and the interval times either end's speed), and only those intervals are
         evaluated at points at most ``spacing`` apart. Returned: the smallest distance found minus
         ``spacing`` / 2 (a track point lies within half a spacing of an evaluated one)."""
         ast_t = np.asarray(ast_t, dtype=float)
