@@ -161,7 +161,6 @@ class Reach:
         self.tree = cKDTree(self.points)
         check = sample(n_check, seed_check)
         self.gap = float(self.tree.query(check, k=1, workers=self.threads)[0].max()) if len(check) else np.inf
-        self.n_dropped = int(n_traj) * int(n_t) - len(self.points)
 
     def distance(self, ast_t, ast_X, ast_V, spacing: float) -> float:
         """A lower bound (model length units) of the distance between the cloud and the asteroid track (samples
