@@ -28,7 +28,7 @@ import yaml
 
 from . import missing, parser
 from ..config import validate_config
-from ..impulsive.stage import KEY
+from ..impulsive.stage import KEY, SCREENED, departure_reach
 
 
 def main(argv=None) -> int:
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     for _, r in f.head(5).iterrows():
         print(f"  {r['designation']:24s} {r['lpoint']} {int(r['departure_index'])}: reach {r['reach_km']:.0f} km, "
               f"gap {r['reach_gap_km']:.0f} km, ratio {r['reach_ratio']:.3f}, dV {r['dv_total_ms']:.2f} m/s")
-    searched = df[df["reason"] != "outside the sampled reachable region of its departure point (reach screen)"]
+    searched = df[df["reason"] != SCREENED]
     if len(searched) == len(df):
         print("screen off in this run - what each factor would have skipped:")
         for k in (1.5, 2.0, 3.0, 4.0):
@@ -92,9 +92,7 @@ def _tail(cfg: dict, R, n: int) -> None:
     for _, d in pd.read_parquet(R / "cr3bp/departures.parquet").iterrows():
         lp, i = d["lpoint"], int(d["departure_index"])
         s0 = d[ND].to_numpy(dtype=float)
-        cl = rs.Reach(s0, mu, dv_max, tof_max, r["n_traj"], r["n_check"], r["n_t"],
-                      rs.departure_seed(p["seed"], lp, i, "cloud"), rs.departure_seed(p["seed"], lp, i, "check"),
-                      threads=2)
+        cl = departure_reach(d, lp, i, p, mu, L, threads=2)
         dv1, t2, dv2 = rs.draw_impulses(n, dv_max, tof_max, np.random.default_rng(rs.departure_seed(p["seed"], lp, i,
                                                                                                      "tail")))
         P = rs.cloud_positions(models.CR3BP, ctx, s0, dv1, t2, dv2, grid, 1e-10, np.full(6, 1e-12))

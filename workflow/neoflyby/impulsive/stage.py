@@ -82,6 +82,18 @@ def _eph_block(eph_groups, row):
 SCREENED = "outside the sampled reachable region of its departure point (reach screen)"
 
 
+def departure_reach(dep: pd.Series, lpoint: str, departure_index: int, p: dict, mu: float, length_unit_km: float,
+                    threads: int = 1) -> reach.Reach:
+    """The reach cloud of one departure point (halo state ``dep``, synodic non-dimensional) with the
+    ``impulsive`` settings ``p``: budget ``dv_max_ms`` (m/s) and ``tof_max_days`` in model units, the
+    ``reach`` sizes, seeds from ``p['seed']`` and the departure key."""
+    u, r = units(length_unit_km), p["reach"]
+    s0 = dep[list(ND_STATE)].to_numpy(dtype=float)
+    return reach.Reach(s0, mu, p["dv_max_ms"] * 1e-3 / u["V_kms"], p["tof_max_days"] / u["T_days"], r["n_traj"],
+                       r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lpoint, departure_index, "cloud"),
+                       reach.departure_seed(p["seed"], lpoint, departure_index, "check"), threads=threads)
+
+
 def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
                 length_unit_km: float, threads: int = 1) -> pd.DataFrame:
     """Reach distance of every candidate (:mod:`.reach`): one cloud per departure point that has candidates,
@@ -92,19 +104,13 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
     r = p["reach"]
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
-    u = units(length_unit_km)
-    dv_unit = 1e-3 / u["V_kms"]
     tracks = {}
     rows = []
     prog = Progress(log, len(cands), "candidates' reach distances")
     # one departure point at a time: its cloud (about 1.2 million points and their KD tree at 4,000 x 301)
     # is dropped before the next one is built
     for (lp, i), g in cands.groupby(["lpoint", "departure_index"], sort=True):
-        d = deps.loc[(lp, int(i))]
-        s0 = pd.Series(d, index=d.index)[list(ND_STATE)].to_numpy(dtype=float)
-        cl = reach.Reach(s0, mu, p["dv_max_ms"] * dv_unit, p["tof_max_days"] / u["T_days"], r["n_traj"],
-                         r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lp, int(i), "cloud"),
-                         reach.departure_seed(p["seed"], lp, int(i), "check"), threads=threads)
+        cl = departure_reach(deps.loc[(lp, int(i))], lp, int(i), p, mu, length_unit_km, threads)
         log.info("reach cloud %s %d: %d points, gap %.4g km", lp, int(i), len(cl.points), cl.gap * length_unit_km)
         if not (np.isfinite(cl.gap) and cl.gap > 0.0):
             raise ValueError(f"reach screen: departure point {lp} {int(i)} has gap {cl.gap!r} (expected a positive "
