@@ -49,3 +49,36 @@ def test_events_locate_x_z_plane_crossings():
     te2, *_ = dop853.propagate_events(models.CR3BP, CTX, models.EV_Y_ZERO, 0.1, exact(0.1), 20.0, 1e-12, ATOL,
                                       1.0, 100000, 1, 20, False, 1e-13)
     assert np.abs(te2 - expected[1::2]).max() < 1e-9
+
+
+def test_wide_state_step_is_bit_identical_to_the_component_outer_step():
+    """The stage-outer step that states of WIDE or more components take (variational equations) returns
+    exactly the numbers of the component-outer step - state, derivative and error norm - for the CR3BP STM
+    (42) and the thrust-augmented STM (110)."""
+    from neoflyby.cr3bp.stage import units
+    from neoflyby.dynamics import thrust
+
+    rng = np.random.default_rng(8)
+    mu, L = 3.0404234e-6, 149597870.7
+    cases = [(models.CR3BP_STM, models.make_ctx(params=[mu]),
+              np.concatenate([[1.0078, 0.0, -0.0023, 0.0, 0.0118, 0.0], np.eye(6).ravel()])),
+             (models.CR3BP_THRUST_STM, thrust.cr3bp_ctx(mu, L, units(L)["T_s"], 2300.0),
+              np.concatenate([[1.0078, 0.0, -0.0023, 0.0, 0.0118, 0.0, 4.0, 60e-6, -50e-6, 30e-6],
+                              np.eye(10).ravel()]))]
+    for model, ctx, y0 in cases:
+        n = y0.size
+        assert n >= dop853.WIDE
+        for h in (1e-3, 0.05, 0.4):
+            y = y0 + rng.normal(0, 1e-6, n) * (np.abs(y0) + 1e-3)
+            f0 = np.empty(n)
+            models.rhs(model, 0.0, y, f0, ctx)
+            atol = np.full(n, 1e-12)
+            outs = []
+            for step in (dop853._dop_step_narrow, dop853._dop_step_wide):
+                K, ynew, fnew, ytmp = np.empty((dop853.N_STAGES + 1, n)), np.empty(n), np.empty(n), np.empty(n)
+                err = step(model, ctx, 0.0, y, f0, h, K, ynew, fnew, 1e-12, atol, ytmp, dop853._A, dop853._B,
+                           dop853._C, dop853._E3, dop853._E5)
+                outs.append((err, ynew.copy(), fnew.copy()))
+            (e1, y1, g1), (e2, y2, g2) = outs
+            assert e1 == e2 and e1 > 0.0
+            assert np.array_equal(y1, y2) and np.array_equal(g1, g2)

@@ -56,3 +56,37 @@ def test_mass_flow_and_rocket_equation_over_a_duty_cycle_arc():
     dv_ms = np.linalg.norm(s1[3:] - s0[3:]) * 1e3
     rocket = 70.0 * thrust.G0 * np.log(4.0 / m1)
     assert abs(dv_ms - rocket) < 1e-4 and abs(dv_ms - 1.5) < 5e-3
+
+
+def test_augmented_stm_product_equals_the_dense_product():
+    """The sparse Phi' = A Phi of the kernels against A built entry by entry from 01 Eq. 8 and multiplied
+    densely (sums over k = 0..9 in order): bit for bit, thrusting and coasting, and within 1e-13 of
+    numpy's matrix product."""
+    from neoflyby.dynamics import thrust_kernels as tk
+
+    rng = np.random.default_rng(5)
+    c_acc, c_mdot = 0.37, 1.9
+    for T in (np.array([60e-6, -50e-6, 30e-6]), np.zeros(3)):
+        y = np.concatenate([rng.normal(0, 1, 6), [3.7], T, rng.normal(0, 1, 100)])
+        J6 = rng.normal(0, 1, (3, 6))
+        m, Tn = y[6], float(np.sqrt(np.sum(T**2)))
+        A = np.zeros((10, 10))
+        for i in range(3):
+            A[i, 3 + i] = 1.0
+            A[3 + i, :6] = J6[i]
+            A[3 + i, 6] = -c_acc * y[7 + i] / (m * m)
+            A[3 + i, 7 + i] = c_acc / m
+            if Tn > 0:
+                A[6, 7 + i] = -c_mdot * y[7 + i] / Tn
+        Phi = y[10:].reshape(10, 10)
+        dense = np.zeros((10, 10))
+        for r in range(10):
+            for c in range(10):
+                acc = 0.0
+                for k in range(10):
+                    acc += A[r, k] * Phi[k, c]
+                dense[r, c] = acc
+        out = np.zeros(110)
+        tk._stm_terms(y, out, J6, m, Tn, c_acc, c_mdot)
+        assert np.array_equal(out[10:].reshape(10, 10), dense)
+        np.testing.assert_allclose(out[10:].reshape(10, 10), A @ Phi, rtol=1e-13, atol=1e-13)

@@ -43,6 +43,10 @@ MAX_FACTOR = 10.0
 
 OK, MAX_STEPS, UNDERFLOW, NONFINITE = 0, 1, 2, 3
 
+# states with at least this many components (the variational equations: 42, 110) take the stage-outer
+# loop of _dop_step_wide; below it the component-outer loop is faster (a 6-dimensional grid: 10-15 %)
+WIDE = 24
+
 
 @njit(cache=True)
 def dop_step(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5):
@@ -50,7 +54,16 @@ def dop_step(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, 
 
     Fills ynew, fnew = f(t+h, ynew) and returns the scaled error norm
     (accept when <= 1). K is a (13, n) work array, ytmp an (n,) work array.
+    States of ``WIDE`` components or more take :func:`_dop_step_wide` (bit-identical, faster for them).
     """
+    if y.size >= WIDE:
+        return _dop_step_wide(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5)
+    return _dop_step_narrow(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5)
+
+
+@njit(cache=True)
+def _dop_step_narrow(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5):
+    """:func:`dop_step` with the component loop outside and every stage sum over the whole tableau row."""
     n = y.size
     for i in range(n):
         K[0, i] = f0[i]
@@ -80,6 +93,64 @@ def dop_step(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, 
         sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
         e5 += (a5 / sc) ** 2
         e3 += (a3 / sc) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    denom = e5 + 0.01 * e3
+    return abs(h) * e5 / np.sqrt(denom * n)
+
+
+@njit(cache=True)
+def _dop_step_wide(model, ctx, t, y, f0, h, K, ynew, fnew, rtol, atol, ytmp, A, B, C, E3, E5):
+    """:func:`dop_step` for wide states (variational equations): the same sums, stage loop outside.
+
+    Every component's sum runs over the stages in the same order as in :func:`_dop_step_narrow` and only the
+    tableau's zero entries are left out (adding 0 * K to a sum that starts at +0.0 changes no bit of it
+    while K is finite), so the result is bit-identical; the component loop innermost is contiguous in
+    memory and the zeros (a third of the tableau) cost nothing.
+    """
+    n = y.size
+    for i in range(n):
+        K[0, i] = f0[i]
+    for s in range(1, N_STAGES):
+        for i in range(n):
+            ytmp[i] = 0.0
+        for j in range(s):
+            a = A[s, j]
+            if a != 0.0:
+                for i in range(n):
+                    ytmp[i] += a * K[j, i]
+        for i in range(n):
+            ytmp[i] = y[i] + h * ytmp[i]
+        models.rhs(model, t + C[s] * h, ytmp, K[s], ctx)
+    for i in range(n):
+        ytmp[i] = 0.0
+    for j in range(N_STAGES):
+        b = B[j]
+        if b != 0.0:
+            for i in range(n):
+                ytmp[i] += b * K[j, i]
+    for i in range(n):
+        ynew[i] = y[i] + h * ytmp[i]
+    models.rhs(model, t + h, ynew, fnew, ctx)
+    for i in range(n):
+        K[N_STAGES, i] = fnew[i]
+    a5 = np.zeros(n)
+    a3 = np.zeros(n)
+    for j in range(N_STAGES + 1):
+        c5 = E5[j]
+        c3 = E3[j]
+        if c5 != 0.0:
+            for i in range(n):
+                a5[i] += c5 * K[j, i]
+        if c3 != 0.0:
+            for i in range(n):
+                a3[i] += c3 * K[j, i]
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(n):
+        sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+        e5 += (a5[i] / sc) ** 2
+        e3 += (a3[i] / sc) ** 2
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     denom = e5 + 0.01 * e3

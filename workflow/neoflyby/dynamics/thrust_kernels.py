@@ -46,22 +46,31 @@ def _thrust_terms(y, out, c_acc, c_mdot, params, i_rate):
 
 @njit(cache=True)
 def _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot):
-    """Phi' = A Phi for the 10x10 block; J6 is the 3x6 cruise acceleration Jacobian."""
-    A = np.zeros((10, 10))
-    for i in range(3):
-        A[i, 3 + i] = 1.0
-        for k in range(6):
-            A[3 + i, k] = J6[i, k]
-        A[3 + i, 6] = -c_acc * y[7 + i] / (m * m)
-        A[3 + i, 7 + i] = c_acc / m
-        if Tn > 0.0:
-            A[6, 7 + i] = -c_mdot * y[7 + i] / Tn
-    for r in range(10):
-        for c in range(10):
+    """Phi' = A Phi for the 10x10 block; J6 is the 3x6 cruise acceleration Jacobian.
+
+    A's structural zeros are left out of the products: each entry of A Phi is the sum over k = 0..9 of
+    A[r, k] Phi[k, c] in that order with the zero terms dropped, which is bit for bit the dense product
+    (a sum that starts at +0.0 is not changed by adding 0 * Phi while Phi is finite); the dense form is
+    the test's reference (tests/test_dynamics.py). Rows: 0-2 velocity, 3-5 acceleration (J6, then the
+    mass and thrust columns), 6 mass flow (thrust columns, when thrusting), 7-9 thrust (zero).
+    """
+    for c in range(10):
+        for i in range(3):
+            out[10 + i * 10 + c] = 0.0 + y[10 + (3 + i) * 10 + c]
+        for i in range(3):
             acc = 0.0
-            for k in range(10):
-                acc += A[r, k] * y[10 + k * 10 + c]
-            out[10 + r * 10 + c] = acc
+            for k in range(6):
+                acc += J6[i, k] * y[10 + k * 10 + c]
+            acc += (-c_acc * y[7 + i] / (m * m)) * y[10 + 60 + c]
+            acc += (c_acc / m) * y[10 + (7 + i) * 10 + c]
+            out[10 + (3 + i) * 10 + c] = acc
+        acc = 0.0
+        if Tn > 0.0:
+            for i in range(3):
+                acc += (-c_mdot * y[7 + i] / Tn) * y[10 + (7 + i) * 10 + c]
+        out[10 + 60 + c] = acc
+        for i in range(3):
+            out[10 + (7 + i) * 10 + c] = 0.0
 
 
 @njit(cache=True)

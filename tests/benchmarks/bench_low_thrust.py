@@ -1,0 +1,63 @@
+"""Benchmark: the low-thrust stage (rule ``low_thrust_batch``) on a sample of a finished run's feasible
+impulsive rows, one core.
+
+Takes every ``--stride``-th feasible row of ``results/impulsive/{model}.parquet`` (in the batches' key order),
+runs the stage's row function on them as the rule does (same settings, seeds and departure states) and
+prints the wall and CPU time of the whole (CPU time is the figure to compare when the machine is shared) and
+the wall time of the suboptimal GA and of the collocation. ``--out FILE`` writes the
+rows, so two code versions can be compared with ``neoflyby diff`` (which ignores the ``*_wall_s`` columns) (a speed-up that changes nothing must
+give identical rows). A first row is run before the clock starts, so compilation is not timed.
+
+    python tests/benchmarks/bench_low_thrust.py --results results --model ephemeris --stride 10 [--out rows.parquet]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from pathlib import Path
+
+import yaml
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--results", type=Path, default=Path("results"))
+    ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    ap.add_argument("--model", choices=("cr3bp", "ephemeris"), default="ephemeris")
+    ap.add_argument("--stride", type=int, default=10)
+    ap.add_argument("--out", type=Path, default=None)
+    a = ap.parse_args()
+    logging.getLogger("neoflyby").setLevel(logging.WARNING)
+
+    from neoflyby.config import validate_config
+    from neoflyby.impulsive import stage
+    from neoflyby.io import read_parquet, write_parquet
+    from neoflyby.refine import low_thrust_stage as lts
+
+    cfg = validate_config(yaml.safe_load(a.config.read_text()))
+    imp = read_parquet(a.results / "impulsive" / f"{a.model}.parquet")
+    feas = imp[imp["feasible"]].sort_values(stage.KEY).reset_index(drop=True)
+    part = feas.iloc[:: a.stride].reset_index(drop=True)
+    dep = read_parquet(a.results / "cr3bp" / "departures.parquet")
+    eph = read_parquet(a.results / "ingest" / "ephemerides.parquet")
+    eph = eph[eph["designation"].isin(set(part["designation"]))]
+    p = dict(cfg["low_thrust"])
+    args = (a.model, dep, eph, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], p, dict(cfg["ephemeris_model"]),
+            p["seed"])
+    lts.low_thrust_rows(part.iloc[:1], *args)                     # compile
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = lts.low_thrust_rows(part, *args)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    print(f"{a.model}: {len(part)} of {len(feas)} feasible impulsive rows (stride {a.stride}): {wall:.1f} s wall, "
+          f"{cpu:.1f} s CPU; "
+          f"GA {out['subopt_wall_s'].sum():.1f} s, collocation {out['solve_all_wall_s'].fillna(0).sum():.1f} s; "
+          f"feasible {int(out['feasible'].sum())}, suboptimal guess {int(out['subopt_feasible'].sum())}")
+    if a.out:
+        write_parquet(out, a.out, {"artifact": f"low_thrust_{a.model}", "stride": a.stride})
+        print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
