@@ -18,19 +18,36 @@ C2 = C_KMS * C_KMS
 
 @njit(cache=True)
 def _seg_pos(meta, coef, iseg, et, out, k0):
-    """Position-only Chebyshev evaluation (faster than the full state)."""
+    """Position-only Chebyshev evaluation (faster than the full state).
+
+    The three axes' Clenshaw recurrences run in one loop: each axis gets exactly the operations of its own
+    recurrence (bit-identical to three loops), and the three independent chains overlap in the processor
+    instead of waiting on one another (the recurrence is latency-bound).
+    """
     rec, tau, rad, ncf = record(meta, coef, iseg, et)
     tt = 2.0 * tau
-    for c in range(3):
-        base = rec + 2 + c * ncf
-        # Clenshaw recurrence
-        b1 = 0.0
-        b2 = 0.0
-        for k in range(ncf - 1, 0, -1):
-            b0 = coef[base + k] + tt * b1 - b2
-            b2 = b1
-            b1 = b0
-        out[k0 + c] += coef[base] + tau * b1 - b2
+    bx = rec + 2
+    by = bx + ncf
+    bz = by + ncf
+    x1 = 0.0
+    x2 = 0.0
+    y1 = 0.0
+    y2 = 0.0
+    z1 = 0.0
+    z2 = 0.0
+    for k in range(ncf - 1, 0, -1):
+        x0 = coef[bx + k] + tt * x1 - x2
+        y0 = coef[by + k] + tt * y1 - y2
+        z0 = coef[bz + k] + tt * z1 - z2
+        x2 = x1
+        x1 = x0
+        y2 = y1
+        y1 = y0
+        z2 = z1
+        z1 = z0
+    out[k0] += coef[bx] + tau * x1 - x2
+    out[k0 + 1] += coef[by] + tau * y1 - y2
+    out[k0 + 2] += coef[bz] + tau * z1 - z2
 
 
 @njit(cache=True)
