@@ -23,11 +23,19 @@ import pandas as pd
 from .. import timescales as ts
 from ..constants import AU_KM
 from ..ephem.de421 import helio_ecl_state
+from ..runlog import Progress
 from . import members, phasing
 from . import reference_tour as rt
 from .search import lambert_options
 
 log = logging.getLogger("neoflyby")
+
+
+def _counted(items, progress):
+    """Yield ``items``, counting each one done in ``progress`` when the loop asks for the next (or ends)."""
+    for x in items:
+        yield x
+        progress.update()
 
 
 def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q: dict):
@@ -73,7 +81,8 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
              "screen (Lambert proxy > %.2f x T/m x duration)", len(cands), n_skipped, q["proxy_max_share"])
     best = None
     tried = []
-    for *_, k, days, proxy, E, io_s in cands:
+    prog = Progress(log, len(cands), "reference-tour candidates optimised")
+    for *_, k, days, proxy, E, io_s in _counted(cands, prog):
         row = ranked.loc[k]
         geo = members.geometry(row, cat)
         t0 = float(row["start_tdb_jd"])
