@@ -81,7 +81,8 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
              "screen (Lambert proxy > %.2f x T/m x duration)", len(cands), n_skipped, q["proxy_max_share"])
     best = None
     tried = []
-    prog = Progress(log, len(cands), "reference-tour candidates optimised")
+    # the search stops at the first validated tour: the count is of candidates tried, the ETA that of trying all
+    prog = Progress(log, len(cands), "reference-tour candidates tried (of at most)")
     for *_, k, days, proxy, E, io_s in _counted(cands, prog):
         row = ranked.loc[k]
         geo = members.geometry(row, cat)
