@@ -5,8 +5,8 @@ Takes every ``--stride``-th feasible row of ``results/impulsive/{model}.parquet`
 runs the stage's row function on them as the rule does (same settings, seeds and departure states) and
 prints the wall and CPU time of the whole (CPU time is the figure to compare when the machine is shared) and
 the wall time of the suboptimal GA and of the collocation. ``--out FILE`` writes the
-rows, so two code versions can be compared with ``neoflyby diff`` (which ignores the ``*_wall_s`` columns) (a speed-up that changes nothing must
-give identical rows). A first row is run before the clock starts, so compilation is not timed.
+rows, so two code versions can be compared with ``neoflyby diff``, which ignores the ``*_wall_s`` columns: a
+speed-up that changes nothing must give identical rows. A first row is run before the clock starts, so compilation is not timed.
 
     python tests/benchmarks/bench_low_thrust.py --results results --model ephemeris --stride 10 [--out rows.parquet]
 """

@@ -25,6 +25,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def benchmark_path(log: str) -> str:
+    """The run-relative ``benchmark:`` record of the job whose (first) log is ``log`` (its twin under
+    benchmarks/)."""
+    return "benchmarks/" + log[len("logs/"):-len(".log")] + ".tsv"
+
+
 def jobs(run: Path, configfile: Path) -> list[dict]:
     """One dict per job: rule, outputs, inputs, log, benchmark path."""
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory", str(run),
@@ -39,7 +45,7 @@ def jobs(run: Path, configfile: Path) -> list[dict]:
         if not log or log == "-":
             continue
         j = by_log.setdefault(log, {"rule": row["rule"], "log": log, "outputs": set(), "inputs": set(),
-                                    "benchmark": "benchmarks/" + log[len("logs/"):-len(".log")] + ".tsv"})
+                                    "benchmark": benchmark_path(log)})
         j["outputs"].add(row["output_file"])
         j["inputs"].update(x for x in row["input-file(s)"].split(",") if x and x != "-")
     return list(by_log.values())

@@ -102,7 +102,7 @@ def main(argv=None) -> int:
     jobs = dry_run_jobs(a.run, cfg)
     missing = 0
     for j in jobs:
-        j["benchmark"] = "benchmarks/" + j["log"][len("logs/"):-len(".log")] + ".tsv"
+        j["benchmark"] = bp.benchmark_path(j["log"])
         rec = bp.record(a.run, j)
         missing += rec is None
         j.update(rec or {"wall_s": 0.0, "cpu_s": 0.0, "max_rss_mb": 0.0})

@@ -51,6 +51,12 @@ class Progress:
 
             self.bar = tqdm(total=total, desc=what, file=sys.stderr, leave=False, dynamic_ncols=True)
 
+    def counted(self, items):
+        """Yield ``items``, counting each one done when the loop asks for the next (or ends)."""
+        for x in items:
+            yield x
+            self.update()
+
     def update(self, n: int = 1) -> None:
         self.done += n
         if self.bar is not None:

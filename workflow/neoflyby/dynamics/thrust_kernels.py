@@ -51,7 +51,7 @@ def _stm_terms(y, out, J6, m, Tn, c_acc, c_mdot):
     A's structural zeros are left out of the products: each entry of A Phi is the sum over k = 0..9 of
     A[r, k] Phi[k, c] in that order with the zero terms dropped, which is bit for bit the dense product
     (a sum that starts at +0.0 is not changed by adding 0 * Phi while Phi is finite); the dense form is
-    the test's reference (tests/test_dynamics.py). Rows: 0-2 velocity, 3-5 acceleration (J6, then the
+    the test's reference (tests/test_thrust.py). Rows: 0-2 velocity, 3-5 acceleration (J6, then the
     mass and thrust columns), 6 mass flow (thrust columns, when thrusting), 7-9 thrust (zero).
     """
     for c in range(10):

@@ -31,13 +31,6 @@ from .search import lambert_options
 log = logging.getLogger("neoflyby")
 
 
-def _counted(items, progress):
-    """Yield ``items``, counting each one done in ``progress`` when the loop asks for the next (or ends)."""
-    for x in items:
-        yield x
-        progress.update()
-
-
 def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q: dict):
     """(node table, facts) of the reference tour from the sequences, the tour catalogue and the initial orbits;
     ``q``: the ``tours.reference_tour`` settings. Raises RuntimeError when no candidate converges and closes."""
@@ -83,7 +76,7 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
     tried = []
     # the search stops at the first validated tour: the count is of candidates tried, the ETA that of trying all
     prog = Progress(log, len(cands), "reference-tour candidates tried (of at most)")
-    for *_, k, days, proxy, E, io_s in _counted(cands, prog):
+    for *_, k, days, proxy, E, io_s in prog.counted(cands):
         row = ranked.loc[k]
         geo = members.geometry(row, cat)
         t0 = float(row["start_tdb_jd"])
