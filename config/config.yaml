@@ -305,6 +305,7 @@ mass:
       n_coarse: 25
       n_fine: 11
       n_refine: 3
+      n_nodes: 5               # model ranges interpolated in GM through 5 propagations (0: propagate every test mass)
   sensitivity:
     masses_kg: [1.0e+8, 1.0e+9, 1.0e+10, 1.0e+11, 1.0e+12, 1.0e+13, 1.0e+14, 1.0e+15, 1.0e+16, 1.0e+17, 1.0e+18, 1.0e+19, 1.0e+20]
     n_runs: 1000

@@ -208,6 +208,62 @@ def test_mass_fit_recovers_the_mass_from_noise_free_ranges():
     assert signal > 1.0                       # mm
 
 
+def test_model_ranges_interpolant_matches_propagation_at_every_test_mass():
+    """The separation interpolated in GM (5 Chebyshev-Lobatto nodes over [0, 1e16 kg]) gives the propagated
+    range within 1e-5 mm (a 1e-5 of the ISR noise) from 1e4 to 1e16 kg, at 1 and 10 km at 5 km/s; the
+    range itself interpolated the same way is off by metres at 1 km (why the vector is interpolated)."""
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([1.0, 29.0, 4.0])
+    win = dfm.Window(cadence_s=1800.0)
+    t = win.grid()
+    for b in (1.0, 10.0):
+        y0 = dfm.propagate(dfm.state_at_flyby(r, v, 5.0, b), 0.0, -win.before_s, dfm.G_KM3_KG_S2 * 1e12)
+        model = dfm.ModelRanges(y0, -win.before_s, t, 1e16, 5)
+        assert model.n_propagations == 5
+        for z in (0.0, 1e4, 3.3e9, 1e12, 7e14, 1e16):
+            direct = dfm.ranges_km(y0, -win.before_s, t, dfm.G_KM3_KG_S2 * z)
+            assert model.deviation_km(z, direct) < 1e-11, (b, z)
+        assert np.array_equal(model.unperturbed_km, dfm.ranges_km(y0, -win.before_s, t, 0.0))
+        if b == 1.0:
+            x = -np.cos(np.pi * np.arange(5) / 4)
+            r0 = model.unperturbed_km
+            D = [dfm.ranges_km(y0, -win.before_s, t, dfm.G_KM3_KG_S2 * 1e16 * 0.5 * (xi + 1)) - r0 for xi in x]
+            C = np.polynomial.chebyshev.chebfit(x, np.array(D), 4)
+            z = 7e14
+            direct = dfm.ranges_km(y0, -win.before_s, t, dfm.G_KM3_KG_S2 * z)
+            assert np.max(np.abs(r0 + np.polynomial.chebyshev.chebval(2 * z / 1e16 - 1, C) - direct)) > 1e-3
+    with pytest.raises(ValueError, match="outside the model's range"):
+        model(2e16)
+    with pytest.raises(ValueError, match="n_nodes"):
+        dfm.ModelRanges(y0, -win.before_s, t, 1e16, 2)
+
+
+def test_interpolated_model_ranges_give_the_estimates_of_propagated_ones(monkeypatch):
+    """Fits against the interpolant and against a propagation per test mass give the same estimates (both
+    model sides, same noise draws); past the check tolerance the fits propagate every test mass."""
+    r = np.array([AU_KM, 0.0, 0.0])
+    v = np.array([1.0, 29.0, 4.0])
+    win = dfm.Window(cadence_s=3600.0)
+    sides = ("eq16", "noise_free")
+    runs = {}
+    for n in (5, 0):
+        info = {}
+        grid = dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2, n_nodes=n)
+        runs[n] = dfm.estimate(r, v, 8.0, 1.0, 3e9, 0.5, win, grid, tuple(np.random.default_rng(k) for k in range(2)),
+                               3, sides, info)[0], info
+    for s in sides:
+        assert np.array_equal(runs[5][0][s], runs[0][0][s])
+    assert runs[5][1]["interpolated"] and runs[5][1]["n_propagations"] == 5 and runs[5][1]["model_dev_km"] < 1e-11
+    assert not runs[0][1]["interpolated"] and runs[0][1]["n_propagations"] > 13 and runs[0][1]["model_dev_km"] == 0.0
+    monkeypatch.setattr(dfm, "INTERPOLANT_TOL_KM", 0.0)          # no interpolant passes: propagate everything
+    info = {}
+    est = dfm.estimate(r, v, 8.0, 1.0, 3e9, 0.5, win, dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2),
+                       tuple(np.random.default_rng(k) for k in range(2)), 3, sides, info)[0]
+    assert not info["interpolated"] and 0.0 < info["model_dev_km"] < 1e-11
+    for s in sides:
+        assert np.array_equal(est[s], runs[0][0][s])
+
+
 def test_shared_model_ranges_change_no_estimate_and_save_propagations():
     """Both model sides of one flyby against one ModelRanges give, bit for bit, the estimates of one call per
     side (which propagates every test mass of every fit), with fewer propagations than cost evaluations."""
@@ -224,7 +280,7 @@ def test_shared_model_ranges_change_no_estimate_and_save_propagations():
         assert np.array_equal(alone[s], shared[s])
     y0 = dfm.propagate(dfm.state_at_flyby(r, v, 8.0, 1.0), 0.0, -win.before_s, dfm.G_KM3_KG_S2 * 3e10)
     t = win.grid()
-    model = dfm.ModelRanges(y0, -win.before_s, t)
+    model = dfm.ModelRanges(y0, -win.before_s, t, 1e16, 0)      # every test mass propagated, cached
     meas = model(3e10) + np.random.default_rng(1).normal(0.0, 5e-7, t.size)
     for _ in range(3):
         dfm.fit_mass(y0, -win.before_s, t, meas, grid, model=model)

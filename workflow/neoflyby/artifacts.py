@@ -89,7 +89,8 @@ _PRUNE = {"ast_x": STATE_UNITS_SYN, "closest_tdb_jd": "TDB Julian date", "depart
           "tau_days": "day since departure"}
 _LIDAR = {"energy_uj": "uJ", "isr_sigma_mm": "mm", "range_err_sigma_m": "m", "range_km": "km"}
 _NAV = {"bplane_sma_3sigma_km": "km", "miss_p997_km": "km", "tcm1_dv_median_ms": "m/s"}
-_MASS = {"est_mass_kg": "kg", "flyby_km": "km", "signal_mm": "mm", "true_mass_kg": "kg", "v_rel_kms": "km/s"}
+_MASS = {"est_mass_kg": "kg", "flyby_km": "km", "model_dev_mm": "mm", "signal_mm": "mm", "true_mass_kg": "kg",
+         "v_rel_kms": "km/s"}
 _SENS = {"flyby_km": "km", "most_likely_km": "km", "true_mass_kg": "kg"}
 _APPROACH = {"days_before": "day", "distance_km": "km", "high_axis_min_km": "km", "signal_hz_px": "photons/s/pixel"}
 _IO = {"argp_deg": "deg (longitude of perihelion, i = 0)", "moid_au": "au", "ra_au": "au", "rp_au": "au"}

@@ -16,8 +16,11 @@ inter-satellite range |x1 - x2| is sampled every ``cadence_s`` and Gaussian
 noise of the LIDAR's single-measurement sigma is added.
 
 Fit (Eq. 15): least squares over test masses z, first on a logarithmic grid,
-then on a finer linear grid around the coarse minimum. Model side, two modes
-(``model_side``):
+then on a finer linear grid around the coarse minimum. The model ranges R_sc(t_i, z)
+of every test mass come from one interpolant of the separation in the asteroid's GM
+(:class:`ModelRanges`: a handful of propagations per flyby instead of one per test
+mass, exact to the integrator's noise and checked against the truth propagation).
+Model side, two modes (``model_side``):
 
 - ``eq16`` (the study's, default): Eq. 16, R_bar_i(z) = R_sc(t_i, z) +
   N_s(sigma_ISR) - every evaluation of the cost at a test mass draws fresh
@@ -146,8 +149,12 @@ def propagate(y0, t0_s: float, t1_s: float, gm_ast: float) -> np.ndarray:
 
 def ranges_km(y0, t0_s: float, t_grid_s, gm_ast: float) -> np.ndarray:
     """Inter-satellite range (km) at the increasing times t_grid_s (> t0_s)."""
-    Y = _run(y0, t0_s, np.asarray(t_grid_s, dtype=float), gm_ast)
-    return np.linalg.norm(Y[:, 6:9], axis=1)
+    return np.linalg.norm(separations_km(y0, t0_s, t_grid_s, gm_ast), axis=1)
+
+
+def separations_km(y0, t0_s: float, t_grid_s, gm_ast: float) -> np.ndarray:
+    """Separation vector x1 - x2 (km, (n, 3), node-on-x frame) at the increasing times t_grid_s (> t0_s)."""
+    return _run(y0, t0_s, np.asarray(t_grid_s, dtype=float), gm_ast)[:, 6:9]
 
 
 @dataclass(frozen=True)
@@ -172,6 +179,7 @@ class FitGrid:
     n_coarse: int = 25
     n_fine: int = 11
     n_refine: int = 4
+    n_nodes: int = 5      # the model ranges' interpolant (ModelRanges); 0 propagates every test mass
 
 
 MODEL_SIDES = ("eq16", "noise_free")
@@ -190,26 +198,72 @@ def cost(y0, t0, t_grid, measured, mass_kg: float, model_sigma_km: float = 0.0, 
 
 
 class ModelRanges:
-    """R_sc(t_i, z): the noise-free model ranges (km) of one flyby at test mass z (kg), each z propagated once.
+    """R_sc(t_i, z): the noise-free model ranges (km) of one flyby (initial 18-state y0 at t0 s, sample times
+    t_grid_s) at a test mass z (kg) in [0, mass_max_kg].
 
-    The model side of Eq. 15/16 depends on the test mass only (the initial state y0 at -T_c1 and the sample
-    times are those of the flyby), not on the noise realisation: the coarse grid and, mostly, the first finer
-    grids are the same test masses for every realisation and both model sides, so one flyby's fits share
-    them. Values are exactly those of :func:`ranges_km` (the same propagation); ``n_propagations`` counts
-    the ones made. Memory: one float array of the sample count per distinct z."""
+    The model side of Eq. 15/16 depends on the test mass only, not on the noise realisation, so one flyby's
+    fits (every noise run, both model sides) share one ModelRanges. Two ways to give R_sc(t, z):
 
-    def __init__(self, y0, t0_s: float, t_grid_s):
+    - ``n_nodes`` >= 3 (the default, :data:`N_NODES`): the *separation vector* x1 - x2 is interpolated in
+      the asteroid's GM by a Chebyshev polynomial through ``n_nodes`` propagations at the Chebyshev-Lobatto
+      nodes of [0, G mass_max_kg] (the first at GM = 0), and R_sc is the norm of the interpolated vector.
+      Why this is exact to the integrator's own noise: at the fit's masses the pair's deflection is a small
+      perturbation of a straight pass, mu = GM / (b v^2) <= 3e-5 at 1e16 kg, b = 1 km, v = 5 km/s, so the
+      separation is a power series in GM whose terms fall by about mu each. The range is not interpolated
+      directly: |d0 + GM s(t)| has complex singularities within |d0| / |s| of the real GM axis once the
+      deflection (up to ~100 km at 1e16 kg) dwarfs the 2-km baseline, and a polynomial in GM then converges
+      slowly (measured: 3e6 mm errors at 1 km with 5 or 6 nodes). Measured on the 2019 reference tour's
+      five flybys at 1 and 9 km, 15 test masses from 1e4 to 1e16 kg, 60-s samples over 6 days
+      (``tests/benchmarks/mass_interpolant.py``): interpolant minus propagation at most 5.3e-6 mm with 5
+      nodes (7e-3 mm with 3), against ISR sigmas of 0.75-1 mm; the propagation's own noise floor (the
+      deviation at the smallest masses, where the polynomial's error is nil) is 4e-8 to 2e-7 mm. The fit makes
+      n_nodes propagations per flyby instead of one per distinct test mass (~100 with the default grid), and
+      :meth:`deviation_km` lets the caller check it against a propagation it has anyway (the truth).
+    - ``n_nodes`` = 0: each distinct z is propagated (and cached): the reference the interpolant is tested
+      against, and what to use for masses where mu is not small.
+
+    ``n_propagations`` counts the propagations made. Units km, kg, s; frame the node-on-x frame of
+    :func:`state_at_flyby`."""
+
+    def __init__(self, y0, t0_s: float, t_grid_s, mass_max_kg: float, n_nodes: int = None):
+        n_nodes = N_NODES if n_nodes is None else int(n_nodes)
+        if n_nodes not in (0,) and n_nodes < 3:
+            raise ValueError(f"n_nodes must be 0 (propagate every test mass) or >= 3, got {n_nodes}")
+        if not (np.isfinite(mass_max_kg) and mass_max_kg > 0):
+            raise ValueError(f"mass_max_kg must be a finite positive mass, got {mass_max_kg!r}")
         self.y0, self.t0, self.t = y0, float(t0_s), np.asarray(t_grid_s, dtype=float)
+        self.mass_max = float(mass_max_kg)
+        self.n_nodes = n_nodes
         self._cache: dict[float, np.ndarray] = {}
         self.n_calls = 0
+        self._coef = None
+        self.unperturbed_km = None
+        if n_nodes:
+            x = -np.cos(np.pi * np.arange(n_nodes) / (n_nodes - 1))        # -1 (GM = 0) ... +1 (mass_max)
+            x[0], x[-1] = -1.0, 1.0
+            gm = G_KM3_KG_S2 * self.mass_max * 0.5 * (x + 1.0)
+            gm[0] = 0.0
+            s0 = separations_km(self.y0, self.t0, self.t, 0.0)
+            deltas = [np.zeros(s0.size)] + [(separations_km(self.y0, self.t0, self.t, g) - s0).ravel()
+                                           for g in gm[1:]]
+            self._s0 = s0
+            self._coef = np.polynomial.chebyshev.chebfit(x, np.array(deltas), n_nodes - 1)
+            self.unperturbed_km = np.linalg.norm(s0, axis=1)
+            self.unperturbed_km.setflags(write=False)
 
     @property
     def n_propagations(self) -> int:
-        return len(self._cache)
+        return self.n_nodes if self.n_nodes else len(self._cache)
 
     def __call__(self, mass_kg: float) -> np.ndarray:
         self.n_calls += 1
         z = float(mass_kg)
+        if not (0.0 <= z <= self.mass_max * (1.0 + 1e-12)):
+            raise ValueError(f"test mass {z!r} kg is outside the model's range [0, {self.mass_max:g}] kg")
+        if self.n_nodes:
+            x = 2.0 * z / self.mass_max - 1.0
+            d = np.polynomial.chebyshev.chebval(x, self._coef).reshape(self._s0.shape)
+            return np.linalg.norm(self._s0 + d, axis=1)
         r = self._cache.get(z)
         if r is None:
             r = ranges_km(self.y0, self.t0, self.t, G_KM3_KG_S2 * z)
@@ -217,13 +271,24 @@ class ModelRanges:
             self._cache[z] = r
         return r
 
+    def deviation_km(self, mass_kg: float, ranges: np.ndarray) -> float:
+        """Largest |R_sc(t_i, mass_kg) - ranges| (km): the check of the interpolant against a propagation."""
+        return float(np.max(np.abs(self(mass_kg) - np.asarray(ranges))))
+
+
+# Chebyshev-Lobatto nodes of the model ranges' interpolant in GM (ModelRanges; measured there)
+N_NODES = 5
+# the interpolant's check against the truth propagation of each flyby (km): 1e-4 mm, a ten-thousandth of the
+# ISR noise; past it the fits propagate every test mass instead (estimate)
+INTERPOLANT_TOL_KM = 1e-10
+
 
 def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.0, rng=None,
              model: ModelRanges | None = None) -> float:
     """Grid then finer grid on the test mass (Eq. 15; Eq. 16 when model_sigma_km > 0). Returns kg.
 
     ``model``: a shared :class:`ModelRanges` of this flyby (same estimates, fewer propagations)."""
-    model = model if model is not None else ModelRanges(y0, t0, t_grid)
+    model = model if model is not None else ModelRanges(y0, t0, t_grid, 10.0 ** grid.log10_max, grid.n_nodes)
 
     def e_of(z):
         return np.array([cost(y0, t0, t_grid, measured, m, model_sigma_km, rng, model) for m in z])
@@ -239,8 +304,14 @@ def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.
 
 
 def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
-             rng, n_runs: int, model_side="eq16"):
+             rng, n_runs: int, model_side="eq16", info: dict | None = None):
     """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), signal mm).
+
+    The model side comes from one :class:`ModelRanges` of this flyby, interpolated in GM with
+    ``grid.n_nodes`` nodes and checked against the truth propagation at ``mass_kg``; when they differ by more
+    than :data:`INTERPOLANT_TOL_KM` (or the true mass is outside the grid), every test mass is propagated
+    instead. ``info`` (a dict, optional) receives ``model_dev_km`` (that difference; 0 when no interpolant was built),
+    ``interpolated`` (bool: the fits used the interpolant) and ``n_propagations`` (of the model side).
 
     ``model_side``: ``eq16`` (fresh ISR noise on the model at every cost evaluation, the study's Eq. 16)
     or ``noise_free`` (see the module docstring). A tuple of sides (with a tuple of generators, one per
@@ -259,10 +330,21 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
     t = win.grid()
     truth = ranges_km(y0, -win.before_s, t, gm)
-    unperturbed = ranges_km(y0, -win.before_s, t, 0.0)
+    mass_max = 10.0 ** grid.log10_max
+    model = None
+    if grid.n_nodes and mass_kg <= mass_max:
+        model = ModelRanges(y0, -win.before_s, t, mass_max, grid.n_nodes)
+        dev = model.deviation_km(mass_kg, truth)
+        unperturbed = model.unperturbed_km
+        if not dev <= INTERPOLANT_TOL_KM:
+            model = None
+    if model is None:
+        model = ModelRanges(y0, -win.before_s, t, max(mass_max, float(mass_kg)), 0)
+        unperturbed = model(0.0)
+        if not grid.n_nodes or mass_kg > mass_max:
+            dev = model.deviation_km(mass_kg, truth)      # 0: the truth's own propagation
     signal_mm = float(np.max(np.abs(truth - unperturbed)) * 1e6)
     sigma_km = sigma_isr_mm * 1e-6
-    model = ModelRanges(y0, -win.before_s, t)
     out = {}
     for side, g in zip(sides, rngs):
         est = np.empty(n_runs)
@@ -270,6 +352,8 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
             meas = truth + g.normal(0.0, sigma_km, truth.size)
             est[k] = fit_mass(y0, -win.before_s, t, meas, grid, sigma_km if side == "eq16" else 0.0, g, model)
         out[side] = est
+    if info is not None:
+        info.update(model_dev_km=dev, interpolated=bool(model.n_nodes), n_propagations=model.n_propagations)
     if isinstance(model_side, (tuple, list)):
         return out, signal_mm
     return out[sides[0]], signal_mm

@@ -173,8 +173,10 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         # the noise-free side keeps the seeds it had before Eq. 16 was added; Eq. 16 draws its own stream
         rngs = tuple(generator(seed, 20, km, kk, 0 if case == "nominal" else 1,
                                *(() if side == "noise_free" else (1,))) for side in sides)
-        return dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rngs,
-                            fl["n_noise_runs"], sides)
+        info = {}
+        out = dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rngs,
+                           fl["n_noise_runs"], sides, info)
+        return out, info
 
     res = pmap(run, jobs, threads, Progress(log, len(jobs), "mass fits (asteroid x mass x case, every model side)").update)
     rows = []
@@ -182,14 +184,20 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
     # rows in the order asteroid, mass, side, case, run
     for km, kk, side, case in itertools.product(range(len(geo)), range(len(fl["masses_kg"])), sides,
                                                 ("nominal", "most_likely")):
-        mass, dist, (est_by_side, signal_mm) = by_job[(km, kk, case)]
+        mass, dist, ((est_by_side, signal_mm), info) = by_job[(km, kk, case)]
         for r, e in enumerate(est_by_side[side]):
             rows.append({"designation": geo.designation.iat[km], "diameter_m": geo.diameter_m.iat[km],
                          "true_mass_kg": mass, "flyby_km": dist, "case": case, "model_side": side,
                          "v_rel_kms": geo.vflyby_kms.iat[km],
                          "run": r, "est_mass_kg": e, "rel_err": (e - mass) / mass, "signal_mm": signal_mm,
-                         "isr_sigma_mm": sigma_mm})
+                         "isr_sigma_mm": sigma_mm, "model_dev_mm": info["model_dev_km"] * 1e6,
+                         "model_interpolated": info["interpolated"], "model_propagations": info["n_propagations"]})
     est = pd.DataFrame(rows)
+    fell_back = est.drop_duplicates(["designation", "true_mass_kg", "case"]).loc[lambda d: ~d.model_interpolated]
+    log.info("model ranges: interpolated in GM (%d nodes) for %d of %d flybys, largest deviation from the truth "
+             "propagation %.2g mm; %d flybys propagated every test mass (interpolant off, or over %.0e mm)",
+             grid.n_nodes, int(len(jobs) - len(fell_back)), len(jobs), float(est.model_dev_mm.max()),
+             len(fell_back), dfm.INTERPOLANT_TOL_KM * 1e6)
     g = est.groupby(["designation", "case", "model_side", "true_mass_kg"])
     summ = g.agg(flyby_km=("flyby_km", "first"), v_rel_kms=("v_rel_kms", "first"), signal_mm=("signal_mm", "first"),
                  rel_err_rms=("rel_err", lambda x: float(np.sqrt(np.mean(np.square(x))))),
