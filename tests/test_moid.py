@@ -109,9 +109,27 @@ def test_moid_matches_brute_force_on_1000_pairs():
     got, flags = moid_many(el1, el2, 96)
     ref = np.array([brute_force_moid(a, b) for a, b in pairs])
     err = np.abs(got - ref)
-    assert err.max() < 1e-8, (err.max(), int(np.argmax(err)))
+    # the slope-root refinement is at round-off (6.5e-15 au measured; Brent's minimisation of D was 5.4e-13)
+    assert err.max() < 1e-13, (err.max(), int(np.argmax(err)))
     # crossing pairs really are crossings
     assert np.all(got[4::5] < 1e-8)
+
+
+def test_nearest_point_on_ellipse_is_on_it_at_the_distance(rng=np.random.default_rng(6)):
+    """The nearest point the slope of D^2 is taken from: on the ellipse, at the point-ellipse distance, and
+    no point of a dense sampling of the ellipse is nearer; the axes and the minor-axis case included."""
+    from neoflyby.moid import _nearest_on_ellipse
+
+    pts = [tuple(p) for p in rng.normal(size=(300, 2)) * 2] + [(0.7, 0.0), (2.5, 0.0), (0.0, 0.3), (0.0, -3.0),
+                                                               (-0.2, 0.0)]
+    for e0, e1 in ((1.5, 1.0), (1.0, 1.0), (2.0, 0.3)):
+        t = np.linspace(0, 2 * np.pi, 200001)
+        for y0, y1 in pts:
+            x0, x1, _ = _nearest_on_ellipse(e0, e1, y0, y1, np.nan)
+            assert abs((x0 / e0) ** 2 + (x1 / e1) ** 2 - 1.0) < 1e-13
+            d = np.hypot(x0 - y0, x1 - y1)
+            assert abs(d - point_ellipse_distance(e0, e1, y0, y1)) < 1e-13
+            assert d <= np.min(np.hypot(e0 * np.cos(t) - y0, e1 * np.sin(t) - y1)) + 1e-12
 
 
 def test_point_ellipse_distance_against_sampling(rng=np.random.default_rng(5)):

@@ -11,12 +11,22 @@ Method (a global search with refinement, every stationary minimum found):
   point to an ellipse, an ellipsoid, or a hyperellipsoid", 2013): the
   nearest point is the unique root of a convex, decreasing function,
   found here by Newton steps safeguarded by bisection.
-* MOID = min over u of D(u). D is evaluated on ``n_grid`` points of u;
-  every grid local minimum (cyclically) is refined by Brent's method on
-  its bracketing cells. The distance function of two ellipses has at most
+* MOID = min over u of D(u). D and the slope of D^2 (the envelope
+  theorem: dD^2/du = 2 (r1 - p) . r1', p the nearest point of ellipse 2)
+  are evaluated on ``n_grid`` points of u; every grid local minimum
+  (cyclically) is refined as the root of that slope in the grid cell where
+  it changes sign (Brent-Dekker root finding to a 4 eps bracket), and by
+  Brent's minimisation of D on the two bracketing cells where it does not.
+  Root finding on the slope of D^2 rather than minimising D: D^2 is smooth
+  at a crossing, where D has a V, and a minimiser of D cannot locate a
+  smooth minimum better than sqrt(eps) in u from values of D alone (it
+  then spends many golden-section steps near the end) - measured on the
+  1,000 pairs of the test suite against the brute force below: largest
+  error 5.4e-13 au with Brent's minimisation, 6.5e-15 au with the slope's
+  root, and about 20 % less time on the census's pairs. The distance function of two ellipses has at most
   four local minima (Gronchi 2002), so a fine grid brackets all of them;
   the test suite checks the result against a dense two-dimensional
-  brute-force scan on 1,000 random pairs to 1e-8 au.
+  brute-force scan with Newton polishing on 1,000 random pairs to 1e-13 au.
 * Flag (``moid_flag``): 0 certain; 1 the two smallest local minima are
   within ``1e-6`` relative of each other at different points (two
   near-equal intersections: the value is sound, its location is not
@@ -57,6 +67,8 @@ def _root(r0, z0, z1, s0):
     lo = z1 - 1.0
     hi = np.sqrt(n0 * n0 + z1 * z1) - 1.0
     s = s0 if lo < s0 < hi else lo
+    if s + 1.0 <= 0.0:              # z1 below round-off of 1: lo + 1 is 0 in floating point, start inside
+        s = 0.5 * (lo + hi)
     for _ in range(200):
         a = n0 / (s + r0)
         b = z1 / (s + 1.0)
@@ -128,6 +140,116 @@ def _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
 
 
 @njit(cache=True)
+def _nearest_on_ellipse(e0, e1, y0, y1, s0):
+    """(x0, x1, Eberly root) of the point of the ellipse x0^2/e0^2 + x1^2/e1^2 = 1 (e0 >= e1 > 0) nearest to
+    (y0, y1), signs included (the branches of :func:`_point_ellipse`; on the minor axis, y1 = 0 inside the
+    evolute, the two nearest points are mirror images and the one with x1 >= 0 is returned)."""
+    sy0 = 1.0 if y0 >= 0.0 else -1.0
+    sy1 = 1.0 if y1 >= 0.0 else -1.0
+    y0 = abs(y0)
+    y1 = abs(y1)
+    if y1 > 0.0:
+        if y0 > 0.0:
+            z0 = y0 / e0
+            z1 = y1 / e1
+            g = z0 * z0 + z1 * z1 - 1.0
+            if g != 0.0:
+                r0 = (e0 / e1) ** 2
+                s = _root(r0, z0, z1, s0)
+                return sy0 * r0 * y0 / (s + r0), sy1 * y1 / (s + 1.0), s
+            return sy0 * y0, sy1 * y1, np.nan
+        return 0.0, sy1 * e1, np.nan
+    numer0 = e0 * y0
+    denom0 = e0 * e0 - e1 * e1
+    if numer0 < denom0:
+        xde0 = numer0 / denom0
+        return sy0 * e0 * xde0, e1 * np.sqrt(max(0.0, 1.0 - xde0 * xde0)), np.nan
+    return sy0 * e0, 0.0, np.nan
+
+
+@njit(cache=True)
+def _dist_slope_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
+    """(D(u), dD^2/du, Eberly root) at u (warm start ``s0``).
+
+    dD^2/du = 2 (r1(u) - p(u)) . r1'(u), p the nearest point of ellipse 2 (the envelope theorem: p
+    minimises the distance, so its own motion does not enter to first order). D^2 is smooth where D is
+    not (a crossing, D = 0, is a V of D but a parabola of D^2), so its slope's root is the place of every
+    minimum, crossings included."""
+    cu = np.cos(u)
+    su = np.sin(u)
+    rx = a1 * (cu - e1) * P1[0] + b1 * su * Q1[0] - c2[0]
+    ry = a1 * (cu - e1) * P1[1] + b1 * su * Q1[1] - c2[1]
+    rz = a1 * (cu - e1) * P1[2] + b1 * su * Q1[2] - c2[2]
+    tx = -a1 * su * P1[0] + b1 * cu * Q1[0]
+    ty = -a1 * su * P1[1] + b1 * cu * Q1[1]
+    tz = -a1 * su * P1[2] + b1 * cu * Q1[2]
+    X = rx * P2[0] + ry * P2[1] + rz * P2[2]
+    Y = rx * Q2[0] + ry * Q2[1] + rz * Q2[2]
+    h = rx * W2[0] + ry * W2[1] + rz * W2[2]
+    x0, x1, s = _nearest_on_ellipse(a2, b2, X, Y, s0)
+    dX = X - x0
+    dY = Y - x1
+    tP = tx * P2[0] + ty * P2[1] + tz * P2[2]
+    tQ = tx * Q2[0] + ty * Q2[1] + tz * Q2[2]
+    tW = tx * W2[0] + ty * W2[1] + tz * W2[2]
+    return np.sqrt(h * h + dX * dX + dY * dY), 2.0 * (dX * tP + dY * tQ + h * tW), s
+
+
+@njit(cache=True)
+def _slope_root(lo, hi, glo, ghi, dlo, dhi, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
+    """Brent-Dekker root of dD^2/du on [lo, hi] (glo < 0 < ghi: the slopes there; dlo, dhi: D there).
+    Returns (u, D(u)).
+
+    Stops at a bracket of 4 eps |u| + 1e-15 rad (the slope's own round-off), so D at the returned u is the
+    minimum's value to round-off for smooth minima and crossings alike."""
+    a, b = lo, hi
+    fa, fb = glo, ghi
+    da, db = dlo, dhi
+    c, fc, dc = a, fa, da
+    d = e = b - a
+    s = s0
+    for _ in range(200):
+        if (fb > 0.0) == (fc > 0.0):
+            c, fc, dc = a, fa, da
+            d = e = b - a
+        if abs(fc) < abs(fb):
+            a, b, c = b, c, b
+            fa, fb, fc = fb, fc, fb
+            da, db, dc = db, dc, db
+        tol = 4.0 * 2.220446049250313e-16 * abs(b) + 0.5e-15
+        m = 0.5 * (c - b)
+        if abs(m) <= tol or fb == 0.0:
+            break
+        if abs(e) >= tol and abs(fa) > abs(fb):
+            q0 = fb / fa
+            if a == c:
+                p = 2.0 * m * q0
+                q = 1.0 - q0
+            else:
+                q1 = fa / fc
+                r = fb / fc
+                p = q0 * (2.0 * m * q1 * (q1 - r) - (b - a) * (r - 1.0))
+                q = (q1 - 1.0) * (r - 1.0) * (q0 - 1.0)
+            if p > 0.0:
+                q = -q
+            else:
+                p = -p
+            if 2.0 * p < min(3.0 * m * q - abs(tol * q), abs(e * q)):
+                e = d
+                d = p / q
+            else:
+                d = m
+                e = m
+        else:
+            d = m
+            e = m
+        a, fa, da = b, fb, db
+        b = b + (d if abs(d) > tol else (tol if m > 0 else -tol))
+        db, fb, s = _dist_slope_ws(b, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s)
+    return b, db
+
+
+@njit(cache=True)
 def _dist_to_orbit2(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
     return _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, np.nan)[0]
 
@@ -190,6 +312,30 @@ def _brent(lo, hi, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
 
 
 @njit(cache=True)
+def _refine(k, du, n_grid, D, G, S, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2):
+    """The local minimum of D at grid point k: the root of the slope dD^2/du in the grid cell where it
+    changes sign (u_k's cell to the right if the slope is negative there, else to the left), by
+    :func:`_slope_root`; Brent's minimisation of D on [u_k-1, u_k+1] where the slope does not change sign
+    in that cell or the root is not below D(u_k) (a cell holding two minima and a maximum). Returns (u, D)."""
+    kp = (k + 1) % n_grid
+    km = (k - 1) % n_grid
+    u = k * du
+    if G[k] == 0.0:
+        return u, D[k]
+    if G[k] < 0.0 and G[kp] > 0.0:
+        ur, fr = _slope_root(u, u + du, G[k], G[kp], D[k], D[kp], a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2,
+                             S[k])
+    elif G[k] > 0.0 and G[km] < 0.0:
+        ur, fr = _slope_root(u - du, u, G[km], G[k], D[km], D[k], a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2,
+                             S[km])
+    else:
+        ur, fr = u, np.inf
+    if fr <= D[k] * (1.0 + 1e-12):
+        return ur, fr
+    return _brent((k - 1) * du, (k + 1) * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
+
+
+@njit(cache=True)
 def moid_pair(a1, e1, i1, node1, peri1, a2, e2, i2, node2, peri2, n_grid):
     """MOID of two ellipses. Returns (moid, u1_at_moid, flag)."""
     P1, Q1, W1 = _pqw(i1, node1, peri1)
@@ -199,9 +345,12 @@ def moid_pair(a1, e1, i1, node1, peri1, a2, e2, i2, node2, peri2, n_grid):
     c2 = -a2 * e2 * P2
     du = 2.0 * np.pi / n_grid
     D = np.empty(n_grid)
-    s_prev = np.nan                         # each grid point's root starts the next one's iteration
+    G = np.empty(n_grid)                    # slope dD^2/du at the grid points
+    S = np.empty(n_grid)                    # Eberly roots: each starts the next point's iteration
+    s_prev = np.nan
     for k in range(n_grid):
-        D[k], s_prev = _dist_to_orbit2_ws(k * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s_prev)
+        D[k], G[k], s_prev = _dist_slope_ws(k * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s_prev)
+        S[k] = s_prev
     # grid local minima (cyclically), refined smallest grid value first; a minimum whose rigorous lower
     # bound on its bracket is above the best refined value (with the flag's 1e-6 margin) cannot hold the
     # MOID nor be the near-equal second one, and is not refined. Bound: D is Lipschitz in u with constant
@@ -229,7 +378,7 @@ def moid_pair(a1, e1, i1, node1, peri1, a2, e2, i2, node2, peri2, n_grid):
         lb = min(D[(k - 1) % n_grid], D[(k + 1) % n_grid]) * 0.5 + 0.5 * D[k] - half_ldu
         if lb > best * (1.0 + 2e-6):
             continue
-        u, f = _brent((k - 1) * du, (k + 1) * du, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
+        u, f = _refine(k, du, n_grid, D, G, S, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2)
         if f < best:
             second, usecond = best, ubest
             best, ubest = f, u
