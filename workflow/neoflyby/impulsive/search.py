@@ -267,13 +267,20 @@ def polish(st: Setup, sol: Solution, max_iter: int = 60):
             g[4:7] = z[4:7] / np.sqrt(z[4:7] @ z[4:7] + eps**2)
         return g * scale / st.dv_unit
 
+    last = {}
+
+    def flown(y):
+        # SLSQP asks the constraint and its Jacobian at the same points: one flight (with STMs) serves both
+        key = y.tobytes()
+        if last.get("key") != key:
+            last["key"], last["val"] = key, _constraint(st, y * scale, two, fixed)
+        return last["val"]
+
     def con(y):
-        c, _, _ = _constraint(st, y * scale, two, fixed)
-        return c / st.tol
+        return flown(y)[0] / st.tol
 
     def con_jac(y):
-        _, J, _ = _constraint(st, y * scale, two, fixed)
-        return J * scale[None, :] / st.tol
+        return flown(y)[1] * scale[None, :] / st.tol
 
     lo = np.full(z0.size, -np.inf)
     hi = np.full(z0.size, np.inf)
