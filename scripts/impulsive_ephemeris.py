@@ -1,5 +1,5 @@
 """Rule `impulsive_ephemeris_batch`: ephemeris-model flybys for one batch of feasible CR3BP candidates."""
-from neoflyby.ingest.stage import batch_slice
+from neoflyby.ingest.stage import batch_interleaved
 from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
@@ -9,7 +9,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
     cr = read_parquet(sm.input.cr3bp)
     feas = cr[cr["feasible"]].sort_values(stage.KEY).reset_index(drop=True)
-    part = feas.iloc[batch_slice(len(feas), p.n_batches, p.batch)]
+    part = feas.iloc[batch_interleaved(len(feas), p.n_batches, p.batch)]
     dep = read_parquet(sm.input.departures)
     eph = read_parquet(sm.input.ephemerides)
     eph = eph[eph["designation"].isin(set(part["designation"]))]

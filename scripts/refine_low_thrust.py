@@ -1,7 +1,7 @@
 """Rule `low_thrust_batch`: suboptimal 100-uN arcs (GA + augmented-STM corrector), collocation, validation."""
 import numpy as np
 
-from neoflyby.ingest.stage import batch_slice
+from neoflyby.ingest.stage import batch_interleaved
 from neoflyby.refine import low_thrust_stage
 from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
@@ -13,7 +13,7 @@ model = sm.wildcards.model
 with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
     imp = read_parquet(sm.input.impulsive)
     feas = imp[imp["feasible"]].sort_values(stage.KEY).reset_index(drop=True) if len(imp) else imp
-    part = feas.iloc[batch_slice(len(feas), p.n_batches, p.batch)] if len(feas) else feas
+    part = feas.iloc[batch_interleaved(len(feas), p.n_batches, p.batch)] if len(feas) else feas
     dep = read_parquet(sm.input.departures)
     eph = read_parquet(sm.input.ephemerides)
     eph = eph[eph["designation"].isin(set(part["designation"]))] if len(part) else eph.iloc[:0]

@@ -287,6 +287,25 @@ def test_cr3bp_batches_share_the_searched_candidates():
         cr3bp_batch(cands, reach_rows.iloc[1:], 4, 0)
 
 
+def test_interleaved_batches_partition_the_rows_and_split_every_cluster():
+    """batch_interleaved: every row in exactly one batch, sizes within one, and a run of consecutive rows (one
+    asteroid's dear candidates) spread over all batches instead of filling one."""
+    from neoflyby.ingest.stage import batch_interleaved, batch_slice
+
+    for n, nb in ((0, 4), (3, 4), (103, 8), (169, 4)):
+        parts = [batch_interleaved(n, nb, b) for b in range(nb)]
+        allr = np.concatenate(parts)
+        assert np.array_equal(np.sort(allr), np.arange(n))
+        assert max(map(len, parts)) - min(map(len, parts)) <= 1
+    cost = np.ones(169)
+    cost[120:150] = 20.0                                  # a cluster of 30 dear rows at the end of the key order
+    sums = [cost[batch_interleaved(169, 4, b)].sum() for b in range(4)]
+    contiguous = [cost[batch_slice(169, 4, b)].sum() for b in range(4)]
+    assert max(sums) / min(sums) < 1.15 and max(contiguous) / min(contiguous) > 5
+    with pytest.raises(ValueError, match="outside"):
+        batch_interleaved(10, 4, 4)
+
+
 def test_screened_candidates_get_an_infeasible_row_without_a_search():
     """A candidate the reach table screens gets an infeasible row with the screen's reason and distances and no
     corrector call (n_eval 0)."""

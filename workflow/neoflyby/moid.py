@@ -23,8 +23,9 @@ Method (a global search with refinement, every stationary minimum found):
   then spends many golden-section steps near the end) - measured on the
   1,000 pairs of the test suite against the brute force below: largest
   error 5.4e-13 au with Brent's minimisation, 6.5e-15 au with the slope's
-  root, and about 20 % less time on the census's pairs. The distance function of two ellipses has at most
-  four local minima (Gronchi 2002), so a fine grid brackets all of them;
+  root, and about 20 % less time on the census's pairs. The distance
+  function of two ellipses has at most four local minima (Gronchi 2002),
+  so a fine grid brackets all of them;
   the test suite checks the result against a dense two-dimensional
   brute-force scan with Newton polishing on 1,000 random pairs to 1e-13 au.
 * Flag (``moid_flag``): 0 certain; 1 the two smallest local minima are
@@ -200,8 +201,8 @@ def _slope_root(lo, hi, glo, ghi, dlo, dhi, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, 
     """Brent-Dekker root of dD^2/du on [lo, hi] (glo < 0 < ghi: the slopes there; dlo, dhi: D there).
     Returns (u, D(u)).
 
-    Stops at a bracket of 4 eps |u| + 1e-15 rad (the slope's own round-off), so D at the returned u is the
-    minimum's value to round-off for smooth minima and crossings alike."""
+    Stops when the half-bracket is at most 4 eps |u| + 5e-16 rad (the slope's own round-off), so D at the
+    returned u is the minimum's value to round-off for smooth minima and crossings alike."""
     a, b = lo, hi
     fa, fb = glo, ghi
     da, db = dlo, dhi

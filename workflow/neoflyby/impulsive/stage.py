@@ -25,7 +25,7 @@ import pandas as pd
 from .. import timescales as ts
 from ..cr3bp.stage import ND as ND_STATE, units
 from ..dynamics import cr3bp, nbody
-from ..ingest.stage import batch_slice
+from ..ingest.stage import batch_interleaved
 from ..runlog import Progress
 from ..interpolation import hermite
 from . import reach, search
@@ -135,9 +135,10 @@ REACH_COLS = ["reach_km", "reach_gap_km", "reach_ratio", "screened"]
 
 def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
     """Candidates of CR3BP batch ``batch`` of ``n_batches`` with their reach columns (:func:`reach_table`):
-    contiguous slices of the searched candidates and, separately, of the screened ones (both in key order), so
-    that every batch gets its share of the searched ones - a screened candidate costs nothing. Every candidate
-    is in exactly one batch; a candidate without a reach row is refused."""
+    every ``n_batches``-th of the searched candidates and, separately, of the screened ones (both in key order,
+    :func:`neoflyby.ingest.stage.batch_interleaved`), so that every batch gets its share of the searched ones -
+    a screened candidate costs nothing - and of each asteroid's, whose costs are alike. Every candidate is in
+    exactly one batch; a candidate without a reach row is refused."""
     c = cands.drop(columns=[k for k in REACH_COLS if k in cands.columns]).merge(
         reach_rows[KEY + REACH_COLS], on=KEY, how="left", validate="one_to_one")
     missing = c[c["reach_ratio"].isna()]
@@ -146,7 +147,7 @@ def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, b
                        f"{tuple(missing.iloc[0][KEY])}")
     c = c.sort_values(KEY).reset_index(drop=True)
     c["screened"] = c["screened"].astype(bool)
-    parts = [g.iloc[batch_slice(len(g), n_batches, batch)] for g in (c[~c["screened"]], c[c["screened"]])]
+    parts = [g.iloc[batch_interleaved(len(g), n_batches, batch)] for g in (c[~c["screened"]], c[c["screened"]])]
     return pd.concat(parts).sort_values(KEY).reset_index(drop=True)
 
 

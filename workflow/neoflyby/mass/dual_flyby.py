@@ -50,6 +50,11 @@ from ..dynamics import dop853, models
 
 G_KM3_KG_S2 = 6.67430e-20
 RTOL = 1e-13
+# Chebyshev-Lobatto nodes of the model ranges' interpolant in GM (ModelRanges; measured there)
+N_NODES = 5
+# the interpolant's check against the truth propagation of each flyby (km): 1e-4 mm, a ten-thousandth of the
+# ISR noise; past it the fits propagate every test mass instead (estimate)
+INTERPOLANT_TOL_KM = 1e-10
 
 
 def _ctx(gm_ast: float):
@@ -179,7 +184,7 @@ class FitGrid:
     n_coarse: int = 25
     n_fine: int = 11
     n_refine: int = 4
-    n_nodes: int = 5      # the model ranges' interpolant (ModelRanges); 0 propagates every test mass
+    n_nodes: int = N_NODES    # the model ranges' interpolant (ModelRanges); 0 propagates every test mass
 
 
 MODEL_SIDES = ("eq16", "noise_free")
@@ -217,7 +222,8 @@ class ModelRanges:
       (``tests/benchmarks/mass_interpolant.py``): interpolant minus propagation at most 5.3e-6 mm with 5
       nodes (7e-3 mm with 3), against ISR sigmas of 0.75-1 mm; the propagation's own noise floor (the
       deviation at the smallest masses, where the polynomial's error is nil) is 4e-8 to 2e-7 mm. The fit makes
-      n_nodes propagations per flyby instead of one per distinct test mass (~100 with the default grid), and
+      n_nodes propagations per flyby instead of one per distinct test mass (up to 242 per flyby of the 2019
+      tour with the default grid), and
       :meth:`deviation_km` lets the caller check it against a propagation it has anyway (the truth).
     - ``n_nodes`` = 0: each distinct z is propagated (and cached): the reference the interpolant is tested
       against, and what to use for masses where mu is not small.
@@ -225,9 +231,9 @@ class ModelRanges:
     ``n_propagations`` counts the propagations made. Units km, kg, s; frame the node-on-x frame of
     :func:`state_at_flyby`."""
 
-    def __init__(self, y0, t0_s: float, t_grid_s, mass_max_kg: float, n_nodes: int = None):
+    def __init__(self, y0, t0_s: float, t_grid_s, mass_max_kg: float, n_nodes: int | None = None):
         n_nodes = N_NODES if n_nodes is None else int(n_nodes)
-        if n_nodes not in (0,) and n_nodes < 3:
+        if n_nodes != 0 and n_nodes < 3:
             raise ValueError(f"n_nodes must be 0 (propagate every test mass) or >= 3, got {n_nodes}")
         if not (np.isfinite(mass_max_kg) and mass_max_kg > 0):
             raise ValueError(f"mass_max_kg must be a finite positive mass, got {mass_max_kg!r}")
@@ -275,12 +281,6 @@ class ModelRanges:
         """Largest |R_sc(t_i, mass_kg) - ranges| (km): the check of the interpolant against a propagation."""
         return float(np.max(np.abs(self(mass_kg) - np.asarray(ranges))))
 
-
-# Chebyshev-Lobatto nodes of the model ranges' interpolant in GM (ModelRanges; measured there)
-N_NODES = 5
-# the interpolant's check against the truth propagation of each flyby (km): 1e-4 mm, a ten-thousandth of the
-# ISR noise; past it the fits propagate every test mass instead (estimate)
-INTERPOLANT_TOL_KM = 1e-10
 
 
 def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.0, rng=None,
