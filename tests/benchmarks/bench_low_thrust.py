@@ -13,6 +13,13 @@ speed-up that changes nothing must give identical rows. A first row is run befor
 
 from __future__ import annotations
 
+import os
+
+# one BLAS thread, as in the pipeline's one-thread design jobs (Snakemake sets these to the job's threads):
+# a multi-threaded BLAS sums in another order, so the rows would differ from the run's in the last bits, and
+# its spinning threads would add CPU time that the rule does not spend
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 import argparse
 import logging
 import time
