@@ -91,56 +91,6 @@ def _root(r0, z0, z1, s0):
 
 
 @njit(cache=True)
-def _point_ellipse(e0, e1, y0, y1, s0):
-    """(distance, Eberly root) from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0; the
-    root is NaN where the closed forms answer; ``s0`` warm-starts the root (:func:`_root`)."""
-    y0 = abs(y0)
-    y1 = abs(y1)
-    if y1 > 0.0:
-        if y0 > 0.0:
-            z0 = y0 / e0
-            z1 = y1 / e1
-            g = z0 * z0 + z1 * z1 - 1.0
-            if g != 0.0:
-                r0 = (e0 / e1) ** 2
-                s = _root(r0, z0, z1, s0)
-                x0 = r0 * y0 / (s + r0)
-                x1 = y1 / (s + 1.0)
-                return np.sqrt((x0 - y0) ** 2 + (x1 - y1) ** 2), s
-            return 0.0, np.nan
-        return abs(y1 - e1), np.nan
-    numer0 = e0 * y0
-    denom0 = e0 * e0 - e1 * e1
-    if numer0 < denom0:
-        xde0 = numer0 / denom0
-        x0 = e0 * xde0
-        x1 = e1 * np.sqrt(max(0.0, 1.0 - xde0 * xde0))
-        return np.sqrt((x0 - y0) ** 2 + x1 * x1), np.nan
-    return abs(y0 - e0), np.nan
-
-
-@njit(cache=True)
-def point_ellipse_distance(e0, e1, y0, y1):
-    """Distance from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0."""
-    return _point_ellipse(e0, e1, y0, y1, np.nan)[0]
-
-
-@njit(cache=True)
-def _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
-    """D(u) of the module docstring and the Eberly root of its in-plane distance (warm start ``s0``)."""
-    cu = np.cos(u)
-    su = np.sin(u)
-    rx = a1 * (cu - e1) * P1[0] + b1 * su * Q1[0] - c2[0]
-    ry = a1 * (cu - e1) * P1[1] + b1 * su * Q1[1] - c2[1]
-    rz = a1 * (cu - e1) * P1[2] + b1 * su * Q1[2] - c2[2]
-    X = rx * P2[0] + ry * P2[1] + rz * P2[2]
-    Y = rx * Q2[0] + ry * Q2[1] + rz * Q2[2]
-    h = rx * W2[0] + ry * W2[1] + rz * W2[2]
-    d, s = _point_ellipse(a2, b2, X, Y, s0)
-    return np.sqrt(h * h + d * d), s
-
-
-@njit(cache=True)
 def _nearest_on_ellipse(e0, e1, y0, y1, s0):
     """(x0, x1, Eberly root) of the point of the ellipse x0^2/e0^2 + x1^2/e1^2 = 1 (e0 >= e1 > 0) nearest to
     (y0, y1), signs included (the branches of :func:`_point_ellipse`; on the minor axis, y1 = 0 inside the
@@ -166,6 +116,36 @@ def _nearest_on_ellipse(e0, e1, y0, y1, s0):
         xde0 = numer0 / denom0
         return sy0 * e0 * xde0, e1 * np.sqrt(max(0.0, 1.0 - xde0 * xde0)), np.nan
     return sy0 * e0, 0.0, np.nan
+
+
+@njit(cache=True)
+def _point_ellipse(e0, e1, y0, y1, s0):
+    """(distance, Eberly root) from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0; the
+    root is NaN where the closed forms answer; ``s0`` warm-starts the root (:func:`_root`). The distance to
+    :func:`_nearest_on_ellipse`'s point (sign flips are exact: the same bits as the first-quadrant form)."""
+    x0, x1, s = _nearest_on_ellipse(e0, e1, y0, y1, s0)
+    return np.sqrt((x0 - y0) ** 2 + (x1 - y1) ** 2), s
+
+
+@njit(cache=True)
+def point_ellipse_distance(e0, e1, y0, y1):
+    """Distance from (y0, y1) to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1, e0 >= e1 > 0."""
+    return _point_ellipse(e0, e1, y0, y1, np.nan)[0]
+
+
+@njit(cache=True)
+def _dist_to_orbit2_ws(u, a1, b1, e1, P1, Q1, c2, P2, Q2, W2, a2, b2, s0):
+    """D(u) of the module docstring and the Eberly root of its in-plane distance (warm start ``s0``)."""
+    cu = np.cos(u)
+    su = np.sin(u)
+    rx = a1 * (cu - e1) * P1[0] + b1 * su * Q1[0] - c2[0]
+    ry = a1 * (cu - e1) * P1[1] + b1 * su * Q1[1] - c2[1]
+    rz = a1 * (cu - e1) * P1[2] + b1 * su * Q1[2] - c2[2]
+    X = rx * P2[0] + ry * P2[1] + rz * P2[2]
+    Y = rx * Q2[0] + ry * Q2[1] + rz * Q2[2]
+    h = rx * W2[0] + ry * W2[1] + rz * W2[2]
+    d, s = _point_ellipse(a2, b2, X, Y, s0)
+    return np.sqrt(h * h + d * d), s
 
 
 @njit(cache=True)
