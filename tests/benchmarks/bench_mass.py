@@ -1,11 +1,13 @@
 """Benchmark: the mass stage's two long rules (``mass_estimates``, ``mass_sensitivity``) on a finished run's
 reference tour, as the rules run them (same settings, seeds, threads).
 
-Prints the wall and CPU time of each (CPU of this process and of the worker processes it forked). ``--n-nodes N`` overrides ``mass.flyby.fit.n_nodes`` (0 propagates
-every test mass: the fits before the model ranges were interpolated in GM); ``--out DIR`` writes
-``DIR/mass/estimates.parquet`` and ``summary.parquet`` (and ``sensitivity.parquet``), the run's layout, so two
-settings or code versions can be compared with ``neoflyby diff DIR_A DIR_B`` (or against the run itself). ``--only estimates`` skips the Monte Carlo (the fits then read the run's own
-``mass/sensitivity.parquet``). A small fit is run before the clock starts, so compilation is not timed.
+Prints the wall and CPU time of each (CPU of this process and of the worker processes it forked).
+``--n-nodes N`` overrides ``mass.flyby.fit.n_nodes`` (0 propagates every test mass: the fits before the model
+ranges were interpolated in GM); ``--out DIR`` writes ``DIR/mass/estimates.parquet`` and ``summary.parquet``
+(and ``sensitivity.parquet``), the run's layout, so two settings or code versions can be compared with
+``neoflyby diff DIR_A DIR_B`` (or against the run itself). ``--only estimates`` skips the Monte Carlo (the fits
+then read the run's own ``mass/sensitivity.parquet``). A small fit is run before the clock starts, so
+compilation is not timed.
 
     python tests/benchmarks/bench_mass.py --results results [--threads 2] [--n-nodes 0] [--only estimates] [--out DIR]
 """
@@ -27,6 +29,17 @@ def cpu_s() -> float:
                                                  resource.getrusage(resource.RUSAGE_CHILDREN)))
 
 
+def reference_geometry(results: Path):
+    """The reference tour's flyby geometry (``tours.members.geometry``) of a finished run, as the mass rules
+    read it from ``tours/sequences``, ``tours/reference_tour`` and ``tours/catalog``."""
+    from neoflyby.io import read_meta, read_parquet
+    from neoflyby.tours import members
+
+    tour = members.reference(read_parquet(results / "tours" / "sequences.parquet"),
+                             read_meta(results / "tours" / "reference_tour.parquet")["facts"])
+    return members.geometry(tour, read_parquet(results / "tours" / "catalog.parquet"))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", type=Path, default=Path("results"))
@@ -41,10 +54,9 @@ def main():
     import numpy as np
 
     from neoflyby.config import validate_config
-    from neoflyby.io import read_meta, read_parquet, write_parquet
+    from neoflyby.io import read_parquet, write_parquet
     from neoflyby.mass import dual_flyby as dfm
     from neoflyby.mass import stage
-    from neoflyby.tours import members
 
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     m = cfg["mass"]
@@ -54,9 +66,7 @@ def main():
         fl["fit"]["n_nodes"] = a.n_nodes
     threads = a.threads or cfg["resources"]["parallel_threads"]
     R = a.results
-    tour = members.reference(read_parquet(R / "tours" / "sequences.parquet"),
-                             read_meta(R / "tours" / "reference_tour.parquet")["facts"])
-    geo = members.geometry(tour, read_parquet(R / "tours" / "catalog.parquet"))
+    geo = reference_geometry(R)
     g = geo.iloc[0]
     dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, 1.0, 1e9, 1.0, dfm.Window(3600.0, 3600.0, 600.0),
                  dfm.FitGrid(n_coarse=5, n_fine=3, n_refine=1), np.random.default_rng(0), 1)   # compile
@@ -83,7 +93,8 @@ def main():
         if a.out:
             write_parquet(est, out / "estimates.parquet", {"artifact": "mass_estimates"})
             write_parquet(summ, out / "summary.parquet", {"artifact": "mass_summary"})
-        print(f"wrote {a.out}" if a.out else "")
+    if out:
+        print(f"wrote {out}")
 
 
 if __name__ == "__main__":

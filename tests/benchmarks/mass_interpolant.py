@@ -28,14 +28,10 @@ def main():
     ap.add_argument("--range-too", action="store_true")
     a = ap.parse_args()
 
-    from neoflyby.io import read_meta, read_parquet
+    from bench_mass import reference_geometry
     from neoflyby.mass import dual_flyby as dfm
-    from neoflyby.tours import members
 
-    R = a.results
-    tour = members.reference(read_parquet(R / "tours" / "sequences.parquet"),
-                             read_meta(R / "tours" / "reference_tour.parquet")["facts"])
-    geo = members.geometry(tour, read_parquet(R / "tours" / "catalog.parquet"))
+    geo = reference_geometry(a.results)
     win = dfm.Window(86400.0, 5 * 86400.0, 60.0)
     t = win.grid()
     zmax = 1e16

@@ -331,7 +331,7 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
     t = win.grid()
     truth = ranges_km(y0, -win.before_s, t, gm)
     mass_max = 10.0 ** grid.log10_max
-    model = None
+    model, dev = None, 0.0                  # dev stays 0 without an interpolant: the truth is its own propagation
     if grid.n_nodes and mass_kg <= mass_max:
         model = ModelRanges(y0, -win.before_s, t, mass_max, grid.n_nodes)
         dev = model.deviation_km(mass_kg, truth)
@@ -341,8 +341,6 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
     if model is None:
         model = ModelRanges(y0, -win.before_s, t, max(mass_max, float(mass_kg)), 0)
         unperturbed = model(0.0)
-        if not grid.n_nodes or mass_kg > mass_max:
-            dev = model.deviation_km(mass_kg, truth)      # 0: the truth's own propagation
     signal_mm = float(np.max(np.abs(truth - unperturbed)) * 1e6)
     sigma_km = sigma_isr_mm * 1e-6
     out = {}

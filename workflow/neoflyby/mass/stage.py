@@ -193,11 +193,11 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
                          "isr_sigma_mm": sigma_mm, "model_dev_mm": info["model_dev_km"] * 1e6,
                          "model_interpolated": info["interpolated"], "model_propagations": info["n_propagations"]})
     est = pd.DataFrame(rows)
-    fell_back = est.drop_duplicates(["designation", "true_mass_kg", "case"]).loc[lambda d: ~d.model_interpolated]
+    n_interp = sum(info["interpolated"] for _, info in res)
     log.info("model ranges: interpolated in GM (%d nodes) for %d of %d flybys, largest deviation from the truth "
              "propagation %.2g mm; %d flybys propagated every test mass (interpolant off, or over %.0e mm)",
-             grid.n_nodes, int(len(jobs) - len(fell_back)), len(jobs), float(est.model_dev_mm.max()),
-             len(fell_back), dfm.INTERPOLANT_TOL_KM * 1e6)
+             grid.n_nodes, n_interp, len(jobs), float(est.model_dev_mm.max()), len(jobs) - n_interp,
+             dfm.INTERPOLANT_TOL_KM * 1e6)
     g = est.groupby(["designation", "case", "model_side", "true_mass_kg"])
     summ = g.agg(flyby_km=("flyby_km", "first"), v_rel_kms=("v_rel_kms", "first"), signal_mm=("signal_mm", "first"),
                  rel_err_rms=("rel_err", lambda x: float(np.sqrt(np.mean(np.square(x))))),
