@@ -6,7 +6,8 @@ data:
   catalog_path: ../shared/data/mpc/NEA_epoch2019-07-02.txt
 
 resources:
-  parallel_threads: 2       # threads of the rules that parallelise inside one job (reach screen, tours census, LIDAR, mass)
+  parallel_threads: 2       # threads of the parallel rules on the design chain and the tours census (reach screen, census)
+  background_threads: 1     # threads of the parallel rules off it (LIDAR, mass Monte Carlo, mass fits): the other core stays with the chain
 
 ingest:
   source: snapshot          # snapshot (offline files) | live (CNEOS, SBDB, Horizons, NEODyS, MPC)

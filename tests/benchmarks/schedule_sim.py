@@ -8,12 +8,16 @@ for the run's own settings with the run's real wall time to see how far to trust
 
 * ``--single RULE ...``: these rules on one thread (their duration becomes their CPU time plus the part of
   their wall time that was not computing);
-* ``--cores N``.
+* ``--cores N``;
+* ``--priorities``: the priority per rule that the list schedule wants, each rule's *bottom level* (its
+  longest job's duration plus the longest chain of jobs after it, s; Hu's / HLFET's list-scheduling rank),
+  printed as the ``RULE_PRIORITY`` table of ``workflow/rules/common.smk``, and the replay with them.
 
 It prints the makespan, the CPU floor (CPU time / cores) and the critical path length. An estimate from
 records, not a run: it knows nothing of contention between jobs beyond what the records hold.
 
     python tests/benchmarks/schedule_sim.py RUN_DIR [--configfile RUN_DIR/config.yaml] [--single initial_orbits lidar]
+        [--priorities]
 """
 from __future__ import annotations
 
@@ -58,8 +62,8 @@ def dry_run_jobs(run: Path, configfile: Path) -> list[dict]:
     return [j for j in jobs if j["rule"] != "all"]
 
 
-def replay(jobs: list[dict], cores: int, single: set[str]) -> float:
-    """Makespan (s) of the greedy priority schedule of ``jobs`` (with ``wall_s``/``cpu_s``) on ``cores``."""
+def _graph(jobs: list[dict], cores: int, single: set[str]):
+    """Dependencies (job indices), threads and durations (s) of ``jobs`` as replayed (``single``: one thread)."""
     producer = {o: k for k, j in enumerate(jobs) for o in j["outputs"]}
     deps = [{producer[i] for i in j["inputs"] if i in producer and producer[i] != k} for k, j in enumerate(jobs)]
     thr, dur = [], []
@@ -71,7 +75,15 @@ def replay(jobs: list[dict], cores: int, single: set[str]) -> float:
         else:
             dur.append(j["wall_s"])
         thr.append(t)
-    order = sorted(range(len(jobs)), key=lambda k: -jobs[k]["priority"])
+    return deps, thr, dur
+
+
+def replay(jobs: list[dict], cores: int, single: set[str], priority: dict[str, float] | None = None) -> float:
+    """Makespan (s) of the greedy priority schedule of ``jobs`` (with ``wall_s``/``cpu_s``) on ``cores``;
+    ``priority`` (rule -> rank, larger first) replaces the jobs' own priorities."""
+    deps, thr, dur = _graph(jobs, cores, single)
+    rank = [priority[j["rule"]] if priority is not None else j["priority"] for j in jobs]
+    order = sorted(range(len(jobs)), key=lambda k: -rank[k])
     done, started, running, t, free = set(), set(), [], 0.0, cores
     while len(done) < len(jobs):
         for k in order:
@@ -91,12 +103,47 @@ def replay(jobs: list[dict], cores: int, single: set[str]) -> float:
     return t
 
 
+def bottom_levels(jobs: list[dict], cores: int, single: set[str]) -> dict[str, int]:
+    """Per rule, the largest bottom level (s, rounded) of its jobs: the job's replayed duration plus the
+    longest chain of replayed durations of the jobs that depend on it, transitively. Starting the ready job
+    with the largest bottom level first is the classic list-scheduling rule for a DAG on few cores."""
+    deps, _, dur = _graph(jobs, cores, single)
+    succ = [[] for _ in jobs]
+    for k, d in enumerate(deps):
+        for q in d:
+            succ[q].append(k)
+    level = [0.0] * len(jobs)
+    done = [False] * len(jobs)
+
+    def visit(k):  # iterative post-order: the DAG is shallow, but no recursion limit to think about
+        stack = [(k, False)]
+        while stack:
+            n, expanded = stack.pop()
+            if done[n]:
+                continue
+            if expanded:
+                level[n] = dur[n] + max((level[s] for s in succ[n]), default=0.0)
+                done[n] = True
+            else:
+                stack.append((n, True))
+                stack.extend((s, False) for s in succ[n] if not done[s])
+
+    for k in range(len(jobs)):
+        visit(k)
+    out: dict[str, int] = {}
+    for k, j in enumerate(jobs):
+        out[j["rule"]] = max(out.get(j["rule"], 0), int(round(level[k])))
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", type=Path)
     ap.add_argument("--configfile", type=Path, default=None)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--single", nargs="*", default=[], help="rules to replay on one thread")
+    ap.add_argument("--priorities", action="store_true",
+                    help="print each rule's bottom level as a RULE_PRIORITY table, and the replay with it")
     a = ap.parse_args(argv)
     cfg = a.configfile or (a.run / "config.yaml" if (a.run / "config.yaml").is_file() else ROOT / "config/config.yaml")
     jobs = dry_run_jobs(a.run, cfg)
@@ -113,6 +160,15 @@ def main(argv=None) -> int:
     print(f"replay with the run's threads: {replay(jobs, a.cores, set()) / 60:.1f} min")
     if a.single:
         print(f"replay with {', '.join(a.single)} on one thread: {replay(jobs, a.cores, set(a.single)) / 60:.1f} min")
+    if a.priorities:
+        single = set(a.single)
+        levels = bottom_levels(jobs, a.cores, single)
+        print(f"replay with bottom-level priorities{' and those rules on one thread' if single else ''}: "
+              f"{replay(jobs, a.cores, single, levels) / 60:.1f} min")
+        print("RULE_PRIORITY = {")
+        for rule, v in sorted(levels.items(), key=lambda kv: (-kv[1], kv[0])):
+            print(f'    "{rule}": {v},')
+        print("}")
     return 0
 
 

@@ -4,10 +4,25 @@ from neoflyby import artifacts as _artifacts
 
 LIVE = config["ingest"]["source"] == "live"
 
-# scheduling priority per stage: the design chain (ingest -> impulsive -> refine/navigation) is the run's
-# critical path; tours and mass run in the cores it leaves free (Snakemake starts the highest ready first)
-STAGE_PRIORITY = {"ingest": 60, "cr3bp": 55, "prune": 55, "impulsive": 50, "flyby_catalogue": 40, "refine": 30,
-                  "navigation": 30, "tours": 10, "mass": 0, "report": 0}
+# Scheduling priority of each step (Snakemake starts the ready job of highest priority first): its bottom
+# level, i.e. the seconds from its start to the end of the run along the longest chain of jobs that wait for it,
+# from the benchmark records of the full run at 607052e on 2 cores with the background steps on one thread
+# (cad_crosscheck, in live runs only, feeds the report alone). Regenerate after a change of the stages' cost with
+#   python tests/benchmarks/schedule_sim.py RUN_DIR --priorities --single lidar mass_sensitivity mass_estimates
+# (a test checks that every job outranks the jobs that wait for it). The replay of that run: 73.9 min with the
+# former per-stage priorities, 69.5 min with these.
+RULE_PRIORITY = {
+    "catalog": 1009, "close_approaches_batch": 1006, "halo": 958, "close_approaches": 937, "targets": 936,
+    "ephemerides_batch": 935, "departures": 928, "ephemerides": 925, "manifolds": 925, "prune": 923,
+    "impulsive_reach": 820, "impulsive_cr3bp_batch": 703, "tours_catalog": 647, "initial_orbits": 644,
+    "impulsive_cr3bp": 518, "impulsive_ephemeris_batch": 518, "sequences_batch": 423, "sequences": 387,
+    "reference_tour": 386, "impulsive_ephemeris": 322, "low_thrust_batch": 321, "covariances_batch": 290,
+    "covariances": 277, "ground_campaign": 276, "montecarlo_batch": 270, "multi_impulse": 269,
+    "nav_scenarios_batch": 256, "lidar": 229, "mass_sensitivity": 210, "mass_estimates": 57,
+    "quasi_impulsive": 47, "low_thrust": 38, "refine_summary": 37, "flyby_catalogue": 27, "approach": 19,
+    "montecarlo": 12, "nav_scenarios": 12, "report": 11,
+    "cad_crosscheck": 11,
+}
 
 def A(name, **wildcards):
     """Run-relative path of the registered artifact `name` (neoflyby.artifacts.REGISTRY)."""

@@ -14,7 +14,7 @@ rule halo:
         n_samples=config["halo"]["n_samples"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["cr3bp"]
+    priority: RULE_PRIORITY["halo"]
     log:
         "logs/cr3bp/halo.log",
     benchmark:
@@ -34,7 +34,7 @@ rule departures:
         length_unit_km=config["cr3bp"]["length_unit_km"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["cr3bp"]
+    priority: RULE_PRIORITY["departures"]
     log:
         "logs/cr3bp/departures.log",
     benchmark:
@@ -58,7 +58,7 @@ rule manifolds:
         sample_days=config["manifolds"]["sample_days"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["cr3bp"]
+    priority: RULE_PRIORITY["manifolds"]
     log:
         "logs/cr3bp/manifolds.log",
     benchmark:

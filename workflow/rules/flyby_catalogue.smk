@@ -32,7 +32,7 @@ rule flyby_catalogue:
         tof_max_days=config["impulsive"]["tof_max_days"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["flyby_catalogue"]
+    priority: RULE_PRIORITY["flyby_catalogue"]
     log:
         "logs/flyby_catalogue/flyby_catalogue.log",
     benchmark:

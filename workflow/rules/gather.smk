@@ -16,7 +16,7 @@ for _art in _artifacts.sharded():
             sort_by=list(_art.sort_by),
         conda:
             "../envs/neoflyby.yaml"
-        priority: STAGE_PRIORITY[_art.stage]
+        priority: RULE_PRIORITY[_art.rule_name]
         localrule: True
         log:
             _art.log,

@@ -16,7 +16,7 @@ rule impulsive_reach:
     threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["impulsive"]
+    priority: RULE_PRIORITY["impulsive_reach"]
     log:
         "logs/impulsive/reach.log",
     benchmark:
@@ -44,7 +44,7 @@ rule impulsive_cr3bp_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["impulsive"]
+    priority: RULE_PRIORITY["impulsive_cr3bp_batch"]
     log:
         "logs/impulsive/cr3bp_{batch}.log",
     benchmark:
@@ -68,7 +68,7 @@ rule impulsive_ephemeris_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["impulsive"]
+    priority: RULE_PRIORITY["impulsive_ephemeris_batch"]
     log:
         "logs/impulsive/ephemeris_{batch}.log",
     benchmark:

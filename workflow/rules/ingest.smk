@@ -17,7 +17,7 @@ rule catalog:
         retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["ingest"]
+    priority: RULE_PRIORITY["catalog"]
     log:
         "logs/ingest/catalog.log",
     benchmark:
@@ -48,7 +48,7 @@ rule close_approaches_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["ingest"]
+    priority: RULE_PRIORITY["close_approaches_batch"]
     log:
         "logs/ingest/close_approaches_{batch}.log",
     benchmark:
@@ -71,7 +71,7 @@ rule targets:
         retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["ingest"]
+    priority: RULE_PRIORITY["targets"]
     log:
         "logs/ingest/targets.log",
     benchmark:
@@ -99,7 +99,7 @@ rule ephemerides_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["ingest"]
+    priority: RULE_PRIORITY["ephemerides_batch"]
     log:
         "logs/ingest/ephemerides_{batch}.log",
     benchmark:
@@ -126,7 +126,7 @@ rule covariances_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["ingest"]
+    priority: RULE_PRIORITY["covariances_batch"]
     log:
         "logs/ingest/covariances_{batch}.log",
     benchmark:

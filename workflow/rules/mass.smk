@@ -11,10 +11,10 @@ rule lidar:
         ranging=config["mass"]["ranging"],
         isr=config["mass"]["isr"],
         seed=config["mass"]["seed"],
-    threads: config["resources"]["parallel_threads"]
+    threads: config["resources"]["background_threads"]
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["mass"]
+    priority: RULE_PRIORITY["lidar"]
     log:
         "logs/mass/lidar.log",
     benchmark:
@@ -35,10 +35,10 @@ rule mass_sensitivity:
         flyby={k: config["mass"]["flyby"][k] for k in ("flyby_km", "before_days", "after_days", "cadence_s")},
         sensitivity=config["mass"]["sensitivity"],
         seed=config["mass"]["seed"],
-    threads: config["resources"]["parallel_threads"]
+    threads: config["resources"]["background_threads"]
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["mass"]
+    priority: RULE_PRIORITY["mass_sensitivity"]
     log:
         "logs/mass/sensitivity.log",
     benchmark:
@@ -60,10 +60,10 @@ rule mass_estimates:
     params:
         flyby=config["mass"]["flyby"],
         seed=config["mass"]["seed"],
-    threads: config["resources"]["parallel_threads"]
+    threads: config["resources"]["background_threads"]
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["mass"]
+    priority: RULE_PRIORITY["mass_estimates"]
     log:
         "logs/mass/estimates.log",
     benchmark:

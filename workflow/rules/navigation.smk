@@ -13,7 +13,7 @@ rule ground_campaign:
         settings=config["navigation"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["navigation"]
+    priority: RULE_PRIORITY["ground_campaign"]
     log:
         "logs/navigation/ground_campaign.log",
     benchmark:
@@ -38,7 +38,7 @@ rule montecarlo_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["navigation"]
+    priority: RULE_PRIORITY["montecarlo_batch"]
     log:
         "logs/navigation/montecarlo_{batch}.log",
     benchmark:
@@ -63,7 +63,7 @@ rule nav_scenarios_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["navigation"]
+    priority: RULE_PRIORITY["nav_scenarios_batch"]
     log:
         "logs/navigation/scenarios_{batch}.log",
     benchmark:

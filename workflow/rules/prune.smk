@@ -18,7 +18,7 @@ rule prune:
         end_utc=config["window"]["end_utc"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["prune"]
+    priority: RULE_PRIORITY["prune"]
     log:
         "logs/prune/prune.log",
     benchmark:

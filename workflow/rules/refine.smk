@@ -19,7 +19,7 @@ rule multi_impulse:
         length_unit_km=config["cr3bp"]["length_unit_km"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["refine"]
+    priority: RULE_PRIORITY["multi_impulse"]
     log:
         "logs/refine/multi_impulse_{model}.log",
     benchmark:
@@ -43,7 +43,7 @@ rule quasi_impulsive:
         length_unit_km=config["cr3bp"]["length_unit_km"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["refine"]
+    priority: RULE_PRIORITY["quasi_impulsive"]
     log:
         "logs/refine/quasi_impulsive_{model}.log",
     benchmark:
@@ -69,7 +69,7 @@ rule low_thrust_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["refine"]
+    priority: RULE_PRIORITY["low_thrust_batch"]
     log:
         "logs/refine/low_thrust_{model}_{batch}.log",
     benchmark:
@@ -91,7 +91,7 @@ rule refine_summary:
         figures=directory(A("refine_figures")),
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["refine"]
+    priority: RULE_PRIORITY["refine_summary"]
     log:
         "logs/refine/summary.log",
     benchmark:

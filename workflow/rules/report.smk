@@ -26,7 +26,7 @@ rule report:
                                     "navigation", "tours", "mass", "report")},
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["report"]
+    priority: RULE_PRIORITY["report"]
     log:
         "logs/report/report.log",
     benchmark:

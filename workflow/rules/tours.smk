@@ -19,7 +19,7 @@ rule tours_catalog:
         albedo_default=config["targets"]["albedo_default"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["tours"]
+    priority: RULE_PRIORITY["tours_catalog"]
     log:
         "logs/tours/catalog.log",
     benchmark:
@@ -40,7 +40,7 @@ rule initial_orbits:
     threads: config["resources"]["parallel_threads"]
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["tours"]
+    priority: RULE_PRIORITY["initial_orbits"]
     log:
         "logs/tours/initial_orbits.log",
     benchmark:
@@ -63,7 +63,7 @@ rule sequences_batch:
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["tours"]
+    priority: RULE_PRIORITY["sequences_batch"]
     log:
         "logs/tours/sequences_{slot}.log",
     benchmark:
@@ -91,7 +91,7 @@ rule approach:
         retries=config["ingest"]["retries"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["tours"]
+    priority: RULE_PRIORITY["approach"]
     log:
         "logs/tours/approach.log",
     benchmark:
@@ -111,7 +111,7 @@ rule reference_tour:
         settings=config["tours"]["reference_tour"],
     conda:
         "../envs/neoflyby.yaml"
-    priority: STAGE_PRIORITY["tours"]
+    priority: RULE_PRIORITY["reference_tour"]
     log:
         "logs/tours/reference_tour.log",
     benchmark:
