@@ -72,3 +72,23 @@ def test_minimum_distance_against_brute_force(pruned):
         brute = D.min()
         assert c.min_dist_au <= brute + 1e-7          # never worse than the scan
         assert brute - c.min_dist_au < 2e-4           # and the scan's grid explains the rest
+
+
+def test_closest_pair_is_numpys_distance_matrix_minimum_bit_for_bit():
+    """The compiled closest pair against numpy's full distance matrix and argmin: same pair (the first in
+    row-major order on ties, here many: points on an integer lattice) and the same distance, bit for bit."""
+    from neoflyby.prune.closest import closest_pair
+
+    rng = np.random.default_rng(7)
+    for k in range(400):
+        n, m = (int(v) for v in rng.integers(1, 120, 2))
+        if k % 2:
+            P = rng.integers(-3, 4, size=(n, 3)).astype(float)
+            Q = rng.integers(-3, 4, size=(m, 3)).astype(float) + 0.5 * (k % 4 == 1)
+        else:
+            P = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-6, 3)
+            Q = P[rng.integers(0, n, m)] + rng.normal(size=(m, 3)) * 1e-9
+        D = np.linalg.norm(P[:, None, :] - Q[None, :, :], axis=2)
+        a, b = np.unravel_index(np.argmin(D), D.shape)
+        i, j, d = closest_pair(P, Q)
+        assert (i, j) == (a, b) and d == D[a, b]

@@ -14,7 +14,8 @@ Algorithm: a k-d tree of every manifold sample per (L-point, departure
 point, dv) finds the nearest sample to every asteroid sample; around the
 best pair both curves are re-sampled densely (asteroid by the ephemeris
 Hermite interpolant, manifold by cubic Hermite in tau using its synodic
-velocities) and the minimum of the dense local distance matrix is taken.
+velocities) and the minimum of the dense local distance matrix is taken
+(:func:`.closest.closest_pair`, compiled, the same arithmetic as numpy's).
 Distances convert from non-dimensional units with the instantaneous
 Sun-EMB distance at the asteroid epoch (pulsating frame).
 
@@ -37,6 +38,7 @@ from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many
 from ..interpolation import hermite_many
 from ..runlog import Progress
+from .closest import closest_pair
 
 log = logging.getLogger("neoflyby")
 
@@ -74,9 +76,8 @@ class ManifoldSet:
         syn, dkm = to_synodic(tq, sq)
         tau = np.linspace(t[ja], t[jb], 241)
         M = hermite_many(t, X, V, tau, derivative=False)
-        D = np.linalg.norm(syn[:, None, :3] - M[None, :, :], axis=2)
-        a, b = np.unravel_index(np.argmin(D), D.shape)
-        return {"min_dist_au": float(D[a, b] * dkm[a] / AU_KM), "closest_tdb_jd": float(tq[a]),
+        a, b, d = closest_pair(np.ascontiguousarray(syn[:, :3]), M)
+        return {"min_dist_au": float(d * dkm[a] / AU_KM), "closest_tdb_jd": float(tq[a]),
                 "tau_days": float(tau[b]), "ast_syn": syn[a, :3], "man_syn": M[b]}
 
 
