@@ -44,7 +44,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", type=Path, default=Path("results"))
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
-    ap.add_argument("--threads", type=int, default=None, help="default: resources.parallel_threads")
+    ap.add_argument("--threads", type=int, default=None, help="default: resources.background_threads, as the mass rules")
     ap.add_argument("--n-nodes", type=int, default=None)
     ap.add_argument("--only", choices=("estimates", "sensitivity"), default=None)
     ap.add_argument("--out", type=Path, default=None)
@@ -64,7 +64,7 @@ def main():
     fl["fit"] = dict(fl["fit"])
     if a.n_nodes is not None:
         fl["fit"]["n_nodes"] = a.n_nodes
-    threads = a.threads or cfg["resources"]["parallel_threads"]
+    threads = a.threads or cfg["resources"]["background_threads"]
     R = a.results
     geo = reference_geometry(R)
     g = geo.iloc[0]
