@@ -9,8 +9,8 @@ for the run's own settings with the run's real wall time to see how far to trust
 * ``--single RULE ...``: these rules on one thread (their duration becomes their CPU time plus the part of
   their wall time that was not computing);
 * ``--cores N``;
-* ``--priorities``: the priority per rule that the list schedule wants, each rule's *bottom level* (its
-  longest job's duration plus the longest chain of jobs after it, s; Hu's / HLFET's list-scheduling rank),
+* ``--priorities``: the priority per rule that the list schedule wants, each rule's *bottom level* (the largest,
+  over its jobs, of the job's duration plus the longest chain of jobs after it, s; the HLFET list-scheduling rank),
   printed as the ``RULE_PRIORITY`` table of ``workflow/rules/common.smk``, and the replay with them.
 
 It prints the makespan, the CPU floor (CPU time / cores) and the critical path length. An estimate from
