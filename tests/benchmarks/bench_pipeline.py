@@ -63,9 +63,14 @@ def record(run: Path, job: dict) -> dict | None:
     return {"wall_s": num("s"), "cpu_s": num("cpu_time"), "max_rss_mb": num("max_rss")}
 
 
-def critical_path(js: list[dict]) -> tuple[float, list[dict]]:
+def dependencies(js: list[dict]) -> list[set[int]]:
+    """For each job, the indices of the jobs that write one of its inputs."""
     producer = {o: k for k, j in enumerate(js) for o in j["outputs"]}
-    deps = [{producer[i] for i in j["inputs"] if i in producer and producer[i] != k} for k, j in enumerate(js)]
+    return [{producer[i] for i in j["inputs"] if i in producer and producer[i] != k} for k, j in enumerate(js)]
+
+
+def critical_path(js: list[dict]) -> tuple[float, list[dict]]:
+    deps = dependencies(js)
     memo: dict[int, tuple[float, list[int]]] = {}
 
     def longest(k):

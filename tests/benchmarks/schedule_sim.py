@@ -64,8 +64,7 @@ def dry_run_jobs(run: Path, configfile: Path) -> list[dict]:
 
 def _graph(jobs: list[dict], cores: int, single: set[str]):
     """Dependencies (job indices), threads and durations (s) of ``jobs`` as replayed (``single``: one thread)."""
-    producer = {o: k for k, j in enumerate(jobs) for o in j["outputs"]}
-    deps = [{producer[i] for i in j["inputs"] if i in producer and producer[i] != k} for k, j in enumerate(jobs)]
+    deps = bp.dependencies(jobs)
     thr, dur = [], []
     for j in jobs:
         t = min(j["threads"], cores)
