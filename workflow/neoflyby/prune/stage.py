@@ -76,7 +76,7 @@ class ManifoldSet:
         syn, dkm = to_synodic(tq, sq)
         tau = np.linspace(t[ja], t[jb], 241)
         M = hermite_many(t, X, V, tau, derivative=False)
-        a, b, d = closest_pair(np.ascontiguousarray(syn[:, :3]), M)
+        a, b, d = closest_pair(syn, M)                    # reads the position columns of syn only
         return {"min_dist_au": float(d * dkm[a] / AU_KM), "closest_tdb_jd": float(tq[a]),
                 "tau_days": float(tau[b]), "ast_syn": syn[a, :3], "man_syn": M[b]}
 
