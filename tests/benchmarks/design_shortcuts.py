@@ -47,8 +47,8 @@ def _seed_only_design(search):
                 "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0}
         best = min(cands, key=lambda c: c.total_ms) if cands else None
         pol = [p for p in (search.polish(st, c) for c in cands) if p is not None] if do_polish else []
-        if pol and min(p.total_ms for p in pol) < best.total_ms - 1e-6:
-            p = min(pol, key=lambda c: c.total_ms)
+        p = min(pol, key=lambda c: c.total_ms) if pol else None
+        if p is not None and p.total_ms < best.total_ms - 1e-6:
             info["polish_gain_ms"], best = best.total_ms - p.total_ms, p
         info["solve_wall_s"] = time.perf_counter() - t0
         return best, info
