@@ -118,6 +118,17 @@ def test_same_seed_same_result(synthetic_case):
     assert np.array_equal(a.B, b.B)
 
 
+@pytest.mark.parametrize("strategy", mc.STRATEGIES)
+def test_shared_covariance_is_bit_identical_to_one_per_run(synthetic_case, strategy):
+    """Until a run's own TCM, every run's covariance is the same matrix, held once; the outcome must equal, bit for
+    bit, the simulation that carries a covariance per run from the start (every array of the Outcome)."""
+    _, _, model, _ = synthetic_case
+    a = mc.simulate(model, strategy, 300, 21, 0.08)
+    b = mc.simulate(model, strategy, 300, 21, 0.08, share_covariance=False)
+    for f in ("B", "tcm1_dv", "tcm2_dv", "tcm1_t", "tcm2_t", "rel_err_tcm2", "err_final", "P_final"):
+        assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), (strategy, f)
+
+
 def test_bplane_frame_hand_built():
     S, T, R = bplane.frame([0.0, 10.0, 0.0])
     np.testing.assert_allclose(S, [0, 1, 0])

@@ -2,11 +2,14 @@
 
 1. Runs per second per core of each strategy on ``--cases`` analysed cases of a pipeline run
    (``results/``), ``--runs`` runs each (the model - reference STMs, schedule - is built once per case and
-   not counted; its build time is printed separately).
+   not counted; its build time is printed separately). ``--ab`` also runs every strategy with one covariance
+   per run from the start (``simulate(share_covariance=False)``, the code before the shared covariance) and
+   prints both rates and whether every outcome array is bit-identical. Rates are runs per CPU second
+   (``time.process_time``; run with OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 for one core).
 2. From the rule logs: wall time of ground_campaign, montecarlo_batch and nav_scenarios_batch, summed, and
    the estimate on 2 cores (two batches at a time).
 
-    python tests/benchmarks/bench_navigation.py [--cases 3] [--runs 10000]
+    python tests/benchmarks/bench_navigation.py [--cases 3] [--runs 10000] [--ab] [--config config/config.yaml]
 """
 
 from __future__ import annotations
@@ -34,19 +37,24 @@ def main():
     ap.add_argument("--runs", type=int, default=10000)
     ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--logs", default=str(ROOT / "logs"))
+    ap.add_argument("--config", default=str(ROOT / "config" / "config.yaml"))
+    ap.add_argument("--ab", action="store_true", help="also time one covariance per run (the code before)")
     a = ap.parse_args()
     from neoflyby.io import read_parquet
     from neoflyby.navigation import montecarlo as mc
     from neoflyby.navigation import stage as ns
 
     res = Path(a.results)
-    pn = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["navigation"]
+    pn = yaml.safe_load(Path(a.config).read_text())["navigation"]
     imp = read_parquet(res / "impulsive/ephemeris.parquet")
     cases = ns.analysed_cases(imp, pn)
     post = ns.post_from_table(read_parquet(res / "navigation/ground_campaign.parquet"))
     cat = read_parquet(res / "ingest/catalog.parquet").drop_duplicates("designation").set_index("designation")
     eph = read_parquet(res / "ingest/ephemerides.parquet")
     rates = {s: [] for s in pn["strategies"]}
+    rates_ab = {s: [] for s in pn["strategies"]}
+    identical = {s: True for s in pn["strategies"]}
+    fields = ("B", "tcm1_dv", "tcm2_dv", "tcm1_t", "tcm2_t", "rel_err_tcm2", "err_final", "P_final")
     builds = []
     n_done = 0
     for _, r in cases.iterrows():
@@ -64,15 +72,24 @@ def main():
         budget = (pn["dv_budget_ms"] - r["dv_total_ms"]) * 1e-3
         mc.simulate(model, "two_tcm", 50, 0, budget)  # warm-up (block information cache)
         for st in pn["strategies"]:
-            t = time.perf_counter()
-            mc.simulate(model, st, a.runs, 1, budget)
-            rates[st].append(a.runs / (time.perf_counter() - t))
+            t = time.process_time()
+            o = mc.simulate(model, st, a.runs, 1, budget)
+            rates[st].append(a.runs / (time.process_time() - t))
+            if a.ab:
+                t = time.process_time()
+                o2 = mc.simulate(model, st, a.runs, 1, budget, share_covariance=False)
+                rates_ab[st].append(a.runs / (time.process_time() - t))
+                identical[st] &= all(np.array_equal(getattr(o, f), getattr(o2, f), equal_nan=True) for f in fields)
         n_done += 1
     print(f"== Monte Carlo throughput, one core, {n_done} visible cases x {a.runs} runs ==")
     print(f"model build (reference STMs on the 30-min grid, schedule): median {np.median(builds):.2f} s per case")
     for st, v in rates.items():
         if v:
-            print(f"{st:18s}: median {np.median(v):8.0f} runs/s (min {np.min(v):.0f})")
+            line = f"{st:18s}: median {np.median(v):8.0f} runs/s (min {np.min(v):.0f})"
+            if a.ab:
+                line += (f"; one covariance per run {np.median(rates_ab[st]):8.0f} runs/s (x{np.median(v) / np.median(rates_ab[st]):.2f}), "
+                         f"bit-identical: {identical[st]}")
+            print(line)
     logs = Path(a.logs) / "navigation"
     if logs.is_dir():
         g = _wall(logs / "ground_campaign.log") if (logs / "ground_campaign.log").exists() else float("nan")

@@ -177,16 +177,24 @@ def _update(P, x_e, x_t, J, L, rng):
     """Batch least-squares update of every run with one block of information (see the module docstring)."""
     if L.shape[1] == 0:
         return P, x_e
-    N = P.shape[0]
+    N = x_t.shape[0]
     P_new, K = _cov_update(P, L)
     # whitened pseudo-measurements y = L^T x_t + w carry exactly the block's information J = L L^T
     y = x_t @ L + rng.standard_normal((N, L.shape[1]))
-    x_e = x_e + np.einsum("nir,nr->ni", K, y - x_e @ L)
+    x_e = x_e + np.einsum("nir,nr->ni", np.broadcast_to(K, (N,) + K.shape[1:]), y - x_e @ L)
     return P_new, x_e
 
 
-def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: float) -> Outcome:
-    """Run ``runs`` Monte Carlo samples of one strategy; deterministic in ``seed``."""
+def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: float,
+             share_covariance: bool = True) -> Outcome:
+    """Run ``runs`` Monte Carlo samples of one strategy; deterministic in ``seed``.
+
+    The estimator covariance of a run depends on the run only through its own manoeuvres (their Gates process
+    noise, Eq. 9); the a priori, the nominal manoeuvres and the observation schedule are common to all runs. So
+    until the first run executes a TCM, every run carries the same covariance, and it is held once, as a
+    (1, 12, 12) array, instead of ``runs`` equal copies (the updates are per matrix, so the result is
+    bit-identical; ``share_covariance=False`` keeps the copies, the reference ``tests/test_navigation.py``
+    compares with). From the first executed TCM on, the covariances are per run."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy '{strategy}' (expected one of {STRATEGIES})")
     ref, s, p = model.ref, model.s, model.p
@@ -214,7 +222,8 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     P0[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
     dv1_nom = np.tile(ref.dv1, (N, 1))
     x_t[:, 3:6] += model.executed(dv1_nom, rng) - dv1_nom
-    P = np.broadcast_to(P0, (N, 12, 12)).copy() + model.q_man(dv1_nom)
+    n_cov = 1 if share_covariance else N           # covariances held: one shared, or one per run
+    P = np.broadcast_to(P0, (n_cov, 12, 12)).copy() + model.q_man(dv1_nom[:n_cov])
     x_e = np.zeros((N, 12))
     # events: nominal dv2, TCM candidates, flyby
     # the second nominal manoeuvre's execution error enters at the nearest grid epoch (<= 15 min away)
@@ -249,16 +258,21 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         k_prev, cut_prev = k_to, cutoff
 
     def burn(mask, dv):
+        nonlocal P
         if not mask.any():
             return
+        if P.shape[0] != N:                       # the first run's own manoeuvre: covariances become per run
+            P = np.broadcast_to(P, (N, 12, 12)).copy()
         ex = model.executed(dv[mask], rng)
         x_t[mask, 3:6] += ex
         x_e[mask, 3:6] += dv[mask]
         P[mask] = P[mask] + model.q_man(dv[mask])
         budget[mask] -= np.linalg.norm(dv[mask], axis=1)
 
-    def latest_tcm2(k, P_k, x_k):
-        """Steps 1-4 at candidate epoch k for every run: (|dv1| km/s, latest feasible TCM2 index or -1)."""
+    def latest_tcm2(k, P_k, x_k, budget_k):
+        """Steps 1-4 at candidate epoch k for the runs of x_k (n, 12) with covariances P_k (n or 1, 12, 12) and
+        dV left budget_k (n,): (|dv1| km/s, latest feasible TCM2 index or -1, smallest total dV)."""
+        n = x_k.shape[0]
         dv1 = model.tcm_dv(k, x_k)
         Pq = P_k + model.q_man(dv1)
         CB = np.einsum("ij,njk,lk->nil", model.C[k], Pq, model.C[k])          # (N, 2, 2)
@@ -267,10 +281,10 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         emaj = V[:, :, 1]
         c2 = [j for j in s.tcm2_idx if j > k]
         if not c2:
-            return np.linalg.norm(dv1, axis=1), np.full(N, -1), np.linalg.norm(dv1, axis=1)
+            return np.linalg.norm(dv1, axis=1), np.full(n, -1), np.linalg.norm(dv1, axis=1)
         gains = np.linalg.norm(np.einsum("jab,nb->nja", model.Gpinv[c2], emaj), axis=2)  # (N, J)
         total = np.linalg.norm(dv1, axis=1)[:, None] + a3[:, None] * gains
-        feas = total <= budget[:, None]
+        feas = total <= budget_k[:, None]
         idx = np.where(feas.any(axis=1), len(c2) - 1 - np.argmax(feas[:, ::-1], axis=1), -1)
         return np.linalg.norm(dv1, axis=1), idx, total.min(axis=1)
 
@@ -281,28 +295,32 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         if k == k2_nom:
             dv2n = np.tile(ref.dv2, (N, 1))
             x_t[:, 3:6] += model.executed(dv2n, rng) - dv2n
-            P = P + model.q_man(dv2n)
+            P = P + model.q_man(dv2n[:P.shape[0]])
         if k in tcm1_c:
             todo = ~done1
             if todo.any():
                 i = tcm1_c.index(k)
                 last = i == len(tcm1_c) - 1
                 if strategy == "two_tcm":
-                    _, L_now, tot_now = latest_tcm2(k, P, x_e)
                     if last:
                         fire = todo
                     else:
+                        # the decision, for the runs still waiting only (the others' values would be unused)
+                        w = np.nonzero(todo)[0]
+                        P_w = P if P.shape[0] == 1 else P[w]
+                        _, L_now, tot_now = latest_tcm2(k, P_w, x_e[w], budget[w])
                         kn = tcm1_c[i + 1]
                         F = model.phi12(kn, k)
                         J, L, _ = model.block(k, kn, kn, excluded)
-                        Pp = F @ P @ F.T
+                        Pp = F @ P_w @ F.T
                         if L.shape[1]:
                             Pp, _ = _cov_update(Pp, L)
-                        _, L_next, tot_next = latest_tcm2(kn, Pp, x_e @ F.T)
+                        _, L_next, tot_next = latest_tcm2(kn, Pp, x_e[w] @ F.T, budget[w])
                         # waiting no longer lets TCM2 be later; while no TCM2 fits the budget at all, waiting
                         # no longer lowers the smallest total dV
-                        fire = todo & (((L_now >= 0) & (L_next <= L_now))
-                                       | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
+                        fire = np.zeros(N, bool)
+                        fire[w] = (((L_now >= 0) & (L_next <= L_now))
+                                   | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
                 elif strategy == "tcm1_threshold":
                     dv = model.tcm_dv(k, x_e)
                     CB = np.einsum("ij,njk,lk->nil", model.C[k], P + model.q_man(dv), model.C[k])
@@ -343,7 +361,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     # the loop ends at the flyby epoch: B-plane deviation of the truth
     B = np.einsum("ij,nj->ni", model.C[model.kf], x_t)
     return Outcome(B, np.linalg.norm(tcm1_dv, axis=1), np.linalg.norm(tcm2_dv, axis=1), t1, t2, rel_err, budget_kms,
-                   x_e - x_t, P.mean(axis=0))
+                   x_e - x_t, np.broadcast_to(P, (N, 12, 12)).copy().mean(axis=0))
 
 
 def summarize(out: Outcome) -> dict:
