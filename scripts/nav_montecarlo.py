@@ -30,9 +30,10 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
         todo = [(f"vlim{v:g}", v, p["dv_budget_ms"], None) for v in sc["vlim"]]
         todo += [(f"dv{b:g}", p["vlim"], b, None) for b in sc["dv_budget_ms"]]
         todo += [("doppler", p["vlim"], p["dv_budget_ms"], sc["doppler_days"])]
+        references = {}  # each case's reference trajectory and flyby covariance, built once over the scenarios
         for name, vlim, budget, dop in todo:
             rows = ns.montecarlo_rows(cases, post, eph, cat, p, ["two_tcm"], runs, vlim, budget, p["seed"], dop,
-                                      label=name)
+                                      label=name, cache=references)
             oc = ns.outcome(rows, ground, p["accurate_km"], p["large_apriori_km"], p["max_over_budget_share"])
             oc.insert(0, "scenario", name)
             frames.append(oc)

@@ -50,8 +50,19 @@ def test_linear_stm_propagation_matches_full_integration():
 
 
 @pytest.fixture(scope="module")
-def synthetic_case():
+def synthetic_case(synthetic_inputs):
     """A 60-day flyby: the 'asteroid' crosses the spacecraft's end point at 8 km/s; H = 14 (seen days ahead)."""
+    row, blk, grid, p, _ = synthetic_inputs
+    ref = reference.build(row, blk, grid, BODIES, True)
+    s = sch.build(ref, 14.0, 0.15, p, 11.0)
+    P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)
+    return ref, s, mc.Model(ref, s, p, P_ast), p
+
+
+@pytest.fixture(scope="module")
+def synthetic_inputs():
+    """The synthetic case's trajectory row, asteroid ephemeris block, 30-min grid, navigation settings and a
+    post-campaign entry (epoch = the flyby, asteroid state there, 50 km / 1 mm/s 1-sigma covariance)."""
     ctx = nbody.make_context(bodies=BODIES, gr=True)
     s0 = _sc0()
     tof = 60 * 86400.0
@@ -68,15 +79,15 @@ def synthetic_case():
            **{f"dep_{c}": s0[i] for i, c in enumerate(["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"])},
            **{f"dv1_in_{c}_ms": 0.0 for c in "xyz"}, **{f"dv2_in_{c}_ms": 0.0 for c in "xyz"}}
     grid = np.linspace(T0, T0 + tof, 60 * 48 + 1)
-    ref = reference.build(row, blk, grid, BODIES, True)
     import yaml
 
     from conftest import ROOT
 
     p = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["navigation"]
-    s = sch.build(ref, 14.0, 0.15, p, 11.0)
-    P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)
-    return ref, s, mc.Model(ref, s, p, P_ast), p
+    row |= {"designation": "synthetic", "ca_tdb_jd": float(ts.et_to_jd(T0 + tof)), "lpoint": "L2", "case": "min_dv",
+            "H": 14.0, "G": 0.15}
+    post = (T0 + tof, af, np.diag([50.0**2] * 3 + [1e-6] * 3))
+    return row, blk, grid, p, post
 
 
 def test_reference_reaches_the_asteroid_and_schedule_is_sane(synthetic_case):
@@ -127,6 +138,23 @@ def test_shared_covariance_is_bit_identical_to_one_per_run(synthetic_case, strat
     b = mc.simulate(model, strategy, 300, 21, 0.08, share_covariance=False)
     for f in ("B", "tcm1_dv", "tcm2_dv", "tcm1_t", "tcm2_t", "rel_err_tcm2", "err_final", "P_final"):
         assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), (strategy, f)
+
+
+def test_case_model_cache_reuses_the_reference_and_changes_nothing(synthetic_inputs):
+    """The scenarios' cache: a second V_lim reuses the case's reference (the same object) and yields the model,
+    schedule and Monte Carlo outcome of a build without the cache, bit for bit."""
+    from neoflyby.navigation import stage as ns
+
+    row, blk, _, p, post = synthetic_inputs
+    cache = {}
+    a = ns.case_model(pd.Series(row), blk, post, p, 11.0, cache=cache)
+    b = ns.case_model(pd.Series(row), blk, post, p, 13.0, cache=cache)
+    c = ns.case_model(pd.Series(row), blk, post, p, 13.0)
+    assert b[0] is a[0] and len(cache) == 1
+    assert np.array_equal(b[1].obs_idx, c[1].obs_idx) and np.array_equal(b[2].P_ast_tf, c[2].P_ast_tf)
+    assert np.array_equal(b[2].C, c[2].C)
+    ob, oc = mc.simulate(b[2], "two_tcm", 200, 4, 0.08), mc.simulate(c[2], "two_tcm", 200, 4, 0.08)
+    assert np.array_equal(ob.B, oc.B) and np.array_equal(ob.tcm2_dv, oc.tcm2_dv)
 
 
 def test_bplane_frame_hand_built():

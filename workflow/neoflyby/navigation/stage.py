@@ -116,8 +116,30 @@ def groups_of_batch(cases: pd.DataFrame, n_batches: int, batch: int) -> pd.DataF
     return cases[np.array(m, bool)] if len(cases) else cases
 
 
-def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=None):
-    """Reference, schedule and linear model of one case."""
+def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=None, cache: dict | None = None):
+    """Reference, schedule and linear model of one case.
+
+    ``cache`` (a dict the caller keeps across calls, e.g. over the sensitivity scenarios of one batch): the
+    reference trajectory with its STMs and the asteroid covariance at the flyby depend on the case only, not
+    on V_lim, Doppler or the dV budget; with a cache they are built once per case and reused (the same
+    deterministic function of the same inputs, so the results are unchanged). The schedule and the model are
+    rebuilt per call: they hold several times the reference's memory (about 5 MB per case on the 30-min grid)."""
+    key = tuple(row[c] for c in CASE_KEY) + (float(row["departure_tdb_jd"]), float(row["tof_days"]))
+    if cache is not None and key in cache:
+        ref, P_tf = cache[key]
+    else:
+        ref, P_tf = _reference_and_covariance(row, eph_block, post_entry, pn)
+        if cache is not None:
+            cache[key] = (ref, P_tf)
+    H = float(row["H"])
+    G = float(row["G"]) if np.isfinite(row.get("G", np.nan)) else 0.15
+    s = sch.build(ref, H, G, pn, vlim, doppler_days)
+    return ref, s, mc.Model(ref, s, pn, P_tf)
+
+
+def _reference_and_covariance(row, eph_block, post_entry, pn: dict):
+    """The reference trajectory of a case (STMs on the ``grid_min`` grid, ECLIPJ2000, km, km/s, TDB seconds)
+    and the post-campaign asteroid covariance (6 x 6, km, km/s) mapped to its flyby epoch."""
     t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
     tf = t0 + float(row["tof_days"]) * 86400.0
     n = int(np.ceil((tf - t0) / (pn["grid_min"] * 60.0)))
@@ -131,15 +153,12 @@ def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=N
     Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]
     P_tf = _cov_at_encounter({f"cov_{i}{j}": P_after[i, j] for i in range(6) for j in range(6)},
                              Y[6:].reshape(6, 6))
-    H = float(row["H"])
-    G = float(row["G"]) if np.isfinite(row.get("G", np.nan)) else 0.15
-    s = sch.build(ref, H, G, pn, vlim, doppler_days)
-    return ref, s, mc.Model(ref, s, pn, P_tf)
+    return ref, P_tf
 
 
 def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs: int, vlim: float, budget_ms: float,
-                    seed: int, doppler_days=None, label: str = "baseline"):
-    """Per (case, strategy) statistics rows plus per-case facts."""
+                    seed: int, doppler_days=None, label: str = "baseline", cache: dict | None = None):
+    """Per (case, strategy) statistics rows plus per-case facts; ``cache``: see :func:`case_model`."""
     cat = catalog.drop_duplicates("designation").set_index("designation")
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     out = []
@@ -153,7 +172,8 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
                                               "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": vlim,
                                               "dv_budget_ms": budget_ms}
         ref, s, model = case_model(pd.Series(r), groups[(r["designation"], r["ca_tdb_jd"])],
-                                   ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])], pn, vlim, doppler_days)
+                                   ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])], pn, vlim, doppler_days,
+                                   cache)
         base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
                  "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),
                  "n_tcm2_candidates": int(s.tcm2_idx.size)}
