@@ -6,7 +6,7 @@ data:
   catalog_path: ../shared/data/mpc/NEA_epoch2019-07-02.txt
 
 resources:
-  parallel_threads: 2       # threads of the parallel rules on the design chain and the tours census (reach screen, census)
+  parallel_threads: 1       # threads of the reach screen and the tours census; 1 on 2 cores (a 2-thread job waits for both cores to be free)
   background_threads: 1     # threads of the parallel rules off it (LIDAR, mass Monte Carlo, mass fits): the other core stays with the chain
 
 ingest:

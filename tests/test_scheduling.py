@@ -32,6 +32,15 @@ def test_every_job_outranks_the_jobs_that_wait_for_it(tmp_path):
     assert all(j["priority"] > 0 for j in jobs)
 
 
+def test_no_job_of_the_default_config_waits_for_two_cores(tmp_path):
+    """On 2 cores a 2-thread job starts only when both are free, and Snakemake leaves the freed core idle while
+    it waits (the reach screen waited 10 min behind the LIDAR job at 75dd40e): the defaults give every job one
+    thread."""
+    jobs = _dry_run_jobs(tmp_path)
+    many = sorted({(j["rule"], j["threads"]) for j in jobs if j["threads"] > 1})
+    assert not many, f"jobs with more than one thread by default: {many}"
+
+
 def test_background_rules_take_their_own_thread_count(tmp_path):
     jobs = _dry_run_jobs(tmp_path, parallel_threads=2, background_threads=1)
     threads = {j["rule"]: j["threads"] for j in jobs}

@@ -5,8 +5,8 @@
 # ephemeris_model.n_batches, low_thrust.n_batches, navigation.n_batches, tours.sequences) are separate jobs:
 # raise them to use more nodes. Gather rules and `all` run in the Snakemake process (localrule).
 # CPUs per job = the rule's threads (1 for every rule but the reach screen and census, which take
-# resources.parallel_threads, and the LIDAR and mass rules, which take resources.background_threads - 1 by default,
-# raise it to parallel_threads on a cluster); no cpus_per_task here so the two cannot disagree.
+# resources.parallel_threads, and the LIDAR and mass rules, which take resources.background_threads - both 1 by
+# default, for a 2-core machine: raise them on a cluster); no cpus_per_task here so the two cannot disagree.
 # Memory and runtime: peak RSS and wall time per rule from `python tests/benchmarks/bench_pipeline.py RUN`
 # on a full run of the 2019 catalogue (2 cores), with headroom (memory x ~2, runtime x 3 or at least 10 min).
 executor: slurm
