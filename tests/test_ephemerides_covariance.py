@@ -33,13 +33,17 @@ def test_angle_partials_match_finite_differences(rng):
         e = v @ ECL_FROM_EQ
         return np.array([np.arctan2(e[1], e[0]), np.arcsin(e[2] / np.linalg.norm(e))])
 
+    # central differences with a 1,000 km step on ~1e8 km vectors: worst relative difference 5.6e-10 here. A 1 km
+    # step put the round-off (eps / (h / rho)) at 1.0e-6, the tolerance itself, so the test passed or failed on
+    # the last bits of arctan2 and the BLAS product (it failed with numpy 2.4.6)
+    step = 1.0e3
     D = covariance._angle_partials(rho)
     for k in range(5):
         dec = angles(rho[k])[1]
         for j in range(3):
             h = np.zeros(3)
-            h[j] = 1.0
-            fd = (angles(rho[k] + h) - angles(rho[k] - h)) / 2.0
+            h[j] = step
+            fd = (angles(rho[k] + h) - angles(rho[k] - h)) / (2.0 * step)
             fd[0] *= np.cos(dec)
             assert np.allclose(D[k, :, j], fd, rtol=1e-6, atol=1e-18)
 
