@@ -9,6 +9,8 @@ for the run's own settings with the run's real wall time to see how far to trust
 * ``--single RULE ...``: these rules on one thread (their duration becomes their CPU time plus the part of
   their wall time that was not computing);
 * ``--cores N``;
+* ``--scale RULE=FACTOR ...``: these rules' jobs take FACTOR times their recorded wall and CPU time (a speed-up
+  measured on the rule alone, e.g. ``montecarlo_batch=0.48``); the replay is printed with and without;
 * ``--priorities``: the priority per rule that the list schedule wants, each rule's *bottom level* (the largest,
   over its jobs, of the job's duration plus the longest chain of jobs after it, s; the HLFET list-scheduling rank),
   printed as the ``RULE_PRIORITY`` table of ``workflow/rules/common.smk``, and the replay with them.
@@ -17,7 +19,7 @@ It prints the makespan, the CPU floor (CPU time / cores) and the critical path l
 records, not a run: it knows nothing of contention between jobs beyond what the records hold.
 
     python tests/benchmarks/schedule_sim.py RUN_DIR [--configfile RUN_DIR/config.yaml] [--single initial_orbits lidar]
-        [--priorities]
+        [--scale montecarlo_batch=0.48 ...] [--priorities]
 """
 from __future__ import annotations
 
@@ -141,6 +143,8 @@ def main(argv=None) -> int:
     ap.add_argument("--configfile", type=Path, default=None)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--single", nargs="*", default=[], help="rules to replay on one thread")
+    ap.add_argument("--scale", nargs="*", default=[], metavar="RULE=FACTOR",
+                    help="replay these rules' jobs at FACTOR times their recorded wall and CPU time")
     ap.add_argument("--priorities", action="store_true",
                     help="print each rule's bottom level as a RULE_PRIORITY table, and the replay with it")
     a = ap.parse_args(argv)
@@ -152,6 +156,21 @@ def main(argv=None) -> int:
         rec = bp.record(a.run, j)
         missing += rec is None
         j.update(rec or {"wall_s": 0.0, "cpu_s": 0.0, "max_rss_mb": 0.0})
+    scale = {}
+    for item in a.scale:
+        rule, _, f = item.partition("=")
+        try:
+            scale[rule] = float(f)
+        except ValueError:
+            raise SystemExit(f"schedule_sim: --scale {item!r}: expected RULE=FACTOR with a number") from None
+        if not 0 < scale[rule] or rule not in {j["rule"] for j in jobs}:
+            raise SystemExit(f"schedule_sim: --scale {item!r}: no rule {rule!r} in the DAG, or FACTOR <= 0")
+    if scale:
+        print(f"replay as recorded: {replay(jobs, a.cores, set()) / 60:.1f} min")
+        for j in jobs:
+            f = scale.get(j["rule"], 1.0)
+            j["wall_s"], j["cpu_s"] = j["wall_s"] * f, j["cpu_s"] * f
+        print(f"scaled: {', '.join(f'{r} x{f:g}' for r, f in scale.items())}")
     cpu = sum(j["cpu_s"] for j in jobs)
     cp, _ = bp.critical_path([{**j, "inputs": set(j["inputs"]), "outputs": set(j["outputs"])} for j in jobs])
     print(f"{len(jobs)} jobs ({missing} without a record), {a.cores} cores: CPU floor {cpu / a.cores / 60:.1f} min, "
