@@ -194,7 +194,9 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     until the first run executes a TCM, every run carries the same covariance, and it is held once, as a
     (1, 12, 12) array, instead of ``runs`` equal copies (the updates are per matrix, so the result is
     bit-identical; ``share_covariance=False`` keeps the copies, the reference ``tests/test_navigation.py``
-    compares with). From the first executed TCM on, the covariances are per run."""
+    compares with). From the first executed TCM on, the covariances are per run. The two-TCM heuristic's TCM1
+    decision (predicted latest TCM2 now and at the next candidate) is evaluated for the runs that have not yet
+    executed TCM1 only; the others' values were computed and discarded before."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy '{strategy}' (expected one of {STRATEGIES})")
     ref, s, p = model.ref, model.s, model.p

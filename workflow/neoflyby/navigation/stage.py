@@ -122,8 +122,10 @@ def case_model(row, eph_block, post_entry, pn: dict, vlim: float, doppler_days=N
     ``cache`` (a dict the caller keeps across calls, e.g. over the sensitivity scenarios of one batch): the
     reference trajectory with its STMs and the asteroid covariance at the flyby depend on the case only, not
     on V_lim, Doppler or the dV budget; with a cache they are built once per case and reused (the same
-    deterministic function of the same inputs, so the results are unchanged). The schedule and the model are
-    rebuilt per call: they hold several times the reference's memory (about 5 MB per case on the 30-min grid)."""
+    deterministic function of the same inputs, so the results are unchanged). The key is the case (CASE_KEY,
+    departure, TOF), so one cache serves one batch's cases and inputs. A reference takes up to 4.9 MB (a 150-day
+    case on the 30-min grid; 34 cases of a full-run batch: at most 170 MB). The schedule and the model are rebuilt
+    per call: a model takes 1.3 times its reference, and one per (V_lim, Doppler) would hold 6 per case."""
     key = tuple(row[c] for c in CASE_KEY) + (float(row["departure_tdb_jd"]), float(row["tof_days"]))
     if cache is not None and key in cache:
         ref, P_tf = cache[key]
