@@ -363,7 +363,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     # the loop ends at the flyby epoch: B-plane deviation of the truth
     B = np.einsum("ij,nj->ni", model.C[model.kf], x_t)
     return Outcome(B, np.linalg.norm(tcm1_dv, axis=1), np.linalg.norm(tcm2_dv, axis=1), t1, t2, rel_err, budget_kms,
-                   x_e - x_t, np.broadcast_to(P, (N, 12, 12)).copy().mean(axis=0))
+                   x_e - x_t, (P if P.shape[0] == N else np.broadcast_to(P, (N, 12, 12)).copy()).mean(axis=0))
 
 
 def summarize(out: Outcome) -> dict:
