@@ -132,12 +132,13 @@ def test_same_seed_same_result(synthetic_case):
 @pytest.mark.parametrize("strategy", mc.STRATEGIES)
 def test_shared_covariance_is_bit_identical_to_one_per_run(synthetic_case, strategy):
     """Until a run's own TCM, every run's covariance is the same matrix, held once; the outcome must equal, bit for
-    bit, the simulation that carries a covariance per run from the start (every array of the Outcome)."""
+    bit, the simulation that carries a covariance per run from the start (every field of the Outcome); another
+    seed must differ, so the comparison itself can fail."""
     _, _, model, _ = synthetic_case
     a = mc.simulate(model, strategy, 300, 21, 0.08)
     b = mc.simulate(model, strategy, 300, 21, 0.08, share_covariance=False)
-    for f in ("B", "tcm1_dv", "tcm2_dv", "tcm1_t", "tcm2_t", "rel_err_tcm2", "err_final", "P_final"):
-        assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), (strategy, f)
+    assert not mc.differing_fields(a, b), (strategy, mc.differing_fields(a, b))
+    assert "B" in mc.differing_fields(a, mc.simulate(model, strategy, 300, 22, 0.08))
 
 
 def test_case_model_cache_reuses_the_reference_and_changes_nothing(synthetic_inputs):

@@ -4,7 +4,7 @@
    (``results/``), ``--runs`` runs each (the model - reference STMs, schedule - is built once per case and
    not counted; its build time is printed separately). ``--ab`` also runs every strategy with one covariance
    per run from the start (``simulate(share_covariance=False)``, the code before the shared covariance) and
-   prints both rates and whether every outcome array is bit-identical. Rates are runs per CPU second
+   prints both rates and whether every Outcome field is bit-identical (``montecarlo.differing_fields``). Rates are runs per CPU second
    (``time.process_time``; run with OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 for one core).
 2. From the rule logs: wall time of ground_campaign, montecarlo_batch and nav_scenarios_batch, summed, and
    the estimate on 2 cores (two batches at a time).
@@ -54,7 +54,6 @@ def main():
     rates = {s: [] for s in pn["strategies"]}
     rates_ab = {s: [] for s in pn["strategies"]}
     identical = {s: True for s in pn["strategies"]}
-    fields = ("B", "tcm1_dv", "tcm2_dv", "tcm1_t", "tcm2_t", "rel_err_tcm2", "err_final", "P_final")
     builds = []
     n_done = 0
     for _, r in cases.iterrows():
@@ -79,7 +78,7 @@ def main():
                 t = time.process_time()
                 o2 = mc.simulate(model, st, a.runs, 1, budget, share_covariance=False)
                 rates_ab[st].append(a.runs / (time.process_time() - t))
-                identical[st] &= all(np.array_equal(getattr(o, f), getattr(o2, f), equal_nan=True) for f in fields)
+                identical[st] &= not mc.differing_fields(o, o2)
         n_done += 1
     print(f"== Monte Carlo throughput, one core, {n_done} visible cases x {a.runs} runs ==")
     print(f"model build (reference STMs on the 30-min grid, schedule): median {np.median(builds):.2f} s per case")

@@ -56,7 +56,7 @@ minimum-norm dv = -pinv(M Phi_sc(tf, t_k)_rv) B_est. Strategies:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -78,6 +78,22 @@ class Outcome:
     budget_kms: float          # dV left for TCMs
     err_final: np.ndarray | None = None   # (N, 12) estimate - truth at the flyby epoch
     P_final: np.ndarray | None = None     # (12, 12) mean estimator covariance at the flyby epoch
+
+
+def differing_fields(a: Outcome, b: Outcome) -> list[str]:
+    """Names of the Outcome fields that are not bit-identical between ``a`` and ``b`` (NaN equals NaN; every
+    field of the dataclass, so a field added later is compared too)."""
+    out = []
+    for f in fields(Outcome):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if x is None or y is None:
+            same = x is None and y is None
+        else:
+            x, y = np.asarray(x), np.asarray(y)
+            same = x.shape == y.shape and np.array_equal(x, y, equal_nan=bool(np.issubdtype(x.dtype, np.floating)))
+        if not same:
+            out.append(f.name)
+    return out
 
 
 class Model:
