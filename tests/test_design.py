@@ -86,6 +86,51 @@ def test_polish_is_feasible_and_not_worse(departure):
     assert miss * L < 1.0 and pol.tof <= st.tof_max * (1 + 1e-9)
 
 
+def test_a_second_impulse_after_the_encounter_is_reported_as_not_flown(departure):
+    """A polished solution can end with t_dv2 after the encounter (5 rows of a full run); the row must state
+    the one-impulse trajectory that is flown, and a fresh propagation must confirm that the dropped impulse
+    changes nothing before the encounter."""
+    from dataclasses import replace
+
+    from neoflyby.impulsive.stage import as_flown, second_impulse_flown
+
+    st, P = _constructed(departure)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    assert sol.ok
+    dv2 = dc.dv_vector(0.5e-3 / U["V_kms"], 0.3, -0.2)
+    late = replace(sol, two=True, mag2_ms=0.5, t2=st.t0 + sol.tof + 10.0 / U["T_days"], dv2=dv2)
+    flown = as_flown(late, st.t0)
+    assert not flown.two and flown.mag2_ms == 0.0 and not np.any(flown.dv2)
+    assert flown.total_ms == pytest.approx(30.0, abs=1e-9) and late.total_ms == pytest.approx(30.5, abs=1e-9)
+    assert flown.extra["dv2_after_encounter_ms"] == 0.5
+    # independent: the same impulse inside the flight moves the encounter point by thousands of km
+    Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+    _, miss_flown = reprop_miss_cr3bp(st.s0, flown.dv1, flown.t2, flown.dv2, flown.tof, MU, Pt)
+    _, miss_inside = reprop_miss_cr3bp(st.s0, sol.dv1, 0.5 * sol.tof, dv2, sol.tof, MU, Pt)
+    assert miss_flown * L < 1.0 and miss_inside * L > 1000.0
+    # a second impulse inside (t0, t0 + tof) is flown and kept as it is
+    inside = replace(late, t2=st.t0 + 0.5 * sol.tof)
+    assert as_flown(inside, st.t0) is inside
+    assert second_impulse_flown(0.0, 1.0, 2.0, 0.1) and not second_impulse_flown(0.0, 2.0, 2.0, 0.1)
+    assert not second_impulse_flown(0.0, 1.0, 2.0, 0.0) and not second_impulse_flown(5.0, 4.0, 2.0, 0.1)
+
+
+def test_a_stored_row_with_its_second_impulse_after_the_encounter_is_refused(departure):
+    from neoflyby.flyby_problem import FlybyProblem
+
+    st, _ = _constructed(departure)
+    pr = FlybyProblem("cr3bp", models.CR3BP, models.make_ctx(params=[MU]), 0.0, st.s0, st.ast_t, st.ast_X, st.ast_V,
+                      U["T_days"], L, U["T_s"], U["V_kms"], st.v_unstable, True, mu=MU)
+    row = {"designation": "(99942) Apophis", "lpoint": "L2", "departure_index": 1, "n_impulses": 2,
+           "t_dv2_days": 146.707, "tof_days": 125.206, "encounter_tdb_jd": 2460000.0,
+           **{f"dv{i}_syn_{c}_ms": 0.0 for i in (1, 2) for c in "xyz"}}
+    pr.row = row
+    with pytest.raises(ValueError, match=r"Apophis.*t_dv2_days 146.707 is not inside \(0, tof_days 125.206"):
+        pr.reference()
+    pr.row = {**row, "t_dv2_days": 60.0}
+    assert pr.reference()["t2"] == pytest.approx(60.0 / U["T_days"])
+
+
 @pytest.mark.parametrize("two", [False, True])
 def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, two):
     """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact

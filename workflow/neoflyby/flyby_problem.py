@@ -181,6 +181,12 @@ class FlybyProblem:
         dv1 = np.array([r[f"dv1_{ax}_{c}_ms"] for c in "xyz"]) * self.dv_unit
         dv2 = np.array([r[f"dv2_{ax}_{c}_ms"] for c in "xyz"]) * self.dv_unit
         two = r["n_impulses"] == 2
+        if two and not 0.0 < float(r["t_dv2_days"]) < float(r["tof_days"]):
+            key = {k: r[k] for k in ("designation", "lpoint", "departure_index") if k in r}
+            raise ValueError(f"impulsive row {key}: t_dv2_days {r['t_dv2_days']!r} is not inside (0, tof_days "
+                             f"{r['tof_days']!r}); a second impulse must be flown between departure and "
+                             "encounter (rows written before the impulsive stage's as_flown fix can carry one "
+                             "after the encounter: rerun the impulsive design)")
         if self.is_cr3bp:
             t2 = self.days(r["t_dv2_days"]) if two else 0.0
             tf, t_enc = self.days(r["tof_days"]), float(r["encounter_tdb_jd"])

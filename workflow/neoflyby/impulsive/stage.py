@@ -2,7 +2,8 @@
 
 Row contract (both models): designation, ca_tdb_jd, lpoint, departure_index,
 feasible, reason, dv_total_ms, dv1_ms, dv2_ms, t_dv2_days (after
-departure), tof_days, departure_tdb_jd, encounter_tdb_jd, miss_km,
+departure; only for n_impulses 2, and then inside (0, tof_days): see
+:func:`as_flown`), tof_days, departure_tdb_jd, encounter_tdb_jd, miss_km,
 v_flyby_kms; plus impulse vectors in m/s (``dv{1,2}_syn_*``: synodic axes;
 ``dv{1,2}_in_*``: ECLIPJ2000 axes at the impulse epoch), UTC strings,
 corrector iterations, search diagnostics, and - for the ephemeris model -
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -47,11 +49,38 @@ def _vec_cols(prefix, v):
     return {f"{prefix}_{c}_ms": float(x) for c, x in zip("xyz", v)}
 
 
+def second_impulse_flown(t0: float, t2: float, tof: float, mag2_ms: float) -> bool:
+    """Whether a second impulse of ``mag2_ms`` (m/s) at ``t2`` is executed before the encounter at
+    ``t0 + tof`` (``t0``, ``t2``, ``tof`` in one time unit: CR3BP model time, or ephemeris seconds TDB):
+    mag2 > 0 and t0 < t2 < t0 + tof, the interval in which the corrector's ``fly`` and the
+    re-propagations apply dv2."""
+    return bool(mag2_ms > 0 and (t2 - t0) * (t0 + tof - t2) > 0.0)
+
+
+def as_flown(best: "search.Solution", t0: float) -> "search.Solution":
+    """``best`` as the spacecraft flies it to the encounter (01 section 4.1, Eq. 3-4).
+
+    The polish (:func:`search.polish`) moves t_dv2 and the TOF independently, and when |dv2| tends to zero
+    it can end with the TOF shorter than t_dv2 - t0 (the full run of 75dd40e: 4 of 168 feasible CR3BP rows and 1
+    of 155 ephemeris rows, |dv2| <= 2.5e-7 m/s, t_dv2 up to 42 days after the encounter). Such a dv2 is never flown before the flyby:
+    the trajectory, its miss and its encounter are those of the first impulse alone. The row then states
+    the one-impulse trajectory (n_impulses 1, dv2 = 0, no t_dv2), so the total dV counts only flown
+    impulses and no downstream design (multi-impulse, quasi-impulsive, low thrust) receives an impulse after
+    the encounter. ``t0``: departure time in the solution's time unit (CR3BP model time, or ephemeris
+    seconds TDB)."""
+    if best.mag2_ms <= 0 or second_impulse_flown(t0, best.t2, best.tof, best.mag2_ms):
+        return best
+    log.info("second impulse of %.3g m/s at %.6g after the encounter at %.6g (time units of the model) "
+             "is not flown; the row is the one-impulse trajectory", best.mag2_ms, best.t2 - t0, best.tof)
+    return replace(best, two=False, mag2_ms=0.0, t2=t0, dv2=np.zeros(3),
+                   extra={**best.extra, "dv2_after_encounter_ms": best.mag2_ms})
+
+
 def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu, P):
     """Independent re-propagation in the CR3BP (plain wrappers, not the corrector's fly)."""
     s = np.array(s0, dtype=float)
     s[3:] += dv1_nd
-    if np.linalg.norm(dv2_nd) > 0 and 0 < t2_nd < tof_nd:
+    if second_impulse_flown(0.0, t2_nd, tof_nd, float(np.linalg.norm(dv2_nd))):
         s = cr3bp.propagate(s, t2_nd, mu)
         s[3:] += dv2_nd
         s = cr3bp.propagate(s, tof_nd - t2_nd, mu)
@@ -63,7 +92,7 @@ def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu, P):
 def reprop_miss_nbody(ctx, t0, s0, dv1, t2, dv2, tof, P):
     s = np.array(s0, dtype=float)
     s[3:] += dv1
-    if np.linalg.norm(dv2) > 0 and t0 < t2 < t0 + tof:
+    if second_impulse_flown(t0, t2, tof, float(np.linalg.norm(dv2))):
         s = nbody.propagate_state(ctx, t0, s, t2)
         s[3:] += dv2
         s = nbody.propagate_state(ctx, t2, s, t0 + tof)
@@ -180,6 +209,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
             rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")}, **extra)
             rows.append(rec)
             continue
+        best = as_flown(best, st.t0)
         P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
         sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
         miss_km = miss_nd * length_unit_km
@@ -269,6 +299,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
             rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s")})
             rows.append(rec)
             continue
+        best = as_flown(best, st.t0)
         P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
         sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
         reason = ""
