@@ -131,6 +131,14 @@ def test_a_stored_row_with_its_second_impulse_after_the_encounter_is_refused(dep
     assert pr.reference()["t2"] == pytest.approx(60.0 / U["T_days"])
 
 
+def test_quasi_impulsive_refuses_an_impulse_after_the_encounter():
+    from neoflyby.refine import quasi_impulsive as qi
+
+    imps = qi.Impulses(np.array([0.0, 2.5]), np.zeros((2, 3)), np.array([1, 2]))
+    with pytest.raises(ValueError, match=r"not inside \[t0 0, tf 2\)"):
+        qi.quasi_impulsive(True, None, 0.0, np.zeros(6), imps, 2.0, np.zeros(3), 14.0, 1e-3, 0.01, 1e-9)
+
+
 @pytest.mark.parametrize("two", [False, True])
 def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, two):
     """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact

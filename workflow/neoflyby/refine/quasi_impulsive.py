@@ -286,12 +286,16 @@ def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P,
                     tol, rtol=1e-12, max_iter=30):
     """20-minute constant-thrust arcs at the impulse epochs; directions by the augmented-STM corrector.
 
-    arc_model: arc duration in model time units. Returns (ok, arcs dict, miss, iterations).
+    arc_model: arc duration in model time units. Returns (ok, arcs dict, miss, iterations). Raises ValueError
+    when an impulse epoch is outside [t0, tf): its arc would have a negative duration.
     """
     order = np.argsort(imp.t)
     ts_ = imp.t[order]
     dvs = imp.dv[order]
     n = ts_.size
+    if n and not (ts_[0] >= t0 and ts_[-1] < tf):
+        raise ValueError(f"quasi_impulsive: impulse epochs {ts_[0]:.9g}..{ts_[-1]:.9g} (model time) are not inside "
+                         f"[t0 {t0:.9g}, tf {tf:.9g}) of the flight to the encounter")
     # initial thrust magnitudes from the rocket equation, directions from the impulses
     c_mdot = ctx_thrust[6][-1]  # kg per model time per N
     c_acc = ctx_thrust[6][-2]
