@@ -102,7 +102,6 @@ def test_a_second_impulse_after_the_encounter_is_reported_as_not_flown(departure
     flown = as_flown(late, st.t0)
     assert not flown.two and flown.mag2_ms == 0.0 and not np.any(flown.dv2)
     assert flown.total_ms == pytest.approx(30.0, abs=1e-9) and late.total_ms == pytest.approx(30.5, abs=1e-9)
-    assert flown.extra["dv2_after_encounter_ms"] == 0.5
     # independent: the same impulse inside the flight moves the encounter point by thousands of km
     Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss_flown = reprop_miss_cr3bp(st.s0, flown.dv1, flown.t2, flown.dv2, flown.tof, MU, Pt)

@@ -54,26 +54,27 @@ def second_impulse_flown(t0: float, t2: float, tof: float, mag2_ms: float) -> bo
     ``t0 + tof`` (``t0``, ``t2``, ``tof`` in one time unit: CR3BP model time, or ephemeris seconds TDB):
     mag2 > 0 and t0 < t2 < t0 + tof, the interval in which the corrector's ``fly`` and the
     re-propagations apply dv2."""
-    return bool(mag2_ms > 0 and (t2 - t0) * (t0 + tof - t2) > 0.0)
+    return bool(mag2_ms > 0 and t0 < t2 < t0 + tof)
 
 
 def as_flown(best: "search.Solution", t0: float) -> "search.Solution":
     """``best`` as the spacecraft flies it to the encounter (01 section 4.1, Eq. 3-4).
 
-    The polish (:func:`search.polish`) moves t_dv2 and the TOF independently, and when |dv2| tends to zero
-    it can end with the TOF shorter than t_dv2 - t0 (the full run of 75dd40e: 4 of 168 feasible CR3BP rows and 1
-    of 155 ephemeris rows, |dv2| <= 2.5e-7 m/s, t_dv2 up to 42 days after the encounter). Such a dv2 is never flown before the flyby:
-    the trajectory, its miss and its encounter are those of the first impulse alone. The row then states
-    the one-impulse trajectory (n_impulses 1, dv2 = 0, no t_dv2), so the total dV counts only flown
-    impulses and no downstream design (multi-impulse, quasi-impulsive, low thrust) receives an impulse after
-    the encounter. ``t0``: departure time in the solution's time unit (CR3BP model time, or ephemeris
-    seconds TDB)."""
+    The polish (:func:`search.polish`) moves t_dv2 and the TOF independently, and when |dv2| tends to
+    zero it can end with the TOF shorter than t_dv2 - t0. The full run of 75dd40e had 4 such rows of 168
+    feasible CR3BP rows and 1 of 155 ephemeris rows, with |dv2| <= 2.5e-7 m/s and t_dv2 up to 42 days
+    after the encounter. Such a dv2 is never flown before the flyby: the trajectory, its miss and its
+    encounter are those of the first impulse alone. The row then states the one-impulse trajectory
+    (n_impulses 1, dv2 = 0, no t_dv2; the dropped magnitude is logged), so the total dV counts only
+    flown impulses and no downstream design (multi-impulse, quasi-impulsive, low thrust) receives an
+    impulse after the encounter. ``t0``: departure time in the solution's time unit (CR3BP model time,
+    or ephemeris seconds TDB)."""
     if best.mag2_ms <= 0 or second_impulse_flown(t0, best.t2, best.tof, best.mag2_ms):
         return best
-    log.info("second impulse of %.3g m/s at %.6g after the encounter at %.6g (time units of the model) "
-             "is not flown; the row is the one-impulse trajectory", best.mag2_ms, best.t2 - t0, best.tof)
-    return replace(best, two=False, mag2_ms=0.0, t2=t0, dv2=np.zeros(3),
-                   extra={**best.extra, "dv2_after_encounter_ms": best.mag2_ms})
+    log.info("second impulse of %.3g m/s at %.6g after departure, after the encounter at %.6g (time units "
+             "of the model), is not flown; the row is the one-impulse trajectory", best.mag2_ms, best.t2 - t0,
+             best.tof)
+    return replace(best, two=False, mag2_ms=0.0, t2=t0, dv2=np.zeros(3))
 
 
 def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu, P):
