@@ -1,0 +1,34 @@
+"""Rows of two design artifacts (impulsive or refine Parquet, same keys) that differ in any column but the wall
+timers: the row-level companion of `neoflyby diff`, which compares within tolerances.
+
+Usage: python tests/benchmarks/row_diff.py OLD.parquet NEW.parquet
+"""
+import sys
+import pandas as pd, numpy as np
+A, B = sys.argv[1], sys.argv[2]
+a = pd.read_parquet(A); b = pd.read_parquet(B)
+k = ['designation', 'ca_tdb_jd', 'lpoint', 'departure_index']
+a = a.set_index(k).sort_index(); b = b.set_index(k).sort_index()
+assert a.index.equals(b.index)
+cols = [c for c in a.columns if 'wall' not in c]
+def same(x, y):
+    if isinstance(x, (list, np.ndarray)) or isinstance(y, (list, np.ndarray)):
+        return np.array_equal(np.asarray(x), np.asarray(y))
+    if pd.isna(x) and pd.isna(y):
+        return True
+    if pd.isna(x) or pd.isna(y):
+        return False
+    return x == y
+print(A.split('results/')[-1], 'rows', len(a), 'feasible', int(a.feasible.sum()), '->', int(b.feasible.sum()))
+n = 0
+for i in a.index:
+    d = [c for c in cols if not same(a.loc[i, c], b.loc[i, c])]
+    if d:
+        n += 1
+        dv = 'dv_total_ms' if 'dv_total_ms' in a else None
+        print(f"  {i[0]} {i[2]} dep {i[3]}: feasible {a.loc[i,'feasible']}->{b.loc[i,'feasible']}, dV {a.loc[i,dv]:.6f} -> {b.loc[i,dv]:.6f} m/s; "
+              f"{len(d)} columns differ: {d[:6]}")
+print('  rows differing:', n)
+if 't_dv2_days' in b:
+    f = b[b.feasible]
+    print('  feasible rows with t_dv2 >= tof:', int((f.t_dv2_days >= f.tof_days).sum()))
