@@ -11,6 +11,8 @@ import numpy as np, pandas as pd
 from neoflyby.config import load_config
 from neoflyby.refine import stage as rs
 
+if len(sys.argv) < 3:
+    sys.exit(__doc__)
 old, new = sys.argv[1], sys.argv[2]
 cfg = load_config(sys.argv[3] if len(sys.argv) > 3 else 'config/config.yaml')
 K = ['designation', 'ca_tdb_jd', 'lpoint', 'departure_index']

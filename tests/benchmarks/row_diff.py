@@ -5,6 +5,8 @@ Usage: python tests/benchmarks/row_diff.py OLD.parquet NEW.parquet
 """
 import sys
 import pandas as pd, numpy as np
+if len(sys.argv) < 3:
+    sys.exit(__doc__)
 A, B = sys.argv[1], sys.argv[2]
 a = pd.read_parquet(A); b = pd.read_parquet(B)
 k = ['designation', 'ca_tdb_jd', 'lpoint', 'departure_index']
