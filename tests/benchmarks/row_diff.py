@@ -2,6 +2,7 @@
 timers: the row-level companion of `neoflyby diff`, which compares within tolerances.
 
 Usage: python tests/benchmarks/row_diff.py OLD.parquet NEW.parquet
+(both keyed by designation, ca_tdb_jd, lpoint, departure_index, with feasible and dv_total_ms)
 """
 import sys
 import pandas as pd, numpy as np
@@ -27,8 +28,7 @@ for i in a.index:
     d = [c for c in cols if not same(a.loc[i, c], b.loc[i, c])]
     if d:
         n += 1
-        dv = 'dv_total_ms' if 'dv_total_ms' in a else None
-        print(f"  {i[0]} {i[2]} dep {i[3]}: feasible {a.loc[i,'feasible']}->{b.loc[i,'feasible']}, dV {a.loc[i,dv]:.6f} -> {b.loc[i,dv]:.6f} m/s; "
+        print(f"  {i[0]} {i[2]} dep {i[3]}: feasible {a.loc[i,'feasible']}->{b.loc[i,'feasible']}, dV {a.loc[i,'dv_total_ms']:.6f} -> {b.loc[i,'dv_total_ms']:.6f} m/s; "
               f"{len(d)} columns differ: {d[:6]}")
 print('  rows differing:', n)
 if 't_dv2_days' in b:
