@@ -9,6 +9,10 @@ resources:
   parallel_threads: 1       # threads of the reach screen and the tours census; 1 on 2 cores (a 2-thread job waits for both cores to be free)
   background_threads: 1     # threads of the parallel rules off it (LIDAR, mass Monte Carlo, mass fits): the other core stays with the chain
 
+memo:
+  enabled: true             # reuse design, refinement and navigation rows across runs (neoflyby.rowmemo)
+  dir: resources/rowmemo    # content-addressed entries; deleting the folder only costs recomputation
+
 ingest:
   source: snapshot          # snapshot (offline files) | live (CNEOS, SBDB, Horizons, NEODyS, MPC)
   cache_dir: resources/cache
@@ -87,8 +91,11 @@ prune:
   moid_grid: 96             # grid points of the MOID search (per revolution of orbit 1)
 
 impulsive:
-  dv_max_ms: 80
+  dv_max_ms: 80             # budget and TOF limit: filters over the search rows (rules impulsive_cr3bp, impulsive_ephemeris)
   tof_max_days: 150
+  search_dv_ceiling_ms: 100 # the searches reach these, so any budget / limit below them is a filter (studies: 60-100 m/s, 100-150 d)
+  search_tof_ceiling_days: 150
+  tof_levels_days: [100, 110, 120, 130, 140]   # the CR3BP search also keeps its cheapest design within each of these TOFs
   miss_max_km: 1.0          # a feasible row's re-propagated miss must be below this
   ga_pop_size: 20           # NSGA-II over (t_dv2, |dv1|, |dv2|)
   ga_n_gen: 10

@@ -4,6 +4,7 @@ import pandas as pd
 
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.navigation import stage as ns
+from neoflyby.rowmemo import RowMemo
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
@@ -20,9 +21,10 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
     eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
     log.info("read %d cases in batch %d/%d", len(cases), sm.params.batch, sm.params.n_batches)
     frames = []
+    memo = RowMemo(sm.params.memo_dir or None, f"navigation_{mode}", ns.memo_settings(p), code=[ns.__file__])
     if len(cases) and mode == "baseline":
         out = ns.montecarlo_rows(cases, post, eph, cat, p, p["strategies"], p["runs"], p["vlim"], p["dv_budget_ms"],
-                                 p["seed"])
+                                 p["seed"], memo=memo)
         frames.append(out)
     elif len(cases):
         sc = p["scenarios"]
@@ -33,7 +35,7 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
         references = {}  # each case's reference trajectory and flyby covariance, built once over the scenarios
         for name, vlim, budget, dop in todo:
             rows = ns.montecarlo_rows(cases, post, eph, cat, p, ["two_tcm"], runs, vlim, budget, p["seed"], dop,
-                                      label=name, cache=references)
+                                      label=name, cache=references, memo=memo)
             oc = ns.outcome(rows, ground, p["accurate_km"], p["large_apriori_km"], p["max_over_budget_share"])
             oc.insert(0, "scenario", name)
             frames.append(oc)
@@ -41,6 +43,7 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
     out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
         columns=["designation", "ca_tdb_jd", "lpoint", "case", "strategy"] if mode == "baseline"
         else ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome"])
+    log.info(memo.summary())
     if mode == "baseline" and len(out):
         for (st,), g in out[out["visible"].astype(bool)].groupby(["strategy"]):
             log.info("%s: median B-plane 3-sigma semi-major %.0f km over %d cases", st,
@@ -48,5 +51,5 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
     write_parquet(out, sm.output[0], provenance(f"navigation_{mode}", p, {
         "impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
         "ground_campaign": read_meta(sm.input.ground).get("config_sha256")},
-        counts={"rows": len(out)}, batch=sm.params.batch, n_batches=sm.params.n_batches))
+        counts={"rows": len(out), **memo.counts()}, batch=sm.params.batch, n_batches=sm.params.n_batches))
     log.info("wrote %s", sm.output[0])

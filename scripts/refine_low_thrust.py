@@ -5,6 +5,7 @@ from neoflyby.ingest.stage import batch_interleaved
 from neoflyby.refine import low_thrust_stage
 from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.rowmemo import RowMemo
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
@@ -20,8 +21,12 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
     log.info("read %s: %d feasible impulsive rows in batch %d/%d", sm.input.impulsive, len(part), p.batch,
              p.n_batches)
     settings = dict(p.settings)
+    memo_cfg = {"settings": dict(p.settings), "ephemeris_model": dict(p.ephemeris_model), "mu": p.mu,
+                "length_unit_km": p.length_unit_km}
+    memo = RowMemo(p.memo_dir or None, f"low_thrust_{model}", memo_cfg, code=[low_thrust_stage.__file__])
     out = low_thrust_stage.low_thrust_rows(part, model, dep, eph, p.mu, p.length_unit_km, settings,
-                                           dict(p.ephemeris_model), settings["seed"]) if len(part) else part.iloc[:0]
+                                           dict(p.ephemeris_model), settings["seed"], memo=memo) if len(part) else part.iloc[:0]
+    log.info(memo.summary())
     n_ok = int(out["feasible"].sum()) if len(out) else 0
     n_sub = int(out["subopt_feasible"].sum()) if len(out) else 0
     if len(out):
@@ -39,5 +44,5 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
            "upstream": read_meta(sm.input.impulsive).get("config_sha256")}
     write_parquet(out, sm.output[0], provenance(f"low_thrust_{model}", cfg, {"impulsive": sm.input.impulsive},
                                                 counts={"candidates": len(out), "subopt_feasible": n_sub,
-                                                        "feasible": n_ok}, batch=p.batch, n_batches=p.n_batches))
+                                                        "feasible": n_ok, **memo.counts()}, batch=p.batch, n_batches=p.n_batches))
     log.info("wrote %s", sm.output[0])

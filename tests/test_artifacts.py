@@ -49,7 +49,8 @@ def test_gather_rules_are_generated_from_the_registry():
     text = (ROOT / "workflow" / "rules" / "gather.smk").read_text()
     assert "_artifacts.sharded()" in text and "sort_by=list(_art.sort_by)" in text
     names = {a.rule_name for a in A.sharded()}
-    assert names == {"cad_crosscheck", "close_approaches", "ephemerides", "covariances", "impulsive_cr3bp", "impulsive_ephemeris",
+    assert names == {"cad_crosscheck", "close_approaches", "ephemerides", "covariances", "impulsive_cr3bp_search",
+                     "impulsive_ephemeris_search",
                      "low_thrust", "montecarlo", "nav_scenarios", "sequences"}
     for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
         defined = set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))

@@ -369,11 +369,12 @@ def test_screened_candidates_get_an_infeasible_row_without_a_search():
     reach_rows = cands[KEY].assign(reach_km=[4.0e6, 5.0e6], reach_gap_km=[1.0e5, 1.0e5], reach_ratio=[40.0, 50.0],
                                    screened=True)
     eph = pd.DataFrame(columns=["designation", "ca_tdb_jd", "tdb_jd"])
-    p = {"dv_max_ms": 80.0, "tof_max_days": 150.0}
+    p = {"search_dv_ceiling_ms": 100.0, "search_tof_ceiling_days": 150.0, "tof_levels_days": [120.0]}
     out = design_cr3bp(cr3bp_batch(cands, reach_rows, 1, 0), pd.DataFrame({"lpoint": [], "departure_index": []}),
                        eph, p, MU, L, (0, 1e9))
-    assert list(out["reason"]) == [SCREENED, SCREENED] and not out["feasible"].any()
-    assert list(out["n_eval"]) == [0, 0] and list(out["reach_ratio"]) == [40.0, 50.0]
+    assert list(out["reason"]) == [SCREENED] * 4 and not out["feasible"].any()
+    assert list(out["tof_level_days"]) == [120.0, 150.0, 120.0, 150.0]
+    assert list(out["n_eval"]) == [0] * 4 and list(out["reach_ratio"]) == [40.0, 40.0, 50.0, 50.0]
     assert "screened" not in out.columns
 
 
@@ -382,3 +383,89 @@ def test_reach_cloud_does_not_depend_on_the_thread_count(departure):
     a = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=1)
     b = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=2)
     assert np.array_equal(a.points, b.points) and a.gap == b.gap
+
+
+def test_tof_levels_each_hold_a_flown_design_within_the_level(departure):
+    """The search to the ceiling (search.design_levels) stores, per TOF level, a design whose re-propagated
+    flight meets the asteroid within 1 km with a TOF inside the level; a shorter level never costs less, and
+    the ceiling's design is the one search.design finds with the same seed. The constructed flyby needs 110 d
+    at 30 m/s; its straight track can be met earlier at another epoch, for more dV."""
+    st, P = _constructed(departure)
+    levels = [100.0 / U["T_days"], 105.0 / U["T_days"]]
+    out = search.design_levels(st, 8, 3, 7, 2.0, True, polish_basins=2, tof_levels=levels)
+    best, _ = search.design(st, 8, 3, 7, 2.0, True, polish_basins=2)
+    assert len(out) == 3 and out[-1][0].total_ms == best.total_ms and out[-1][0].tof == best.tof
+    costs = []
+    for (sol, info), lv in zip(out, levels + [st.tof_max]):
+        assert sol is not None, lv * U["T_days"]
+        assert sol.tof <= lv * (1 + 1e-9)
+        Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+        _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, Pt)
+        assert miss * L < 1.0
+        costs.append(sol.total_ms)
+    assert costs[0] >= costs[1] - 1e-9 >= costs[2] - 2e-9
+    assert out[-1][0].tof * U["T_days"] > 105.0   # both levels bind: their designs are other ones
+    assert costs[0] > costs[1] + 0.01 and costs[1] > costs[2] + 0.01
+
+
+def _search_rows():
+    import pandas as pd
+
+    rows = []
+    # A: cheapest 50 m/s at 140 d; 70 m/s at 120 d; none within 100 d
+    for lv, dv, tof, ok in ((100.0, np.nan, np.nan, False), (120.0, 70.0, 118.0, True), (150.0, 50.0, 140.0, True)):
+        rows.append({"designation": "A", "ca_tdb_jd": 1.0, "lpoint": "L1", "departure_index": 0, "tof_level_days": lv,
+                     "feasible": ok, "reason": "" if ok else "no converged trajectory below the search ceiling",
+                     "dv_total_ms": dv, "tof_days": tof})
+    # B: 85 m/s at 90 d at every level
+    for lv in (100.0, 120.0, 150.0):
+        rows.append({"designation": "B", "ca_tdb_jd": 2.0, "lpoint": "L2", "departure_index": 3, "tof_level_days": lv,
+                     "feasible": True, "reason": "", "dv_total_ms": 85.0, "tof_days": 90.0})
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("dv_max, tof_max, feasible_a, feasible_b, level", [
+    (80.0, 150.0, True, False, 150.0), (90.0, 150.0, True, True, 150.0), (60.0, 150.0, True, False, 150.0),
+    (45.0, 150.0, False, False, 150.0), (80.0, 120.0, True, False, 120.0), (60.0, 120.0, False, False, 120.0),
+    (90.0, 135.0, True, True, 120.0), (90.0, 100.0, False, True, 100.0)])
+def test_budget_and_tof_limit_select_search_rows(dv_max, tof_max, feasible_a, feasible_b, level):
+    from neoflyby.impulsive.stage import select_designs
+
+    out = select_designs(_search_rows(), dv_max, tof_max)
+    assert list(out["designation"]) == ["A", "B"]
+    assert list(out["tof_level_days"]) == [level, level]
+    assert list(out["feasible"]) == [feasible_a, feasible_b]
+    assert list(out["ceiling_feasible"]) == [level != 100.0, True]
+    a = out.iloc[0]
+    if a["ceiling_feasible"] and not a["feasible"]:
+        assert "above the budget impulsive.dv_max_ms" in a["reason"]
+    assert (out.loc[out["feasible"], "dv_total_ms"] <= dv_max).all()
+    assert (out.loc[out["feasible"], "tof_days"] <= tof_max).all()
+
+
+def test_tof_limit_outside_the_levels_is_refused():
+    from neoflyby.impulsive.stage import select_designs
+
+    with pytest.raises(ValueError, match="above the search ceiling"):
+        select_designs(_search_rows(), 80.0, 160.0)
+    with pytest.raises(ValueError, match="below the shortest searched level"):
+        select_designs(_search_rows(), 80.0, 90.0)
+    rows = _search_rows()
+    with pytest.raises(ValueError, match="duplicate candidates"):
+        select_designs(__import__("pandas").concat([rows, rows.iloc[[2]]]), 80.0, 150.0)
+
+
+def test_ephemeris_selection_keeps_the_cr3bp_feasible_rows_only():
+    import pandas as pd
+    from neoflyby.impulsive.stage import select_designs, select_ephemeris
+
+    cr = select_designs(_search_rows(), 80.0, 150.0)        # A feasible, B over the budget
+    eph = pd.DataFrame({"designation": ["A", "B"], "ca_tdb_jd": [1.0, 2.0], "lpoint": ["L1", "L2"],
+                        "departure_index": [0, 3], "feasible": [True, True], "reason": ["", ""],
+                        "dv_total_ms": [79.0, 84.0], "tof_days": [140.2, 90.1]})
+    out = select_ephemeris(eph, cr, 80.0, 150.0)
+    assert list(out["designation"]) == ["A"] and out["feasible"].all()
+    out = select_ephemeris(eph.assign(dv_total_ms=[81.0, 84.0]), cr, 80.0, 150.0)
+    assert not out["feasible"].any() and out["ceiling_feasible"].all()
+    with pytest.raises(ValueError, match="no ephemeris-model search row"):
+        select_ephemeris(eph.iloc[[1]], cr, 80.0, 150.0)

@@ -15,7 +15,7 @@ def _imp(n=6, seed=0):
     return pd.DataFrame({
         "designation": [f"2019 A{i}" for i in range(n)], "ca_tdb_jd": 2458800.5 + np.arange(n) * 10.0,
         "lpoint": ["L1", "L2"] * (n // 2), "departure_index": np.arange(n) % 3,
-        "feasible": [True] * n, "dv_total_ms": rng.uniform(1, 80, n), "tof_days": rng.uniform(50, 150, n),
+        "feasible": [True] * n, "ceiling_feasible": [True] * n, "dv_total_ms": rng.uniform(1, 80, n), "tof_days": rng.uniform(50, 150, n),
         "miss_km": rng.uniform(0, 1, n), "v_flyby_kms": rng.uniform(1, 20, n),
         "reason": [""] * n, "imp_t_days": [list(rng.uniform(0, 1, 3)) for _ in range(n)], "solve_wall_s": rng.uniform(0, 9, n),
     })

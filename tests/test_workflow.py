@@ -455,8 +455,9 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
     r = _smk(wd, p2, "-n")
     assert _planned_rules(r.stdout + r.stderr) == {"targets", "ephemerides_batch", "ephemerides",
                                                    "covariances_batch", "covariances", "prune", "impulsive_reach",
-                                                   "impulsive_cr3bp_batch",
+                                                   "impulsive_cr3bp_batch", "impulsive_cr3bp_search",
                                                    "impulsive_cr3bp", "impulsive_ephemeris_batch",
+                                                   "impulsive_ephemeris_search",
                                                    "impulsive_ephemeris", "flyby_catalogue", "multi_impulse",
                                                    "quasi_impulsive", "low_thrust_batch", "low_thrust",
                                                    "refine_summary", "ground_campaign", "montecarlo_batch",
@@ -464,15 +465,36 @@ def test_changing_h_max_reruns_targets_and_downstream_only(run):
                                                    "all"}
 
 
-def test_command_line_config_reruns_the_stage_and_downstream_only(run):
+DOWNSTREAM_OF_DESIGNS = {"flyby_catalogue", "multi_impulse", "quasi_impulsive", "low_thrust_batch", "low_thrust",
+                         "refine_summary", "ground_campaign", "montecarlo_batch", "montecarlo",
+                         "nav_scenarios_batch", "nav_scenarios", "report", "all"}
+
+
+def test_a_budget_change_reruns_no_search(run):
+    """The dV budget is a filter over the search to the ceiling (issue 32 point 2): the searches and the reach
+    screen stay, the selection rules and what reads them rerun (their rows served by the row memo)."""
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--config", "impulsive={dv_max_ms: 90}")
-    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_reach", "impulsive_cr3bp_batch", "impulsive_cr3bp",
-                                                   "impulsive_ephemeris_batch", "impulsive_ephemeris", "flyby_catalogue",
-                                                   "multi_impulse", "quasi_impulsive", "low_thrust_batch",
-                                                   "low_thrust", "refine_summary", "ground_campaign",
-                                                   "montecarlo_batch", "montecarlo", "nav_scenarios_batch",
-                                                   "nav_scenarios", "report", "all"}
+    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp", "impulsive_ephemeris"} | DOWNSTREAM_OF_DESIGNS
+
+
+def test_a_tof_limit_change_reruns_only_the_ephemeris_batches(run):
+    """A TOF limit selects another level of the CR3BP search rows; the ephemeris-model search designs the rows
+    of that level (again: the memo serves those whose CR3BP design is the same), the CR3BP search stays."""
+    wd, p, _ = run
+    r = _smk(wd, p, "-n", "--config", "impulsive={tof_max_days: 120}")
+    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp", "impulsive_ephemeris_batch",
+                                                   "impulsive_ephemeris_search", "impulsive_ephemeris"} \
+        | DOWNSTREAM_OF_DESIGNS
+
+
+def test_a_search_key_reruns_the_search_and_downstream_only(run):
+    wd, p, _ = run
+    r = _smk(wd, p, "-n", "--config", "impulsive={ga_n_gen: 4}")
+    assert _planned_rules(r.stdout + r.stderr) == {"impulsive_cr3bp_batch",
+                                                   "impulsive_cr3bp_search", "impulsive_cr3bp",
+                                                   "impulsive_ephemeris_batch", "impulsive_ephemeris_search",
+                                                   "impulsive_ephemeris"} | DOWNSTREAM_OF_DESIGNS
 
 
 @pytest.mark.parametrize("rule", ["catalog", "close_approaches_batch", "halo", "manifolds", "prune",
@@ -529,3 +551,64 @@ def test_query_commands_answer_from_the_finished_run(run, capsys, tmp_path):
     assert "not a target" in capsys.readouterr().err
     assert cli.main(["flybys", "--results", str(tmp_path / "none")]) == 2
     assert "no results directory" in capsys.readouterr().err
+
+
+def _memo_lines(wd) -> list[str]:
+    return [line for f in sorted((wd / "logs").rglob("*.log")) for line in f.read_text().splitlines()
+            if "row memo" in line]
+
+
+def _same_tables(a, b, names):
+    """The named artifacts of two results directories are equal, wall-clock timers aside."""
+    for rel in names:
+        x, y = pd.read_parquet(a / rel), pd.read_parquet(b / rel)
+        cols = [c for c in x.columns if "_wall_s" not in c]
+        pd.testing.assert_frame_equal(x[cols], y[cols], check_exact=True, obj=rel)
+
+
+def test_a_budget_what_if_and_back_reuses_every_row(run, tmp_path):
+    """A budget change and its reversal (issue 32 points 2-3): no search reruns, every refinement and navigation
+    row that the first run computed is served by the row memo, and back at the original budget the artifacts
+    equal the original run's."""
+    import shutil
+
+    wd, p, _ = run
+    before = tmp_path / "before"
+    shutil.copytree(wd / "results", before)
+    r = _smk(wd, p, "--config", "impulsive={dv_max_ms: 90}")
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = _smk(wd, p)
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = [ln for ln in _memo_lines(wd) if "impulsive_" not in ln]   # the searches did not run again
+    assert lines and all(" 0 computed" in ln for ln in lines), "\n".join(lines)
+    _same_tables(before, wd / "results", ["impulsive/cr3bp.parquet", "impulsive/ephemeris.parquet",
+                                          "refine/low_thrust_cr3bp.parquet", "refine/quasi_impulsive_ephemeris.parquet",
+                                          "navigation/montecarlo.parquet", "navigation/scenarios.parquet"])
+
+
+def test_damaged_memo_entries_are_named_and_recomputed_to_the_same_artifacts(run, tmp_path):
+    """A truncated and a tampered row-memo entry are detected by their checksum, named in the rule's log and
+    recomputed; the artifact equals the one built from sound entries."""
+    import shutil
+
+    wd, p, _ = run
+    entries = sorted((wd / "resources" / "rowmemo" / "multi_impulse_cr3bp").rglob("*.json"))
+    assert len(entries) >= 2
+    before = tmp_path / "multi_impulse_cr3bp.parquet"
+    shutil.copy(wd / "results/refine/multi_impulse_cr3bp.parquet", before)
+    raw = entries[0].read_bytes()
+    entries[0].write_bytes(raw[: len(raw) // 3])
+    raw = entries[1].read_bytes()
+    i = raw.index(b'"dv_total_ms":') + len(b'"dv_total_ms":')
+    entries[1].write_bytes(raw[:i] + (b"9" if raw[i:i + 1] != b"9" else b"8") + raw[i + 1:])
+    r = _smk(wd, p, "--forcerun", "multi_impulse", "--until", "multi_impulse")
+    assert r.returncode == 0, r.stderr[-3000:]
+    log = (wd / "logs/refine/multi_impulse_cr3bp.log").read_text()
+    for e in entries[:2]:
+        assert f"entry {e.stem} rejected and recomputed" in log
+    assert "2 bad entries recomputed" in log
+    x, y = pd.read_parquet(before), pd.read_parquet(wd / "results/refine/multi_impulse_cr3bp.parquet")
+    pd.testing.assert_frame_equal(x, y, check_exact=True)
+    # the rewritten entries are sound again
+    r = _smk(wd, p, "--forcerun", "multi_impulse", "--until", "multi_impulse")
+    assert r.returncode == 0 and "0 bad entries recomputed" in (wd / "logs/refine/multi_impulse_cr3bp.log").read_text()

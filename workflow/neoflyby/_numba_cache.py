@@ -63,10 +63,9 @@ def _package_imports(path: Path) -> set[Path]:
     return out
 
 
-def compiled_sources() -> list[Path]:
-    """Modules that use numba and, transitively, the package modules they import."""
-    todo = [p.resolve() for p in PKG.rglob("*.py") if "numba" in p.read_text(errors="replace")
-            and p.resolve() != Path(__file__).resolve()]
+def import_closure(paths) -> list[Path]:
+    """The modules at ``paths`` and, transitively, every package module they import (sorted, resolved)."""
+    todo = [Path(p).resolve() for p in paths]
     seen: set[Path] = set()
     while todo:
         p = todo.pop()
@@ -75,6 +74,12 @@ def compiled_sources() -> list[Path]:
         seen.add(p)
         todo.extend(_package_imports(p) - seen)
     return sorted(seen)
+
+
+def compiled_sources() -> list[Path]:
+    """Modules that use numba and, transitively, the package modules they import."""
+    return import_closure(p for p in PKG.rglob("*.py") if "numba" in p.read_text(errors="replace")
+                          and p.resolve() != Path(__file__).resolve())
 
 
 def _digest(paths) -> str:

@@ -94,6 +94,11 @@ _MASS = {"est_mass_kg": "kg", "flyby_km": "km", "model_dev_mm": "mm", "signal_mm
 _SENS = {"flyby_km": "km", "most_likely_km": "km", "true_mass_kg": "kg"}
 _APPROACH = {"days_before": "day", "distance_km": "km", "high_axis_min_km": "km", "signal_hz_px": "photons/s/pixel"}
 _IO = {"argp_deg": "deg (longitude of perihelion, i = 0)", "moid_au": "au", "ra_au": "au", "rp_au": "au"}
+_IMP_UNITS = {"departure_tdb_jd": "TDB Julian date", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes",
+              "dv1_syn_x_ms": "m/s, synodic axes", "dv_total_ms": "m/s", "miss_km": "km", "tof_days": "day",
+              "v_flyby_kms": "km/s"}
+_EPH_UNITS = {"dep_x_km": "km, heliocentric ECLIPJ2000", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes",
+              "dv_total_ms": "m/s", "miss_km": "km", "tof_days": "day", "v_flyby_kms": "km/s"}
 _ELEM = ("epoch_tdb_jd", "a_au", "e", "i_deg", "node_deg", "peri_deg", "M_deg", "H")
 
 REGISTRY: tuple[Artifact, ...] = (
@@ -164,21 +169,30 @@ REGISTRY: tuple[Artifact, ...] = (
              "departure point, and whether the screen skips its search", keys=PLAN_KEYS,
              units={"reach_km": "km", "reach_gap_km": "km", "reach_ratio": "dimensionless"},
              required=("reach_km", "reach_gap_km", "reach_ratio", "screened")),
-    Artifact("impulsive_cr3bp", "results/impulsive/cr3bp.parquet", "impulsive",
-             "impulsive flyby design per candidate, CR3BP", keys=PLAN_KEYS, sort_by=PLAN_SORT,
-             units={"departure_tdb_jd": "TDB Julian date", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes",
-                    "dv1_syn_x_ms": "m/s, synodic axes", "dv_total_ms": "m/s", "miss_km": "km", "tof_days": "day",
-                    "v_flyby_kms": "km/s"},
+    Artifact("impulsive_cr3bp_search", "results/impulsive/cr3bp_search.parquet", "impulsive",
+             "CR3BP search to the ceiling (impulsive.search_dv_ceiling_ms, search_tof_ceiling_days): per candidate "
+             "and TOF level the cheapest design; feasible = converged, re-propagated and departing in the window",
+             keys=PLAN_KEYS + ("tof_level_days",), sort_by=PLAN_SORT + ("tof_level_days",),
+             units={**_IMP_UNITS, "tof_level_days": "day"},
              required=("feasible", "reason", "dv_total_ms", "tof_days", "miss_km", "v_flyby_kms"),
-             shards="results/impulsive/shards/cr3bp_{batch}.parquet",
+             shards="results/impulsive/shards/cr3bp_search_{batch}.parquet",
+             n_shards=("impulsive.n_batches",)),
+    Artifact("impulsive_cr3bp", "results/impulsive/cr3bp.parquet", "impulsive",
+             "impulsive flyby design per candidate, CR3BP: the search rows under impulsive.dv_max_ms and "
+             "tof_max_days", keys=PLAN_KEYS, sort_by=PLAN_SORT, units={**_IMP_UNITS, "tof_level_days": "day"},
+             required=("feasible", "reason", "ceiling_feasible", "dv_total_ms", "tof_days", "miss_km",
+                       "v_flyby_kms")),
+    Artifact("impulsive_ephemeris_search", "results/impulsive/ephemeris_search.parquet", "impulsive",
+             "ephemeris-model search to the ceiling per CR3BP row feasible there (at the TOF limit's level)",
+             keys=PLAN_KEYS, sort_by=PLAN_SORT, units=_EPH_UNITS,
+             required=("feasible", "reason", "dv_total_ms", "tof_days", "miss_km", "v_flyby_kms"),
+             shards="results/impulsive/shards/ephemeris_search_{batch}.parquet",
              n_shards=("impulsive.n_batches",)),
     Artifact("impulsive_ephemeris", "results/impulsive/ephemeris.parquet", "impulsive",
-             "impulsive flyby design per CR3BP-feasible row, ephemeris model", keys=PLAN_KEYS, sort_by=PLAN_SORT,
-             units={"dep_x_km": "km, heliocentric ECLIPJ2000", "dv1_in_x_ms": "m/s, ECLIPJ2000 axes",
-                    "dv_total_ms": "m/s", "miss_km": "km", "tof_days": "day", "v_flyby_kms": "km/s"},
-             required=("feasible", "reason", "dv_total_ms", "tof_days", "miss_km", "v_flyby_kms"),
-             shards="results/impulsive/shards/ephemeris_{batch}.parquet",
-             n_shards=("impulsive.n_batches",)),
+             "impulsive flyby design per CR3BP-feasible row, ephemeris model, under impulsive.dv_max_ms and "
+             "tof_max_days", keys=PLAN_KEYS, sort_by=PLAN_SORT, units=_EPH_UNITS,
+             required=("feasible", "reason", "ceiling_feasible", "dv_total_ms", "tof_days", "miss_km",
+                       "v_flyby_kms")),
     # flyby catalogue (01 section 4.2)
     Artifact("flyby_catalogue", "results/flyby_catalogue/per_asteroid.parquet", "flyby_catalogue",
              "per (model, asteroid encounter, L-point): cheapest and fastest flyby over the departure points",

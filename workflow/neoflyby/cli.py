@@ -438,7 +438,8 @@ def _run_rows(a):
     from .flyby_catalogue import view
 
     try:
-        return view.flyby_rows(a.results)
+        return view.flyby_rows(a.results, getattr(a, "dv_max", None), getattr(a, "tof_max", None),
+                               notes=getattr(a, "notes", None))
     except view.RunIncomplete as exc:
         print(f"neoflyby {a.command}: {exc}", file=sys.stderr)
         return None
@@ -447,16 +448,21 @@ def _run_rows(a):
 def _cmd_flybys(a) -> int:
     from .flyby_catalogue import view
 
+    a.notes = []
     df = _run_rows(a)
     if df is None:
         return 2
     out = view.select(df, a.lpoint, a.year, a.dv_max, a.model, a.asteroid)
+    if a.tof_max is not None:
+        out = out[out["tof_days"] <= a.tof_max + 1e-6].reset_index(drop=True)
     out = out.sort_values(a.sort, kind="mergesort").reset_index(drop=True) if a.sort else out
     if a.limit:
         out = out.head(a.limit)
     _emit(out, a)
     if not (a.json or a.csv):
         print(f"{len(out)} of {len(df)} feasible designs in {a.results}", file=sys.stderr)
+    for n in a.notes:
+        print(f"note: {n}", file=sys.stderr)
     return 0
 
 
@@ -579,7 +585,11 @@ def build_parser() -> argparse.ArgumentParser:
     fl.add_argument("--results", default="results", help="results directory of a pipeline run")
     fl.add_argument("--lpoint", choices=["L1", "L2"], default=None)
     fl.add_argument("--year", type=_count(1900), default=None, help="encounter year (UTC)")
-    fl.add_argument("--dv-max", type=_positive, default=None, help="largest total dV (m/s)")
+    fl.add_argument("--dv-max", type=_positive, default=None,
+                    help="largest total dV (m/s); above the run's budget, up to its search ceiling, answered from "
+                         "the stored search rows without a rerun")
+    fl.add_argument("--tof-max", type=_positive, default=None,
+                    help="longest TOF (days), answered at the longest searched TOF level not above it")
     fl.add_argument("--model", choices=["cr3bp", "ephemeris"], default=None)
     fl.add_argument("--asteroid", default=None, help="designation, name or number")
     fl.add_argument("--sort", choices=["dv_ms", "tof_days", "v_flyby_kms", "ca_tdb_jd", "designation"], default=None)

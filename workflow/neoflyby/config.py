@@ -157,6 +157,12 @@ def _dates(cfg: dict) -> tuple[dict, list[str]]:
 
 # (first key, second key, rule, what is expected) - values of both keys are passed to the rule
 CROSS_RULES = [
+    ("impulsive.dv_max_ms", "impulsive.search_dv_ceiling_ms", lambda a, b: a <= b,
+     "the dV budget selects designs of a search to the ceiling, so it cannot exceed the ceiling"),
+    ("impulsive.tof_max_days", "impulsive.search_tof_ceiling_days", lambda a, b: a <= b,
+     "the TOF limit selects designs of a search to the ceiling, so it cannot exceed the ceiling"),
+    ("impulsive.tof_max_days", "impulsive.tof_levels_days", lambda a, b: any(x <= a + 1e-9 for x in b),
+     "the TOF limit is answered at the longest searched level not above it: add a level <= tof_max_days"),
     ("window.start_utc", "window.end_utc", lambda a, b: a < b, "the window must end after it starts"),
     ("mass.flyby.fit.log10_min", "mass.flyby.fit.log10_max", lambda a, b: a < b,
      "the mass fit's lower log10 bound must be below its upper bound"),
@@ -272,6 +278,7 @@ def validate_config(config: dict) -> dict:
     if not msgs:
         msgs = _derive(config)
     if not msgs:
+        _fill_defaults(config, schema())   # the cross-field rules see the keys a configuration leaves to defaults
         jd, date_errs = _dates(config)
         msgs = date_errs + _cross(config, jd)
     if msgs:

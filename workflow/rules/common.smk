@@ -15,8 +15,8 @@ RULE_PRIORITY = {
     "catalog": 1009, "close_approaches_batch": 1006, "halo": 958, "close_approaches": 937, "targets": 936,
     "ephemerides_batch": 935, "departures": 928, "ephemerides": 925, "manifolds": 925, "prune": 923,
     "impulsive_reach": 820, "impulsive_cr3bp_batch": 703, "tours_catalog": 647, "initial_orbits": 644,
-    "impulsive_cr3bp": 518, "impulsive_ephemeris_batch": 518, "sequences_batch": 423, "sequences": 387,
-    "reference_tour": 386, "impulsive_ephemeris": 322, "low_thrust_batch": 321, "covariances_batch": 290,
+    "impulsive_cr3bp_search": 518, "impulsive_cr3bp": 518, "impulsive_ephemeris_batch": 518, "sequences_batch": 423, "sequences": 387,
+    "reference_tour": 386, "impulsive_ephemeris_search": 322, "impulsive_ephemeris": 322, "low_thrust_batch": 321, "covariances_batch": 290,
     "covariances": 277, "ground_campaign": 276, "montecarlo_batch": 270, "multi_impulse": 269,
     "nav_scenarios_batch": 256, "lidar": 229, "mass_sensitivity": 210, "mass_estimates": 57,
     "quasi_impulsive": 47, "low_thrust": 38, "refine_summary": 37, "flyby_catalogue": 27, "approach": 19,
@@ -35,6 +35,14 @@ def shard(name):
 def shard_indices(name):
     """0 .. number of shards - 1 of the sharded artifact `name`, from the config keys the registry names."""
     return list(range(_artifacts.get(name).shard_count(config)))
+
+def search_settings():
+    """The impulsive keys of the searches: all but the budget and the TOF limit that select their rows."""
+    return {k: v for k, v in config["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
+
+def memo_dir():
+    """The row memo's directory (neoflyby.rowmemo), or "" when the memo is off."""
+    return config["memo"]["dir"] if config["memo"]["enabled"] else ""
 
 def propagator_params():
     p = config["propagator"]

@@ -35,6 +35,7 @@ rule montecarlo_batch:
         n_batches=config["navigation"]["n_batches"],
         settings=config["navigation"],
         mode="baseline",
+        memo_dir=memo_dir(),
     threads: 1
     conda:
         "../envs/neoflyby.yaml"
@@ -60,6 +61,7 @@ rule nav_scenarios_batch:
         n_batches=config["navigation"]["n_batches"],
         settings=config["navigation"],
         mode="scenarios",
+        memo_dir=memo_dir(),
     threads: 1
     conda:
         "../envs/neoflyby.yaml"

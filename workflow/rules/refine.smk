@@ -17,6 +17,7 @@ rule multi_impulse:
         ephemeris_model=config["ephemeris_model"],
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
+        memo_dir=memo_dir(),
     conda:
         "../envs/neoflyby.yaml"
     priority: RULE_PRIORITY["multi_impulse"]
@@ -41,6 +42,7 @@ rule quasi_impulsive:
         ephemeris_model=config["ephemeris_model"],
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
+        memo_dir=memo_dir(),
     conda:
         "../envs/neoflyby.yaml"
     priority: RULE_PRIORITY["quasi_impulsive"]
@@ -66,6 +68,7 @@ rule low_thrust_batch:
         ephemeris_model=config["ephemeris_model"],
         mu=config["cr3bp"]["mu"],
         length_unit_km=config["cr3bp"]["length_unit_km"],
+        memo_dir=memo_dir(),
     threads: 1
     conda:
         "../envs/neoflyby.yaml"

@@ -85,7 +85,7 @@ def _tail(cfg: dict, R, n: int) -> None:
 
     p, mu, L = cfg["impulsive"], cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     r, u = p["reach"], units(L)
-    dv_max, tof_max = p["dv_max_ms"] * 1e-3 / u["V_kms"], p["tof_max_days"] / u["T_days"]
+    dv_max, tof_max = p["search_dv_ceiling_ms"] * 1e-3 / u["V_kms"], p["search_tof_ceiling_days"] / u["T_days"]
     grid = np.linspace(0.0, tof_max, int(r["n_t"]))
     ctx = models.make_ctx(params=[mu])
     print(f"tail: {n} further trajectories per departure point (seed stream 'tail')")

@@ -79,19 +79,75 @@ def navigation_classes(mc: pd.DataFrame | None, meta: dict | None) -> pd.DataFra
     return pd.DataFrame(out, columns=cols)
 
 
-def flyby_rows(results: str | Path) -> pd.DataFrame:
+def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | None = None) -> tuple[dict, list]:
+    """The impulsive design tables of both models under a dV budget ``dv_max`` (m/s) and a TOF limit
+    ``tof_max`` (days), and notes on what they leave out. None (or the run's own values) reads the run's
+    tables; other values are answered from the search artifacts, which reach the search ceiling
+    (``impulsive/{cr3bp,ephemeris}_search.parquet``, issue 32 point 2) - with no rerun. The ephemeris-model
+    search covers the CR3BP designs of the run's TOF level only, so another level is answered in the CR3BP
+    alone (a note says which rerun gives the rest)."""
+    from ..impulsive import stage
+    from ..io import read_meta
+
+    cr_path = root / "impulsive/cr3bp.parquet"
+    cfg = read_meta(cr_path).get("config", {}) if cr_path.is_file() else {}
+    run_dv, run_tof = cfg.get("dv_max_ms"), cfg.get("tof_max_days")
+    dv = run_dv if dv_max is None else float(dv_max)
+    tof = run_tof if tof_max is None else float(tof_max)
+    notes = []
+    if run_dv is None or (dv <= run_dv and tof == run_tof):
+        # within the run's own budget and limit its tables hold every row (select() filters a smaller budget)
+        return {m: _read(root, f"impulsive/{m}.parquet") for m in MODELS}, notes
+    search = _read(root, "impulsive/cr3bp_search.parquet")
+    if search is None:
+        raise RunIncomplete(f"{root}: impulsive/cr3bp_search.parquet is missing; the budget and TOF limit of this "
+                            f"run ({run_dv:g} m/s, {run_tof:g} d) are the only ones it can answer")
+    ceiling = float(search["tof_level_days"].max())
+    ceil_dv = float((read_meta(root / "impulsive/cr3bp_search.parquet").get("config", {}).get("settings", {})
+                     .get("search_dv_ceiling_ms", dv)))
+    if dv > ceil_dv + 1e-9:
+        raise RunIncomplete(f"dV {dv:g} m/s is above the run's search ceiling {ceil_dv:g} m/s "
+                            "(impulsive.search_dv_ceiling_ms): rerun with a higher ceiling")
+    try:
+        cr = stage.select_designs(search, dv, tof)
+        same_level = stage.select_level(search["tof_level_days"].unique(), tof) == \
+            stage.select_level(search["tof_level_days"].unique(), run_tof)
+    except ValueError as e:
+        raise RunIncomplete(str(e)) from None
+    out = {"cr3bp": cr, "ephemeris": None}
+    eph = _read(root, "impulsive/ephemeris_search.parquet")
+    if eph is not None and same_level:
+        out["ephemeris"] = stage.select_ephemeris(eph, cr, dv, tof)
+    elif eph is not None:
+        notes.append(f"ephemeris-model designs at the TOF level of {tof:g} d need a rerun: snakemake --config "
+                     f"'impulsive={{tof_max_days: {tof:g}}}' (the row memo serves every unchanged design)")
+    if dv > run_dv:
+        notes.append(f"refinement and navigation columns only for designs within the run's budget {run_dv:g} m/s")
+    if tof < ceiling and tof != run_tof:
+        notes.append(f"TOF limit {tof:g} d answered at the searched level "
+                     f"{stage.select_level(search['tof_level_days'].unique(), tof):g} d")
+    return out, notes
+
+
+def flyby_rows(results: str | Path, dv_max: float | None = None, tof_max: float | None = None,
+               notes: list | None = None) -> pd.DataFrame:
     """Every feasible design of the run (see the module docstring), sorted by encounter, asteroid, L-point,
-    departure point, model. Raises RunIncomplete naming what is missing."""
+    departure point, model; under another budget ``dv_max`` (m/s, up to the search ceiling) or TOF limit
+    ``tof_max`` (days) from the search artifacts (:func:`impulsive_tables`; what that leaves out is appended
+    to ``notes``). Raises RunIncomplete naming what is missing."""
     from ..io import read_meta
 
     root = Path(results)
     check_run(root)
+    tables, why = impulsive_tables(root, dv_max, tof_max)
+    if notes is not None:
+        notes.extend(why)
     tg = _read(root, "ingest/targets.parquet", ["designation", "ca_tdb_jd", "diameter_m", "H"])
     mc = _read(root, "navigation/montecarlo.parquet")
     nav = navigation_classes(mc, read_meta(root / "navigation/montecarlo.parquet") if mc is not None else None)
     parts = []
     for model in MODELS:
-        imp = _read(root, f"impulsive/{model}.parquet")
+        imp = tables[model]
         if imp is None:
             continue
         f = imp[imp["feasible"].astype(bool)].copy()

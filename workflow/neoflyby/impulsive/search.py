@@ -35,7 +35,7 @@ impulses, t_dv2 and TOF are free.
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -340,6 +340,49 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
     tilted directions (:func:`tilted_one_impulse`) as polish starts: the search for optimality is spent only
     where the search for feasibility succeeded (1997 XF11 L1 departure 3: 9.37 -> 0.24 m/s; the scan of
     the unstable direction alone never starts in that family)."""
+    (best, info), = design_levels(st, pop_size, n_gen, seed, one_impulse_step_ms, do_polish, seeds, polish_basins,
+                                  tilt_rad)
+    return best, info
+
+
+def _within(sol: Solution, tof_max: float) -> bool:
+    return sol.tof <= tof_max * (1.0 + 1e-9)
+
+
+def _best_of(cands: list, one):
+    """The cheapest of ``cands``; the one-impulse minimum ``one`` wins a tie (fewer impulses)."""
+    best = min(cands, key=lambda s: s.total_ms)
+    if one is not None and best is not one and one.total_ms <= best.total_ms:
+        best = one
+    return best
+
+
+def _polished(st: Setup, starts: list, best: Solution, info: dict) -> Solution:
+    """The cheapest SLSQP polish (:func:`polish`) of ``starts`` if it beats ``best`` (gain in ``info``)."""
+    pol = [p for p in (polish(st, s) for s in starts) if p is not None and _within(p, st.tof_max)]
+    if pol:
+        p = min(pol, key=lambda s: s.total_ms)
+        if p.total_ms < best.total_ms - 1e-6:
+            info["polish_gain_ms"] = best.total_ms - p.total_ms
+            return p
+    return best
+
+
+def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float,
+                  do_polish: bool = True, seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0,
+                  tof_levels=()) -> list:
+    """The search of :func:`design` once, to the ceiling of ``st`` (its ``dv_max_ms`` and ``tof_max``), and
+    the cheapest design under each TOF level: a list of (best Solution or None, info dict), one per level of
+    ``tof_levels`` (model time units, each <= ``st.tof_max``) and last the ceiling's own.
+
+    The dV budget is a filter over this search (issue 32 point 2): the GA box, the one-impulse scan and the
+    polish all reach the ceiling, so the cheapest design found is the same whatever budget then selects it.
+    A TOF limit shorter than the ceiling is not a filter of the ceiling's best alone - a cheaper design with a
+    longer TOF hides the dearer short one - so each level gets its own minimum from the same search: the
+    converged GA individuals and one-impulse minima whose TOF is within the level, the one-impulse minimum
+    of the corrector capped at the level, and the polish (TOF bounded by the level) from the cheapest basins
+    within it and from the next longer level's best. Levels are solved longest first; a level whose longer
+    neighbour's best already fits reuses it (no work)."""
     t0 = _time.perf_counter()
     ga, n_eval, converged = ga_search(st, pop_size, n_gen, seed, seeds)
     one = one_impulse_min(st, one_impulse_step_ms)
@@ -351,16 +394,42 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
             "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
-        return None, info
-    best = min(cands, key=lambda s: s.total_ms)
-    if one is not None and best is not one and one.total_ms <= best.total_ms:
-        best = one
+        return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]
+    best = _best_of(cands, one)
     if do_polish:
-        pol = [p for p in (polish(st, s) for s in cands) if p is not None]
-        if pol:
-            p = min(pol, key=lambda s: s.total_ms)
-            if p.total_ms < best.total_ms - 1e-6:
-                info["polish_gain_ms"] = best.total_ms - p.total_ms
-                best = p
+        best = _polished(st, cands, best, info)
     info["solve_wall_s"] = _time.perf_counter() - t0
-    return best, info
+    out = [(best, info)]
+    pool = cands + [best]
+    above = best
+    for level in sorted((float(x) for x in tof_levels), reverse=True):
+        t1 = _time.perf_counter()
+        lv = dict(info, polish_gain_ms=0.0, polish_starts=0)
+        if above is not None and _within(above, level):
+            out.append((above, lv))
+            continue
+        sl = replace(st, tof_max=level)
+        one_l = one_impulse_min(sl, one_impulse_step_ms)
+        fit = [s for s in pool + converged if _within(s, level)]
+        starts_l = basins(sl, [s for s in converged if _within(s, level)])[:max(1, int(polish_basins))]
+        lc = ([one_l] if one_l is not None else []) + [s for s in fit if s.source != "ga"] + starts_l
+        pol_starts = lc + ([above] if above is not None else [])
+        lv["polish_starts"] = len(pol_starts)
+        lv["one_impulse_ms"] = one_l.total_ms if one_l else np.nan
+        b = _best_of(lc, one_l) if lc else None
+        if do_polish:
+            pol = [p for p in (polish(sl, s) for s in pol_starts) if p is not None and _within(p, level)]
+            if pol:
+                p = min(pol, key=lambda s: s.total_ms)
+                if b is None or p.total_ms < b.total_ms - 1e-6:
+                    lv["polish_gain_ms"] = (b.total_ms - p.total_ms) if b is not None else np.nan
+                    b = p
+        lv["solve_wall_s"] = _time.perf_counter() - t1
+        out.append((b, lv))
+        if b is not None:
+            pool.append(b)
+        above = b
+    # levels were solved longest first; return them in the caller's order, the ceiling last
+    order = sorted(range(len(tof_levels)), key=lambda i: -float(tof_levels[i]))
+    by_level = {i: out[1 + k] for k, i in enumerate(order)}
+    return [by_level[i] for i in range(len(tof_levels))] + [out[0]]

@@ -34,6 +34,7 @@ from . import reach, search
 from ..constants import STATE_COLS
 from ..flyby_problem import FlybyProblem, synodic_track, synodic_vector_to_inertial
 from ..seeds import candidate_seed
+from ..rowmemo import RowMemo, row_part
 
 log = logging.getLogger("neoflyby")
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
@@ -115,11 +116,13 @@ SCREENED = "outside the sampled reachable region of its departure point (reach s
 def departure_reach(dep: pd.Series, lpoint: str, departure_index: int, p: dict, mu: float, length_unit_km: float,
                     threads: int = 1) -> reach.Reach:
     """The reach cloud of one departure point (halo state ``dep``, synodic non-dimensional) with the
-    ``impulsive`` settings ``p``: budget ``dv_max_ms`` (m/s) and ``tof_max_days`` in model units, the
-    ``reach`` sizes, seeds from ``p['seed']`` and the departure key."""
+    ``impulsive`` settings ``p``: the search ceiling ``search_dv_ceiling_ms`` (m/s) and
+    ``search_tof_ceiling_days`` in model units (the screen serves every budget and TOF limit below them),
+    the ``reach`` sizes, seeds from ``p['seed']`` and the departure key."""
     u, r = units(length_unit_km), p["reach"]
     s0 = dep[list(ND_STATE)].to_numpy(dtype=float)
-    return reach.Reach(s0, mu, p["dv_max_ms"] * 1e-3 / u["V_kms"], p["tof_max_days"] / u["T_days"], r["n_traj"],
+    return reach.Reach(s0, mu, p["search_dv_ceiling_ms"] * 1e-3 / u["V_kms"], p["search_tof_ceiling_days"] / u["T_days"],
+                       r["n_traj"],
                        r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lpoint, departure_index, "cloud"),
                        reach.departure_seed(p["seed"], lpoint, departure_index, "check"), threads=threads)
 
@@ -181,68 +184,172 @@ def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, b
     return pd.concat(parts).sort_values(KEY).reset_index(drop=True)
 
 
-def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
-                 length_unit_km: float, window_tdb_jd) -> pd.DataFrame:
-    """CR3BP rows of the candidates (01 section 4.1). Candidates with reach columns (:func:`cr3bp_batch`) keep
-    them in their rows, and a screened one gets an infeasible row with reason :data:`SCREENED` and no search."""
-    has_reach = "screened" in cands.columns
+NOT_CONVERGED = "no converged trajectory below the search ceiling"
+
+
+def tof_levels(p: dict) -> list:
+    """The TOF levels of the search (days, ascending): ``impulsive.tof_levels_days`` below the ceiling, and the
+    ceiling ``search_tof_ceiling_days`` itself last."""
+    ceil = float(p["search_tof_ceiling_days"])
+    return sorted({float(x) for x in p.get("tof_levels_days", []) if float(x) < ceil}) + [ceil]
+
+
+def _cr3bp_record(c, st, best, info, p: dict, mu: float, length_unit_km: float, window_tdb_jd, level_days: float,
+                  extra: dict) -> dict:
+    """The search row of candidate ``c`` at TOF level ``level_days`` (days) from its cheapest design ``best``
+    (None: nothing converged). ``feasible`` here is the verdict at the search ceiling: re-propagated miss below
+    ``miss_max_km`` and departure inside the window; the budget and the TOF limit are applied later
+    (:func:`select_designs`)."""
     u = units(length_unit_km)
+    if best is None:
+        rec = _blank(c, NOT_CONVERGED)
+        rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")}, **extra, tof_level_days=level_days)
+        return rec
+    best = as_flown(best, st.t0)
+    P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+    sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
+    miss_km = miss_nd * length_unit_km
+    tof_days = best.tof * u["T_days"]
+    t_dep = best.t_enc - tof_days
+    vrel = (sf[3:] - Va * u["T_days"]) * u["V_kms"]
+    dv1_ms = best.dv1 / st.dv_unit
+    dv2_ms = best.dv2 / st.dv_unit
+    reason = ""
+    if miss_km >= p["miss_max_km"]:
+        reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
+    elif best.total_ms > p["search_dv_ceiling_ms"] + 1e-9 or tof_days > level_days + 1e-6:
+        reason = "dV or TOF above the search ceiling"
+    elif not (window_tdb_jd[0] <= t_dep <= window_tdb_jd[1]):
+        reason = "departure epoch outside the window"
+    rec = {k: c[k] for k in KEY}
+    rec.update({
+        "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
+        "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
+        "t_dv2_days": (best.t2 - st.t0) * u["T_days"] if best.mag2_ms > 0 else np.nan,
+        "tof_days": tof_days, "departure_tdb_jd": t_dep, "encounter_tdb_jd": best.t_enc, "miss_km": miss_km,
+        "v_flyby_kms": float(np.linalg.norm(vrel)), "dc_iterations": best.iterations, "source": best.source,
+        **_vec_cols("dv1_syn", dv1_ms), **_vec_cols("dv2_syn", dv2_ms),
+        **_vec_cols("dv1_in", synodic_vector_to_inertial(dv1_ms, t_dep)),
+        **_vec_cols("dv2_in", synodic_vector_to_inertial(
+            dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
+        "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
+        "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
+        **extra, "tof_level_days": level_days,
+    })
+    return rec
+
+
+def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
+                 length_unit_km: float, window_tdb_jd, memo: RowMemo | None = None) -> pd.DataFrame:
+    """CR3BP search rows of the candidates (01 section 4.1), one per (candidate, TOF level of
+    :func:`tof_levels`), searched once to the ceiling ``search_dv_ceiling_ms`` / ``search_tof_ceiling_days``
+    (:func:`neoflyby.impulsive.search.design_levels`). Candidates with reach columns (:func:`cr3bp_batch`) keep
+    them in their rows, and a screened one gets infeasible rows with reason :data:`SCREENED` and no search.
+    ``memo`` (:class:`neoflyby.rowmemo.RowMemo`) serves a candidate whose row, departure point and asteroid
+    track it has seen with the same settings and code."""
+    has_reach = "screened" in cands.columns
+    levels = tof_levels(p)
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
+    memo = memo or RowMemo(None, "impulsive_cr3bp", {})
     rows = []
     prog = Progress(log, len(cands), "CR3BP candidates designed")
     for _, c in cands.iterrows():
         extra = {k: float(c[k]) for k in REACH_COLS[:3]} if has_reach else {}
         if has_reach and c["screened"]:
-            rows.append({**_blank(c, SCREENED), **extra, "n_eval": 0, "solve_wall_s": 0.0})
+            rows += [{**_blank(c, SCREENED), **extra, "n_eval": 0, "solve_wall_s": 0.0, "tof_level_days": lv}
+                     for lv in levels]
             prog.update()
             continue
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
-        st = FlybyProblem.cr3bp(d, e, mu, length_unit_km).impulsive_setup(p["dv_max_ms"], p["tof_max_days"])
-        best, info = search.design(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
-                                   p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
-                                   tilt_rad=p["polish_tilt_rad"])
+
+        def compute(c=c, d=d, e=e, extra=extra):
+            prob = FlybyProblem.cr3bp(d, e, mu, length_unit_km)
+            st = prob.impulsive_setup(p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
+            found = search.design_levels(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
+                                         p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
+                                         tilt_rad=p["polish_tilt_rad"],
+                                         tof_levels=[prob.days(lv) for lv in levels[:-1]])
+            return [_cr3bp_record(c, st, best, info, p, mu, length_unit_km, window_tdb_jd, lv, extra)
+                    for lv, (best, info) in zip(levels, found)]
+
+        rows += memo.get((c, d, e), compute)
         prog.update()
-        if best is None:
-            rec = _blank(c, "no converged trajectory within the dV budget and TOF limit")
-            rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")}, **extra)
-            rows.append(rec)
-            continue
-        best = as_flown(best, st.t0)
-        P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
-        sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
-        miss_km = miss_nd * length_unit_km
-        tof_days = best.tof * u["T_days"]
-        t_dep = best.t_enc - tof_days
-        vrel = (sf[3:] - Va * u["T_days"]) * u["V_kms"]
-        dv1_ms = best.dv1 / st.dv_unit
-        dv2_ms = best.dv2 / st.dv_unit
-        reason = ""
-        if miss_km >= p["miss_max_km"]:
-            reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
-        elif best.total_ms > p["dv_max_ms"] + 1e-9 or tof_days > p["tof_max_days"] + 1e-6:
-            reason = "dV or TOF above limit"
-        elif not (window_tdb_jd[0] <= t_dep <= window_tdb_jd[1]):
-            reason = "departure epoch outside the window"
-        rec = {k: c[k] for k in KEY}
-        rec.update({
-            "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
-            "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
-            "t_dv2_days": (best.t2 - st.t0) * u["T_days"] if best.mag2_ms > 0 else np.nan,
-            "tof_days": tof_days, "departure_tdb_jd": t_dep, "encounter_tdb_jd": best.t_enc, "miss_km": miss_km,
-            "v_flyby_kms": float(np.linalg.norm(vrel)), "dc_iterations": best.iterations, "source": best.source,
-            **_vec_cols("dv1_syn", dv1_ms), **_vec_cols("dv2_syn", dv2_ms),
-            **_vec_cols("dv1_in", synodic_vector_to_inertial(dv1_ms, t_dep)),
-            **_vec_cols("dv2_in", synodic_vector_to_inertial(
-                dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
-            "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
-            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
-            **extra,
-        })
-        rows.append(rec)
     return _finish(rows)
+
+
+def select_level(levels, tof_max_days: float) -> float:
+    """The searched TOF level that answers a TOF limit of ``tof_max_days`` (days): the longest level not above
+    it. A limit between two levels is answered by the shorter one (every design is valid, the cheapest between
+    the levels may be missed); a limit below the shortest level or above the ceiling is refused."""
+    levels = sorted(float(x) for x in levels)
+    if tof_max_days > levels[-1] + 1e-9:
+        raise ValueError(f"TOF limit {tof_max_days:g} d is above the search ceiling {levels[-1]:g} d "
+                         "(impulsive.search_tof_ceiling_days)")
+    fit = [lv for lv in levels if lv <= tof_max_days + 1e-9]
+    if not fit:
+        raise ValueError(f"TOF limit {tof_max_days:g} d is below the shortest searched level {levels[0]:g} d "
+                         "(impulsive.tof_levels_days)")
+    return fit[-1]
+
+
+def _limit_reasons(rows: pd.DataFrame, dv_max_ms: float, tof_max_days: float) -> pd.Series:
+    """The filter's verdict on search rows: "" when feasible at the ceiling and within the budget and limit."""
+    reason = rows["reason"].astype(object).fillna("").copy()
+    ok = rows["feasible"].astype(bool)
+    over_dv = ok & (rows["dv_total_ms"] > dv_max_ms + 1e-9)
+    over_tof = ok & ~over_dv & (rows["tof_days"] > tof_max_days + 1e-6)
+    reason[over_dv] = [f"dV {v:.2f} m/s above the budget impulsive.dv_max_ms = {dv_max_ms:g}"
+                       for v in rows.loc[over_dv, "dv_total_ms"]]
+    reason[over_tof] = [f"TOF {v:.1f} d above the limit impulsive.tof_max_days = {tof_max_days:g}"
+                        for v in rows.loc[over_tof, "tof_days"]]
+    return reason
+
+
+def select_designs(search_rows: pd.DataFrame, dv_max_ms: float, tof_max_days: float) -> pd.DataFrame:
+    """The design table under a dV budget (m/s) and a TOF limit (days) from the CR3BP search rows
+    (:func:`design_cr3bp`): per candidate the row of the level :func:`select_level` picks, ``ceiling_feasible``
+    (its verdict at the search ceiling), ``feasible`` (also within the budget and limit) and the reason.
+    One row per candidate, in the search rows' order; the result does not depend on how the search was
+    sharded, and a budget or limit change never reruns the search (issue 32 point 2)."""
+    if not len(search_rows):
+        out = search_rows.drop(columns=["tof_level_days"], errors="ignore").copy()
+        out["ceiling_feasible"] = pd.Series(dtype=bool)
+        return out
+    level = select_level(search_rows["tof_level_days"].unique(), tof_max_days)
+    out = search_rows[np.isclose(search_rows["tof_level_days"].to_numpy(dtype=float), level)].copy()
+    dup = out.duplicated(KEY)
+    if dup.any():
+        raise ValueError(f"search rows hold {int(dup.sum())} duplicate candidates at TOF level {level:g} d, e.g. "
+                         f"{tuple(out.loc[dup].iloc[0][KEY])}")
+    out["ceiling_feasible"] = out["feasible"].to_numpy(dtype=bool)
+    out["reason"] = _limit_reasons(out, dv_max_ms, tof_max_days).astype("string")
+    out["feasible"] = (out["reason"] == "").to_numpy(dtype=bool)
+    return out.reset_index(drop=True)
+
+
+def select_ephemeris(search_rows: pd.DataFrame, cr3bp: pd.DataFrame, dv_max_ms: float,
+                     tof_max_days: float) -> pd.DataFrame:
+    """The ephemeris-model design table under a budget and a TOF limit: the ephemeris search rows
+    (:func:`design_ephemeris`, one per CR3BP row feasible at the ceiling) of the candidates whose CR3BP design
+    is feasible under them (``cr3bp``: :func:`select_designs`'s table, the study's order: CR3BP first), with
+    ``ceiling_feasible``, ``feasible`` and the reason as :func:`select_designs`."""
+    keep = cr3bp.loc[cr3bp["feasible"].astype(bool), KEY]
+    if not len(search_rows):
+        out = search_rows.copy()
+        out["ceiling_feasible"] = pd.Series(dtype=bool)
+        return out
+    out = search_rows.merge(keep, on=KEY, how="inner", validate="one_to_one")
+    missing = len(keep) - len(out)
+    if missing:
+        raise ValueError(f"{missing} CR3BP-feasible candidates have no ephemeris-model search row (the "
+                         "ephemeris search designs every CR3BP row feasible at the search ceiling)")
+    out["ceiling_feasible"] = out["feasible"].to_numpy(dtype=bool)
+    out["reason"] = _limit_reasons(out, dv_max_ms, tof_max_days).astype("string")
+    out["feasible"] = (out["reason"] == "").to_numpy(dtype=bool)
+    return out.reset_index(drop=True)
 
 
 def warm_design(st, c, p: dict, max_iter: int = 200):
@@ -267,63 +374,76 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     return sol, info
 
 
-def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, pe: dict) -> pd.DataFrame:
-    """Ephemeris-model rows of the feasible CR3BP rows (01 section 4.1; fixed departure epoch). With
-    ``ephemeris_model.warm_start`` the CR3BP solution is first continued by the corrector
-    (:func:`warm_design`) and the GA search runs only where that fails."""
+def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, pe: dict,
+                     memo: RowMemo | None = None) -> pd.DataFrame:
+    """Ephemeris-model search rows of the CR3BP rows feasible at the search ceiling (``ceiling_feasible`` of
+    :func:`select_designs`; ``feasible`` for a table without it), 01 section 4.1, fixed departure epoch. The
+    search reaches the ceiling ``search_dv_ceiling_ms`` / ``search_tof_ceiling_days`` like the CR3BP one;
+    ``feasible`` is the verdict there (miss), the budget and limit are applied by :func:`select_ephemeris`.
+    With ``ephemeris_model.warm_start`` the CR3BP solution is first continued by the corrector
+    (:func:`warm_design`) and the GA search runs only where that fails. ``memo`` serves a row whose CR3BP
+    design (not its filter verdict or TOF level), departure point and asteroid track it has seen."""
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
+    memo = memo or RowMemo(None, "impulsive_ephemeris", {})
     rows = []
-    feas = cr[cr["feasible"]]
+    gate = "ceiling_feasible" if "ceiling_feasible" in cr.columns else "feasible"
+    feas = cr[cr[gate].astype(bool)]
     prog = Progress(log, len(feas), "ephemeris-model candidates designed")
     ctx = nbody.make_context(bodies=pe["bodies"], gr=pe["gr"])
     for _, c in feas.iterrows():
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
-        t_dep = float(c["departure_tdb_jd"])
-        dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
-        st = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir).impulsive_setup(
-            p["dv_max_ms"], p["tof_max_days"], reselect_iters=pe.get("encounter_reselect_iters", 4))
-        t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
-        seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
-        best = None
-        if pe.get("warm_start", False):
-            best, info = warm_design(st, c, p)
-        if best is None:
-            best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
-                                       p["one_impulse_step_ms"], p["polish"], seeds=seeds,
-                                       polish_basins=p["polish_basins"], tilt_rad=pe["polish_tilt_rad"])
+        part = row_part(c, exclude=("ceiling_feasible", "tof_level_days"))
+        rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe, ctx)))
         prog.update()
-        if best is None:
-            rec = _blank(c, "no converged ephemeris-model trajectory within the dV budget and TOF limit")
-            rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s")})
-            rows.append(rec)
-            continue
-        best = as_flown(best, st.t0)
-        P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
-        sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
-        reason = ""
-        if miss_km >= p["miss_max_km"]:
-            reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
-        elif best.total_ms > p["dv_max_ms"] + 1e-9 or best.tof / 86400.0 > p["tof_max_days"] + 1e-6:
-            reason = "dV or TOF above limit"
-        rec = {k: c[k] for k in KEY}
-        rec.update({
-            "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
-            "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
-            "t_dv2_days": (best.t2 - st.t0) / 86400.0 if best.mag2_ms > 0 else np.nan,
-            "tof_days": best.tof / 86400.0, "departure_tdb_jd": t_dep,
-            "encounter_tdb_jd": float(ts.et_to_jd(best.t_enc)), "miss_km": miss_km,
-            "v_flyby_kms": float(np.linalg.norm(sf[3:] - Va)), "dc_iterations": best.iterations,
-            "source": best.source, **_vec_cols("dv1_in", best.dv1 * 1e3), **_vec_cols("dv2_in", best.dv2 * 1e3),
-            **{f"dep_{k}": float(v) for k, v in zip(STATE_COLS, st.s0)},
-            "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
-            "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
-            "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],
-        })
-        rows.append(rec)
     return _finish(rows)
+
+
+def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
+    """The ephemeris-model search row of the CR3BP row ``c`` (departure point ``d``, ephemeris block ``e``)."""
+    t_dep = float(c["departure_tdb_jd"])
+    dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
+    st = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir).impulsive_setup(
+        p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"], reselect_iters=pe.get("encounter_reselect_iters", 4))
+    t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
+    seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
+    best = None
+    if pe.get("warm_start", False):
+        best, info = warm_design(st, c, p)
+    if best is None:
+        best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
+                                   p["one_impulse_step_ms"], p["polish"], seeds=seeds,
+                                   polish_basins=p["polish_basins"], tilt_rad=pe["polish_tilt_rad"])
+    if best is None:
+        rec = _blank(c, "no converged ephemeris-model trajectory below the search ceiling")
+        rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s"),
+                    "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"]})
+        return rec
+    best = as_flown(best, st.t0)
+    P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+    sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
+    reason = ""
+    if miss_km >= p["miss_max_km"]:
+        reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
+    elif best.total_ms > p["search_dv_ceiling_ms"] + 1e-9 or best.tof / 86400.0 > p["search_tof_ceiling_days"] + 1e-6:
+        reason = "dV or TOF above the search ceiling"
+    rec = {k: c[k] for k in KEY}
+    rec.update({
+        "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
+        "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
+        "t_dv2_days": (best.t2 - st.t0) / 86400.0 if best.mag2_ms > 0 else np.nan,
+        "tof_days": best.tof / 86400.0, "departure_tdb_jd": t_dep,
+        "encounter_tdb_jd": float(ts.et_to_jd(best.t_enc)), "miss_km": miss_km,
+        "v_flyby_kms": float(np.linalg.norm(sf[3:] - Va)), "dc_iterations": best.iterations,
+        "source": best.source, **_vec_cols("dv1_in", best.dv1 * 1e3), **_vec_cols("dv2_in", best.dv2 * 1e3),
+        **{f"dep_{k}": float(v) for k, v in zip(STATE_COLS, st.s0)},
+        "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
+        "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
+        "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],
+    })
+    return rec
 
 
 COLUMNS = KEY + ["feasible", "reason", "dv_total_ms", "dv1_ms", "dv2_ms", "n_impulses", "t_dv2_days", "tof_days",

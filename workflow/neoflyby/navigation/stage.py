@@ -20,6 +20,7 @@ import pandas as pd
 from .. import timescales as ts
 from ..interpolation import hermite
 from ..dynamics import nbody
+from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
 from . import ground as gr
 from . import montecarlo as mc
@@ -158,39 +159,66 @@ def _reference_and_covariance(row, eph_block, post_entry, pn: dict):
     return ref, P_tf
 
 
+# navigation keys that do not change a case's rows, or that montecarlo_rows receives as arguments (they enter
+# the row memo's key as parts): case selection, outcome thresholds, the ground campaign (its result is a part)
+MEMO_FREE_KEYS = ("vlim", "runs", "strategies", "dv_budget_ms", "seed", "scenarios", "n_batches",
+                  "dv_max_analysed_ms", "accurate_km", "large_apriori_km", "max_over_budget_share", "ground")
+
+
+def memo_settings(pn: dict) -> dict:
+    """The navigation settings that change a case's Monte Carlo rows besides the arguments of
+    :func:`montecarlo_rows` (the row memo's settings: :data:`MEMO_FREE_KEYS` left out)."""
+    return {k: v for k, v in pn.items() if k not in MEMO_FREE_KEYS}
+
+
 def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs: int, vlim: float, budget_ms: float,
-                    seed: int, doppler_days=None, label: str = "baseline", cache: dict | None = None):
-    """Per (case, strategy) statistics rows plus per-case facts; ``cache``: see :func:`case_model`."""
+                    seed: int, doppler_days=None, label: str = "baseline", cache: dict | None = None,
+                    memo: RowMemo | None = None):
+    """Per (case, strategy) statistics rows plus per-case facts; ``cache``: see :func:`case_model`. ``memo``
+    (settings :func:`memo_settings`) serves a case whose design row, asteroid track, post-campaign covariance,
+    strategies, run count, V_lim, budget, seed, Doppler and label it has seen."""
     cat = catalog.drop_duplicates("designation").set_index("designation")
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    memo = memo or RowMemo(None, "navigation", {})
     out = []
     prog = Progress(log, len(cases), f"{label} Monte Carlo cases")
     for _, r in cases.iterrows():
         r = dict(r)
         k = cat.loc[r["designation"]]
         r["H"], r["G"] = float(k["H"]), float(k["G"])
-        t_start = _time.perf_counter()
-        base = {c: r[c] for c in CASE_KEY} | {"departure_index": int(r["departure_index"]),
-                                              "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": vlim,
-                                              "dv_budget_ms": budget_ms}
-        ref, s, model = case_model(pd.Series(r), groups[(r["designation"], r["ca_tdb_jd"])],
-                                   ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])], pn, vlim, doppler_days,
-                                   cache)
-        base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
-                 "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),
-                 "n_tcm2_candidates": int(s.tcm2_idx.size)}
+        block = groups[(r["designation"], r["ca_tdb_jd"])]
+        post = ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])]
+        parts = (row_part(pd.Series(r), exclude=("ceiling_feasible", "tof_level_days")), block,
+                 [post[0], np.asarray(post[1]), np.asarray(post[2])],
+                 [list(strategies), int(runs), float(vlim), float(budget_ms), int(seed), doppler_days, label])
+        out += memo.get(parts, lambda r=r, block=block, post=post: _case_rows(
+            r, block, post, pn, strategies, runs, vlim, budget_ms, seed, doppler_days, label, cache))
         prog.update()
-        if s.visible_h <= pn["min_visible_h"]:
-            out.append(base | {"strategy": "", "visible": False})
-            continue
-        budget_kms = (budget_ms - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
-        for st in strategies:
-            t1 = _time.perf_counter()
-            o = mc.simulate(model, st, runs, derive(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
-            out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
-                               "sim_wall_s": _time.perf_counter() - t1})
-        out[-1]["case_wall_s"] = _time.perf_counter() - t_start
     return pd.DataFrame(out)
+
+
+def _case_rows(r: dict, block, post, pn: dict, strategies, runs, vlim, budget_ms, seed, doppler_days, label,
+               cache) -> list:
+    """The rows of one case (:func:`montecarlo_rows`): one per strategy, or one 'not visible' row."""
+    t_start = _time.perf_counter()
+    base = {c: r[c] for c in CASE_KEY} | {"departure_index": int(r["departure_index"]),
+                                          "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": vlim,
+                                          "dv_budget_ms": budget_ms}
+    ref, s, model = case_model(pd.Series(r), block, post, pn, vlim, doppler_days, cache)
+    base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
+             "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),
+             "n_tcm2_candidates": int(s.tcm2_idx.size)}
+    if s.visible_h <= pn["min_visible_h"]:
+        return [base | {"strategy": "", "visible": False}]
+    budget_kms = (budget_ms - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
+    out = []
+    for st in strategies:
+        t1 = _time.perf_counter()
+        o = mc.simulate(model, st, runs, derive(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
+        out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
+                           "sim_wall_s": _time.perf_counter() - t1})
+    out[-1]["case_wall_s"] = _time.perf_counter() - t_start
+    return out
 
 
 def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, large_apriori_km: float,

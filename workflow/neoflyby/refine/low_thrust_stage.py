@@ -37,10 +37,11 @@ from .. import timescales as ts
 from ..dynamics import thrust
 from ..flyby_problem import FlybyProblem
 from ..seeds import row_seed
+from ..rowmemo import RowMemo
 from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
-from .stage import feasible_with_context
+from .stage import design_part, feasible_with_context
 from ..impulsive.stage import KEY, _finish
 
 log = logging.getLogger("neoflyby")
@@ -99,13 +100,19 @@ def _evaluate(pr, seg, tf, t_enc, ref, p):
 
 
 def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
-                    p: dict, pe: dict, seed: int) -> pd.DataFrame:
-    """Low-thrust rows for the feasible impulsive rows of one model."""
+                    p: dict, pe: dict, seed: int, memo: RowMemo | None = None) -> pd.DataFrame:
+    """Low-thrust rows for the feasible impulsive rows of one model. ``memo`` (:class:`neoflyby.rowmemo.RowMemo`)
+    serves a row whose impulsive design (not its filter verdict), departure point and asteroid track it has
+    seen with the same settings and code."""
     feas, groups, dep = feasible_with_context(imp, eph, departures)
+    memo = memo or RowMemo(None, f"low_thrust_{model}", {})
     rows = []
     prog = Progress(log, len(feas), f"{model} low thrust")
     for _, r in feas.iterrows():
-        rows.append(_one(r, model, dep, groups[(r["designation"], r["ca_tdb_jd"])], mu, L, p, pe, seed))
+        block = groups[(r["designation"], r["ca_tdb_jd"])]
+        d = dep.loc[(r["lpoint"], int(r["departure_index"]))]
+        rows.append(memo.get((design_part(r), pd.Series(d, index=d.index), block),
+                             lambda r=r, block=block: _one(r, model, dep, block, mu, L, p, pe, seed)))
         prog.update()
     df = pd.DataFrame(rows)
     if df.empty:

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..dynamics import models, thrust
+from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
 from ..flyby_problem import FlybyProblem
 from . import quasi_impulsive as qi
@@ -43,6 +44,13 @@ def _setup_rows(row, model, dep, eph_block, mu, L, pe, p):
                 atol=pr.atol, ctx_thrust=pr.thrust_context(p["isp_s"]), cr3bp=pr.is_cr3bp)
 
 
+def design_part(row: pd.Series) -> dict:
+    """A design row's content as a row-memo key part (:func:`neoflyby.rowmemo.row_part`): without the filter's
+    verdict columns (``feasible``, ``reason``, ``ceiling_feasible``), the TOF level that selected it and wall
+    timers, so that a changed budget or TOF limit serves every row whose design it did not change."""
+    return row_part(row, exclude=("ceiling_feasible", "tof_level_days"))
+
+
 def feasible_with_context(rows: pd.DataFrame, eph: pd.DataFrame, departures: pd.DataFrame):
     """The feasible rows, the ephemeris blocks by (designation, ca_tdb_jd) and the departures indexed by
     (lpoint, departure_index) - what every refinement loop starts from."""
@@ -51,62 +59,74 @@ def feasible_with_context(rows: pd.DataFrame, eph: pd.DataFrame, departures: pd.
 
 
 def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
-                  p: dict, pe: dict) -> pd.DataFrame:
-    """Intermediate-model rows for the feasible impulsive rows of one model."""
+                  p: dict, pe: dict, memo: RowMemo | None = None) -> pd.DataFrame:
+    """Intermediate-model rows for the feasible impulsive rows of one model; ``memo`` serves rows whose
+    impulsive design, departure point and asteroid track it has seen (:func:`design_part`)."""
     feas, groups, dep = feasible_with_context(imp, eph, departures)
+    memo = memo or RowMemo(None, f"multi_impulse_{model}", {})
     mrows = []
     prog = Progress(log, len(feas), f"{model} refinements")
     for _, r in feas.iterrows():
-        S = _setup_rows(r, model, dep, groups[(r["designation"], r["ca_tdb_jd"])], mu, L, pe, p)
-        cap = p["impulse_cap_ms"] * S["dv_unit"]
-        spacing = p["spacing_min"] * 60.0 / S["time_unit_s"]
-        tol = 0.1 / S["L"]
-        base = {k: r[k] for k in KEY}
-        base.update({"departure_tdb_jd": r["departure_tdb_jd"], "encounter_tdb_jd": r["encounter_tdb_jd"],
-                     "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
-        args = (S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"], S["tf"], S["P"], cap, spacing,
-                1e-12, S["atol"], tol)
-        cands = {}
-        for name in ("b_min_energy", "a_shadowing"):
-            try:
-                if name == "b_min_energy":
-                    ok_, imps_, miss_, info_ = qi.intermediate(*args, time_unit_s=S["time_unit_s"])
-                else:
-                    ok_, imps_, miss_, info_ = qi.shadowing(*args)
-            except (RuntimeError, np.linalg.LinAlgError):
-                ok_ = False
-            if ok_:
-                cands[name] = (imps_, info_, float(np.linalg.norm(imps_.dv, axis=1).sum() / S["dv_unit"]))
+        block = groups[(r["designation"], r["ca_tdb_jd"])]
+        d = dep.loc[(r["lpoint"], int(r["departure_index"]))]
+        mrows.append(memo.get((design_part(r), pd.Series(d, index=d.index), block),
+                              lambda r=r, block=block: _multi_row(r, model, dep, block, mu, L, p, pe)))
         prog.update()
-        dv_by = {f"dv_{n.split('_')[0]}_ms": (cands[n][2] if n in cands else np.nan)
-                 for n in ("a_shadowing", "b_min_energy")}
-        if not cands:
-            mrows.append({**base, **dv_by, "feasible": False, "reason": "intermediate model did not converge"})
-            continue
-        approach = min(cands, key=lambda n: cands[n][2])
-        imps, info, _ = cands[approach]
-        mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
-        sf, _ = qi.fly_impulses(S["model"], S["ctx"], S["t0"], S["s0"], imps, S["tf"], 1e-12, S["atol"], False)
-        miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
-        t_rel_days = (imps.t - S["t0"]) * S["time_unit_s"] / 86400.0
-        mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
-                f"re-propagated miss {miss_km:.3g} km", "dv_total_ms": float(mags.sum()), "dv1_ms": float(mags[imps.group == 1].sum()),
-                "dv2_ms": float(mags[imps.group == 2].sum()), "n_impulses": int(mags.size),
-                "extra_impulses": info["extra_impulses"], "continuation": info.get("continuation", False),
-                "miss_km": miss_km,
-                "approach": approach, **dv_by,
-                "v_flyby_kms": float(np.linalg.norm(sf[3:] - S["Va_model"]) * S["V_kms"]),
-                "imp_t_days": list(t_rel_days), "imp_group": list(imps.group.astype(int)),
-                **{f"imp_dv_{c}_ms": list(imps.dv[:, k] / S["dv_unit"]) for k, c in enumerate("xyz")}}
-        mrows.append(mrow)
     return _refine_finish(mrows)
 
 
+def _multi_row(r, model, dep, block, mu, L, p, pe) -> dict:
+    """The intermediate-model row of one impulsive row (both approaches, the cheaper converged one kept)."""
+    S = _setup_rows(r, model, dep, block, mu, L, pe, p)
+    cap = p["impulse_cap_ms"] * S["dv_unit"]
+    spacing = p["spacing_min"] * 60.0 / S["time_unit_s"]
+    tol = 0.1 / S["L"]
+    base = {k: r[k] for k in KEY}
+    base.update({"departure_tdb_jd": r["departure_tdb_jd"], "encounter_tdb_jd": r["encounter_tdb_jd"],
+                 "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
+    args = (S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"], S["tf"], S["P"], cap, spacing,
+            1e-12, S["atol"], tol)
+    cands = {}
+    for name in ("b_min_energy", "a_shadowing"):
+        try:
+            if name == "b_min_energy":
+                ok_, imps_, miss_, info_ = qi.intermediate(*args, time_unit_s=S["time_unit_s"])
+            else:
+                ok_, imps_, miss_, info_ = qi.shadowing(*args)
+        except (RuntimeError, np.linalg.LinAlgError):
+            ok_ = False
+        if ok_:
+            cands[name] = (imps_, info_, float(np.linalg.norm(imps_.dv, axis=1).sum() / S["dv_unit"]))
+    dv_by = {f"dv_{n.split('_')[0]}_ms": (cands[n][2] if n in cands else np.nan)
+             for n in ("a_shadowing", "b_min_energy")}
+    if not cands:
+        return {**base, **dv_by, "feasible": False, "reason": "intermediate model did not converge"}
+    approach = min(cands, key=lambda n: cands[n][2])
+    imps, info, _ = cands[approach]
+    mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
+    sf, _ = qi.fly_impulses(S["model"], S["ctx"], S["t0"], S["s0"], imps, S["tf"], 1e-12, S["atol"], False)
+    miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
+    t_rel_days = (imps.t - S["t0"]) * S["time_unit_s"] / 86400.0
+    mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
+            f"re-propagated miss {miss_km:.3g} km", "dv_total_ms": float(mags.sum()), "dv1_ms": float(mags[imps.group == 1].sum()),
+            "dv2_ms": float(mags[imps.group == 2].sum()), "n_impulses": int(mags.size),
+            "extra_impulses": info["extra_impulses"], "continuation": info.get("continuation", False),
+            "miss_km": miss_km,
+            "approach": approach, **dv_by,
+            "v_flyby_kms": float(np.linalg.norm(sf[3:] - S["Va_model"]) * S["V_kms"]),
+            "imp_t_days": list(t_rel_days), "imp_group": list(imps.group.astype(int)),
+            **{f"imp_dv_{c}_ms": list(imps.dv[:, k] / S["dv_unit"]) for k, c in enumerate("xyz")}}
+    return mrow
+
+
 def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, departures: pd.DataFrame,
-                         eph: pd.DataFrame, mu: float, L: float, p: dict, pe: dict) -> pd.DataFrame:
-    """Quasi-impulsive rows from the feasible intermediate-model rows (stored impulses)."""
+                         eph: pd.DataFrame, mu: float, L: float, p: dict, pe: dict,
+                         memo: RowMemo | None = None) -> pd.DataFrame:
+    """Quasi-impulsive rows from the feasible intermediate-model rows (stored impulses); ``memo`` serves rows
+    whose intermediate and impulsive designs, departure point and asteroid track it has seen."""
     feas, groups, dep = feasible_with_context(multi, eph, departures)
     ref = imp.set_index(KEY)
+    memo = memo or RowMemo(None, f"quasi_impulsive_{model}", {})
     qrows = []
     prog = Progress(log, len(feas), f"{model} quasi-impulsive")
     for _, m in feas.iterrows():
@@ -114,53 +134,60 @@ def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, dep
         r = pd.Series(r, index=r.index)
         for k in KEY:
             r[k] = m[k]
-        S = _setup_rows(r, model, dep, groups[(m["designation"], m["ca_tdb_jd"])], mu, L, pe, p)
-        tol = 0.1 / S["L"]
-        base = {k: m[k] for k in KEY}
-        base.update({"departure_tdb_jd": m["departure_tdb_jd"], "encounter_tdb_jd": m["encounter_tdb_jd"],
-                     "tof_days": m["tof_days"], "dv_impulsive_ms": m["dv_impulsive_ms"]})
-        t_model = S["t0"] + np.asarray(m["imp_t_days"], dtype=float) * 86400.0 / S["time_unit_s"]
-        dv_model = np.column_stack([np.asarray(m[f"imp_dv_{c}_ms"], dtype=float) for c in "xyz"]) * S["dv_unit"]
-        imps = qi.Impulses(t_model, dv_model, np.asarray(m["imp_group"], dtype=int))
-        mags = np.linalg.norm(dv_model, axis=1) / S["dv_unit"]
+        block = groups[(m["designation"], m["ca_tdb_jd"])]
+        d = dep.loc[(m["lpoint"], int(m["departure_index"]))]
+        qrows.append(memo.get((design_part(m), design_part(r), pd.Series(d, index=d.index), block),
+                              lambda m=m, r=r, block=block: _quasi_row(m, r, model, dep, block, mu, L, p, pe)))
         prog.update()
-        okq, arcs, missq, itq = qi.quasi_impulsive(S["cr3bp"], S["ctx_thrust"], S["t0"], S["s0"], imps, S["tf"], S["P"],
-                                                   p["mass_kg"], p["thrust_max_mn"] * 1e-3,
-                                                   p["arc_min"] * 60.0 / S["time_unit_s"], tol)
-        if not okq:
-            qrows.append({**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "
-                                                               f"(miss {missq * S['L']:.3g} km)"})
-            continue
-        # independent re-propagation of the stored arcs (state only)
-        y = np.concatenate([S["s0"], [p["mass_kg"]], np.zeros(3)])
-        t = S["t0"]
-        coast = models.CR3BP_THRUST if S["cr3bp"] else models.NBODY_THRUST
-        from ..dynamics import dop853
-
-        atol10 = qi._atol(S["cr3bp"], 10)
-        for ts_i, dur, T in zip(arcs["t_start"], arcs["duration"], arcs["thrust_n"]):
-            y[7:10] = 0.0
-            y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, ts_i, 1e-12, atol10, abs(ts_i - t) + 1e-30, 5_000_000)
-            y = y.copy()
-            y[7:10] = T
-            y, _, _ = dop853.propagate(coast, S["ctx_thrust"], ts_i, y, ts_i + dur, 1e-12, atol10, dur + 1e-30, 5_000_000)
-            y = y.copy()
-            t = ts_i + dur
-        y[7:10] = 0.0
-        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, S["tf"], 1e-12, atol10, abs(S["tf"] - t) + 1e-30, 5_000_000)
-        miss_q = float(np.linalg.norm(y[:3] - S["P"]) * S["L"])
-        Tmag = np.linalg.norm(arcs["thrust_n"], axis=1)
-        dur_s = arcs["duration"] * S["time_unit_s"]
-        dv_q = float(p["isp_s"] * thrust.G0 * np.log(p["mass_kg"] / y[6]))
-        qrows.append({**base, "feasible": miss_q < p["miss_max_km"], "reason": "" if miss_q < p["miss_max_km"] else
-                      f"re-propagated miss {miss_q:.3g} km", "dv_total_ms": dv_q, "n_arcs": int(Tmag.size),
-                      "thrust_on_days": float(dur_s.sum() / 86400.0), "m_final_kg": float(y[6]), "miss_km": miss_q,
-                      "v_flyby_kms": float(np.linalg.norm(y[3:6] - S["Va_model"]) * S["V_kms"]),
-                      "dv_intermediate_ms": float(mags.sum()), "corrector_iterations": int(itq),
-                      "arc_t_days": list((arcs["t_start"] - S["t0"]) * S["time_unit_s"] / 86400.0),
-                      "arc_dur_min": list(dur_s / 60.0),
-                      **{f"arc_T_{c}_mN": list(arcs["thrust_n"][:, k] * 1e3) for k, c in enumerate("xyz")}})
     return _refine_finish(qrows)
+
+
+def _quasi_row(m, r, model, dep, block, mu, L, p, pe) -> dict:
+    """The quasi-impulsive row of one intermediate-model row ``m`` (its impulsive row ``r``)."""
+    S = _setup_rows(r, model, dep, block, mu, L, pe, p)
+    tol = 0.1 / S["L"]
+    base = {k: m[k] for k in KEY}
+    base.update({"departure_tdb_jd": m["departure_tdb_jd"], "encounter_tdb_jd": m["encounter_tdb_jd"],
+                 "tof_days": m["tof_days"], "dv_impulsive_ms": m["dv_impulsive_ms"]})
+    t_model = S["t0"] + np.asarray(m["imp_t_days"], dtype=float) * 86400.0 / S["time_unit_s"]
+    dv_model = np.column_stack([np.asarray(m[f"imp_dv_{c}_ms"], dtype=float) for c in "xyz"]) * S["dv_unit"]
+    imps = qi.Impulses(t_model, dv_model, np.asarray(m["imp_group"], dtype=int))
+    mags = np.linalg.norm(dv_model, axis=1) / S["dv_unit"]
+    okq, arcs, missq, itq = qi.quasi_impulsive(S["cr3bp"], S["ctx_thrust"], S["t0"], S["s0"], imps, S["tf"], S["P"],
+                                               p["mass_kg"], p["thrust_max_mn"] * 1e-3,
+                                               p["arc_min"] * 60.0 / S["time_unit_s"], tol)
+    if not okq:
+        return {**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "
+                                                f"(miss {missq * S['L']:.3g} km)"}
+    # independent re-propagation of the stored arcs (state only)
+    y = np.concatenate([S["s0"], [p["mass_kg"]], np.zeros(3)])
+    t = S["t0"]
+    coast = models.CR3BP_THRUST if S["cr3bp"] else models.NBODY_THRUST
+    from ..dynamics import dop853
+
+    atol10 = qi._atol(S["cr3bp"], 10)
+    for ts_i, dur, T in zip(arcs["t_start"], arcs["duration"], arcs["thrust_n"]):
+        y[7:10] = 0.0
+        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, ts_i, 1e-12, atol10, abs(ts_i - t) + 1e-30, 5_000_000)
+        y = y.copy()
+        y[7:10] = T
+        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], ts_i, y, ts_i + dur, 1e-12, atol10, dur + 1e-30, 5_000_000)
+        y = y.copy()
+        t = ts_i + dur
+    y[7:10] = 0.0
+    y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, S["tf"], 1e-12, atol10, abs(S["tf"] - t) + 1e-30, 5_000_000)
+    miss_q = float(np.linalg.norm(y[:3] - S["P"]) * S["L"])
+    Tmag = np.linalg.norm(arcs["thrust_n"], axis=1)
+    dur_s = arcs["duration"] * S["time_unit_s"]
+    dv_q = float(p["isp_s"] * thrust.G0 * np.log(p["mass_kg"] / y[6]))
+    return {**base, "feasible": miss_q < p["miss_max_km"], "reason": "" if miss_q < p["miss_max_km"] else
+            f"re-propagated miss {miss_q:.3g} km", "dv_total_ms": dv_q, "n_arcs": int(Tmag.size),
+            "thrust_on_days": float(dur_s.sum() / 86400.0), "m_final_kg": float(y[6]), "miss_km": miss_q,
+            "v_flyby_kms": float(np.linalg.norm(y[3:6] - S["Va_model"]) * S["V_kms"]),
+            "dv_intermediate_ms": float(mags.sum()), "corrector_iterations": int(itq),
+            "arc_t_days": list((arcs["t_start"] - S["t0"]) * S["time_unit_s"] / 86400.0),
+            "arc_dur_min": list(dur_s / 60.0),
+            **{f"arc_T_{c}_mN": list(arcs["thrust_n"][:, k] * 1e3) for k, c in enumerate("xyz")}}
 
 
 def _refine_finish(rows):
