@@ -19,7 +19,10 @@ with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
              sm.input.candidates, len(part), p.batch, p.n_batches, n_scr, sm.input.reach)
     cfg = {"settings": dict(p.settings), "mu": p.mu, "length_unit_km": p.length_unit_km,
            "window": [p.start_utc, p.end_utc]}
-    memo = RowMemo(p.memo_dir or None, "impulsive_cr3bp", cfg, code=[stage.__file__])
+    # the memo's settings: the shard count changes no row, the window enters as TDB Julian dates
+    memo_cfg = {**cfg, "settings": {k: v for k, v in p.settings.items() if k != "n_batches"},
+                "window": list(window_tdb_jd(p.start_utc, p.end_utc))}
+    memo = RowMemo(p.memo_dir or None, "impulsive_cr3bp", memo_cfg, code=[stage.__file__])
     out = stage.design_cr3bp(part, dep, eph, dict(p.settings), p.mu, p.length_unit_km,
                              window_tdb_jd(p.start_utc, p.end_utc), memo=memo)
     log.info(memo.summary())

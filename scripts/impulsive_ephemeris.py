@@ -19,7 +19,8 @@ with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
     log.info("read %s: %d CR3BP candidates feasible at the ceiling (%g m/s) at the TOF level of %g d, %d in batch "
              "%d/%d", sm.input.cr3bp, len(feas), ceiling, p.tof_max_days, len(part), p.batch, p.n_batches)
     cfg = {"settings": dict(p.settings), "model": dict(p.model)}
-    memo = RowMemo(p.memo_dir or None, "impulsive_ephemeris", cfg, code=[stage.__file__])
+    memo_cfg = {**cfg, "settings": {k: v for k, v in p.settings.items() if k != "n_batches"}}   # shards change no row
+    memo = RowMemo(p.memo_dir or None, "impulsive_ephemeris", memo_cfg, code=[stage.__file__])
     out = stage.design_ephemeris(part, dep, eph, dict(p.settings), dict(p.model), memo=memo)
     log.info(memo.summary())
     n_ok = int(out["feasible"].sum()) if len(out) else 0

@@ -21,11 +21,13 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
     log.info("read %s: %d feasible impulsive rows in batch %d/%d", sm.input.impulsive, len(part), p.batch,
              p.n_batches)
     settings = dict(p.settings)
-    memo_cfg = {"settings": dict(p.settings), "ephemeris_model": dict(p.ephemeris_model), "mu": p.mu,
+    memo_cfg = {"settings": {k: v for k, v in p.settings.items() if k != "n_batches"},   # shards change no row
+                "ephemeris_model": dict(p.ephemeris_model), "mu": p.mu,
                 "length_unit_km": p.length_unit_km}
     memo = RowMemo(p.memo_dir or None, f"low_thrust_{model}", memo_cfg, code=[low_thrust_stage.__file__])
     out = low_thrust_stage.low_thrust_rows(part, model, dep, eph, p.mu, p.length_unit_km, settings,
-                                           dict(p.ephemeris_model), settings["seed"], memo=memo) if len(part) else part.iloc[:0]
+                                           dict(p.ephemeris_model), settings["seed"],
+                                           memo=memo) if len(part) else part.iloc[:0]
     log.info(memo.summary())
     n_ok = int(out["feasible"].sum()) if len(out) else 0
     n_sub = int(out["subopt_feasible"].sum()) if len(out) else 0

@@ -130,6 +130,10 @@ def test_every_numeric_key_rejects_nan_inf_and_out_of_range_values_naming_the_ke
     ({"navigation": {"dv_max_analysed_ms": 85}}, ["navigation.dv_max_analysed_ms", "navigation.dv_budget_ms"]),
     ({"mass": {"flyby": {"masses_kg": [1e20]}}}, ["mass.flyby.masses_kg", "mass.flyby.fit.log10_max"]),
     ({"tours": {"sequences": {"leg_min_days": 500}}}, ["tours.sequences.leg_min_days", "tours.sequences.leg_max_days"]),
+    ({"impulsive": {"dv_max_ms": 120}}, ["impulsive.dv_max_ms", "impulsive.search_dv_ceiling_ms"]),
+    ({"impulsive": {"tof_max_days": 160}}, ["impulsive.tof_max_days", "impulsive.search_tof_ceiling_days"]),
+    ({"impulsive": {"tof_max_days": 90}}, ["impulsive.tof_max_days", "impulsive.tof_levels_days",
+                                            "impulsive.search_tof_ceiling_days"]),
 ])
 def test_cross_field_rules_and_dates_name_every_key(overlay, keys):
     cfg = copy.deepcopy(load_config())
@@ -243,3 +247,14 @@ def test_live_overlay_validates_alone_and_over_the_test_configuration():
     both = merge(small, yaml.safe_load((ROOT / "config" / "live.yaml").read_text()))
     validate_config(both)
     assert both["catalog"]["select"] == small["catalog"]["select"] and both["ingest"]["source"] == "live"
+
+
+def test_the_tof_ceiling_counts_as_a_searched_level():
+    """A TOF limit equal to the ceiling needs no level below it; one between two levels is accepted (it is
+    answered at the shorter level)."""
+    cfg = copy.deepcopy(load_config())
+    cfg["impulsive"]["tof_levels_days"] = []
+    validate_config(cfg)
+    cfg = copy.deepcopy(load_config())
+    cfg["impulsive"]["tof_max_days"] = 125
+    validate_config(cfg)

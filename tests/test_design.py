@@ -406,6 +406,10 @@ def test_tof_levels_each_hold_a_flown_design_within_the_level(departure):
     assert costs[0] >= costs[1] - 1e-9 >= costs[2] - 2e-9
     assert out[-1][0].tof * U["T_days"] > 105.0   # both levels bind: their designs are other ones
     assert costs[0] > costs[1] + 0.01 and costs[1] > costs[2] + 0.01
+    # levels the ceiling's design already fits reuse it with its record, so their rows share a row-memo key
+    loose = search.design_levels(st, 8, 3, 7, 2.0, True, polish_basins=2,
+                                 tof_levels=[140.0 / U["T_days"], 145.0 / U["T_days"]])
+    assert all(sol is loose[-1][0] and info is loose[-1][1] for sol, info in loose)
 
 
 def _search_rows():

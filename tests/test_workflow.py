@@ -579,7 +579,7 @@ def test_a_budget_what_if_and_back_reuses_every_row(run, tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     r = _smk(wd, p)
     assert r.returncode == 0, r.stderr[-3000:]
-    lines = [ln for ln in _memo_lines(wd) if "impulsive_" not in ln]   # the searches did not run again
+    lines = [ln for ln in _memo_lines(wd) if "row memo impulsive_" not in ln]   # the searches did not run again
     assert lines and all(" 0 computed" in ln for ln in lines), "\n".join(lines)
     _same_tables(before, wd / "results", ["impulsive/cr3bp.parquet", "impulsive/ephemeris.parquet",
                                           "refine/low_thrust_cr3bp.parquet", "refine/quasi_impulsive_ephemeris.parquet",

@@ -161,8 +161,10 @@ CROSS_RULES = [
      "the dV budget selects designs of a search to the ceiling, so it cannot exceed the ceiling"),
     ("impulsive.tof_max_days", "impulsive.search_tof_ceiling_days", lambda a, b: a <= b,
      "the TOF limit selects designs of a search to the ceiling, so it cannot exceed the ceiling"),
-    ("impulsive.tof_max_days", "impulsive.tof_levels_days", lambda a, b: any(x <= a + 1e-9 for x in b),
-     "the TOF limit is answered at the longest searched level not above it: add a level <= tof_max_days"),
+    ("impulsive.tof_max_days", ("impulsive.tof_levels_days", "impulsive.search_tof_ceiling_days"),
+     lambda a, b: any(x <= a + 1e-9 for x in list(b[0]) + [b[1]]),
+     "the TOF limit is answered at the longest searched level not above it (impulsive.tof_levels_days and the "
+     "ceiling search_tof_ceiling_days): add a level <= tof_max_days"),
     ("window.start_utc", "window.end_utc", lambda a, b: a < b, "the window must end after it starts"),
     ("mass.flyby.fit.log10_min", "mass.flyby.fit.log10_max", lambda a, b: a < b,
      "the mass fit's lower log10 bound must be below its upper bound"),
@@ -193,18 +195,22 @@ CROSS_RULES = [
 
 
 def _cross(cfg: dict, jd: dict) -> list[str]:
+    """The broken cross-field rules; a rule's second key may be a tuple of keys (the rule gets their values)."""
     errs = []
     for ka, kb, rule, what in CROSS_RULES:
+        kbs = kb if isinstance(kb, tuple) else (kb,)
         a = jd.get(ka, _get(cfg, ka))
-        b = jd.get(kb, _get(cfg, kb))
-        if a is None or b is None or (ka in DATE_KEYS and ka not in jd) or (kb in DATE_KEYS and kb not in jd):
+        bs = [jd.get(k, _get(cfg, k)) for k in kbs]
+        if a is None or any(b is None for b in bs) or (ka in DATE_KEYS and ka not in jd) or \
+                any(k in DATE_KEYS and k not in jd for k in kbs):
             continue
         try:
-            ok = bool(rule(a, b))
+            ok = bool(rule(a, tuple(bs) if isinstance(kb, tuple) else bs[0]))
         except (TypeError, ValueError):
             ok = False
         if not ok:
-            errs.append(f"config keys '{ka}' = {_get(cfg, ka)!r} and '{kb}' = {_get(cfg, kb)!r}: {what}")
+            others = " and ".join(f"'{k}' = {_get(cfg, k)!r}" for k in kbs)
+            errs.append(f"config keys '{ka}' = {_get(cfg, ka)!r} and {others}: {what}")
     return errs
 
 

@@ -7,8 +7,8 @@ each result on disk under a key that is the sha256 of
 - the stage's name and the *code* that computes it: the bytes of the
   stage's module and, transitively, of every package module it imports
   (:func:`code_digest`), plus the versions of the numerical libraries
-  (:data:`LIBRARIES`), so that a code or library change never serves a
-  stale row;
+  (:data:`LIBRARIES`) and the sha256 of the DE421 kernel, so that a code,
+  library or ephemeris change never serves a stale row;
 - the stage's own configuration subset (canonical JSON);
 - the row's inputs, passed by the caller as *parts*: a pandas row (its
   design columns, without the filter's verdict ``feasible``/``reason`` and
@@ -140,6 +140,10 @@ class RowMemo:
         h.update(f"neoflyby-rowmemo-{FORMAT}\0{stage}\0".encode())
         h.update(code_digest(*code).encode() if code else b"")
         h.update(_canonical(_versions()))
+        if code:   # the planetary ephemeris every stage's dynamics reads (NEOFLYBY_DE421 can swap it)
+            from .ephem.de421 import kernel_sha256
+
+            h.update(kernel_sha256().encode())
         h.update(_canonical(settings))
         self.salt = h.digest()
         self.served = self.computed = self.rejected = 0

@@ -2,7 +2,8 @@
 # The searches run once to the ceiling (impulsive.search_dv_ceiling_ms, search_tof_ceiling_days, at the TOF levels
 # tof_levels_days) and take neither the dV budget nor the TOF limit: the rules impulsive_cr3bp and
 # impulsive_ephemeris select their rows by impulsive.dv_max_ms and tof_max_days (issue 32 point 2), so a budget
-# change reruns no search, and a TOF change only the ephemeris batches, whose rows the row memo serves.
+# change reruns no search, and a TOF change only the ephemeris batches (bounded by the new level, so their rows
+# are recomputed; every row downstream whose design did not change is served by the row memo).
 
 
 rule impulsive_reach:

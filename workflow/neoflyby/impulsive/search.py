@@ -382,7 +382,9 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     converged GA individuals and one-impulse minima whose TOF is within the level, the one-impulse minimum
     of the corrector capped at the level, and the polish (TOF bounded by the level) from the cheapest basins
     within it and from the next longer level's best. Levels are solved longest first; a level whose longer
-    neighbour's best already fits reuses it (no work)."""
+    neighbour's best already fits reuses it and its record (no work). Last, a cheaper design of a shorter
+    level replaces a longer level's (it satisfies the longer limit too), so the cheapest dV never rises with
+    the limit. Every returned design is within its level."""
     t0 = _time.perf_counter()
     ga, n_eval, converged = ga_search(st, pop_size, n_gen, seed, seeds)
     one = one_impulse_min(st, one_impulse_step_ms)
@@ -399,15 +401,15 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     if do_polish:
         best = _polished(st, cands, best, info)
     info["solve_wall_s"] = _time.perf_counter() - t0
-    out = [(best, info)]
+    solved = {float(st.tof_max): (best, info)}
     pool = cands + [best]
-    above = best
-    for level in sorted((float(x) for x in tof_levels), reverse=True):
+    above, above_info = best, info
+    for level in sorted({float(x) for x in tof_levels}, reverse=True):
         t1 = _time.perf_counter()
-        lv = dict(info, polish_gain_ms=0.0, polish_starts=0)
         if above is not None and _within(above, level):
-            out.append((above, lv))
+            solved[level] = (above, above_info)   # the same design and record: the same row-memo key downstream
             continue
+        lv = dict(info, polish_gain_ms=0.0, polish_starts=0)
         sl = replace(st, tof_max=level)
         one_l = one_impulse_min(sl, one_impulse_step_ms)
         fit = [s for s in pool + converged if _within(s, level)]
@@ -425,11 +427,16 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
                     lv["polish_gain_ms"] = (b.total_ms - p.total_ms) if b is not None else np.nan
                     b = p
         lv["solve_wall_s"] = _time.perf_counter() - t1
-        out.append((b, lv))
+        solved[level] = (b, lv)
         if b is not None:
             pool.append(b)
-        above = b
-    # levels were solved longest first; return them in the caller's order, the ceiling last
-    order = sorted(range(len(tof_levels)), key=lambda i: -float(tof_levels[i]))
-    by_level = {i: out[1 + k] for k, i in enumerate(order)}
-    return [by_level[i] for i in range(len(tof_levels))] + [out[0]]
+        above, above_info = b, lv
+    # a longer limit admits every design of a shorter one: carry the cheaper design up, so the cheapest design
+    # never rises with the limit (a shorter level's capped search can find one the longer level's missed)
+    prev = None
+    for level in sorted(solved):
+        cur = solved[level]
+        if prev is not None and prev[0] is not None and (cur[0] is None or prev[0].total_ms < cur[0].total_ms - 1e-9):
+            solved[level] = prev
+        prev = solved[level]
+    return [solved[float(x)] for x in tof_levels] + [solved[float(st.tof_max)]]

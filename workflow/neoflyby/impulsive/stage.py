@@ -378,7 +378,8 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
                      memo: RowMemo | None = None) -> pd.DataFrame:
     """Ephemeris-model search rows of the CR3BP rows feasible at the search ceiling (``ceiling_feasible`` of
     :func:`select_designs`; ``feasible`` for a table without it), 01 section 4.1, fixed departure epoch. The
-    search reaches the ceiling ``search_dv_ceiling_ms`` / ``search_tof_ceiling_days`` like the CR3BP one;
+    search reaches the dV ceiling ``search_dv_ceiling_ms`` like the CR3BP one, its TOF is bounded by the
+    CR3BP row's TOF level;
     ``feasible`` is the verdict there (miss), the budget and limit are applied by :func:`select_ephemeris`.
     With ``ephemeris_model.warm_start`` the CR3BP solution is first continued by the corrector
     (:func:`warm_design`) and the GA search runs only where that fails. ``memo`` serves a row whose CR3BP
@@ -395,18 +396,22 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
-        part = row_part(c, exclude=("ceiling_feasible", "tof_level_days"))
+        # the TOF level stays in the key: it bounds this search (a CR3BP design of 118 d can continue to 126 d
+        # in the n-body model, which a 120-d limit would then refuse)
+        part = row_part(c, exclude=("ceiling_feasible",))
         rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe, ctx)))
         prog.update()
     return _finish(rows)
 
 
 def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
-    """The ephemeris-model search row of the CR3BP row ``c`` (departure point ``d``, ephemeris block ``e``)."""
+    """The ephemeris-model search row of the CR3BP row ``c`` (departure point ``d``, ephemeris block ``e``): dV
+    to the ceiling, TOF bounded by the CR3BP row's TOF level (``tof_level_days``; the ceiling without one)."""
     t_dep = float(c["departure_tdb_jd"])
+    tof_bound = float(c.get("tof_level_days", p["search_tof_ceiling_days"]))
     dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
     st = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir).impulsive_setup(
-        p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"], reselect_iters=pe.get("encounter_reselect_iters", 4))
+        p["search_dv_ceiling_ms"], tof_bound, reselect_iters=pe.get("encounter_reselect_iters", 4))
     t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
     seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
     best = None
@@ -427,7 +432,7 @@ def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
     reason = ""
     if miss_km >= p["miss_max_km"]:
         reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
-    elif best.total_ms > p["search_dv_ceiling_ms"] + 1e-9 or best.tof / 86400.0 > p["search_tof_ceiling_days"] + 1e-6:
+    elif best.total_ms > p["search_dv_ceiling_ms"] + 1e-9 or best.tof / 86400.0 > tof_bound + 1e-6:
         reason = "dV or TOF above the search ceiling"
     rec = {k: c[k] for k in KEY}
     rec.update({
