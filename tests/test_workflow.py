@@ -551,6 +551,19 @@ def test_query_commands_answer_from_the_finished_run(run, capsys, tmp_path):
     assert "not a target" in capsys.readouterr().err
     assert cli.main(["flybys", "--results", str(tmp_path / "none")]) == 2
     assert "no results directory" in capsys.readouterr().err
+    # above the run's budget, up to the search ceiling: answered from the search rows, without a rerun; the
+    # CR3BP rows are those the selection rule would give at that budget
+    from neoflyby.impulsive.stage import select_designs
+
+    search = pd.read_parquet(res / "impulsive/cr3bp_search.parquet")
+    want = int(select_designs(search, 99.0, 150.0)["feasible"].sum())
+    assert cli.main(["flybys", "--results", str(res), "--dv-max", "99", "--model", "cr3bp", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n"] == want
+    assert cli.main(["flybys", "--results", str(res), "--dv-max", "99", "--tof-max", "120"]) == 0
+    err = capsys.readouterr().err
+    assert "ephemeris-model designs at the TOF level of 120 d need a rerun" in err
+    assert cli.main(["flybys", "--results", str(res), "--dv-max", "101"]) == 2
+    assert "above the run's search ceiling" in capsys.readouterr().err
 
 
 def _memo_lines(wd) -> list[str]:

@@ -120,7 +120,8 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
         out["ephemeris"] = stage.select_ephemeris(eph, cr, dv, tof)
     elif eph is not None:
         notes.append(f"ephemeris-model designs at the TOF level of {tof:g} d need a rerun: snakemake --config "
-                     f"'impulsive={{tof_max_days: {tof:g}}}' (the row memo serves every unchanged design)")
+                     f"'impulsive={{tof_max_days: {tof:g}}}' (no CR3BP search reruns; the row memo serves every row "
+                     "downstream whose design did not change)")
     if dv > run_dv:
         notes.append(f"refinement and navigation columns only for designs within the run's budget {run_dv:g} m/s")
     if tof < ceiling and tof != run_tof:
