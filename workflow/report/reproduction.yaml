@@ -17,8 +17,14 @@
   study_number: 41
   agree_within: 2
   finding: >-
-    The count agrees; which pairs is not checked here (the study's Appendix 1 list is not part of
-    shared/methods). Search completeness at ten times the GA budget (2,255 corrections per candidate: NSGA-II
+    Since the search to the 100-m/s ceiling (issue 32; full run f605432 against 9840f71, `python
+    tests/benchmarks/design_compare.py OLD NEW`) the pipeline finds 51 pairs and 208 rows at <= 80 m/s instead of
+    41 and 168, none lost: all 40 new rows (e.g. 1999 AN10 L2 dep. 3 at 8.27 m/s, 2005 WD L2 dep. 8 at 33.15)
+    had been searched and declared "no converged trajectory" - with the GA box and the one-impulse scan capped
+    at 80 m/s nothing converged, so the polish, which walks down to the cheap designs, had no start. The
+    study's 41 may carry the same limit; this is a consistency check with the pipeline's own corrector, not an
+    independent one (issue 33). Before: the count agreed; which pairs is not checked here (the study's
+    Appendix 1 list is not part of shared/methods). Search completeness at ten times the GA budget (2,255 corrections per candidate: NSGA-II
     40 x 50, 200 multi-start one-impulse, 55 grid two-impulse): a seeded sample of 100 candidates the stage
     declares infeasible gave 0 feasible (miss rate 0 of 100, 95 % upper bound 3 %); all 18 Apophis candidates
     0 missed; on the 16 + 20 rows feasible in both, the wide search was cheaper by more than 1 m/s in 3
