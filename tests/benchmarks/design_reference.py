@@ -96,19 +96,11 @@ STAT_COLS = ["corrector_calls", "polish_runs", "n_converged", "n_rejected_reprop
              "cpu_s"]
 
 
-class InputError(RuntimeError):
-    """An input file is missing or unreadable (the message names it)."""
-
-
 # ------------------------------------------------------------------------------------------------- files
-def run_dir(results: str | Path) -> Path:
-    """The run directory of ``results`` (a run's ``results/`` folder, or the directory that holds it)."""
-    p = Path(results).resolve()
-    if (p / "results").is_dir():
-        return p
-    if p.name == "results":
-        return p.parent
-    raise InputError(f"{p}: neither a run's results/ folder nor a directory holding one")
+# the judge's input helpers serve the builder too (one definition of a run directory and of a bad input)
+if str(Path(__file__).resolve().parent) not in sys.path:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from design_quality import InputError, run_dir  # noqa: E402
 
 
 def artifact_file(results: str | Path, name: str) -> Path:
