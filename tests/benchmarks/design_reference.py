@@ -80,6 +80,7 @@ import pyarrow.parquet as pq       # noqa: E402
 
 from neoflyby import artifacts     # noqa: E402
 from neoflyby.impulsive.stage import KEY   # noqa: E402
+from neoflyby.io import file_sha256   # noqa: E402
 
 DV_CEILING_MS = 100.0              # m/s: the reference's search ceiling of the total dV
 TOF_CEILING_DAYS = 150.0           # days: the reference's search ceiling of the TOF
@@ -127,14 +128,6 @@ def read_artifact_meta(path: str | Path) -> dict:
         return read_meta(path)
     except Exception as e:      # noqa: BLE001
         raise InputError(f"{path}: unreadable Parquet metadata ({type(e).__name__}: {e})") from e
-
-
-def sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def write_atomic(df: pd.DataFrame, path: Path, meta: dict) -> None:
@@ -255,7 +248,7 @@ def cmd_sample(a) -> int:
     counts = s["stratum"].value_counts().sort_index()
     meta = {"what": "design reference sample (issue 32 point 1)", "command": sys.argv, "seed": a.seed,
             "n_infeasible": a.n_infeasible, "min_total": a.min_total,
-            "source_run": str(run_dir(a.results)), "inputs": {n: {"file": str(f), "sha256": sha256(f)}
+            "source_run": str(run_dir(a.results)), "inputs": {n: {"file": str(f), "sha256": file_sha256(f)}
                                                               for n, f in files.items()},
             "counts": {str(k): int(v) for k, v in counts.items()}, "code": code_identity()}
     write_atomic(s, Path(a.out), meta)
@@ -711,7 +704,7 @@ def cmd_cr3bp(a) -> int:
     cfg = run_settings(a.results)
     dep, groups = problem_inputs(a.results, sample["designation"])
     return run_chunks("cr3bp", sample, a, lambda c: cr3bp_candidate(c, dep, groups, cfg, a),
-                      meta_extra={"settings": cfg, "sample": {"file": str(a.sample), "sha256": sha256(a.sample)}})
+                      meta_extra={"settings": cfg, "sample": {"file": str(a.sample), "sha256": file_sha256(a.sample)}})
 
 
 # -------------------------------------------------------------------------------------- ephemeris
@@ -945,7 +938,7 @@ def cmd_freeze(a) -> int:
         print(f"{path}: {len(df)} rows, {build['problems']} problems ({build['found']} found), "
               f"{build['cpu_s']:.0f} s CPU, {build['wall_s']:.0f} s wall")
     for f in sorted(out.glob("*.parquet")):
-        manifest["files"][f.name] = {"sha256": sha256(f), "rows": int(pq.read_metadata(f).num_rows)}
+        manifest["files"][f.name] = {"sha256": file_sha256(f), "rows": int(pq.read_metadata(f).num_rows)}
     manifest["total_cpu_s"] = float(sum(b["cpu_s"] for b in manifest["build"].values()))
     manifest["total_wall_s"] = float(sum(b["wall_s"] for b in manifest["build"].values()))
     manifest["problems"] = problems
