@@ -357,13 +357,14 @@ def _best_of(cands: list, one):
     return best
 
 
-def _polished(st: Setup, starts: list, best: Solution, info: dict) -> Solution:
-    """The cheapest SLSQP polish (:func:`polish`) of ``starts`` if it beats ``best`` (gain in ``info``)."""
+def _polished(st: Setup, starts: list, best: Solution | None, info: dict) -> Solution | None:
+    """The cheapest SLSQP polish (:func:`polish`) of ``starts`` within ``st.tof_max`` if it beats ``best``
+    (gain in ``info``; NaN when there was no ``best``), else ``best``."""
     pol = [p for p in (polish(st, s) for s in starts) if p is not None and _within(p, st.tof_max)]
     if pol:
         p = min(pol, key=lambda s: s.total_ms)
-        if p.total_ms < best.total_ms - 1e-6:
-            info["polish_gain_ms"] = best.total_ms - p.total_ms
+        if best is None or p.total_ms < best.total_ms - 1e-6:
+            info["polish_gain_ms"] = (best.total_ms - p.total_ms) if best is not None else np.nan
             return p
     return best
 
@@ -420,12 +421,7 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
         lv["one_impulse_ms"] = one_l.total_ms if one_l else np.nan
         b = _best_of(lc, one_l) if lc else None
         if do_polish:
-            pol = [p for p in (polish(sl, s) for s in pol_starts) if p is not None and _within(p, level)]
-            if pol:
-                p = min(pol, key=lambda s: s.total_ms)
-                if b is None or p.total_ms < b.total_ms - 1e-6:
-                    lv["polish_gain_ms"] = (b.total_ms - p.total_ms) if b is not None else np.nan
-                    b = p
+            b = _polished(sl, pol_starts, b, lv)
         lv["solve_wall_s"] = _time.perf_counter() - t1
         solved[level] = (b, lv)
         if b is not None:
