@@ -23,6 +23,7 @@ ingest:
 catalog:
   max_bad_fraction: 0.01    # more malformed records than this share stops the run
   select: []                # designations/names/numbers to keep; empty = whole catalogue
+  stride: 1                 # keep every k-th record (after select), for cost-versus-size runs
 
 window:
   start_utc: "2019-01-01"
@@ -138,6 +139,7 @@ low_thrust:
   seed: 20190505            # per-candidate seeds derive from this and the candidate key
   linear_direction: true    # retry with linearly varying directions when fixed directions fail
   sweep_piece_days: 1.0     # linear-direction arcs are flown as constant pieces of at most this
+  corrector_stall_iters: 8  # the guess's corrector gives up after 8 iterations without a new smallest miss (0: off)
   collocation_intervals: 100  # Hermite-Simpson intervals over the flight
   arc_mesh_share: 0.4       # share of the intervals placed on the guess's thrust arcs
   ipopt_max_iter: 500

@@ -13,7 +13,12 @@ with rule_logging(sm.log[0], "catalog") as log:
     if p.select:
         df = mpc.select_asteroids(df, list(p.select))
         log.info("catalog.select keeps %d of %d asteroids", len(df), n_parsed)
-    meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source, "select": list(p.select)},
+    if p.stride > 1:
+        n_before = len(df)
+        df = mpc.take_every(df, p.stride)
+        log.info("catalog.stride %d keeps %d of %d asteroids", p.stride, len(df), n_before)
+    meta = provenance("catalog", {"max_bad_fraction": p.max_bad_fraction, "source": p.source, "select": list(p.select),
+                                  "stride": p.stride},
                       {"catalog": ident},
                       counts={"records": n_parsed, "skipped": len(bad), "kept": len(df),
                               "skipped_by_reason": info["reasons"], "header_lines": info["header_lines"]},

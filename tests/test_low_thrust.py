@@ -87,6 +87,35 @@ def test_corrector_recovers_a_known_two_arc_flyby(linear):
     assert np.all(np.linalg.norm(sol.segments.T0, axis=1) <= TN * (1 + 1e-12))
 
 
+def test_corrector_stall_limit_ends_a_hopeless_correction_and_leaves_a_converging_one_alone():
+    """``Problem.stall_iters``: a target 0.003 au (450,000 km) off the profile's end along x, out of reach of
+    11 days of 100 uN (the arcs give about 0.1 m/s), stalls - its smallest miss, about 376,000 km, comes at
+    iteration 3 and is never bettered in the 25; with a limit of 8 the corrector gives up at iteration 11
+    with the same verdict and the same reported (smallest) miss, and the converging case of the test above takes the same iterations to the same
+    angles with the limit as without it."""
+    import dataclasses
+
+    seg, tf = _two_arc_profile()
+    pr, y = _problem(seg, tf)
+    day = pr.day
+    arcs = [(0.0, 6 * day), (40 * day, 5 * day)]
+    ang0 = np.array([0.35, 0.95, -0.15, 2.55])
+    free = lt.correct_arcs(pr, arcs, ang0, tf + 2 * day, 10.0, False)
+    capped = lt.correct_arcs(dataclasses.replace(pr, stall_iters=8), arcs, ang0, tf + 2 * day, 10.0, False)
+    assert free.ok and capped.ok
+    assert free.iterations == capped.iterations
+    np.testing.assert_array_equal(free.ang, capped.ang)
+    far = dataclasses.replace(pr, ast_X=pr.ast_X + np.array([0.003, 0.0, 0.0]))
+    full = lt.correct_arcs(far, arcs, ang0, tf + 2 * day, 10.0, False)
+    assert not full.ok and full.iterations == pr.max_iter
+    stalled = lt.correct_arcs(dataclasses.replace(far, stall_iters=8), arcs, ang0, tf + 2 * day, 10.0, False)
+    assert not stalled.ok
+    assert stalled.iterations == 11, stalled.iterations
+    # a failed correction reports its smallest miss (the GA's penalty), here the same with and without the limit
+    assert stalled.miss == full.miss
+    assert 3e5 < full.miss * L_KM < 4e5
+
+
 def test_casadi_dynamics_match_the_compiled_kernels():
     """The NLP's right-hand sides (CR3BP and heliocentric n-body) against the numba kernels at random states."""
     import casadi as ca

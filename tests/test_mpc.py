@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from conftest import catalog_path
 
-from neoflyby.ingest.mpc import CatalogError, find_asteroid, parse_catalog, parse_record
+from neoflyby.ingest.mpc import CatalogError, find_asteroid, parse_catalog, parse_record, take_every
 from neoflyby.ingest.packed import PackedFormatError, unpack_epoch, unpack_number, unpack_provisional
 
 
@@ -176,3 +176,17 @@ def test_bad_fraction_must_be_a_number_in_0_1_and_binary_files_fail_cleanly(tmp_
         parse_catalog(b, max_bad_fraction=1.0)
     with pytest.raises(FileNotFoundError, match="data.catalog_path"):
         parse_catalog(tmp_path / "nope.txt")
+
+
+def test_catalog_stride_keeps_every_kth_record_in_file_order(catalog):
+    """catalog.stride: rows 0, k, 2k, ... of the parsed file (the count is ceil(n / k)); 1 keeps all; a
+    stride below 1 or not an integer is refused by name."""
+    n = len(catalog)
+    for k in (1, 2, 4, 7):
+        t = take_every(catalog, k)
+        assert len(t) == -(-n // k)
+        assert list(t["designation"]) == list(catalog["designation"].iloc[::k])
+    assert take_every(catalog, 4)["designation"].iloc[1] == catalog["designation"].iloc[4]
+    for bad in (0, -2, 2.5):
+        with pytest.raises(ValueError, match="catalog.stride"):
+            take_every(catalog, bad)

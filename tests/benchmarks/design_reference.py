@@ -1070,7 +1070,8 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     key = (r["designation"], r["ca_tdb_jd"])
     if key not in groups:
         raise InputError(f"no ephemeris block for {key[0]} at TDB JD {key[1]} in the run's ephemerides")
-    pr, ref = build_problem(r, model, dep, groups[key], mu, L, pe, p)
+    # full effort: the corrector of the guess runs all its iterations (no stall limit), whatever the run's setting
+    pr, ref = build_problem(r, model, dep, groups[key], mu, L, pe, {**p, "corrector_stall_iters": 0})
     cnt = Counter()
     cnt.phase("suboptimal")
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])

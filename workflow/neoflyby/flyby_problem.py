@@ -215,11 +215,13 @@ class FlybyProblem:
         return thrust.nbody_ctx(list(self.bodies), self.gr, isp_s)
 
     def low_thrust_problem(self, isp_s: float, m0_kg: float, m_dry_kg: float, thrust_n: float, tof_max_days: float,
-                           miss_tol_km: float, sweep_piece_days: float):
+                           miss_tol_km: float, sweep_piece_days: float, stall_iters: int = 0):
         """The low-thrust problem (:class:`neoflyby.refine.low_thrust.Problem`) around the reference encounter;
-        masses kg, thrust N, TOF limit days, miss tolerance km."""
+        masses kg, thrust N, TOF limit days, miss tolerance km; ``stall_iters`` the corrector's stall limit
+        (iterations, 0: none)."""
         from .refine.low_thrust import Problem
 
         return Problem(self.is_cr3bp, self.thrust_context(isp_s), self.t0, self.s0, m0_kg, m_dry_kg, thrust_n,
                        self.days(tof_max_days), self.ast_t, self.ast_X, self.ast_V, self.reference()["t_enc"],
-                       self.time_scale, self.day, miss_tol_km / self.L, sweep_piece_days=sweep_piece_days)
+                       self.time_scale, self.day, miss_tol_km / self.L, sweep_piece_days=sweep_piece_days,
+                       stall_iters=stall_iters)

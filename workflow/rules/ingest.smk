@@ -12,6 +12,7 @@ rule catalog:
         catalog_path=config["data"]["catalog_path"],
         max_bad_fraction=config["catalog"]["max_bad_fraction"],
         select=config["catalog"]["select"],
+        stride=config["catalog"]["stride"],
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
         retries=config["ingest"]["retries"],

@@ -425,6 +425,14 @@ def select_asteroids(catalog: pd.DataFrame, queries: list[str]) -> pd.DataFrame:
     return catalog[catalog["designation"].isin(keep)].reset_index(drop=True)
 
 
+def take_every(catalog: pd.DataFrame, stride: int) -> pd.DataFrame:
+    """Every ``stride``-th record of the parsed catalogue in file order (rows 0, stride, 2 stride, ...): a
+    deterministic thinning for cost-versus-size measurements (issue 32 point 5). ``stride`` 1 keeps all."""
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"catalog.stride: expected an integer >= 1, got {stride!r}")
+    return catalog.iloc[:: int(stride)].reset_index(drop=True)
+
+
 def find_asteroid(catalog: pd.DataFrame, query: str) -> pd.Series:
     """Look up one asteroid by readable designation, number, name or provisional designation."""
     q = str(query).strip().lower().strip("()")

@@ -106,6 +106,7 @@ class Problem:
     rtol: float = 1e-12
     sweep_piece_days: float = 1.0
     max_iter: int = 25
+    stall_iters: int = 0      # corrector gives up after this many iterations without a new smallest miss (0: never)
     extra: dict = field(default_factory=dict)
 
     def target(self, t_enc):
@@ -232,13 +233,24 @@ class ArcSolution:
 
 
 def correct_arcs(pr: Problem, arcs, ang0, tof0, t_enc0, linear: bool) -> ArcSolution:
-    """Augmented-STM corrector over directions, TOF (and the CR3BP encounter epoch) for given arcs."""
+    """Augmented-STM corrector over directions, TOF (and the CR3BP encounter epoch) for given arcs.
+
+    Gives up (``ok`` False) after ``pr.max_iter`` iterations, or - when ``pr.stall_iters`` > 0 - once that
+    many consecutive iterations brought no miss below the smallest so far: a damped Newton iteration that
+    has stalled that long is not inside a basin of convergence. A failed correction reports the smallest
+    miss it reached (``miss``, model length units), the GA's penalty for the individual: how close it came,
+    not where the last damped step left it - and, for a stalled correction, the same value it would have
+    reported after all its iterations unless a later iteration would have set a new smallest miss. The
+    measured effect of the limit on the GA's corrections and on the stage's rows:
+    ``tests/benchmarks/lt_corrector_stall.py`` and ``bench_low_thrust.py``.
+    """
     ang = np.array(ang0, dtype=float)
     tof, t_enc = float(tof0), float(t_enc0)
     n_ang = ang.size
     free_epoch = pr.cr3bp
     t_step = 10.0 * pr.day  # scale of the time unknowns
     miss = np.inf
+    best_miss, it_best = np.inf, 0
     for it in range(pr.max_iter + 1):
         tf = pr.t0 + tof
         if not free_epoch:
@@ -256,7 +268,9 @@ def correct_arcs(pr: Problem, arcs, ang0, tof0, t_enc0, linear: bool) -> ArcSolu
             break
         if miss < pr.tol:
             return ArcSolution(True, seg, ang, tof, t_enc, miss, it, float(y[6]), cut, linear)
-        if it == pr.max_iter:
+        if miss < best_miss:
+            best_miss, it_best = miss, it
+        if it == pr.max_iter or (pr.stall_iters > 0 and it - it_best >= pr.stall_iters):
             break
         cols = [np.einsum("kij,kjn->in", G, D) if seg.n else np.zeros((3, n_ang))]
         v = y[3:6]
@@ -278,7 +292,7 @@ def correct_arcs(pr: Problem, arcs, ang0, tof0, t_enc0, linear: bool) -> ArcSolu
         if tof <= 0:
             break
     seg, _ = arc_pieces(pr, arcs, ang, linear)
-    return ArcSolution(False, seg, ang, tof, t_enc, miss, it, np.nan, list(arcs), linear)
+    return ArcSolution(False, seg, ang, tof, t_enc, best_miss, it, np.nan, list(arcs), linear)
 
 
 def _arcs_of(pr: Problem, x_days):
