@@ -64,21 +64,17 @@ class InputError(RuntimeError):
 class Stage:
     name: str            # short name (--stages)
     title: str
-    artifact: str        # neoflyby.artifacts registry name of the run's table
-    default_path: str    # its path in the run directory when the registry cannot be imported
+    artifact: str        # neoflyby.artifacts registry name of the run's table (its path comes from there)
     reference: str       # file name in the reference directory
     dv_key: str          # the stage's budget key in its provenance settings
 
 
 STAGES = (
-    Stage("cr3bp", "impulsive, CR3BP", "impulsive_cr3bp", "results/impulsive/cr3bp.parquet", "cr3bp.parquet",
-          "dv_max_ms"),
-    Stage("ephemeris", "impulsive, ephemeris model", "impulsive_ephemeris", "results/impulsive/ephemeris.parquet",
-          "ephemeris.parquet", "dv_max_ms"),
-    Stage("low_thrust_cr3bp", "low thrust, CR3BP", "low_thrust_cr3bp", "results/refine/low_thrust_cr3bp.parquet",
-          "low_thrust_cr3bp.parquet", "dv_budget_ms"),
+    Stage("cr3bp", "impulsive, CR3BP", "impulsive_cr3bp", "cr3bp.parquet", "dv_max_ms"),
+    Stage("ephemeris", "impulsive, ephemeris model", "impulsive_ephemeris", "ephemeris.parquet", "dv_max_ms"),
+    Stage("low_thrust_cr3bp", "low thrust, CR3BP", "low_thrust_cr3bp", "low_thrust_cr3bp.parquet", "dv_budget_ms"),
     Stage("low_thrust_ephemeris", "low thrust, ephemeris model", "low_thrust_ephemeris",
-          "results/refine/low_thrust_ephemeris.parquet", "low_thrust_ephemeris.parquet", "dv_budget_ms"),
+          "low_thrust_ephemeris.parquet", "dv_budget_ms"),
 )
 
 
@@ -95,15 +91,11 @@ def run_dir(results: str | Path) -> Path:
 
 def stage_file(results, stage: Stage) -> Path:
     """The run's artifact of ``stage``, its path from the ``neoflyby.artifacts`` registry."""
-    try:
-        if str(REPO / "workflow") not in sys.path:
-            sys.path.insert(0, str(REPO / "workflow"))
-        from neoflyby import artifacts
+    if str(REPO / "workflow") not in sys.path:
+        sys.path.insert(0, str(REPO / "workflow"))
+    from neoflyby import artifacts
 
-        rel = artifacts.path(stage.artifact)
-    except ImportError:
-        rel = stage.default_path
-    return run_dir(results) / rel
+    return run_dir(results) / artifacts.path(stage.artifact)
 
 
 def read_table(path: Path, what: str) -> pd.DataFrame:

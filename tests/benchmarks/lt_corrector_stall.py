@@ -9,12 +9,14 @@ the limit but would have been given up (their final iteration count), and the fa
 would change (the smallest miss, which a failed correction reports, set only after the cut). A replay says
 what the limit does to each correction, not to the GA as a whole (one changed verdict or penalty moves the
 GA's later generations): that is measured by ``bench_low_thrust.py --out`` with the limit on and off,
-compared row by row.
+compared row by row. "Propagations left" counts the corrector's propagations of the recorded corrections;
+it leaves out the cold retry the GA runs after a failed warm-started correction (when the limit gives up a
+warm correction that would have converged, the retry is extra cost) and flights that raised.
 
     python tests/benchmarks/lt_corrector_stall.py --results results --model ephemeris --stride 12
         [--limits 4 6 8 10 12]
 
-Units: misses in units of the corrector's tolerance (0.1 km); iterations; shares of propagations.
+Units: misses in units of the corrector's tolerance (0.1 x low_thrust.miss_max_km); iterations; shares of propagations.
 """
 
 from __future__ import annotations
@@ -33,7 +35,10 @@ import yaml
 
 def stall_stop(hist, limit: int):
     """Iteration at which a correction with miss history ``hist`` (tolerance units) stops under the stall
-    limit, or None when it ends as it did without one (same rule as ``low_thrust.correct_arcs``)."""
+    limit, or None when it ends as it did without one (same rule as ``low_thrust.correct_arcs``; a limit of 0
+    is no limit)."""
+    if limit <= 0:
+        return None
     best, it_best = np.inf, 0
     for it, m in enumerate(hist):
         if m < 1.0:
@@ -53,6 +58,8 @@ def main():
     ap.add_argument("--stride", type=int, default=12)
     ap.add_argument("--limits", type=int, nargs="+", default=[4, 6, 8, 10, 12])
     a = ap.parse_args()
+    if any(lim < 1 for lim in a.limits):
+        ap.error(f"--limits: stall limits are iterations >= 1 (0 is no limit), got {a.limits}")
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
     from neoflyby.config import validate_config

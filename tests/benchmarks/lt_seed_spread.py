@@ -9,8 +9,9 @@ how much the *same* code moves them when only ``low_thrust.seed`` changes (by +0
     python tests/benchmarks/lt_seed_spread.py --results RESULTS --model cr3bp --seeds 6 \\
         --row "2019 CC5:L1:3" --row "(349068) 2006 YT13:L1:1"
 
-Run it from a checkout of each code version to compare (for example a ``git worktree`` of the older commit,
-with ``PYTHONPATH=WORKTREE/workflow``); the configuration is ``--config`` (default ``config/config.yaml``).
+Run it for each code version to compare: for an older commit, a ``git worktree`` of it with
+``PYTHONPATH=WORKTREE/workflow`` and that version's configuration, ``--config WORKTREE/config/config.yaml`` (an
+older schema refuses keys it does not know); the default is ``config/config.yaml``.
 Prints per row the validated dV (m/s) of each seed, ``-`` where the row is infeasible, and how many seeds
 find it. Rows: ``designation:lpoint:departure_index`` of a feasible impulsive row of RESULTS.
 """

@@ -236,11 +236,14 @@ def correct_arcs(pr: Problem, arcs, ang0, tof0, t_enc0, linear: bool) -> ArcSolu
     """Augmented-STM corrector over directions, TOF (and the CR3BP encounter epoch) for given arcs.
 
     Gives up (``ok`` False) after ``pr.max_iter`` iterations, or - when ``pr.stall_iters`` > 0 - once that
-    many consecutive iterations brought no miss below the smallest so far: a damped Newton iteration that
-    has stalled that long is not inside a basin of convergence. A failed correction reports the smallest
-    miss it reached (``miss``, model length units), the GA's penalty for the individual: how close it came,
-    not where the last damped step left it - and, for a stalled correction, the same value it would have
-    reported after all its iterations unless a later iteration would have set a new smallest miss. The
+    many consecutive iterations brought no miss below the smallest so far: on the GA's corrections of the
+    2019 run, a damped Newton iteration stalled that long rarely converges later (replay of
+    ``tests/benchmarks/lt_corrector_stall.py``). A failed correction reports the smallest miss it reached
+    (``miss``, model length units), the GA's penalty for the individual: how close it came, not where the
+    last damped step left it - and, for a stalled correction, the same value it would have reported after
+    all its iterations unless a later iteration would have set a new smallest miss. The other fields of a
+    failed correction (``ang``, ``tof``, ``t_enc``, ``segments``) are its last iterate's; nothing reads them
+    (warm starts and the GA's best take converged corrections only). The
     measured effect of the limit on the GA's corrections and on the stage's rows:
     ``tests/benchmarks/lt_corrector_stall.py`` and ``bench_low_thrust.py``.
     """
