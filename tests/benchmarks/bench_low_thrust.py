@@ -28,6 +28,26 @@ from pathlib import Path
 import yaml
 
 
+def stage_inputs(results: Path, config: Path, model: str):
+    """What the rule ``low_thrust_batch`` reads, from a finished run's ``results/`` folder (paths from the
+    ``neoflyby.artifacts`` registry): (validated configuration, the model's feasible impulsive rows in the
+    batches' key order, departures, ephemerides)."""
+    from neoflyby import artifacts
+    from neoflyby.config import validate_config
+    from neoflyby.impulsive import stage
+    from neoflyby.io import read_parquet
+
+    run = Path(results).resolve().parent
+
+    def table(name):
+        return read_parquet(run / artifacts.path(name))
+
+    cfg = validate_config(yaml.safe_load(Path(config).read_text()))
+    imp = table(f"impulsive_{model}")
+    feas = imp[imp["feasible"]].sort_values(stage.KEY).reset_index(drop=True)
+    return cfg, feas, table("departures"), table("ephemerides")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", type=Path, default=Path("results"))
@@ -38,17 +58,11 @@ def main():
     a = ap.parse_args()
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
-    from neoflyby.config import validate_config
-    from neoflyby.impulsive import stage
-    from neoflyby.io import read_parquet, write_parquet
+    from neoflyby.io import write_parquet
     from neoflyby.refine import low_thrust_stage as lts
 
-    cfg = validate_config(yaml.safe_load(a.config.read_text()))
-    imp = read_parquet(a.results / "impulsive" / f"{a.model}.parquet")
-    feas = imp[imp["feasible"]].sort_values(stage.KEY).reset_index(drop=True)
+    cfg, feas, dep, eph = stage_inputs(a.results, a.config, a.model)
     part = feas.iloc[:: a.stride].reset_index(drop=True)
-    dep = read_parquet(a.results / "cr3bp" / "departures.parquet")
-    eph = read_parquet(a.results / "ingest" / "ephemerides.parquet")
     eph = eph[eph["designation"].isin(set(part["designation"]))]
     p = dict(cfg["low_thrust"])
     args = (a.model, dep, eph, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], p, dict(cfg["ephemeris_model"]),

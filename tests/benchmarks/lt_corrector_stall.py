@@ -30,7 +30,6 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 
 def stall_stop(hist, limit: int):
@@ -62,18 +61,12 @@ def main():
         ap.error(f"--limits: stall limits are iterations >= 1 (0 is no limit), got {a.limits}")
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
-    from neoflyby.config import validate_config
-    from neoflyby.impulsive import stage
-    from neoflyby.io import read_parquet
+    from bench_low_thrust import stage_inputs
     from neoflyby.refine import low_thrust as lt
     from neoflyby.refine import low_thrust_stage as lts
 
-    cfg = validate_config(yaml.safe_load(a.config.read_text()))
-    imp = read_parquet(a.results / "impulsive" / f"{a.model}.parquet")
-    feas = imp[imp["feasible"]].sort_values(stage.KEY).reset_index(drop=True)
+    cfg, feas, dep, eph = stage_inputs(a.results, a.config, a.model)
     part = feas.iloc[:: a.stride].reset_index(drop=True)
-    dep = read_parquet(a.results / "cr3bp" / "departures.parquet")
-    eph = read_parquet(a.results / "ingest" / "ephemerides.parquet")
     eph = eph[eph["designation"].isin(set(part["designation"]))]
     p = {**cfg["low_thrust"], "corrector_stall_iters": 0}
 

@@ -26,8 +26,6 @@ import argparse
 import logging
 from pathlib import Path
 
-import yaml
-
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -39,14 +37,10 @@ def main():
     a = ap.parse_args()
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
-    from neoflyby.config import validate_config
-    from neoflyby.io import read_parquet
+    from bench_low_thrust import stage_inputs
     from neoflyby.refine import low_thrust_stage as lts
 
-    cfg = validate_config(yaml.safe_load(a.config.read_text()))
-    imp = read_parquet(a.results / "impulsive" / f"{a.model}.parquet")
-    dep = read_parquet(a.results / "cr3bp" / "departures.parquet")
-    eph = read_parquet(a.results / "ingest" / "ephemerides.parquet")
+    cfg, imp, dep, eph = stage_inputs(a.results, a.config, a.model)
     print(f"{a.model}, {lts.__file__}: validated dV (m/s) for low_thrust.seed + 0 .. {a.seeds - 1}")
     for spec in a.row:
         try:
@@ -54,7 +48,7 @@ def main():
             di = int(di)
         except ValueError:
             raise SystemExit(f"--row {spec!r}: expected designation:lpoint:departure_index")
-        r = imp[(imp["designation"] == des) & (imp["lpoint"] == lp) & (imp["departure_index"] == di) & imp["feasible"]]
+        r = imp[(imp["designation"] == des) & (imp["lpoint"] == lp) & (imp["departure_index"] == di)]
         if len(r) != 1:
             raise SystemExit(f"--row {spec!r}: {len(r)} feasible rows of that key in {a.results}")
         got = []
