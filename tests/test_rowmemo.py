@@ -60,6 +60,11 @@ def test_key_sees_settings_code_and_every_part(tmp_path):
     row3["feasible"], row3["reason"], row3["solve_wall_s"] = False, "dV above the budget", 99.0
     assert base.key(row3, block, np.arange(3.0)) == k
     assert "feasible" not in row_part(row) and "solve_wall_s" not in row_part(row)
+    # a number spelt 90 or 90.0 (YAML, --config, a float column) is one key; 90.5 and True are others
+    assert RowMemo(tmp_path, "s", {"a": 1.0}, code=[rowmemo.__file__]).key(row, block, np.arange(3.0)) == k
+    assert RowMemo(tmp_path, "s", {"a": True}, code=[rowmemo.__file__]).key(row, block, np.arange(3.0)) != k
+    assert RowMemo(tmp_path, "s", {"a": 1.5}, code=[rowmemo.__file__]).key(row, block, np.arange(3.0)) != k
+    assert base.key({"v": [90, 2.0]}) == base.key({"v": [90.0, 2]}) != base.key({"v": [90.0, 2.5]})
 
 
 def test_code_digest_follows_imports():

@@ -46,7 +46,7 @@ from ._numba_cache import PKG, import_closure
 
 log = logging.getLogger("neoflyby")
 
-FORMAT = 1
+FORMAT = 2   # 2: integral floats keyed as ints (_key_form)
 # distributions whose version enters every key: a different numerical stack may compute other rows
 LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "pymoo", "casadi", "pandas", "pyarrow", "astropy", "lamberthub")
 # columns of an input row that never enter a key: the downstream filter's verdict and wall-clock timers
@@ -100,8 +100,21 @@ def _plain(v):
     raise TypeError(f"row memo: cannot store a value of type {type(v).__name__} ({v!r:.60})")
 
 
+def _key_form(v):
+    """``v`` (plain) with every integral float written as the int of the same value, so that a key does not
+    depend on how a number was spelt: ``dv_max_ms: 90`` in one YAML and ``90.0`` in another (or a pandas
+    column read as float) compute the same rows. Only keys use this form; a stored value keeps its types."""
+    if isinstance(v, dict):
+        return {k: _key_form(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_key_form(x) for x in v]
+    if isinstance(v, float) and v.is_integer() and abs(v) < 2.0 ** 53:
+        return int(v)
+    return v
+
+
 def _canonical(v) -> bytes:
-    return json.dumps(_plain(v), sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
+    return json.dumps(_key_form(_plain(v)), sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
 
 
 def row_part(row: pd.Series, exclude=()) -> dict:

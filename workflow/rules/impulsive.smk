@@ -94,7 +94,6 @@ rule impulsive_cr3bp:
     params:
         dv_max_ms=config["impulsive"]["dv_max_ms"],
         tof_max_days=config["impulsive"]["tof_max_days"],
-        ceiling=search_settings(),
     conda:
         "../envs/neoflyby.yaml"
     priority: RULE_PRIORITY["impulsive_cr3bp"]
@@ -115,7 +114,6 @@ rule impulsive_ephemeris:
     params:
         dv_max_ms=config["impulsive"]["dv_max_ms"],
         tof_max_days=config["impulsive"]["tof_max_days"],
-        ceiling=search_settings(),
     conda:
         "../envs/neoflyby.yaml"
     priority: RULE_PRIORITY["impulsive_ephemeris"]
