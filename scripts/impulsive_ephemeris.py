@@ -21,8 +21,14 @@ with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
     cfg = {"settings": dict(p.settings), "model": dict(p.model)}
     memo_cfg = {**cfg, "settings": {k: v for k, v in p.settings.items() if k != "n_batches"}}   # shards change no row
     memo = RowMemo(p.memo_dir or None, "impulsive_ephemeris", memo_cfg, code=[stage.__file__])
-    out = stage.design_ephemeris(part, dep, eph, dict(p.settings), dict(p.model), memo=memo)
+    top = stage.select_designs(search, ceiling, p.settings["search_tof_ceiling_days"])
+    top = top.merge(part[stage.KEY], on=stage.KEY, how="inner", validate="one_to_one")
+    out = stage.design_ephemeris(part, dep, eph, dict(p.settings), dict(p.model), memo=memo, ceiling_rows=top)
     log.info(memo.summary())
+    n_up = out.attrs.get("counts", {}).get("from_ceiling_level", 0)
+    if p.tof_max_days < p.settings["search_tof_ceiling_days"]:
+        log.info("%d of %d rows are the ceiling level's ephemeris-model design (its CR3BP design and its TOF fit "
+                 "the %g-d level); the others searched at the level", n_up, len(out), p.tof_max_days)
     n_ok = int(out["feasible"].sum()) if len(out) else 0
     for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
         log.info("infeasible: %d x %s", n, reason)
@@ -31,6 +37,6 @@ with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
     write_parquet(out, sm.output[0], provenance("impulsive_ephemeris_search", cfg,
                                                 read_meta(sm.input.cr3bp).get("inputs", {}),
                                                 counts={"candidates": len(out), "feasible_at_ceiling": n_ok,
-                                                        **memo.counts()},
+                                                        "from_ceiling_level": n_up, **memo.counts()},
                                                 batch=p.batch, n_batches=p.n_batches))
     log.info("wrote %s", sm.output[0])

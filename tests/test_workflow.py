@@ -599,6 +599,54 @@ def test_a_budget_what_if_and_back_reuses_every_row(run, tmp_path):
                                           "navigation/montecarlo.parquet", "navigation/scenarios.parquet"])
 
 
+def test_a_tof_what_if_takes_the_ceiling_design_where_it_fits_and_equals_a_run_from_empty(run, tmp_path):
+    """A TOF limit below the ceiling (issue 32 point 2): an ephemeris-model row whose CR3BP design is the
+    ceiling level's own and whose ceiling design fits the limit is that design (served from the default run's
+    memo), the others are searched at the level; recomputed without the memo, the rows are the same."""
+    import shutil
+
+    from neoflyby.impulsive.stage import KEY, _same_design, select_designs
+
+    wd, p, _ = run
+    res = wd / "results"
+    search = pd.read_parquet(res / "impulsive/cr3bp_search.parquet")
+    eph150 = pd.read_parquet(res / "impulsive/ephemeris_search.parquet").set_index(KEY)
+    lv120, lv150 = (select_designs(search, 100.0, t).set_index(KEY) for t in (120.0, 150.0))
+    expect = {k for k in eph150.index
+              if k in lv120.index and lv120.loc[k, "ceiling_feasible"]
+              and _same_design(lv120.loc[k].rename(None), lv150.loc[k].rename(None))
+              and eph150.loc[k, "feasible"] and eph150.loc[k, "tof_days"] <= 120.0 + 1e-6}
+    r = _smk(wd, p, "--config", "impulsive={tof_max_days: 120}", "--until", "impulsive_ephemeris")
+    assert r.returncode == 0, r.stderr[-3000:]
+    got = pd.read_parquet(res / "impulsive/ephemeris_search.parquet").set_index(KEY)
+    assert len(got) == int(lv120["ceiling_feasible"].sum())
+    assert (got.loc[got["feasible"], "tof_days"] <= 120.0 + 1e-6).all()
+    shards = sorted((res / "impulsive/shards").glob("ephemeris_search_*.parquet"))
+    assert shards
+    assert sum(read_meta(f)["counts"]["from_ceiling_level"] for f in shards) == len(expect)
+    logs = "".join(f.read_text() for f in (wd / "logs/impulsive").glob("ephemeris_*.log"))
+    assert "rows are the ceiling level's ephemeris-model design" in logs
+    cols = [c for c in got.columns if "_wall_s" not in c]
+    for k in expect:   # the default run's row, bit for bit
+        assert got.loc[[k], cols].equals(eph150.loc[[k], cols]), k
+    # from empty: the ephemeris memo moved aside, the level's rows recomputed, the same table
+    memo = wd / "resources/rowmemo/impulsive_ephemeris"
+    shutil.move(memo, tmp_path / "memo")
+    try:
+        r = _smk(wd, p, "--config", "impulsive={tof_max_days: 120}", "--forcerun", "impulsive_ephemeris_batch",
+                 "--until", "impulsive_ephemeris")
+        assert r.returncode == 0, r.stderr[-3000:]
+        again = pd.read_parquet(res / "impulsive/ephemeris_search.parquet").set_index(KEY)
+        pd.testing.assert_frame_equal(got[cols], again[cols], check_exact=True)
+    finally:
+        shutil.rmtree(memo, ignore_errors=True)
+        shutil.move(tmp_path / "memo", memo)
+    r = _smk(wd, p)   # back to the default limit: every ephemeris row served again
+    assert r.returncode == 0, r.stderr[-3000:]
+    back = pd.read_parquet(res / "impulsive/ephemeris_search.parquet").set_index(KEY)
+    pd.testing.assert_frame_equal(back[cols], eph150[cols], check_exact=True)
+
+
 def test_damaged_memo_entries_are_named_and_recomputed_to_the_same_artifacts(run, tmp_path):
     """A truncated and a tampered row-memo entry are detected by their checksum, named in the rule's log and
     recomputed; the artifact equals the one built from sound entries."""

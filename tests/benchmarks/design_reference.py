@@ -16,8 +16,15 @@ run directory holding it; artifacts are found through ``neoflyby.artifacts``):
     python tests/benchmarks/design_reference.py ephemeris DIR_OR_CR3BP_PARQUET_OR_SAMPLE --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--budget 10] [--tof-limits 120 150]
     python tests/benchmarks/design_reference.py freeze DIR --out tests/benchmarks/reference/
+    python tests/benchmarks/design_reference.py inputs RESULTS_DIR [--sample S] [--out tests/benchmarks/reference/inputs]
     python tests/benchmarks/design_reference.py low-thrust {cr3bp,ephemeris} DIR_OR_PARQUET --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--levels 1 2 4] [--mesh-tol-ms 0.05] [--enc-step-days 0.5]
+
+``inputs`` copies what the other subcommands read from a run - the departure points, the sampled
+asteroids' ephemeris blocks, the design and low-thrust rows of the sampled candidates with their
+provenance (the stage settings), and the run's config - into a small run directory (a few MB, committed),
+so that ``--results tests/benchmarks/reference/inputs`` resumes the build on a fresh clone without a
+pipeline run first. Its ``MANIFEST.json`` names the source files and their sha256.
 
 ``cr3bp`` and ``ephemeris`` write one Parquet per chunk (``DIR/cr3bp_chunk_KKK_of_NNN.parquet``), atomically
 (temporary file + rename); a chunk already written is skipped, so an interrupted build resumes where it
@@ -1134,6 +1141,48 @@ def cmd_low_thrust(a) -> int:
                       extra_cols=LT_EXTRA, meta_extra={"low_thrust": p, "designs": str(a.source)})
 
 
+# ------------------------------------------------------------------------------------------ inputs
+INPUT_ARTIFACTS = ("departures", "ephemerides", "impulsive_cr3bp", "impulsive_ephemeris", "low_thrust_cr3bp",
+                   "low_thrust_ephemeris")
+
+
+def cmd_inputs(a) -> int:
+    """Write the run's inputs of the reference build, restricted to the sample, as a run directory."""
+    from neoflyby.io import write_parquet
+
+    src, out = run_dir(a.results), Path(a.out)
+    sample = read_table(a.sample, "design reference sample")
+    keys, names = sample[KEY].drop_duplicates(), set(sample["designation"])
+    manifest = {"what": "inputs of the design reference build (issue 32 point 1)", "command": sys.argv,
+                "source_run": str(src), "sample": {"file": str(a.sample), "sha256": file_sha256(a.sample)},
+                "code": code_identity(), "files": {}}
+    for name in INPUT_ARTIFACTS:
+        f = artifact_file(src, name)
+        if not f.exists():
+            if name.startswith("low_thrust") or name == "impulsive_ephemeris":
+                print(f"  {name}: not in the run, skipped (its settings then come from the config)")
+                continue
+            raise InputError(f"{f}: missing ({name})")
+        df, meta = read_table(f, name), read_artifact_meta(f)
+        if name == "ephemerides":
+            df = df[df["designation"].isin(names)]
+        elif name != "departures":
+            df = df.merge(keys, on=KEY, how="inner")
+        dst = out / artifacts.path(name)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        write_parquet(df.reset_index(drop=True), dst, meta)
+        manifest["files"][name] = {"file": str(artifacts.path(name)), "rows": len(df), "source_sha256":
+                                   file_sha256(f), "sha256": file_sha256(dst)}
+        print(f"  {name}: {len(df)} rows -> {dst}")
+    cfg = src / "config" / "config.yaml"
+    (out / "config").mkdir(parents=True, exist_ok=True)
+    (out / "config" / "config.yaml").write_bytes(cfg.read_bytes())
+    manifest["files"]["config"] = {"file": "config/config.yaml", "sha256": file_sha256(cfg)}
+    (out / "MANIFEST.json").write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
 # --------------------------------------------------------------------------------------------- CLI
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -1173,6 +1222,11 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("dir")
     f.add_argument("--out", default=str(HERE / "reference"))
     f.set_defaults(func=cmd_freeze)
+    i = sub.add_parser("inputs", help="the run's inputs of the build, restricted to the sample (a small run dir)")
+    i.add_argument("results", help="a finished run's results/ folder (or its run directory)")
+    i.add_argument("--sample", default=str(HERE / "reference" / "sample.parquet"))
+    i.add_argument("--out", default=str(HERE / "reference" / "inputs"))
+    i.set_defaults(func=cmd_inputs)
     lt = sub.add_parser("low-thrust", help="low-thrust reference: collocation refined until the optimum settles")
     lt.add_argument("model", choices=["cr3bp", "ephemeris"])
     lt.add_argument("source", help="the model's design reference (chunk directory or frozen parquet)")

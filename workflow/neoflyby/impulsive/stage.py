@@ -374,8 +374,28 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     return sol, info
 
 
+def _same_design(a: pd.Series, b: pd.Series) -> bool:
+    """Whether two CR3BP search rows of one candidate hold the same design: every column of
+    :func:`neoflyby.rowmemo.row_part` but the TOF level and the ceiling verdict equal (NaN equal to NaN)."""
+    pa_, pb_ = (row_part(x, exclude=("ceiling_feasible", "tof_level_days")) for x in (a, b))
+    if pa_.keys() != pb_.keys():
+        return False
+    for k, va in pa_.items():
+        vb = pb_[k]
+        if va is vb:
+            continue
+        try:
+            if pd.isna(va) and pd.isna(vb):
+                continue
+        except (TypeError, ValueError):
+            pass
+        if va != vb:
+            return False
+    return True
+
+
 def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, pe: dict,
-                     memo: RowMemo | None = None) -> pd.DataFrame:
+                     memo: RowMemo | None = None, ceiling_rows: pd.DataFrame | None = None) -> pd.DataFrame:
     """Ephemeris-model search rows of the CR3BP rows feasible at the search ceiling (``ceiling_feasible`` of
     :func:`select_designs`; ``feasible`` for a table without it), 01 section 4.1, fixed departure epoch. The
     search reaches the dV ceiling ``search_dv_ceiling_ms`` like the CR3BP one, its TOF is bounded by the
@@ -383,7 +403,17 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
     ``feasible`` is the verdict there (miss), the budget and limit are applied by :func:`select_ephemeris`.
     With ``ephemeris_model.warm_start`` the CR3BP solution is first continued by the corrector
     (:func:`warm_design`) and the GA search runs only where that fails. ``memo`` serves a row whose CR3BP
-    design (not its filter verdict or TOF level), departure point and asteroid track it has seen."""
+    design (not its filter verdict), TOF level, departure point and asteroid track it has seen.
+
+    ``ceiling_rows`` (the CR3BP search rows at the ceiling level, :func:`select_designs` at the ceiling) makes
+    a TOF limit below the ceiling a filter where it can be one (issue 32 point 2): for a row of a shorter level
+    whose CR3BP design is the ceiling level's own (:func:`_same_design`: the cheapest design at the ceiling
+    already fits the level), the ephemeris-model design of the ceiling row is computed (or served: the default
+    run has it) and used when it is feasible with a TOF within the level, since it is the best design of a
+    search over a superset of the level's trajectories; only otherwise (the n-body design drifts above the
+    level, or fails) is the search bounded by the level run. The result is the same whether the ceiling row
+    was computed before (a what-if from a finished run) or now (a run from empty with the shorter limit).
+    ``counts`` in ``df.attrs``: ``from_ceiling_level`` rows taken from the ceiling row."""
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
     memo = memo or RowMemo(None, "impulsive_ephemeris", {})
@@ -392,16 +422,30 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
     feas = cr[cr[gate].astype(bool)]
     prog = Progress(log, len(feas), "ephemeris-model candidates designed")
     ctx = nbody.make_context(bodies=pe["bodies"], gr=pe["gr"])
+    ceil_of = {} if ceiling_rows is None else {tuple(r[k] for k in KEY): r for _, r in ceiling_rows.iterrows()}
+    n_up = 0
     for _, c in feas.iterrows():
         d = deps.loc[(c["lpoint"], int(c["departure_index"]))]
         d = pd.Series(d, index=d.index)
         e = _eph_block(groups, c)
+        level = float(c.get("tof_level_days", p["search_tof_ceiling_days"]))
+        r = ceil_of.get(tuple(c[k] for k in KEY))
+        if r is not None and level < float(r["tof_level_days"]) - 1e-9 and _same_design(c, r):
+            up = memo.get((row_part(r, exclude=("ceiling_feasible",)), d, e),
+                          lambda r=r, d=d, e=e: _ephemeris_record(r, d, e, p, pe, ctx))
+            if bool(up["feasible"]) and float(up["tof_days"]) <= level + 1e-6:
+                rows.append(up)
+                n_up += 1
+                prog.update()
+                continue
         # the TOF level stays in the key: it bounds this search (a CR3BP design of 118 d can continue to 126 d
         # in the n-body model, which a 120-d limit would then refuse)
         part = row_part(c, exclude=("ceiling_feasible",))
         rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe, ctx)))
         prog.update()
-    return _finish(rows)
+    out = _finish(rows)
+    out.attrs["counts"] = {"from_ceiling_level": n_up}
+    return out
 
 
 def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
