@@ -131,7 +131,8 @@ refine:
 
 low_thrust:
   # spacecraft.cubesat.low_thrust (01 section 5)
-  dv_budget_ms: 80          # propellant = what gives this dV at isp_s: m_dry = m0 exp(-dV / (Isp g0))
+  dv_budget_ms: 80          # propellant budget: a filter over the rows (feasible when the validated dV <= it)
+  search_dv_ceiling_ms: 80  # the search flies down to m_dry = m0 exp(-dV / (Isp g0)) of this dV (>= the budget)
   tof_max_days: 150
   miss_max_km: 1.0
   ga_pop: 16                # NSGA-II over (arc-1 duration, arc-2 duration, arc-2 start)

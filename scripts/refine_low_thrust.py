@@ -21,7 +21,8 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
     log.info("read %s: %d feasible impulsive rows in batch %d/%d", sm.input.impulsive, len(part), p.batch,
              p.n_batches)
     settings = dict(p.settings)
-    memo_cfg = {"settings": {k: v for k, v in p.settings.items() if k != "n_batches"},   # shards change no row
+    # shards change no row, the budget is a filter over the rows (low_thrust_stage.apply_budget)
+    memo_cfg = {"settings": low_thrust_stage.memo_settings(settings),
                 "ephemeris_model": dict(p.ephemeris_model), "mu": p.mu,
                 "length_unit_km": p.length_unit_km}
     memo = RowMemo(p.memo_dir or None, f"low_thrust_{model}", memo_cfg, code=[low_thrust_stage.__file__])

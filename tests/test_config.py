@@ -131,6 +131,7 @@ def test_every_numeric_key_rejects_nan_inf_and_out_of_range_values_naming_the_ke
     ({"mass": {"flyby": {"masses_kg": [1e20]}}}, ["mass.flyby.masses_kg", "mass.flyby.fit.log10_max"]),
     ({"tours": {"sequences": {"leg_min_days": 500}}}, ["tours.sequences.leg_min_days", "tours.sequences.leg_max_days"]),
     ({"impulsive": {"dv_max_ms": 120}}, ["impulsive.dv_max_ms", "impulsive.search_dv_ceiling_ms"]),
+    ({"low_thrust": {"dv_budget_ms": 90}}, ["low_thrust.dv_budget_ms", "low_thrust.search_dv_ceiling_ms"]),
     ({"impulsive": {"tof_max_days": 160}}, ["impulsive.tof_max_days", "impulsive.search_tof_ceiling_days"]),
     ({"impulsive": {"tof_max_days": 90}}, ["impulsive.tof_max_days", "impulsive.tof_levels_days",
                                             "impulsive.search_tof_ceiling_days"]),

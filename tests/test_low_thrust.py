@@ -182,3 +182,31 @@ def test_collocation_improves_on_a_guess_and_the_trim_meets_every_bound():
     assert peak <= TN * (1 + 1e-9)
     assert y[6] >= y_guess[6] - 2e-6  # kg; the guess's propellant is 1.7e-2 kg
     assert res.bangbang_share > 0.8
+
+
+def test_the_propellant_budget_filters_the_rows_of_the_search_to_the_ceiling():
+    """low_thrust.dv_budget_ms is a filter over rows flown down to the ceiling's dry mass (issue 32 point 2): the
+    dry mass is m0 exp(-dV / (Isp g0)) of the ceiling, a row above the budget becomes infeasible with the reason,
+    a budget above the ceiling is refused, and the memo's key holds the ceiling, never the budget."""
+    import pandas as pd
+
+    from neoflyby.dynamics.thrust import G0
+    from neoflyby.refine import low_thrust_stage as lts
+
+    p = {"mass_kg": 4.0, "isp_s": 2300.0, "dv_budget_ms": 60.0, "search_dv_ceiling_ms": 80.0, "n_batches": 8}
+    assert lts.m_dry_kg(p) == pytest.approx(4.0 * np.exp(-80.0 / (2300.0 * G0)), rel=1e-15)
+    assert lts.m_dry_kg({**p, "search_dv_ceiling_ms": 60.0}) < lts.m_dry_kg({**p, "search_dv_ceiling_ms": 50.0})
+    assert lts.m_dry_kg({k: v for k, v in p.items() if k != "search_dv_ceiling_ms"}) == lts.m_dry_kg(p, 60.0)
+    rows = pd.DataFrame({"feasible": [True, True, False], "reason": ["", "", "no guess"],
+                         "dv_total_ms": [59.9, 60.5, np.nan]})
+    out = lts.apply_budget(rows, p)
+    assert out["feasible"].tolist() == [True, False, False] and out["ceiling_feasible"].tolist() == [True, True, False]
+    assert "above the propellant budget low_thrust.dv_budget_ms = 60" in out.loc[1, "reason"]
+    assert out.loc[2, "reason"] == "no guess" and rows["feasible"].tolist() == [True, True, False]
+    assert np.allclose(out["m_dry_kg"], 4.0 * np.exp(-60.0 / (2300.0 * G0)))
+    with pytest.raises(ValueError, match="above the search ceiling"):
+        lts.apply_budget(rows, {**p, "dv_budget_ms": 90.0})
+    key = lts.memo_settings(p)
+    assert "dv_budget_ms" not in key and "n_batches" not in key and key["search_dv_ceiling_ms"] == 80.0
+    assert lts.memo_settings({**p, "dv_budget_ms": 70.0}) == key
+    assert lts.memo_settings({**p, "search_dv_ceiling_ms": 90.0}) != key

@@ -647,6 +647,36 @@ def test_a_tof_what_if_takes_the_ceiling_design_where_it_fits_and_equals_a_run_f
     pd.testing.assert_frame_equal(back[cols], eph150[cols], check_exact=True)
 
 
+def test_a_low_thrust_budget_change_recomputes_no_row(run):
+    """low_thrust.dv_budget_ms below the search ceiling is a filter (issue 32 point 2): every low-thrust row is
+    served by the row memo, the rows are the default run's with those above the new budget made infeasible."""
+    wd, p, _ = run
+    res = wd / "results"
+    before = {m: pd.read_parquet(res / f"refine/low_thrust_{m}.parquet") for m in ("cr3bp", "ephemeris")}
+    feas = pd.concat([b.loc[b["feasible"], "dv_total_ms"] for b in before.values()])
+    assert len(feas) >= 2
+    budget = float(feas.median())
+    r = _smk(wd, p, "--config", f"low_thrust={{dv_budget_ms: {budget!r}}}", "--until", "low_thrust")
+    assert r.returncode == 0, r.stderr[-3000:]
+    for m, b in before.items():
+        logs = "".join(f.read_text() for f in (wd / "logs/refine").glob(f"low_thrust_{m}_*.log"))
+        memo = [ln for ln in logs.splitlines() if "row memo low_thrust_" in ln]
+        assert memo and all(" 0 computed" in ln for ln in memo), memo
+        a = pd.read_parquet(res / f"refine/low_thrust_{m}.parquet")
+        assert len(a) == len(b) and a["ceiling_feasible"].tolist() == b["feasible"].tolist()
+        want = b["feasible"] & (b["dv_total_ms"] <= budget + 1e-9)
+        assert a["feasible"].tolist() == want.tolist()
+        assert a.loc[b["feasible"] & ~want, "reason"].str.contains("above the propellant budget").all()
+        cols = [c for c in b.columns if c not in ("feasible", "reason", "m_dry_kg") and "_wall_s" not in c]
+        pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)
+    r = _smk(wd, p)
+    assert r.returncode == 0, r.stderr[-3000:]
+    for m, b in before.items():
+        pd.testing.assert_frame_equal(pd.read_parquet(res / f"refine/low_thrust_{m}.parquet").drop(
+            columns=[c for c in b.columns if "_wall_s" in c]), b.drop(columns=[c for c in b.columns if "_wall_s" in c]),
+            check_exact=True)
+
+
 def test_damaged_memo_entries_are_named_and_recomputed_to_the_same_artifacts(run, tmp_path):
     """A truncated and a tampered row-memo entry are detected by their checksum, named in the rule's log and
     recomputed; the artifact equals the one built from sound entries."""

@@ -165,6 +165,9 @@ CROSS_RULES = [
      lambda a, b: any(x <= a + 1e-9 for x in list(b[0]) + [b[1]]),
      "the TOF limit is answered at the longest searched level not above it (impulsive.tof_levels_days and the "
      "ceiling search_tof_ceiling_days): add a level <= tof_max_days"),
+    ("low_thrust.dv_budget_ms", "low_thrust.search_dv_ceiling_ms", lambda a, b: a <= b,
+     "the low-thrust propellant budget filters the rows of a search flown down to the ceiling's dry mass, so it "
+     "cannot exceed the ceiling"),
     ("window.start_utc", "window.end_utc", lambda a, b: a < b, "the window must end after it starts"),
     ("mass.flyby.fit.log10_min", "mass.flyby.fit.log10_max", lambda a, b: a < b,
      "the mass fit's lower log10 bound must be below its upper bound"),

@@ -7,8 +7,16 @@ row's inertial departure state ``dep_*`` at ``departure_tdb_jd``), with the
 impulsive solution's directions, TOF and encounter as the corrector's first
 guess and its impulse sizes as the GA seeds.
 
-Propellant: m_dry = m0 exp(-dv_budget / (Isp g0)) - the propellant that
-gives ``dv_budget_ms`` (80 m/s) at the BET-100's Isp (2300 s) on 4 kg.
+Propellant: the search flies down to m_dry = m0 exp(-dV_ceiling / (Isp g0)), the
+propellant that gives ``search_dv_ceiling_ms`` (80 m/s) at the BET-100's Isp
+(2300 s) on 4 kg; the budget ``dv_budget_ms`` (at most the ceiling) is a filter
+over its rows (:func:`apply_budget`, issue 32 point 2). The trajectory does not
+depend on the propellant loaded (m0 is the wet mass either way), only on the
+bound m >= m_dry, and the collocation minimises the propellant: a design the
+ceiling's search finds with dV <= budget is one the budget's search would have
+to find too, and when its dV exceeds the budget no cheaper one was found. So a
+budget change below the ceiling recomputes no row (the memo's key holds the
+ceiling, not the budget).
 
 Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
@@ -47,8 +55,44 @@ from ..impulsive.stage import KEY, _finish
 log = logging.getLogger("neoflyby")
 
 
-def m_dry_kg(p: dict) -> float:
-    return float(p["mass_kg"] * np.exp(-p["dv_budget_ms"] / (p["isp_s"] * thrust.G0)))
+def search_ceiling_ms(p: dict) -> float:
+    """The propellant of the search as a dV (m/s): ``search_dv_ceiling_ms`` (settings of runs before that key:
+    the budget)."""
+    return float(p.get("search_dv_ceiling_ms", p["dv_budget_ms"]))
+
+
+def m_dry_kg(p: dict, dv_ms: float | None = None) -> float:
+    """Dry mass (kg) left after ``dv_ms`` (m/s; default the search ceiling) at ``isp_s`` from ``mass_kg``."""
+    dv = search_ceiling_ms(p) if dv_ms is None else float(dv_ms)
+    return float(p["mass_kg"] * np.exp(-dv / (p["isp_s"] * thrust.G0)))
+
+
+def memo_settings(p: dict) -> dict:
+    """The low-thrust settings that change a row (the memo's key): all but the shard count and the budget,
+    with the search ceiling spelt out."""
+    out = {k: v for k, v in p.items() if k not in ("n_batches", "dv_budget_ms")}
+    out["search_dv_ceiling_ms"] = search_ceiling_ms(p)
+    return out
+
+
+def apply_budget(df: pd.DataFrame, p: dict) -> pd.DataFrame:
+    """The rows under the propellant budget ``dv_budget_ms`` (m/s): a row feasible at the search ceiling whose
+    validated dV is above the budget becomes infeasible with that reason; ``m_dry_kg`` is the budget's dry
+    mass. Rows are changed in a copy; the ceiling's verdict stays in ``ceiling_feasible``."""
+    budget, ceil = float(p["dv_budget_ms"]), search_ceiling_ms(p)
+    if budget > ceil + 1e-9:
+        raise ValueError(f"low_thrust.dv_budget_ms = {budget:g} m/s is above the search ceiling "
+                         f"low_thrust.search_dv_ceiling_ms = {ceil:g} m/s")
+    out = df.copy()
+    ok = out["feasible"].astype(bool).to_numpy()
+    out["ceiling_feasible"] = ok
+    if "dv_total_ms" in out.columns:
+        over = ok & (out["dv_total_ms"].to_numpy(dtype=float) > budget + 1e-9)
+        out.loc[over, "feasible"] = False
+        out.loc[over, "reason"] = [f"dV {v:.2f} m/s above the propellant budget low_thrust.dv_budget_ms = "
+                                   f"{budget:g}" for v in out.loc[over, "dv_total_ms"]]
+    out["m_dry_kg"] = m_dry_kg(p, budget)
+    return out
 
 
 def build_problem(row, model: str, dep, eph_block, mu: float, L: float, pe: dict, p: dict):
@@ -121,7 +165,7 @@ def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph
     for c in df.columns:
         if "_seg_" in c:
             df[c] = [v if isinstance(v, list) else [] for v in df[c]]
-    return _finish(df.to_dict("records"))
+    return apply_budget(_finish(df.to_dict("records")), p)
 
 
 def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
