@@ -25,7 +25,7 @@ with rule_logging(sm.log[0], f"impulsive_ephemeris_batch {p.batch}") as log:
     top = top.merge(part[stage.KEY], on=stage.KEY, how="inner", validate="one_to_one")
     out = stage.design_ephemeris(part, dep, eph, dict(p.settings), dict(p.model), memo=memo, ceiling_rows=top)
     log.info(memo.summary())
-    n_up = out.attrs.get("counts", {}).get("from_ceiling_level", 0)
+    n_up = out.attrs.pop("counts", {}).get("from_ceiling_level", 0)   # attrs would be stored in the Parquet
     if p.tof_max_days < p.settings["search_tof_ceiling_days"]:
         log.info("%d of %d rows are the ceiling level's ephemeris-model design (its CR3BP design and its TOF fit "
                  "the %g-d level); the others searched at the level", n_up, len(out), p.tof_max_days)

@@ -198,8 +198,11 @@ def test_the_propellant_budget_filters_the_rows_of_the_search_to_the_ceiling():
     assert lts.m_dry_kg({**p, "search_dv_ceiling_ms": 60.0}) < lts.m_dry_kg({**p, "search_dv_ceiling_ms": 50.0})
     assert lts.m_dry_kg({k: v for k, v in p.items() if k != "search_dv_ceiling_ms"}) == lts.m_dry_kg(p, 60.0)
     rows = pd.DataFrame({"feasible": [True, True, False], "reason": ["", "", "no guess"],
-                         "dv_total_ms": [59.9, 60.5, np.nan]})
+                         "dv_total_ms": [59.9, 60.5, np.nan], "subopt_feasible": [True, True, False],
+                         "subopt_dv_ms": [59.0, 61.0, np.nan]})
     out = lts.apply_budget(rows, p)
+    assert out["subopt_feasible"].tolist() == [True, False, False]
+    assert out["subopt_ceiling_feasible"].tolist() == [True, True, False]
     assert out["feasible"].tolist() == [True, False, False] and out["ceiling_feasible"].tolist() == [True, True, False]
     assert "above the propellant budget low_thrust.dv_budget_ms = 60" in out.loc[1, "reason"]
     assert out.loc[2, "reason"] == "no guess" and rows["feasible"].tolist() == [True, True, False]

@@ -621,14 +621,13 @@ def test_a_tof_what_if_takes_the_ceiling_design_where_it_fits_and_equals_a_run_f
     got = pd.read_parquet(res / "impulsive/ephemeris_search.parquet").set_index(KEY)
     assert len(got) == int(lv120["ceiling_feasible"].sum())
     assert (got.loc[got["feasible"], "tof_days"] <= 120.0 + 1e-6).all()
-    shards = sorted((res / "impulsive/shards").glob("ephemeris_search_*.parquet"))
-    assert shards
-    assert sum(read_meta(f)["counts"]["from_ceiling_level"] for f in shards) == len(expect)
+    assert expect   # the test configuration has such rows (Apophis L2 departures 0 and 2)
+    assert read_meta(res / "impulsive/ephemeris_search.parquet")["counts"]["from_ceiling_level"] == len(expect)
     logs = "".join(f.read_text() for f in (wd / "logs/impulsive").glob("ephemeris_*.log"))
     assert "rows are the ceiling level's ephemeris-model design" in logs
     cols = [c for c in got.columns if "_wall_s" not in c]
     for k in expect:   # the default run's row, bit for bit
-        assert got.loc[[k], cols].equals(eph150.loc[[k], cols]), k
+        pd.testing.assert_frame_equal(got.loc[[k], cols], eph150.loc[[k], cols], check_exact=True, check_dtype=False)
     # from empty: the ephemeris memo moved aside, the level's rows recomputed, the same table
     memo = wd / "resources/rowmemo/impulsive_ephemeris"
     shutil.move(memo, tmp_path / "memo")

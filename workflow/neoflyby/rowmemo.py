@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import os
 from importlib import metadata
 from pathlib import Path
@@ -108,8 +109,8 @@ def _key_form(v):
         return {k: _key_form(x) for k, x in v.items()}
     if isinstance(v, list):
         return [_key_form(x) for x in v]
-    if isinstance(v, float) and v.is_integer() and abs(v) < 2.0 ** 53:
-        return int(v)
+    if isinstance(v, float) and v.is_integer() and abs(v) < 2.0 ** 53 and math.copysign(1.0, v) > 0:
+        return int(v)   # -0.0 stays a float: a sign of zero can select a branch (atan2)
     return v
 
 

@@ -430,7 +430,8 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         e = _eph_block(groups, c)
         level = float(c.get("tof_level_days", p["search_tof_ceiling_days"]))
         r = ceil_of.get(tuple(c[k] for k in KEY))
-        if r is not None and level < float(r["tof_level_days"]) - 1e-9 and _same_design(c, r):
+        if r is not None and bool(r["ceiling_feasible"]) and level < float(r["tof_level_days"]) - 1e-9 \
+                and _same_design(c, r):
             up = memo.get((row_part(r, exclude=("ceiling_feasible",)), d, e),
                           lambda r=r, d=d, e=e: _ephemeris_record(r, d, e, p, pe, ctx))
             if bool(up["feasible"]) and float(up["tof_days"]) <= level + 1e-6:

@@ -10,13 +10,17 @@ guess and its impulse sizes as the GA seeds.
 Propellant: the search flies down to m_dry = m0 exp(-dV_ceiling / (Isp g0)), the
 propellant that gives ``search_dv_ceiling_ms`` (80 m/s) at the BET-100's Isp
 (2300 s) on 4 kg; the budget ``dv_budget_ms`` (at most the ceiling) is a filter
-over its rows (:func:`apply_budget`, issue 32 point 2). The trajectory does not
-depend on the propellant loaded (m0 is the wet mass either way), only on the
-bound m >= m_dry, and the collocation minimises the propellant: a design the
-ceiling's search finds with dV <= budget is one the budget's search would have
-to find too, and when its dV exceeds the budget no cheaper one was found. So a
-budget change below the ceiling recomputes no row (the memo's key holds the
-ceiling, not the budget).
+over its rows (:func:`apply_budget`, issue 32 point 2): a row is the cheapest
+design the ceiling's search finds, kept when its dV is within the budget. The
+flown trajectory depends on the propellant loaded only through the bound
+m >= m_dry (m0 is the wet mass either way), and the collocation minimises the
+propellant, so a design of the ceiling's search within the budget is a valid
+design under the budget. The search path itself does depend on m_dry (the GA's
+arc-duration box (m0 - m_dry) / (mdot T), the collocation's mass bound), so a
+search with the ceiling set to a lower budget can end elsewhere - as the
+impulsive searches to their ceiling do. A budget change below the ceiling
+recomputes no row (the memo's key holds the ceiling, not the budget), and a run
+from empty with that budget gives the same rows.
 
 Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
@@ -77,8 +81,9 @@ def memo_settings(p: dict) -> dict:
 
 def apply_budget(df: pd.DataFrame, p: dict) -> pd.DataFrame:
     """The rows under the propellant budget ``dv_budget_ms`` (m/s): a row feasible at the search ceiling whose
-    validated dV is above the budget becomes infeasible with that reason; ``m_dry_kg`` is the budget's dry
-    mass. Rows are changed in a copy; the ceiling's verdict stays in ``ceiling_feasible``."""
+    validated dV is above the budget becomes infeasible with that reason, and a suboptimal guess above it is
+    not ``subopt_feasible``; ``m_dry_kg`` is the budget's dry mass. Rows are changed in a copy; the search's
+    verdicts stay in ``ceiling_feasible`` and ``subopt_ceiling_feasible``."""
     budget, ceil = float(p["dv_budget_ms"]), search_ceiling_ms(p)
     if budget > ceil + 1e-9:
         raise ValueError(f"low_thrust.dv_budget_ms = {budget:g} m/s is above the search ceiling "
@@ -91,6 +96,12 @@ def apply_budget(df: pd.DataFrame, p: dict) -> pd.DataFrame:
         out.loc[over, "feasible"] = False
         out.loc[over, "reason"] = [f"dV {v:.2f} m/s above the propellant budget low_thrust.dv_budget_ms = "
                                    f"{budget:g}" for v in out.loc[over, "dv_total_ms"]]
+    if "subopt_feasible" in out.columns:
+        sub = out["subopt_feasible"].fillna(False).astype(bool).to_numpy()
+        out["subopt_ceiling_feasible"] = sub
+        if "subopt_dv_ms" in out.columns:
+            sub_over = sub & (out["subopt_dv_ms"].to_numpy(dtype=float) > budget + 1e-9)
+            out.loc[sub_over, "subopt_feasible"] = False
     out["m_dry_kg"] = m_dry_kg(p, budget)
     return out
 
