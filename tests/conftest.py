@@ -1,7 +1,9 @@
 import warnings
 from pathlib import Path
 
-import numpy as np
+import neoflyby  # noqa: F401  first: it pins the BLAS/SIMD kernels before numpy loads (neoflyby._cpu_kernels)
+
+import numpy as np  # noqa: E402
 import pytest
 
 from neoflyby.config import load_config

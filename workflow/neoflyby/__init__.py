@@ -14,7 +14,11 @@ Layering (imports point down only):
   ``cli`` on top.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from . import _cpu_kernels
+
+_cpu_kernels.pin()   # before numpy loads: the same BLAS and SIMD kernels on every AVX2/AVX-512 x86 CPU
+
+from importlib.metadata import PackageNotFoundError, version  # noqa: E402
 
 try:
     __version__ = version("neoflyby")
