@@ -74,14 +74,14 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 if str(REPO / "workflow") not in sys.path:      # this checkout's package, not the one installed elsewhere
     sys.path.insert(0, str(REPO / "workflow"))
 
+import neoflyby                    # noqa: E402,F401  before numpy: it pins the BLAS/SIMD kernels (_cpu_kernels)
+import numpy as np                 # noqa: E402
+import pandas as pd                # noqa: E402
 import pyarrow as pa               # noqa: E402
 import pyarrow.parquet as pq       # noqa: E402
 
