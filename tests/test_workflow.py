@@ -666,7 +666,10 @@ def test_a_low_thrust_budget_change_recomputes_no_row(run):
         want = b["feasible"] & (b["dv_total_ms"] <= budget + 1e-9)
         assert a["feasible"].tolist() == want.tolist()
         assert a.loc[b["feasible"] & ~want, "reason"].str.contains("above the propellant budget").all()
-        cols = [c for c in b.columns if c not in ("feasible", "reason", "m_dry_kg") and "_wall_s" not in c]
+        sub = b["subopt_feasible"].astype(bool) & (b["subopt_dv_ms"] <= budget + 1e-9)
+        assert a["subopt_feasible"].astype(bool).tolist() == sub.tolist()
+        cols = [c for c in b.columns if c not in ("feasible", "reason", "m_dry_kg", "subopt_feasible")
+                and "_wall_s" not in c]
         pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)
     r = _smk(wd, p)
     assert r.returncode == 0, r.stderr[-3000:]
