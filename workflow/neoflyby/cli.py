@@ -224,11 +224,18 @@ def _cmd_design(a) -> dict:
         raise ValueError(f"--departure: {a.departure} is not a departure point (0..{len(dep) - 1})")
     cand = pd.DataFrame([{"designation": enc["designation"].iloc[0], "ca_tdb_jd": enc["ca_tdb_jd"].iloc[0],
                           "lpoint": a.lpoint, "departure_index": a.departure}])
-    out = dstage.design_cr3bp(cand, dep, eph, cfg["impulsive"], mu, L, win)
+    p = cfg["impulsive"]
+    search = dstage.design_cr3bp(cand, dep, eph, p, mu, L, win)   # one row per TOF level of the search
+    out = dstage.select_designs(search, p["dv_max_ms"], p["tof_max_days"])   # the level of tof_max_days
     if a.model == "ephemeris":
-        out = dstage.design_ephemeris(out, dep, eph, cfg["impulsive"], cfg["ephemeris_model"])
-        if out.empty:
-            raise ValueError("no feasible CR3BP solution to carry into the ephemeris model")
+        top = dstage.select_designs(search, p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
+        rows = dstage.design_ephemeris(out, dep, eph, p, cfg["ephemeris_model"], ceiling_rows=top)
+        rows.attrs.pop("counts", None)
+        if rows.empty or not bool(out["feasible"].iloc[0]):
+            raise ValueError(f"no CR3BP design within impulsive.dv_max_ms = {p['dv_max_ms']:g} m/s and "
+                             f"tof_max_days = {p['tof_max_days']:g} d to carry into the ephemeris model "
+                             f"({out['reason'].iloc[0]})")
+        out = dstage.select_ephemeris(rows, out, p["dv_max_ms"], p["tof_max_days"])
     row = out.iloc[0].to_dict()
     res = {k: (None if isinstance(v, float) and np.isnan(v) else (v.item() if hasattr(v, "item") else v))
            for k, v in row.items()}
