@@ -100,3 +100,16 @@ def test_ode45_instants_follow_the_step_sequence():
     assert len(one) < 100          # at RelTol 1e-3 the smooth heliocentric motion needs few steps
     tight = mc.ode45_instants(fb, GM8, rtol=1e-9, atol=1e-12)
     assert len(tight) > len(one)
+
+
+def test_against_pipeline_puts_each_summary_row_beside_its_bound():
+    import pandas as pd
+
+    summ = pd.DataFrame([{"designation": "X", "case": "nominal", "model_side": "noise_free", "true_mass_kg": 1e9,
+                          "flyby_km": 1.0, "v_rel_kms": 8.91, "rel_err_rms": 0.01}])
+    est = pd.DataFrame([{"designation": "X", "case": "nominal", "isr_sigma_mm": s} for s in (0.8, 0.84)])
+    d = mc.against_pipeline(summ, est, cadence_s=600.0)
+    fb = mc.Flyby.study(8.91)
+    want = mc.crb(mc.sensitivities(fb, mc.G_KM * 1e8, -86400.0 + 600.0 * np.arange(1, 865)), mc.G_KM * 1e9, 0.82e-6)
+    assert d.loc[0, "crb_rel"] == pytest.approx(want, rel=1e-9) and d.loc[0, "isr_sigma_mm"] == pytest.approx(0.82)
+    assert d.loc[0, "ratio"] == pytest.approx(0.01 / want, rel=1e-9)

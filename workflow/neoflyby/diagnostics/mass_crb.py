@@ -289,6 +289,33 @@ def table(speeds=STUDY_SPEEDS_KMS, sigmas_mm=(0.82, 1.13), mass_kg: float = 1e8,
     return rows
 
 
+def against_pipeline(summary, estimates, before_days: float = 1.0, after_days: float = 5.0,
+                     cadence_s: float = 60.0):
+    """The bound beside the pipeline's Monte Carlo: per row of ``summary`` (``results/mass/summary.parquet``:
+    designation, case, model_side, true_mass_kg, flyby_km, v_rel_kms, rel_err_rms) the tier-``gm`` bound for its
+    flyby distance and speed in the study's radial geometry (the Sun's tide is a 0.1-% term there, so the
+    heliocentric state is immaterial), the ISR noise of its runs (``estimates``' isr_sigma_mm) and the
+    pipeline's window and cadence, and the ratio rel_err_rms / bound (>= 1 for an unbiased estimator up to
+    the scatter of an RMS over few runs). A pandas DataFrame."""
+    import pandas as pd
+
+    sig = estimates.groupby(["designation", "case"])["isr_sigma_mm"].median()
+    cache, rows = {}, []
+    for r in summary.itertuples(index=False):
+        b, v = float(r.flyby_km), float(r.v_rel_kms)
+        if (b, v) not in cache:
+            fb = Flyby.study(v, b, before_s=before_days * 86400.0, after_s=after_days * 86400.0)
+            n = int(round((fb.before_s + fb.after_s) / cadence_s))
+            cache[(b, v)] = sensitivities(fb, G_KM * 1e8, -fb.before_s + cadence_s * np.arange(1, n + 1))
+        sigma = float(sig.loc[(r.designation, r.case)])
+        bound = crb(cache[(b, v)], G_KM * float(r.true_mass_kg), sigma * 1e-6)
+        rows.append({"designation": r.designation, "case": r.case, "model_side": r.model_side,
+                     "true_mass_kg": float(r.true_mass_kg), "flyby_km": b, "v_rel_kms": v, "isr_sigma_mm": sigma,
+                     "rel_err_rms": float(r.rel_err_rms), "crb_rel": bound,
+                     "ratio": float(r.rel_err_rms) / bound})
+    return pd.DataFrame(rows)
+
+
 def main(argv=None) -> int:
     import argparse
 
@@ -297,7 +324,27 @@ def main(argv=None) -> int:
     ap.add_argument("--sigma-mm", type=float, nargs="*", default=[0.82, 1.13], help="ISR noise (mm, 1 sigma)")
     ap.add_argument("--mass-kg", type=float, default=1e8)
     ap.add_argument("--flyby-km", type=float, default=1.0)
+    ap.add_argument("--results", default=None, help="a finished run's results/: the bound beside its mass Monte Carlo")
     a = ap.parse_args(argv)
+    if a.results:
+        import pandas as pd
+
+        from pathlib import Path
+
+        from .. import artifacts
+
+        from ..io import read_meta
+
+        run = Path(a.results).resolve().parent if Path(a.results).name == "results" else Path(a.results)
+        f = run / artifacts.path("mass_summary")
+        fl = (read_meta(f).get("config") or {}).get("flyby", {})   # the run's own window and cadence
+        d = against_pipeline(pd.read_parquet(f), pd.read_parquet(run / artifacts.path("mass_estimates")),
+                             fl.get("before_days", 1.0), fl.get("after_days", 5.0), fl.get("cadence_s", 60.0))
+        print(f"window -{fl.get('before_days', 1.0):g} d .. +{fl.get('after_days', 5.0):g} d, cadence "
+              f"{fl.get('cadence_s', 60.0):g} s, fit grid: {fl.get('fit')}")
+        with pd.option_context("display.width", 160, "display.max_rows", 400):
+            print(d.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+        return 0
     rows = table(a.speeds, a.sigma_mm, a.mass_kg, a.flyby_km)
     print(f"CRB of sigma_M/M at {a.mass_kg:.3g} kg, flyby {a.flyby_km:g} km, window -1 d .. +5 d "
           "(tiers: gm = states known; gm+common = pair offset, prior 5 km / 10 cm/s; gm+relative = pair's "
