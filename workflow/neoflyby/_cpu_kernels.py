@@ -16,7 +16,9 @@ and the CPU is an x86-64 with AVX2 and FMA (elsewhere it does nothing). Both are
 must run before numpy is imported: the package's ``__init__`` calls it (the CLI and the scripts import
 ``neoflyby`` first), the Snakefile calls it (every job inherits the environment), and so does the tests'
 conftest. A user's own value of either variable is kept; ``NEOFLYBY_NATIVE_KERNELS=1`` skips the pinning.
-Cost: the BLAS work is on 6x6 to 42x42 matrices; no stage's time moved measurably.
+A script that imports numpy before ``neoflyby`` outside Snakemake (some of ``tests/benchmarks/``) runs the
+native kernels. Cost: the pipeline's BLAS work is on small matrices; the stage times with and without the
+pinning have not been compared.
 """
 
 from __future__ import annotations

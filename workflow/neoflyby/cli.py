@@ -230,7 +230,6 @@ def _cmd_design(a) -> dict:
     if a.model == "ephemeris":
         top = dstage.select_designs(search, p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
         rows = dstage.design_ephemeris(out, dep, eph, p, cfg["ephemeris_model"], ceiling_rows=top)
-        rows.attrs.pop("counts", None)
         if rows.empty or not bool(out["feasible"].iloc[0]):
             raise ValueError(f"no CR3BP design within impulsive.dv_max_ms = {p['dv_max_ms']:g} m/s and "
                              f"tof_max_days = {p['tof_max_days']:g} d to carry into the ephemeris model "

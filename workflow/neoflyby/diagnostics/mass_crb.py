@@ -23,7 +23,8 @@ same initial-condition error on both spacecraft, 5 km and 10 cm/s per component)
 sensitivities ``J = dR/d(theta)`` come from the variational equations integrated with the nominal states from
 -T_c1 (initial sensitivities 0 for GM, identity for the states); the Fisher matrix is ``J^T J / sigma^2`` (plus
 the prior's inverse) and the bound on the relative mass error is ``sqrt((F^-1)_gm,gm) / GM`` (G is exact, so
-sigma_M / M = sigma_GM / GM). To first order in GM / (b v^2) (< 1e-9 here) ``J`` does not depend on GM, so the
+sigma_M / M = sigma_GM / GM), computed as the Schur complement of the nuisance block with its pseudo-inverse
+(a range cannot see a rotation of the pair, so that block is singular without a prior). To first order in GM / (b v^2) (< 1e-9 here) ``J`` does not depend on GM, so the
 bound falls exactly as 1/M.
 
 Check (``straight_line_dr_dgm``): without the Sun and to first order in GM, a straight-line pass gives the
