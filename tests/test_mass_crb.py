@@ -113,3 +113,36 @@ def test_against_pipeline_puts_each_summary_row_beside_its_bound():
     want = mc.crb(mc.sensitivities(fb, mc.G_KM * 1e8, -86400.0 + 600.0 * np.arange(1, 865)), mc.G_KM * 1e9, 0.82e-6)
     assert d.loc[0, "crb_rel"] == pytest.approx(want, rel=1e-9) and d.loc[0, "isr_sigma_mm"] == pytest.approx(0.82)
     assert d.loc[0, "ratio"] == pytest.approx(0.01 / want, rel=1e-9)
+
+
+def test_the_stages_estimator_at_ode45_instants_reaches_the_bound():
+    """Issue 33's sampling hypothesis uses the stage's estimator at other instants: with the noise-free model side
+    (ordinary least squares) its RMS error over 40 runs at a mass where the bound is about 3 % must be the bound
+    within the scatter of an RMS of 40 draws (+-35 % at about 3 sigma): an estimator that beats the bound, or
+    one far above it, is wrong."""
+    from neoflyby.diagnostics import mass_figure as mf
+
+    t = mf.instants(8.91, 1.0, "ode45")
+    assert 8 <= len(t) <= 40 and np.all(np.diff(t) > 0) and t[0] > -86400.0 and abs(t[-1] - 5 * 86400.0) < 1e-6
+    m = 1e9
+    bound = mc.crb(mc.sensitivities(mc.Flyby.study(8.91, 1.0), mc.G_KM * 1e8, t), mc.G_KM * m, 0.82e-6)
+    assert 0.01 < bound < 0.1
+    d = mf.fit_runs(8.91, 1.0, m, 0.82, t, 40, [7], sides=("noise_free",))["noise_free"]
+    rms = float(np.sqrt(np.mean(((d["est_kg"] - m) / m) ** 2)))
+    assert 0.65 < rms / bound < 1.35, (rms, bound)
+
+
+def test_floor_is_the_lowest_mass_from_which_every_larger_one_passes():
+    from neoflyby.diagnostics import mass_figure as mf
+
+    m = [1e6, 2e6, 4e6, 8e6, 1.6e7]
+    assert mf.floor(m, [False, True, False, True, True]) == 8e6      # a lucky low mass does not lower the floor
+    assert mf.floor(m[::-1], [True, True, False, True, False]) == 8e6
+    assert np.isnan(mf.floor(m, [True, True, True, True, False]))
+
+
+def test_ranging_reach_counts_a_range_only_when_every_shorter_one_passes():
+    from neoflyby.diagnostics.ranging_reach import max_range
+
+    assert max_range([10, 20, 40, 80], [0.99, 0.985, 0.5, 0.99], 0.98) == 20.0
+    assert max_range([10, 20], [0.97, 1.0], 0.98) == 0.0

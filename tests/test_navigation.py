@@ -252,3 +252,39 @@ def test_navigation_diagnosis_covariance_matches_the_sampled_uncorrected_flyby(s
     assert f["b3"] >= max(f["sc3"], f["ast3"]) * (1 - 1e-9)
     assert f["dsn_gain"] >= 1.0 - 1e-9
     assert 0.0 <= f["inner"] <= 1.0
+
+
+def test_tcm2_bound_straight_line_agrees_with_the_stms_and_matches_the_sampled_deviation(synthetic_case):
+    """The per-case TCM2 bound (issue 33): the deviation over the time to go (no model) within 10 % of the exact
+    linear value from the state transition matrices; and the post-TCM1 3-sigma at detection, from covariances
+    alone, within 10 % of the sampled 3-sigma of a Monte Carlo whose single TCM fires at the end of deep-space
+    navigation with the same knowledge (no_relnav), never above it by more than the sampling scatter."""
+    from neoflyby.diagnostics.navigation_bound import tcm2_bound
+
+    _, s, model, p = synthetic_case
+    b = tcm2_bound(model, p["accurate_km"])
+    assert abs(b["dv_straight_ms"] / b["dv_cancel_ms"] - 1) < 0.10, b
+    assert b["dv_accurate_ms"] <= b["dv_cancel_ms"]
+    assert abs(b["time_to_go_h"] - s.visible_h) < 1e-9
+    nr = mc.summarize(mc.simulate(model, "no_relnav", 4000, 7, 10.0))
+    assert abs(b["a3_at_detection_km"] / nr["bplane_sma_3sigma_km"] - 1) < 0.10, (b, nr["bplane_sma_3sigma_km"])
+
+
+def test_first_tcm2_candidate_at_detection_sees_no_asteroid_observation(synthetic_inputs):
+    """navigation.tcm2_first_at_detection: the candidates are the default ones with the detection epoch in front;
+    a single TCM that cannot wait fires there with the deep-space knowledge only, so its B-plane 3-sigma is
+    that of the no-relative-navigation strategy (same knowledge, a TCM one day later), within 10 %."""
+    row, blk, grid, p, _ = synthetic_inputs
+    ref = reference.build(row, blk, grid, BODIES, True)
+    P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)
+    s0 = sch.build(ref, 14.0, 0.15, p, 11.0)
+    s1 = sch.build(ref, 14.0, 0.15, dict(p, tcm2_first_at_detection=True), 11.0)
+    assert s1.tcm2_idx[0] == s1.det_idx and np.array_equal(s1.tcm2_idx[1:], s0.tcm2_idx)
+    assert np.array_equal(s1.obs_idx, s0.obs_idx)
+    m1 = mc.Model(ref, s1, dict(p, tcm2_first_at_detection=True), P_ast)
+    # a budget the next candidate exceeds: the single TCM fires at its first candidate
+    one_det = mc.simulate(m1, "one_tcm", 2000, 5, 1e-9)
+    assert np.all(np.isclose(one_det.tcm2_t, ref.tf - ref.times_s[s1.det_idx]))
+    nr = mc.summarize(mc.simulate(m1, "no_relnav", 2000, 5, 1e-9))["bplane_sma_3sigma_km"]
+    a_det = mc.summarize(one_det)["bplane_sma_3sigma_km"]
+    assert abs(a_det / nr - 1) < 0.10, (a_det, nr)

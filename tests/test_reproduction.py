@@ -1,5 +1,6 @@
 """Reproduction table: every study row has a measure, statuses follow the numbers, missing artifacts are named."""
 import numpy as np
+import pytest
 import pandas as pd
 
 from neoflyby.report import reproduction as rp
@@ -46,3 +47,58 @@ def test_ephemeris_survival_counts_rows(tmp_path):
     assert abs(within - 200.0 / 3) < 1e-9
     _, tof = rp.MEASURES["ephemeris_tof_within_02"](inp, {})
     assert abs(tof - 200.0 / 3) < 1e-9
+
+
+def test_every_row_states_its_criterion_and_what_kind_of_check_its_diagnosis_is(tmp_path):
+    """Issue 33's table rules: a row says how it compares and whether its diagnosis is independent of the stage,
+    re-runs the stage's own code, or only reads the artifacts; a row without them is refused by name."""
+    for r in rp.load_spec():
+        assert r["criterion"].strip() and r["check"] in rp.CHECKS, r["key"]
+    bad = tmp_path / "spec.yaml"
+    bad.write_text("- key: near_manifold_asteroids\n  study: '01'\n  section: '3'\n  item: x\n  study_value: '200'\n"
+                   "  diagnosis: d\n  check: artifact\n")
+    with pytest.raises(ValueError, match="near_manifold_asteroids.*criterion"):
+        rp.load_spec(bad)
+    bad.write_text("- key: near_manifold_asteroids\n  study: '01'\n  section: '3'\n  item: x\n  study_value: '200'\n"
+                   "  diagnosis: d\n  criterion: c\n  check: maybe\n")
+    with pytest.raises(ValueError, match="near_manifold_asteroids.*check"):
+        rp.load_spec(bad)
+
+
+def test_a_study_bound_agrees_only_when_ours_does_not_pass_it():
+    assert rp._within(2.62, 3.0, "<=") and not rp._within(3.01, 3.0, "<=")
+    assert rp._within(95.0, 50.0, ">=") and not rp._within(49.0, 50.0, ">=")
+    assert rp._within(0.0651, 0.065, 0.0005) and not rp._within(0.0175, 0.016, 0.0005)
+
+
+def test_short_arc_row_takes_the_studys_encounter_not_the_best_one(tmp_path):
+    """2018 CC14 is the study's case at its 2024-04-04 encounter: the row shows that one, not the encounter with
+    the smallest post-campaign uncertainty."""
+    from neoflyby.timescales import utc_to_tdb_jd
+
+    jd = [float(utc_to_tdb_jd(d)) for d in ("2024-04-04", "2027-04-03", "2030-04-05")]
+    g = pd.DataFrame({"designation": ["2018 CC14"] * 3, "ca_tdb_jd": jd, "lpoint": ["L1"] * 3,
+                      "sigma3_before_km": [692974.0, 952960.0, 1074616.0], "sigma3_after_km": [73.0, 32.0, 23.0],
+                      "observable": [True] * 3})
+    g.to_parquet(tmp_path / "g.parquet")
+    text, _ = rp.MEASURES["ground_short_arc"]({"ground_campaign": str(tmp_path / "g.parquet")}, {})
+    assert "2018 CC14 2024-04-04 (L1): 692974 -> 73 km" in text and "-> 23 km" not in text
+    assert "2017 XC62: not analysed" in text
+
+
+def test_study_01_rows_from_a_small_design_table(tmp_path):
+    """TOF >= 125 d share per pair, 2011 GA's departure points and ranges, and the flyby speed range."""
+    cr = pd.DataFrame({"designation": ["2011 GA"] * 3 + ["X"] * 2 + ["Y"],
+                       "lpoint": ["L1", "L1", "L1", "L2", "L2", "L1"],
+                       "feasible": [True, True, True, True, True, False],
+                       "tof_days": [99.5, 150.0, 130.0, 126.0, 140.0, 90.0],
+                       "dv_total_ms": [10.0, 55.2, 30.0, 20.0, 21.0, np.nan],
+                       "v_flyby_kms": [5.2, 6.0, 7.0, 34.3, 20.0, 3.0]})
+    cr.to_parquet(tmp_path / "cr.parquet")
+    inp = {"impulsive_cr3bp": str(tmp_path / "cr.parquet")}
+    text, share = rp.MEASURES["long_tof_share"](inp, {})
+    assert share == 50.0 and "1 of 2 pairs" in text          # X needs >= 125 d, 2011 GA does not
+    text, n = rp.MEASURES["asteroid_2011ga"](inp, {"departures": {"n_points": 9}})
+    assert n == 3.0 and "L1: 3 of 9 departure points, 10.0-55.2 m/s, 99.5-150.0 d" == text
+    text, _ = rp.MEASURES["flyby_speeds"](inp, {})
+    assert text.startswith("5.2-34.3 km/s (5 feasible rows)")

@@ -7,9 +7,12 @@ reproduction: >-
   Every headline number of the three studies (../shared/methods/), the study's value, this run's value computed
   from its artifacts, and the status: <em>agrees</em> within the row's tolerance (workflow/report/reproduction.yaml),
   <em>differs</em>, <em>compare</em> (a range or statement to read against ours) or <em>not built</em>.
+  <em>criterion</em> says how the two are compared (the study's own criterion where it states one),
   <em>finding</em> is the diagnosed cause of a difference, measured on the main configuration over the whole
-  catalogue (in a smaller run its numbers are not this run's), and <em>diagnosis</em> the command or artifact that
-  shows it. Status counts: {status_counts}.
+  catalogue (in a smaller run its numbers are not this run's), <em>diagnosis</em> the command or artifact that
+  shows it, and <em>check</em> whether that diagnosis is <em>independent</em> of the stage (shares no code with
+  it), a <em>consistency</em> check (re-runs the stage's own code or model) or reads the <em>artifact</em> only.
+  Status counts: {status_counts}.
 
 data_counts: >-
   Ingest counts. Window {window[start_utc]} to {window[end_utc]}; {src}.

@@ -5,6 +5,8 @@
   study: "01"
   section: "3"
   item: "asteroids within 0.02 au of the approximated unstable manifolds (L1 + L2)"
+  criterion: "count of distinct asteroids in the candidate set; agrees within 20 % (the study says 'about')"
+  check: artifact
   study_value: "about 200"
   study_number: 200
   agree_within: '20 %'
@@ -13,6 +15,8 @@
   study: "01"
   section: "6, App. 1"
   item: "(asteroid, L-point) pairs reachable in the CR3BP, dV <= 80 m/s, TOF <= 150 d"
+  criterion: "count of (asteroid, L-point) pairs with a feasible CR3BP row (dV <= 80 m/s, TOF <= 150 d); agrees within 2. The count only: which pairs is a separate question (finding)"
+  check: consistency
   study_value: "41"
   study_number: 41
   agree_within: 2
@@ -36,12 +40,20 @@
     39.41 -> 31.69, 2001 WN5 L2 dep. 1 32.69 -> 29.12 and dep. 2 13.24 -> 12.96, 2009 XO L2 dep. 4 45.13
     -> 43.56), one dearer (2015 DG200 L1 dep. 1 73.33 -> 74.64: the exact DE421 mu, 4e-9 relative, sends its
     GA another way; the single-start search gives 74.64 too). An earlier 4x search also found 2001 WN5 L1
-    dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor the new starts reach.
+    dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor the new starts reach. The set, not only the
+    count (issue 33, against the study's Appendix 1 list, which is not in shared/methods): at the 41-pair run 34 of
+    the study's pairs were found and 7 not (2010 XC15 and 1999 AN10 from L1, about 12 and 25 m/s in the study; 2005
+    WD, 2015 BK509, 2004 UE, 2012 EY11 and 2011 LJ19 from L2, all above 50 m/s), while 8 pairs were found that the
+    study does not list. Every candidate of the 7 was in the pruned set and declared infeasible or outside the reach
+    screen; the completeness check above re-runs the stage's own corrector (a consistency check). The independent
+    design search (another integrator and targeting) that would say whether those 7 exist is not built yet.
   diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 --feasible 20 --asteroids '(99942) Apophis'"
 - key: ephemeris_survival
   study: "01"
   section: "4.1, 6.2"
   item: "share of CR3BP-feasible rows with an impulsive ephemeris-model solution"
+  criterion: "share of CR3BP-feasible rows with a feasible ephemeris-model row (percent); agrees within 5 points"
+  check: consistency
   study_value: "about 95 %"
   study_number: 95
   agree_within: 5
@@ -56,6 +68,8 @@
   study: "01"
   section: "6.2"
   item: "ephemeris dV within +-15 m/s of the CR3BP dV (share of survivors)"
+  criterion: "share of surviving rows with |dV_ephemeris - dV_CR3BP| <= 15 m/s (percent); agrees within 10 points"
+  check: artifact
   study_value: "about 80 %"
   study_number: 80
   agree_within: 10
@@ -69,13 +83,19 @@
   study: "01"
   section: "6.2"
   item: "ephemeris TOF within +-0.2 d of the CR3BP TOF (share of survivors)"
+  criterion: "share of surviving rows with |TOF_ephemeris - TOF_CR3BP| <= 0.2 d; read against the study's statement"
+  check: artifact
   study_value: "TOF within +-0.2 d"
   diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
 - key: quasi_vs_impulsive_cr3bp
   study: "01"
   section: "4.2, 6.3"
   item: "quasi-impulsive dV minus impulsive dV, CR3BP (max |difference|)"
+  criterion: "largest |dV_quasi - dV_impulsive| over the CR3BP rows; agrees when it does not exceed the study's 3 m/s"
+  check: artifact
   study_value: "within 3 m/s"
+  study_number: 3
+  agree_within: "<="
   finding: >-
     Agrees: all 168 CR3BP rows with a quasi-impulsive design are within 3 m/s of the impulsive one (max 2.62 m/s,
     median +0.16 m/s). A run before the basin polish had one outlier the other way round (Apophis L2 departure
@@ -86,7 +106,11 @@
   study: "01"
   section: "4.2, 6.3"
   item: "quasi-impulsive dV minus impulsive dV, ephemeris model (max |difference|)"
+  criterion: "largest |dV_quasi - dV_impulsive| over the ephemeris-model rows; agrees when it does not exceed the study's 4 m/s"
+  check: artifact
   study_value: "within 4 m/s"
+  study_number: 4
+  agree_within: "<="
   finding: >-
     Agrees: all 157 ephemeris-model rows (after the corrector fix) have a feasible quasi-impulsive design
     within 4 m/s of the impulsive one (max 2.93 m/s, 2018 CC14 from L1; median +0.16 m/s).
@@ -95,90 +119,124 @@
   study: "01"
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, CR3BP (p5 .. p95, m/s)"
+  criterion: "5th-95th percentile of dV_LT,optimal - dV_impulsive over the rows with both; read against the study's range"
+  check: artifact
   study_value: "-20 .. +15 m/s"
   finding: >-
-    143 of 169 CR3BP rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV has median
-    +3.32 m/s, 5-95 % +0.09 .. +22.2 m/s, range -4.7 .. +33.5 m/s; 86.7 % lie inside the study's -20 .. +15. Why
-    the rest differ: see the ephemeris row (the same pattern: every row below 20 m/s impulsive is solved and
-    within +15; the 19 above +15 are 20-60 m/s impulsive rows, the 26 without a design 37-77 m/s).
+    Differs at the top end. In run4 (62c7dc7) 160 of the 208 CR3BP rows have a validated optimal low-thrust flyby;
+    its dV minus the impulsive dV has 5-95 % +0.1 .. +23.4 m/s (median +3.5, max +33.4); 85 % lie inside the study's
+    -20 .. +15. Every row below 20 m/s impulsive is within +15 (median +0.7); the 24 above +15 are 20-60 m/s
+    impulsive rows. This reads the stage's own output (low_thrust_gap bins it): nothing yet shows the collocation
+    reached the optimum - the mesh refinement (2x, 4x) and the free encounter epoch of issue 33 are not built - so
+    the excess is not yet attributed to the physics.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, ephemeris model (p5 .. p95, m/s)"
+  criterion: "5th-95th percentile of dV_LT,optimal - dV_impulsive over the rows with both; read against the study's range"
+  check: artifact
   study_value: "+-15 m/s"
   finding: >-
-    129 of the 157 ephemeris-model rows have a validated optimal low-thrust flyby; its dV minus the impulsive dV
-    has median +3.22 m/s, 5-95 % -0.09 .. +19.8 m/s, range -6.6 .. +31.0 m/s; 86.8 % within +-15 m/s. The excess
-    over impulsive grows with the impulsive dV (median +0.46 m/s below 20 m/s, +6.55 for 20-40, +10.27 for 40-50
-    m/s): the 100 uN thruster spreads the manoeuvre over weeks where the impulse acts at one point, and with 80
-    m/s of propellant that excess leaves no design for 28 rows, all 45.8-76.0 m/s impulsive (every row below 40
-    m/s has one). The 17 rows above +15 m/s are all 20-60 m/s impulsive. The thrust-limited reach (T/m0 x TOF) is
-    not what limits: 122 of the 129 solved rows need less than a quarter of it. The study's +-15 m/s holds for 87
-    % of the solved rows; it does not say how many of its rows had no low-thrust solution.
+    Differs at the top end. In run4 (62c7dc7) 144 of the 186 ephemeris-model rows have a validated optimal low-
+    thrust flyby; dV minus impulsive 5-95 % -1.9 .. +20.6 m/s (median +3.2, range -21.5 .. +31.0); 85 % within +-15
+    m/s. The excess grows with the impulsive dV (median +0.4 m/s below 20 m/s, +6.1 for 20-40, +12.2 for 40-60) and
+    the 21 rows above +15 are 20-60 m/s impulsive. As for the CR3BP row: the stage's own output, the optimum not yet
+    checked by mesh refinement or a free encounter epoch (issue 33). The rows without a low-thrust design are
+    counted in the next row.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_suboptimal_over_optimal
   study: "01"
   section: "5, 6.4"
   item: "suboptimal minus optimal low-thrust dV (share below 10 m/s, both models)"
+  criterion: "share of rows with dV_LT,suboptimal - dV_LT,optimal < 10 m/s, per model; read against 'generally'"
+  check: artifact
   study_value: "generally less than 10 m/s"
   finding: >-
     Agrees: 98.5 % of the 272 optimal low-thrust rows of both models are within 10 m/s of their suboptimal guess
     (CR3BP 99.3 %, median 0.05 m/s; ephemeris 97.7 %, median 0.59 m/s; largest 18.7 m/s).
   diagnosis: "results/refine/low_thrust_*.parquet"
+- key: lt_no_solution_share
+  study: "01"
+  section: "6.4"
+  item: "rows with an impulsive design but no low-thrust solution (share; CR3BP, ephemeris model)"
+  criterion: "share of the impulsive-feasible rows without a validated optimal low-thrust design (percent), CR3BP as the number; agrees within 5 points"
+  check: artifact
+  study_value: "about 15 % (CR3BP) and 20 % (ephemeris model)"
+  study_number: 15
+  agree_within: 5
+  finding: >-
+    Differs since the search to the 100-m/s ceiling: in run4 (62c7dc7) 48 of 208 CR3BP rows (23 %) and 42 of 186
+    ephemeris-model rows (23 %) have no low-thrust design, all 20-80 m/s impulsive (none below 20 m/s; 47 of the 48
+    CR3BP ones at 40-80 m/s). With the 80-m/s search of the 41-pair run the shares were 15 % and 18 %, as the study's:
+    the rows the ceiling search added are the expensive ones, where the 100 uN thruster's spread manoeuvre leaves no
+    design within 80 m/s of propellant. Whether the collocation misses designs there is the open low-thrust check of
+    issue 33.
+  diagnosis: "results/refine/per_departure.csv (dv_lt_optimal_ms empty where no design)"
 - key: nav_cases_analysed
   study: "02"
   section: "4"
   item: "(asteroid, L-point) cases analysed (nominal dV <= 75 m/s, visible > 6 h before the flyby at V_lim 11)"
+  criterion: "count of (asteroid, L-point) cases with nominal dV <= 75 m/s visible more than 6 h before the flyby at V_lim 11; agrees within 2"
+  check: artifact
   study_value: "25"
   study_number: 25
   agree_within: 2
   finding: >-
-    Upstream, not the visibility model. With the ephemeris-model fix 39 (asteroid, L-point) cases have a
-    nominal dV <= 75 m/s; 20 of them (18 asteroids) see their asteroid at V <= 11 more than 6 h before the
-    flyby. Visibility per case (hours at V <= V_lim, H-G phase function from the spacecraft, the 6 h
-    criterion) is printed by the diagnosis; the study's cases come from its own 2019-2030 trajectory set
-    (ref. 32, DE403), whose departure epochs and asteroid list are not in the methods, so the set of
-    analysed asteroids cannot be matched one to one.
+    Agrees in count, not necessarily in members. In run4 (62c7dc7) 46 (asteroid, L-point) pairs have a nominal dV <=
+    75 m/s (48 cases counting 2018 CC14's three encounters) and 24 of them (22 asteroids) see their asteroid at V <=
+    11 more than 6 h before the flyby. Visibility per case (hours at V <= V_lim, H-G phase function from the
+    spacecraft, the 6 h criterion) is printed by the diagnosis; the study's cases come from its own 2019-2030
+    trajectory set (ref. 32, DE403), whose departure epochs and asteroid list are not in the methods, so the set
+    cannot be matched one to one. The same 46 / 48 are the counts every navigation row uses.
   diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
 - key: nav_accurate_two_tcm
   study: "02"
   section: "5"
   item: "accurate flybys with the two-TCM strategy (B-plane 3-sigma semi-major axis < 100 km); budget-respecting in brackets"
+  criterion: "the study's criterion: count of (asteroid, L-point) pairs with a two-TCM B-plane 3-sigma semi-major axis < 100 km, each TCM taking the dV it needs; agrees within 2. In brackets the project's stricter count (at most 1 % of the runs over the TCM budget)"
+  check: consistency
   study_value: "11"
   study_number: 11
   agree_within: 2
   finding: >-
-    Budget set by geometry, not by bookkeeping. The TCM budget is 80 m/s - nominal dV1 - dV2 - retargeting
-    and each TCM gets the dV it needs (the study's rule); by the study's criterion alone (3-sigma < 100 km)
-    14 (asteroid, L-point) pairs are accurate, 5 with 99 % of their runs within budget. The diagnosis shows
-    why: in 32 of 38 visible cases cancelling the 3-sigma B-plane deviation at the first TCM2 candidate
-    needs more than the remaining budget (the spacecraft's uncorrected deviation is 600-65,000 km: the
-    30 km / 30 cm/s initial error grows along the unstable direction of the departure), and TCM1 cannot
-    remove it because deep-space navigation knows that deviation only 1.0-12.7 times better than its a
-    priori (median 2.8 observing mostly Mercury/Venus/Mars, 1.8 observing the outer planets, ~40,000 km per
-    angle at 5 au). Those 32 cases overspend in a median 89 % of their runs whatever the TCM timing; the 6
-    that fit overspend in none.
-  diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
+    Differs by the study's own criterion, and a physical bound says why. In run4 (62c7dc7) 17 (asteroid, L-point)
+    pairs have a two-TCM 3-sigma < 100 km, 6 of them with at most 1 % of the runs over budget. Per visible case the
+    smallest TCM2 that removes the post-TCM1 3-sigma deviation at the moment of detection (the estimation error of
+    deep-space navigation, execution error left out, so a lower bound) exceeds the dV left in 33 of 44 cases: no
+    timing and no strategy makes them accurate within budget. The deviation over the time to go and the exact linear
+    value from the state transition matrices agree within 5 % (e.g. 2008 AG33 L1: 14,966 km at detection, 11 h to
+    go, 375 m/s needed against 19 m/s left). The Monte Carlo calls 18 of those 33 accurate, with a median 97 % of
+    their runs over budget: by the study's criterion alone the TCMs take the dV they need. The bound uses the
+    stage's covariances (consistency); the straight-line estimate needs no model.
+  diagnosis: "python -m neoflyby.diagnostics.navigation_bound --results results"
 - key: nav_two_vs_one_tcm
   study: "02"
   section: "5"
   item: "one-TCM over two-TCM B-plane 3-sigma semi-major axis (median ratio over visible cases)"
+  criterion: "median over visible cases of the one-TCM over the two-TCM 3-sigma semi-major axis; agrees within 50 %"
+  check: consistency
   study_value: "about an order of magnitude"
   study_number: 10
   agree_within: '50 %'
   finding: >-
-    Differs, explained by the weak deep-space navigation. TCM1 can only correct what the estimator knows
-    (deep-space knowledge 1.8-2.8 times its a priori in the median case), so the two-TCM strategy helps
-    where TCM2 must fire at once: ratio median 1.54 (up to 9.15) for asteroids visible 6-24 h, 1.23 for
-    24-48 h, 1.40 beyond 48 h, where a single late TCM2 is cheap anyway. An order of magnitude needs
-    deep-space knowledge of "thousands of km" (the study's words), i.e. an order of magnitude better than
-    the planets seen from these trajectories give at the study's 0.01 deg pointing and centroiding.
-  diagnosis: "python -m neoflyby.diagnostics.navigation_cases --results results"
+    Differs, and the timing reading matters for the one-TCM alone. The stage's reading (first TCM2 candidate 12 h
+    after detection, 23 asteroid observations processed) gives a single TCM the relative knowledge: in run4
+    (62c7dc7, 44 visible cases) its 3-sigma is 0.3-5 % of the no-relative-navigation one and the one/two ratio is
+    median 1.41. With the first candidate at detection (navigation.tcm2_first_at_detection; 10,000 runs per case)
+    the one-TCM fires on deep-space knowledge and its 3-sigma is within 2 % of the no-relative-navigation 3-sigma in
+    15 cases (15 of the 21 visible for less than 24 h) - the study's pattern - but the two-TCM then fires its TCM2
+    at detection too wherever TCM1's residual already needs more than the dV left, and the ratio is median 1.56. A
+    ratio of the study's size (median 234) appears only by mixing the readings: the one-TCM at detection against the
+    two-TCM that waits. In the 11 cases the bound allows within budget the ratio is 1.0 under both readings.
+    Diagnosis re-runs the stage's Monte Carlo with the other reading (consistency).
+  diagnosis: "python -m neoflyby.diagnostics.navigation_bound --results results --readings"
 - key: nav_scenario_vlim7
   study: "02"
   section: "5.3"
   item: "accurate flybys at V_lim 7 (3-sigma criterion; budget-respecting in brackets)"
+  criterion: "the study's criterion (3-sigma < 100 km) count at V_lim 7; agrees within 1; the budget-respecting count in brackets"
+  check: artifact
   study_value: "3"
   study_number: 3
   agree_within: 1
@@ -192,6 +250,8 @@
   study: "02"
   section: "5.3"
   item: "accurate flybys at V_lim 15 (3-sigma criterion; budget-respecting in brackets)"
+  criterion: "the study's criterion count at V_lim 15; agrees within 2; the budget-respecting count in brackets"
+  check: artifact
   study_value: "19"
   study_number: 19
   agree_within: 2
@@ -200,6 +260,8 @@
   study: "02"
   section: "5.3"
   item: "accurate flybys with a 90 m/s budget (3-sigma criterion; budget-respecting in brackets)"
+  criterion: "the study's criterion count with a 90 m/s budget; agrees within 2; the budget-respecting count in brackets"
+  check: artifact
   study_value: "15"
   study_number: 15
   agree_within: 2
@@ -208,6 +270,8 @@
   study: "02"
   section: "5.3"
   item: "accurate flybys with a 100 m/s budget (3-sigma criterion; budget-respecting in brackets)"
+  criterion: "the study's criterion count with a 100 m/s budget; agrees within 2; the budget-respecting count in brackets"
+  check: artifact
   study_value: "15"
   study_number: 15
   agree_within: 2
@@ -216,6 +280,8 @@
   study: "02"
   section: "5.3"
   item: "accurate flybys with monthly two-way ranging (3-sigma criterion; budget-respecting in brackets)"
+  criterion: "the study's criterion count with monthly two-way ranging; agrees within 2; the budget-respecting count in brackets"
+  check: artifact
   study_value: "20"
   study_number: 20
   agree_within: 2
@@ -229,19 +295,25 @@
   study: "02"
   section: "3.4, 5"
   item: "ground campaign before departure on short-arc asteroids: a priori -> post-campaign 3-sigma at the flyby"
-  study_value: "from above 10,000 km to below 1,000 km (2017 XC62, 2014 HK129, 2018 CC14)"
+  criterion: "a priori and post-campaign 3-sigma at the flyby of the named short-arc asteroids; read against the study's statement"
+  check: consistency
+  study_value: "from above 10,000 km to below 1,000 km (2017 XC62, 2014 HK129, 2018 CC14 at its 2024-04-04 encounter)"
   finding: >-
-    Partly fixed. The campaign searched only 400 days before departure and missed asteroids whose last bright
-    apparition came earlier: it now searches every night from the catalogue's date (and after its last
-    observation) up to departure - on the 2019 catalogue 25 instead of 19 of 41 analysed cases are observable (9 gain a campaign, 3 that left in 2019 lose one that lay in the past),
-    2018 CC14 (L1, 2023 flyby) goes from 1,074,616 km to 23 km (3-sigma) in the current run. 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22
-    and elongation >= 50 deg they are first observable 96 and 67 days before their Earth approach, after the
-    departure of every trajectory found (TOF 145-155 d); the study's campaign for them implies a later departure.
+    Partly reproduced. The campaign searches every night from the catalogue's date (and after its last observation)
+    up to departure; in run4 (62c7dc7) 27 of the 48 (asteroid, encounter, L-point) cases of the ground campaign are
+    observable before departure (the same cases the navigation rows count as 46 (asteroid, L-point) pairs: 2018 CC14
+    has three encounters from L1). 2018 CC14 at its 2024-04-04 encounter (the study's case) goes from 692,974 km to
+    73 km (3-sigma); 2017 XC62 and 2014 HK129 stay unobservable: with V <= 22 and elongation >= 50 deg they are
+    first observable 96 and 67 days before their Earth approach, after the departure of every trajectory found (TOF
+    145-155 d); the study's campaign for them implies a later departure. The diagnosis re-runs the stage's
+    visibility model (consistency).
   diagnosis: "python -m neoflyby.diagnostics.ground_visibility --results results"
 - key: tour_max_length_filtered
   study: "03"
   section: "3.2"
   item: "largest number of asteroids in one tour with the size filters (D > 50 m, at least one > 150 m), 2023 start dates"
+  criterion: "largest tour length with the study's size filters, 2023 start dates; agrees only when equal"
+  check: artifact
   study_value: "5 (June 30 and October 15, 2023; 3-4 typical)"
   study_number: 5
   agree_within: 0
@@ -253,6 +325,8 @@
   study: "03"
   section: "3.3"
   item: "largest number of asteroids in one tour (dV < 2 km/s, flybys < 10 km/s), no size limit, over seven years"
+  criterion: "largest tour length of the unfiltered search; read against the study's statement (the run applies the filters; the diagnosis runs the unfiltered search)"
+  check: consistency
   study_value: "up to 15 (3-5 typical)"
   # no study_number: the run's own search applies the size filters (previous row); the unfiltered 7-year
   # figure comes from the diagnosis, so this row is read against its finding
@@ -270,6 +344,8 @@
   study: "03"
   section: "3.4"
   item: "reference tour dV: Earth to the initial orbit + the flybys"
+  criterion: "the reference tour's total dV and its parts; read against the study's decomposition"
+  check: artifact
   study_value: "1.56 km/s + 0.7 km/s (4 flybys)"
   finding: >-
     Compare: a different tour (5 flybys of the 2019 catalogue's best-ranked sequence, 705-day Earth transfer)
@@ -283,6 +359,8 @@
   study: "03"
   section: "5.2, 5.3"
   item: "ISR single-measurement noise at the pair's separation"
+  criterion: "standard deviation of the simulated two-way ISR range error at the pair's separation; agrees within 10 %"
+  check: consistency
   study_value: "1.13 mm"
   finding: >-
     The ISR noise is the timing jitter: the configured 5 ps jitter of the responding satellite alone gives 0.83 mm
@@ -295,27 +373,159 @@
 - key: ranging_reach
   study: "03"
   section: "5.3.1, Fig. 21"
-  item: "direct ranging of the asteroid: largest range with the detection probability, highest pulse energy"
-  study_value: "150 km at 1.5 mJ"
+  item: "direct ranging of the asteroid: largest range with P_det >= 0.98 at 125 uJ"
+  criterion: "the study's criterion: largest range with P_det >= 0.98 at 125 uJ (a range counts when every shorter one does); agrees within 5 km"
+  check: consistency
+  study_value: "up to 20 km at 125 uJ, even for a 98 % detection probability"
   finding: >-
-    The study's reach follows from its Eq. 6 as printed, F_col = A_col / (2 pi R) with R in metres, which is not
-    dimensionless: with it the model detects a 71 m target at 150 km with P_det 1.00 at 1.5 mJ; with the
-    dimensionally consistent A_col / (2 pi R^2) (the pipeline's) P_det is 0.65 at 40 km and 0.11 at 150 km.
-  diagnosis: "python -m neoflyby.diagnostics.lidar_settings"
+    Differs, and neither reading of Eq. 6 gives the study's reach. The stage (hemisphere form A_col/(2 pi R^2), the
+    study's own words for the target's reflection) gives P_det 0.96 at 10 km and 0.34 at 20 km at 125 uJ (100
+    gates), so no range passes 0.98; at the study's sample sizes (200 gates, threshold from 1000 dark gates per
+    range) 0.935 at 10 km, 0.365 at 20 km. Eq. 6 as printed (A_col/(2 pi R), R in m) detects at P_det 1.000 at every
+    range to 150 km. In the hemisphere form 0.98 at 20 km needs about 1 mJ (P_det 0.740 at 250 uJ, 0.900 at 500,
+    0.985 at 1000): the study's statement needs about 8 times the signal of its stated model, or 1/2000 of the
+    printed one. The earlier row's '150 km at 1.5 mJ' was not the study's. The diagnosis re-runs the stage's SPAD
+    model (consistency).
+  study_number: 20
+  agree_within: 5
+  diagnosis: "python -m neoflyby.diagnostics.ranging_reach --pulses 200 --dark 1000"
 - key: mass_floor_nominal
   study: "03"
   section: "5.3.2"
   item: "lowest measurable mass at a 1 km flyby (RMS relative error <= 10 %), per model side"
+  criterion: "the project's criterion: lowest grid mass with RMS relative error <= 10 %, per model side (decade grid of the run); the study's own criterion (flattening of the Eq. 15 cost) and a factor-2 grid are in the finding's diagnosis"
+  check: independent
   study_value: "about 3e8 kg (8.93 km/s)"
   finding: >-
-    Two assumptions set the floor. In the study's own geometry (1 km, 8.93 km/s, ranges every 60 s for 6 days)
-    the noise-free model side measures 1e8 kg to 1.0 % (0.816 mm) / 1.6 % (1.13 mm); the study's Eq. 16 (fresh
-    noise on the model) gives 5.6 % with 0.816 mm and 12.2 % with 1.13 mm, and with both the floor becomes
-    3e8 kg (4.5 %), the study's value. The rows below are the run's own tour asteroids and speeds.
-  diagnosis: "python -m neoflyby.diagnostics.mass_floor --masses 1e8 3e8 1e9 --runs 5"
+    The study's floor follows from its method if its ranges are sampled at the steps of its ode45 propagation.
+    Independent bound (Cramer-Rao, own Sun + point-mass dynamics and variational equations, no code of the mass
+    stage): at 1e8 kg, 1 km, 0.82 mm, ranges every 60 s for 6 days it is 1.4 / 1.3 / 1.1 / 0.44 % at 9.53 / 8.91 /
+    7.89 / 3.06 km/s; the run's noise-free Monte Carlo sits on it (ratio 0.5-1.3 where the fit grid does not
+    quantise), so neither the estimator nor the integrator limits the pipeline. At the 15 steps of an ode45
+    emulation with MATLAB's defaults the bound is 36 / 34 / 30 / 12 %. On a factor-2 mass grid in the study's
+    geometry (16 runs), the stage's estimator with Eq. 16's model noise at those steps gives 86 / 73 / 70 / 27 % at
+    1e8 kg (study: about 100 % for the three fastest, 10 % for the slowest), 8-13 % at 5.69e8 (study: 20 %) and
+    0.6-0.8 % at 1e10 (study: about 1 %), and the study's own criterion - the Eq. 15 cost curve flat, its dip at the
+    true mass not above its run-to-run scatter - puts the floor at 2.6e8 kg for 8.91 and 9.53 km/s (study: about
+    3e8). With the pipeline's 60-s cadence the same criterion gives 3.2e7 kg and the 10 % RMS criterion 1.3e8 (Eq.
+    16) / 1.6e7 kg (noise-free); at the ode45 steps 10 % RMS needs 5.1e8-1.0e9 kg. The slow/fast ratio (about 0.3 at
+    any sampling) stays above the study's 0.1. The run keeps the 60-s cadence: the study's text says ranges are
+    taken every time step, and a fixed 60-s LIDAR cadence is the instrument's.
+  diagnosis: "python -m neoflyby.diagnostics.mass_figure --results . --runs 16 --step 2 (figure, both floors, the sampling hypothesis); python -m neoflyby.diagnostics.mass_crb --results results (the bound per row)"
 - key: mass_floor_most_likely
   study: "03"
   section: "5.3.2"
   item: "lowest measurable mass at the most likely flyby distance, per model side"
+  criterion: "the project's criterion at the most likely flyby distance (as the row above)"
+  check: independent
   study_value: "about 1e9 kg (9.8 km)"
-  diagnosis: "results/mass/summary.parquet"
+  finding: >-
+    At the study's most likely distance (9.8 km, study geometry, factor-2 grid, 16 runs) the pipeline's 60-s cadence
+    gives a 10 % RMS floor of 1.0e9 kg with Eq. 16's model noise at 8.91, 7.89 and 9.53 km/s (study: about 1e9 kg)
+    and 1.3-2.6e8 kg noise-free; the flat-cost criterion gives 2.6e8 kg. At the ode45 steps the floors are 4-8e9 kg
+    (10 % RMS) and 1-2e9 kg (flat cost). So at this distance the study's value follows from the 60-s sampling with
+    Eq. 16, at 1 km from the ode45 steps: no single sampling reproduces both rows, which leaves the study's sampling
+    open. The run's own rows (its tour asteroids at their own most likely distances, 8-13 km) are the 'ours' column;
+    the bound per row is printed by mass_crb.
+  diagnosis: "python -m neoflyby.diagnostics.mass_figure --results . --runs 16 --step 2; python -m neoflyby.diagnostics.mass_crb --results results"
+# Study 01's remaining headline results (issue 33). Their values are the study's text as quoted by issue 33;
+# the result sections are removed from shared/methods.
+- key: flyby_likelihood
+  study: "01"
+  section: "7.2"
+  item: "likelihood of a flyby opportunity for a CubeSat at an arbitrary halo phase: one year, within two, within three"
+  criterion: "mean over calendar years of the yearly flyby likelihood, CR3BP model, mean of L1 and L2 (percent); agrees within 5 points"
+  check: artifact
+  study_value: "about 35 % per year, 55 % within two years, 71 % within three"
+  study_number: 35
+  agree_within: 5
+  diagnosis: "results/flyby_catalogue/likelihood.csv (start_year -1: the mean over years)"
+- key: long_tof_share
+  study: "01"
+  section: "6.1"
+  item: "share of the reachable (asteroid, L-point) pairs that need TOF >= 125 d"
+  criterion: "share of reachable (asteroid, L-point) pairs whose every feasible CR3BP design has TOF >= 125 d (percent); 'nearly half' read as 45 % +- 5"
+  check: artifact
+  study_value: "nearly half"
+  study_number: 45
+  agree_within: 5
+  diagnosis: "results/impulsive/cr3bp.parquet (feasible rows, minimum TOF per pair)"
+- key: asteroid_2011ga
+  study: "01"
+  section: "6.1"
+  item: "2011 GA: departure points it is reachable from, dV and TOF ranges"
+  criterion: "number of departure points with a feasible CR3BP row (the L-point with most), with the dV and TOF ranges; agrees within 1 departure point"
+  check: artifact
+  study_value: "7 of 9 departure points, 24.5-53.2 m/s, 99.3-150 d"
+  study_number: 7
+  agree_within: 1
+  finding: >-
+    The count and the TOF range agree (7 of 9 L1 departure points, 99.5-150 d in run4 at 62c7dc7); the cheapest design is
+    cheaper than the study's (9.98 m/s against 24.5 m/s at departure point 6), which the search to the 100-m/s ceiling
+    finds (see the reachable-pairs row); it is a consistency finding until the independent design search of issue 33
+    has looked at these rows.
+  diagnosis: "results/impulsive/cr3bp.parquet (designation 2011 GA)"
+- key: encounter_distances
+  study: "01"
+  section: "6.1"
+  item: "every reachable encounter: distance to Earth at the close approach"
+  criterion: "largest Earth close-approach distance of a reachable encounter (au); agrees when it does not exceed the study's 0.065 au by more than its rounding (0.0005 au)"
+  check: artifact
+  study_value: "within 0.065 au of Earth"
+  study_number: 0.065
+  agree_within: 0.0005
+  diagnosis: "results/ingest/close_approaches.parquet (ca_dist_au of the feasible rows' encounters)"
+- key: encounter_manifold_distances
+  study: "01"
+  section: "6.1"
+  item: "every reachable encounter: distance to the approximated unstable manifolds"
+  criterion: "largest manifold distance (prune's min_dist_au) of a feasible CR3BP row (au); agrees when it does not exceed the study's 0.016 au by more than its rounding (0.0005 au)"
+  check: artifact
+  study_value: "within 0.016 au of the manifolds"
+  study_number: 0.016
+  agree_within: 0.0005
+  finding: >-
+    Differs slightly (run4 at 62c7dc7: 0.0175 au): the candidates are pruned at the study's 0.02 au (section 3) and the
+    search finds a design for a few beyond 0.016 au. Not diagnosed further.
+  diagnosis: "results/prune/candidates.parquet (min_dist_au of the feasible rows)"
+- key: flyby_speeds
+  study: "01"
+  section: "6.1"
+  item: "flyby speeds of the reachable asteroids"
+  criterion: "range of the flyby speeds of the feasible CR3BP rows; read against the study's range"
+  check: artifact
+  study_value: "5-34 km/s"
+  diagnosis: "results/impulsive/cr3bp.parquet (v_flyby_kms of the feasible rows)"
+- key: quasi_most_within
+  study: "01"
+  section: "6.3"
+  item: "quasi-impulsive dV against impulsive: most cases better than 1.5 m/s (CR3BP) and 2.5 m/s (ephemeris model)"
+  criterion: "share of rows within 1.5 m/s (CR3BP) and 2.5 m/s (ephemeris) of the impulsive dV; the number is the smaller share; 'most' read as at least 50 %"
+  check: artifact
+  study_value: "most cases within 1.5 / 2.5 m/s"
+  study_number: 50
+  agree_within: ">="
+  diagnosis: "results/refine/per_departure.csv"
+- key: ephemeris_dv_range
+  study: "01"
+  section: "6.2"
+  item: "ephemeris-model dV minus CR3BP dV: largest difference"
+  criterion: "largest |dV_ephemeris - dV_CR3BP| over the surviving rows (m/s); agrees within 5 m/s of the study's 30"
+  check: artifact
+  study_value: "up to +-30 m/s"
+  study_number: 30
+  agree_within: 5
+  diagnosis: "results/flyby_catalogue/agreement.json (dv_diff_ms)"
+- key: phasing_drift
+  study: "01"
+  section: "7.1"
+  item: "phasing: drift of the halo phase per year with the whole budget, at about 700 m/s per unit d beta"
+  criterion: "phase drift along the halo orbit per year (deg), mean of L1 and L2; agrees within 0.5 deg. The 700 m/s per unit d beta is the study's input (Gomez et al.), taken as a constant, not a result"
+  check: artifact
+  study_value: "about 2 deg per year (about 700 m/s per unit d beta)"
+  study_number: 2
+  agree_within: 0.5
+  finding: >-
+    The 700 m/s per unit d beta is not computed: the pipeline takes it from the study (flyby_catalogue.stage.COST_PER_DBETA_MS)
+    and derives the drift from its own halo family's dT/d beta; only the drift is a result of this run.
+  diagnosis: "results/flyby_catalogue/phasing.csv"

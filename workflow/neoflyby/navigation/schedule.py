@@ -173,7 +173,10 @@ def build(ref: Reference, H: float, G: float, p: dict, vlim: float, doppler_days
     tcm1 = np.arange(end1, k1_start, -tcm1_every)[::-1] if end1 > k1_start else np.array([], int)
     tcm2_every = int(round(p["tcm2_every_h"] * 3600 / step))
     last = n - 1 - int(round(p["tcm2_last_before_flyby_h"] * 3600 / step))
-    tcm2 = np.arange(det + tcm2_every, last + 1, tcm2_every) if det < last else np.array([], int)
+    # study 02 section 4.2.1: candidates "every 12 hours after asteroid detection" - from one spacing after it
+    # (the default: the first asteroid observations are in) or from the moment of detection itself
+    first2 = det if p["tcm2_first_at_detection"] else det + tcm2_every
+    tcm2 = np.arange(first2, last + 1, tcm2_every) if det < last else np.array([], int)
     first_obs = det + int(round(p["phase2_every_min"] * 60 / step)) + int(round(p["nav_cutoff_before_tcm_min"] * 60 / step))
     if tcm2.size == 0 and first_obs < last:
         tcm2 = np.array([last])  # visible less than 12 h: one TCM2 at the latest allowed epoch

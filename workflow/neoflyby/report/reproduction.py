@@ -12,8 +12,14 @@ key in :data:`MEASURES`, and classifies each row:
 - ``not built``: an artifact the measure needs is missing from the run.
 
 Rows without a ``study_number`` (ranges, qualitative statements) are
-``compare`` and are read against their text. Units: as in each item's text
-(m/s, km, days, kg, mm).
+``compare`` and are read against their text. ``agree_within`` may also be
+``"<="`` / ``">="`` for a study bound ("within 3 m/s": ours must not exceed
+it). Every row states its ``criterion`` (how ours is compared, by the study's
+own criterion where the study has one; where the project's differs both are
+computed) and its ``check`` (:data:`CHECKS`: whether its diagnosis is
+independent of the stage, re-runs the stage's own code, or only reads the
+artifacts); :func:`load_spec` refuses a row without them. Units: as in each
+item's text (m/s, km, days, kg, mm).
 """
 
 from __future__ import annotations
@@ -132,6 +138,19 @@ def _lt_vs_imp(model):
     return f
 
 
+def _lt_no_solution(inp, cfg):
+    """Share of the impulsive-feasible rows without a validated optimal low-thrust design, per model (percent);
+    the number: the CR3BP share."""
+    parts, num = [], None
+    for model in ("cr3bp", "ephemeris"):
+        t = _per_departure(inp, model)
+        t = t[t["dv_impulsive_ms"].notna()]
+        share = 100.0 * float(t["dv_lt_optimal_ms"].isna().mean()) if len(t) else np.nan
+        parts.append(f"{model}: {share:.0f} % ({int(t['dv_lt_optimal_ms'].isna().sum())} of {len(t)} rows)")
+        num = share if num is None else num
+    return "; ".join(parts), num
+
+
 def _lt_sub_over_opt(inp, cfg):
     parts = []
     for model in ("cr3bp", "ephemeris"):
@@ -188,20 +207,29 @@ def _scenario(name):
     return f
 
 
-SHORT_ARC = ("2017 XC62", "2014 HK129", "2018 CC14")
+# the study's short-arc asteroids and the encounter its navigation analysis flies (UTC date; None: the only one)
+SHORT_ARC = {"2017 XC62": None, "2014 HK129": None, "2018 CC14": "2024-04-04"}
 
 
 def _ground_short_arc(inp, cfg):
+    """A priori -> post-campaign 3-sigma at the flyby for the study's encounter of each short-arc asteroid (every
+    L-point of that encounter; not the best of the asteroid's encounters)."""
+    from ..timescales import utc_to_tdb_jd
+
     g = _pq(inp, "ground_campaign")
     parts = []
-    for des in SHORT_ARC:
+    for des, date in SHORT_ARC.items():
         r = g[g["designation"].str.contains(des, regex=False)]
+        if date is not None and len(r):
+            jd = float(utc_to_tdb_jd(date))
+            near = r.loc[(r["ca_tdb_jd"] - jd).abs() <= 5.0]
+            r = near
         if r.empty:
-            parts.append(f"{des}: not analysed")
+            parts.append(f"{des}{' ' + date if date else ''}: not analysed")
             continue
-        b = r.sort_values("sigma3_after_km").iloc[0]
-        parts.append(f"{des} ({b['lpoint']}): {b['sigma3_before_km']:.0f} -> {b['sigma3_after_km']:.0f} km"
-                     + ("" if b["observable"] else " (not observable before departure)"))
+        for b in r.sort_values("lpoint").itertuples():
+            parts.append(f"{des}{' ' + date if date else ''} ({b.lpoint}): {b.sigma3_before_km:.0f} -> "
+                         f"{b.sigma3_after_km:.0f} km" + ("" if b.observable else " (not observable before departure)"))
     return "; ".join(parts), None
 
 
@@ -235,6 +263,104 @@ def _isr(inp, cfg):
     r = isr_row(isr, 2.0 * float(cfg.get("mass", {}).get("flyby", {}).get("flyby_km", 1.0)))
     return f"{r['isr_sigma_mm']:.3f} mm at {r['range_km']:g} km ({r['jitter_ps']:g} ps jitter, {r['bin_ps']:g} ps bins)", \
         float(r["isr_sigma_mm"])
+
+
+def _csv(inp: dict, key: str) -> pd.DataFrame:
+    if key not in inp or not Path(inp[key]).exists():
+        raise Missing(key)
+    return pd.read_csv(inp[key])
+
+
+def _feasible_cr3bp(inp) -> pd.DataFrame:
+    c = _pq(inp, "impulsive_cr3bp")
+    return c[c["feasible"].astype(bool)]
+
+
+def _likelihood(inp, cfg):
+    """Mean over calendar years of the yearly flyby likelihood (01 section 7.2), per model, L-point and window;
+    the number: the CR3BP model's one-year likelihood, mean of L1 and L2 (percent)."""
+    t = _csv(inp, "likelihood_csv")
+    m = t[t["start_year"] == -1]
+    parts = []
+    for model, g in m.groupby("model"):
+        per = []
+        for w, h in g.groupby("window_years"):
+            per.append(f"{w} yr " + "/".join(f"{100 * x:.0f}" for x in h.sort_values("lpoint")["likelihood"]))
+        parts.append(f"{model} (L1/L2 %): " + ", ".join(per))
+    one = m[(m["model"] == "cr3bp") & (m["window_years"] == 1)]["likelihood"]
+    return "; ".join(parts), (100.0 * float(one.mean()) if len(one) else None)
+
+
+def _long_tof_share(inp, cfg):
+    """Share of the reachable (asteroid, L-point) pairs whose every feasible CR3BP design has TOF >= 125 d."""
+    f = _feasible_cr3bp(inp)
+    mt = f.groupby(["designation", "lpoint"])["tof_days"].min()
+    share = 100.0 * float((mt >= 125.0).mean()) if len(mt) else np.nan
+    return f"{share:.0f} % ({int((mt >= 125.0).sum())} of {len(mt)} pairs need TOF >= 125 d)", share
+
+
+def _asteroid_2011ga(inp, cfg):
+    """2011 GA's feasible CR3BP departure points, dV and TOF ranges (01 section 6)."""
+    f = _feasible_cr3bp(inp)
+    g = f[f["designation"].str.contains("2011 GA", regex=False)]
+    if not len(g):
+        return "not reachable", 0.0
+    n_dep = (cfg.get("departures") or {}).get("n_points", "?")
+    parts = [f"{lp}: {len(h)} of {n_dep} departure points, {h['dv_total_ms'].min():.1f}-{h['dv_total_ms'].max():.1f} m/s, "
+             f"{h['tof_days'].min():.1f}-{h['tof_days'].max():.1f} d" for lp, h in g.groupby("lpoint")]
+    return "; ".join(parts), float(g.groupby("lpoint").size().max())
+
+
+def _encounter_distances(inp, cfg):
+    """Largest Earth close-approach distance of the reachable encounters (au)."""
+    f = _feasible_cr3bp(inp)
+    ca = _pq(inp, "close_approaches")[["designation", "ca_tdb_jd", "ca_dist_au"]]
+    k = ["designation", "ca_tdb_jd"]
+    e = f.merge(ca.drop_duplicates(k), on=k, how="left")
+    if e["ca_dist_au"].isna().any():
+        raise Missing("close_approaches rows of feasible encounters")
+    return f"up to {e['ca_dist_au'].max():.4f} au ({e.drop_duplicates(k).shape[0]} encounters)", float(e["ca_dist_au"].max())
+
+
+def _manifold_distances(inp, cfg):
+    """Largest distance to the approximated manifolds (prune's min_dist_au) of the feasible CR3BP rows (au)."""
+    f = _feasible_cr3bp(inp)
+    cand = _pq(inp, "candidates")[["designation", "ca_tdb_jd", "lpoint", "departure_index", "min_dist_au"]]
+    m = f.merge(cand, on=["designation", "ca_tdb_jd", "lpoint", "departure_index"], how="left")
+    if m["min_dist_au"].isna().any():
+        raise Missing("candidates rows of feasible designs")
+    return f"up to {m['min_dist_au'].max():.4f} au ({len(m)} feasible rows)", float(m["min_dist_au"].max())
+
+
+def _flyby_speeds(inp, cfg):
+    f = _feasible_cr3bp(inp)
+    return f"{f['v_flyby_kms'].min():.1f}-{f['v_flyby_kms'].max():.1f} km/s ({len(f)} feasible rows)", None
+
+
+def _quasi_most(inp, cfg):
+    """Share of rows whose quasi-impulsive dV is within 1.5 m/s (CR3BP) and 2.5 m/s (ephemeris) of the impulsive."""
+    parts, num = [], None
+    for model, thr in (("cr3bp", 1.5), ("ephemeris", 2.5)):
+        d = _dv_diff(inp, model, "dv_quasi_ms", "dv_impulsive_ms")
+        share = 100.0 * float((d.abs() <= thr).mean())
+        parts.append(f"{model}: {share:.0f} % within {thr:g} m/s ({len(d)} rows)")
+        num = share if num is None else min(num, share)
+    return "; ".join(parts), num
+
+
+def _ephemeris_dv_range(inp, cfg):
+    """Range of ephemeris-model minus CR3BP dV on the surviving rows (m/s); the number: the largest |difference|."""
+    _, ok = _survivors(inp)
+    d = ok["dv_total_ms"] - ok["dv_total_cr3bp_ms"]
+    return f"{d.min():+.1f} .. {d.max():+.1f} m/s ({len(d)} rows)", float(d.abs().max())
+
+
+def _phasing(inp, cfg):
+    """Phase drift along the halo orbit per year (deg) and the phasing cost per unit d beta (m/s)."""
+    t = _csv(inp, "phasing_csv")
+    parts = [f"{r.lpoint}: {r.phase_drift_deg_per_year:.2f} deg/yr at {r.cost_per_dbeta_ms:g} m/s per unit d beta"
+             for r in t.itertuples()]
+    return "; ".join(parts), float(t["phase_drift_deg_per_year"].mean())
 
 
 def _ranging_reach(inp, cfg):
@@ -277,6 +403,7 @@ MEASURES: dict[str, Callable] = {
     "lt_optimal_vs_impulsive_cr3bp": _lt_vs_imp("cr3bp"),
     "lt_optimal_vs_impulsive_ephemeris": _lt_vs_imp("ephemeris"),
     "lt_suboptimal_over_optimal": _lt_sub_over_opt,
+    "lt_no_solution_share": _lt_no_solution,
     "nav_cases_analysed": _nav_cases,
     "nav_accurate_two_tcm": _nav_accurate,
     "nav_two_vs_one_tcm": _nav_ratio,
@@ -293,10 +420,30 @@ MEASURES: dict[str, Callable] = {
     "ranging_reach": _ranging_reach,
     "mass_floor_nominal": _floor("nominal"),
     "mass_floor_most_likely": _floor("most_likely"),
+    "flyby_likelihood": _likelihood,
+    "long_tof_share": _long_tof_share,
+    "asteroid_2011ga": _asteroid_2011ga,
+    "encounter_distances": _encounter_distances,
+    "encounter_manifold_distances": _manifold_distances,
+    "flyby_speeds": _flyby_speeds,
+    "quasi_most_within": _quasi_most,
+    "ephemeris_dv_range": _ephemeris_dv_range,
+    "phasing_drift": _phasing,
+}
+
+
+CHECKS = {
+    "independent": "the diagnosis shares no code with the stage (another model, integrator or method)",
+    "consistency": "the diagnosis re-runs the stage's own code or model (more budget, another setting or reading)",
+    "artifact": "read from the run's artifacts; no diagnosis beyond them",
 }
 
 
 def _within(ours: float, study: float, rule) -> bool:
+    """``rule``: an absolute tolerance, ``"NN %"`` (relative), or ``"<="`` / ``">="`` for a study bound ("within
+    3 m/s", "up to 0.065 au": ours must not exceed it)."""
+    if isinstance(rule, str) and rule.strip() in ("<=", ">="):
+        return ours <= study if rule.strip() == "<=" else ours >= study
     if isinstance(rule, str) and rule.strip().endswith("%"):
         return abs(ours - study) <= abs(study) * float(rule.strip()[:-1]) / 100.0
     return abs(ours - study) <= float(rule)
@@ -307,6 +454,11 @@ def load_spec(path: Path = SPEC) -> list[dict]:
     unknown = [r["key"] for r in rows if r["key"] not in MEASURES]
     if unknown:
         raise ValueError(f"{path}: keys without a measure in neoflyby.report.reproduction.MEASURES: {unknown}")
+    for r in rows:
+        if not str(r.get("criterion", "")).strip():
+            raise ValueError(f"{path}: row {r['key']!r} has no 'criterion' (how ours is compared with the study's)")
+        if r.get("check") not in CHECKS:
+            raise ValueError(f"{path}: row {r['key']!r}: 'check' must be one of {sorted(CHECKS)}, got {r.get('check')!r}")
     return rows
 
 
@@ -323,5 +475,6 @@ def table(inp: dict, cfg: dict, spec: list[dict] | None = None) -> pd.DataFrame:
         except Missing as e:
             ours, status = f"not built ({e})", "not built"
         rows.append({"study": r["study"], "section": r["section"], "item": r["item"], "study_value": r["study_value"],
-                     "ours": ours, "status": status, "finding": r.get("finding", ""), "diagnosis": r["diagnosis"]})
+                     "ours": ours, "status": status, "criterion": r.get("criterion", ""),
+                     "finding": r.get("finding", ""), "diagnosis": r["diagnosis"], "check": r.get("check", "")})
     return pd.DataFrame(rows)
