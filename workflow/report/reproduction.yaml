@@ -21,32 +21,18 @@
   study_number: 41
   agree_within: 2
   finding: >-
-    Since the search to the 100-m/s ceiling (issue 32; full run f605432 against 9840f71, `python
-    tests/benchmarks/design_compare.py OLD NEW`) the pipeline finds 51 pairs and 208 rows at <= 80 m/s instead of
-    41 and 168, none lost: all 40 new rows (e.g. 1999 AN10 L2 dep. 3 at 8.27 m/s, 2005 WD L2 dep. 8 at 33.15)
-    had been searched and declared "no converged trajectory" - with the GA box and the one-impulse scan capped
-    at 80 m/s nothing converged, so the polish, which walks down to the cheap designs, had no start. The
-    study's 41 may carry the same limit; this is a consistency check with the pipeline's own corrector, not an
-    independent one (issue 33). Before: the count agreed; which pairs is not checked here (the study's
-    Appendix 1 list is not part of shared/methods). Search completeness at ten times the GA budget (2,255 corrections per candidate: NSGA-II
-    40 x 50, 200 multi-start one-impulse, 55 grid two-impulse): a seeded sample of 100 candidates the stage
-    declares infeasible gave 0 feasible (miss rate 0 of 100, 95 % upper bound 3 %); all 18 Apophis candidates
-    0 missed; on the 16 + 20 rows feasible in both, the wide search was cheaper by more than 1 m/s in 3
-    (Apophis L2 dep. 2: 0.51 against 50.55 m/s; Apophis L2 dep. 5: 5.55 / 8.07; 1997 XF11 L1 dep. 3: 0.24 /
-    9.37). Fixed in the stage: polish starts from every basin the GA reached (impulsive.polish_basins) and,
-    where a solution exists, from tilted one-impulse starts (impulsive.polish_tilt_rad) reach 0.51, 5.55 and
-    0.24 m/s on those rows. Full CR3BP stage rerun with them: 169 of 1,765 rows feasible as before (none
-    lost, none gained), 41 pairs; 7 rows cheaper by more than 0.01 m/s (the three above, 1998 ST27 L2 dep. 0
-    39.41 -> 31.69, 2001 WN5 L2 dep. 1 32.69 -> 29.12 and dep. 2 13.24 -> 12.96, 2009 XO L2 dep. 4 45.13
-    -> 43.56), one dearer (2015 DG200 L1 dep. 1 73.33 -> 74.64: the exact DE421 mu, 4e-9 relative, sends its
-    GA another way; the single-start search gives 74.64 too). An earlier 4x search also found 2001 WN5 L1
-    dep. 1 at 4.0 against 23.6 m/s, which neither the 10x search nor the new starts reach. The set, not only the
-    count (issue 33, against the study's Appendix 1 list, which is not in shared/methods): at the 41-pair run 34 of
-    the study's pairs were found and 7 not (2010 XC15 and 1999 AN10 from L1, about 12 and 25 m/s in the study; 2005
-    WD, 2015 BK509, 2004 UE, 2012 EY11 and 2011 LJ19 from L2, all above 50 m/s), while 8 pairs were found that the
-    study does not list. Every candidate of the 7 was in the pruned set and declared infeasible or outside the reach
-    screen; the completeness check above re-runs the stage's own corrector (a consistency check). The independent
-    design search (another integrator and targeting) that would say whether those 7 exist is not built yet.
+    Differs since the search to the 100-m/s ceiling (issue 32): run4 (62c7dc7) finds 51 pairs and 208 rows at <= 80
+    m/s instead of 41 and 168, none lost; the 40 new rows (e.g. 1999 AN10 L2 dep. 3 at 8.27 m/s, 2005 WD L2 dep. 8
+    at 33.15) had been declared 'no converged trajectory' when the GA box and the one-impulse scan were capped at 80
+    m/s, so the polish, which walks down to the cheap designs, had no start (`python
+    tests/benchmarks/design_compare.py OLD NEW`). The study's 41 may carry the same limit. Which pairs (issue 33,
+    against the study's Appendix 1 list, not in shared/methods): at the 41-pair run 34 of the study's pairs were
+    found and 7 not (2010 XC15 and 1999 AN10 from L1, about 12 and 25 m/s in the study; 2005 WD, 2015 BK509, 2004
+    UE, 2012 EY11 and 2011 LJ19 from L2, all above 50 m/s), and 8 found that the study does not list. The
+    completeness check (ten times the GA budget on a seeded sample of 100 infeasible candidates: 0 found feasible,
+    95 % upper bound 3 %; it led to the basin and tilted polish starts) re-runs the stage's own corrector: a
+    consistency check. The independent design search (another integrator and targeting) that would say whether the 7
+    exist is not built yet.
   diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 --feasible 20 --asteroids '(99942) Apophis'"
 - key: ephemeris_survival
   study: "01"
@@ -58,11 +44,13 @@
   study_number: 95
   agree_within: 5
   finding: >-
-    Fixed: the fixed-epoch corrector started every correction at TOF = 150 d, i.e. at the asteroid's position
-    150 - TOF_CR3BP days after the encounter (or past the end of the +-120-day track), and Newton could not slide
-    back; survival rose with TOF (0 of 40 rows with TOF <= 100 d). With the TOF re-selected at the closest
-    simultaneous approach (ephemeris_model.encounter_reselect_iters) survival is flat in TOF; the diagnosis
-    reruns the stage's design both ways on short-TOF rows.
+    Differs since the search to the 100-m/s ceiling: in run4 (62c7dc7) 186 of the 208 CR3BP-feasible rows (89 %)
+    have an ephemeris-model design within 80 m/s; of the 22 lost, 15 have no converged ephemeris-model trajectory
+    and 7 converge at 80.2-94.9 m/s, above the budget; 15 of the 22 are 60-80 m/s CR3BP rows (40 of the 208), so the
+    rows the ceiling search added are the ones that fall out. Earlier fix kept: the fixed-epoch corrector started at
+    TOF = 150 d and could not slide back, so survival rose with TOF; with the TOF re-selected at the closest
+    simultaneous approach (ephemeris_model.encounter_reselect_iters) it is flat in TOF. The diagnosis re-runs the
+    stage's design both ways (consistency).
   diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
 - key: ephemeris_dv_within_15
   study: "01"
@@ -74,10 +62,10 @@
   study_number: 80
   agree_within: 10
   finding: >-
-    Differs in the direction of closer agreement: 92 % of the 157 surviving rows are within +-15 m/s of their
-    CR3BP dV (median |difference| 4.6 m/s) against the study's about 80 %. Not diagnosed further: the per-row
-    differences are in results/impulsive/ephemeris.parquet beside results/impulsive/cr3bp.parquet; the study's
-    search (its GA settings and DE403) is not described in enough detail to rerun it.
+    Agrees, closer than the study: 89 % of the 186 surviving rows of run4 (62c7dc7) are within +-15 m/s of their
+    CR3BP dV (median |difference| 4.6 m/s) against the study's about 80 %. The per-row differences are in
+    results/impulsive/ephemeris.parquet beside results/impulsive/cr3bp.parquet; the study's search (its GA settings
+    and DE403) is not described in enough detail to rerun it.
   diagnosis: "python -m neoflyby.diagnostics.ephemeris_survival --results results"
 - key: ephemeris_tof_within_02
   study: "01"
@@ -97,10 +85,8 @@
   study_number: 3
   agree_within: "<="
   finding: >-
-    Agrees: all 168 CR3BP rows with a quasi-impulsive design are within 3 m/s of the impulsive one (max 2.62 m/s,
-    median +0.16 m/s). A run before the basin polish had one outlier the other way round (Apophis L2 departure
-    point 2: quasi-impulsive 5.05 m/s against an impulsive 50.55 m/s, the impulsive search's minimum not global
-    there); the polish starts now find 0.51 m/s for that row (see the reachable-pairs row).
+    Agrees: in run4 (62c7dc7) all 208 CR3BP rows have a quasi-impulsive design within 3 m/s of the impulsive one
+    (max 2.62 m/s, Apophis L2 departure 0; median +0.20 m/s).
   diagnosis: "results/refine/comparisons.csv; python -m neoflyby.diagnostics.search_completeness --results results --feasible 10"
 - key: quasi_vs_impulsive_ephemeris
   study: "01"
@@ -112,8 +98,8 @@
   study_number: 4
   agree_within: "<="
   finding: >-
-    Agrees: all 157 ephemeris-model rows (after the corrector fix) have a feasible quasi-impulsive design
-    within 4 m/s of the impulsive one (max 2.93 m/s, 2018 CC14 from L1; median +0.16 m/s).
+    Agrees: in run4 (62c7dc7) all 186 ephemeris-model rows have a quasi-impulsive design within 4 m/s of the
+    impulsive one (max 3.77 m/s, 2011 GA L1 departure 7; median +0.22 m/s).
   diagnosis: "results/refine/comparisons.csv"
 - key: lt_optimal_vs_impulsive_cr3bp
   study: "01"
@@ -153,8 +139,8 @@
   check: artifact
   study_value: "generally less than 10 m/s"
   finding: >-
-    Agrees: 98.5 % of the 272 optimal low-thrust rows of both models are within 10 m/s of their suboptimal guess
-    (CR3BP 99.3 %, median 0.05 m/s; ephemeris 97.7 %, median 0.59 m/s; largest 18.7 m/s).
+    Agrees: in run4 (62c7dc7) 100 % of the 160 CR3BP and 94 % of the 144 ephemeris-model optimal low-thrust rows
+    are within 10 m/s of their suboptimal guess (medians +0.1 and +0.7 m/s).
   diagnosis: "results/refine/low_thrust_*.parquet"
 - key: lt_no_solution_share
   study: "01"

@@ -363,11 +363,20 @@ def _phasing(inp, cfg):
     return "; ".join(parts), float(t["phase_drift_deg_per_year"].mean())
 
 
+RANGING_STATED = (125.0, 0.98)     # study 03 section 5.3.1: pulse energy (uJ) and detection probability of its reach
+
+
 def _ranging_reach(inp, cfg):
+    """Largest range (km) with P_det >= 0.98 at 125 uJ (the study's one stated reach), from the stage's
+    max-range table; the text adds every level at that energy."""
     mx = _pq(inp, "lidar_max_range")
-    e = mx[mx["energy_uj"] == mx["energy_uj"].max()]
+    e_uj, lvl = RANGING_STATED
+    e = mx[np.isclose(mx["energy_uj"], e_uj)]
+    if e.empty:
+        raise Missing(f"lidar_max_range rows at {e_uj:g} uJ")
     parts = [f"P_det {r.p_detect_level:g}: {r.max_range_km:g} km" for r in e.itertuples()]
-    return f"at {e['energy_uj'].iat[0]:g} uJ: " + ", ".join(parts), None
+    at = e[np.isclose(e["p_detect_level"], lvl)]["max_range_km"]
+    return f"at {e_uj:g} uJ: " + ", ".join(parts), (float(at.iat[0]) if len(at) else None)
 
 
 def _floor(case):
