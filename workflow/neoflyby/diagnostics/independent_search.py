@@ -245,15 +245,34 @@ def solve_candidate(s0: np.ndarray, track: Track, u: Units, dirs: np.ndarray, ma
     ok = sol[(sol["miss_km"] < miss_max_km) & (sol["dv_ms"] <= ceiling_ms) & (sol["tof_days"] <= tof_max_d + 1e-9)]
     out = {"coarse_min_dist_km": float(g["dist_nd"].min() * u.L), "n_starts": len(best),
            "n_converged": int((sol["miss_km"] < miss_max_km).sum())}
+    keys = ("dv_ms", "tof_days", "t_enc_jd", "miss_km", "dv1_syn_x_ms", "dv1_syn_y_ms", "dv1_syn_z_ms")
     if len(ok):
         r = ok.loc[ok["dv_ms"].idxmin()]
-        out.update(feasible=True, **{k: float(r[k]) for k in ("dv_ms", "tof_days", "t_enc_jd", "miss_km")})
+        out.update(feasible=True, **{k: float(r[k]) for k in keys})
     else:
         conv = sol[sol["miss_km"] < miss_max_km]
         r = conv.loc[conv["dv_ms"].idxmin()] if len(conv) else sol.loc[sol["miss_km"].idxmin()]
-        out.update(feasible=False, dv_ms=float(r["dv_ms"]), tof_days=float(r["tof_days"]),
-                   t_enc_jd=float(r["t_enc_jd"]), miss_km=float(r["miss_km"]))
+        out.update(feasible=False, **{k: float(r[k]) for k in keys})
     return out
+
+
+def eph_blocks(eph: pd.DataFrame, key) -> pd.DataFrame:
+    return eph[(eph["designation"] == key[0]) & (eph["ca_tdb_jd"] == key[1])]
+
+
+def stage_model_miss(dep_row: pd.Series, r: dict, u: Units, block: pd.DataFrame, mu: float) -> float:
+    """The bridge back to the stage: the independent solution flown by the stage's own re-propagation
+    (``impulsive.stage.reprop_miss_cr3bp``) against the stage's own synodic track and interpolation
+    (``FlybyProblem.cr3bp(...).target``): its miss (km). Small means the trajectory exists in the stage's model,
+    so a stage verdict of 'infeasible' on it is a miss of the stage's search, not a difference of models."""
+    from ..flyby_problem import FlybyProblem
+    from ..impulsive.stage import reprop_miss_cr3bp
+
+    pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
+    dv = np.array([r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]) * pr.dv_unit
+    P, _ = pr.target(r["t_enc_jd"])
+    _, miss = reprop_miss_cr3bp(pr.s0, dv, 0.0, np.zeros(3), pr.days(r["tof_days"]), mu, P)
+    return miss * pr.L
 
 
 def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, seed: int) -> pd.DataFrame:
@@ -285,6 +304,7 @@ def main(argv=None) -> int:
     from ..ephem.de421 import helio_ecl_state
     from ..io import read_parquet
     from .. import timescales as ts
+    from ..config import load_config
     from . import missing, parser
 
     ap = parser(__doc__)
@@ -315,6 +335,7 @@ def main(argv=None) -> int:
     if a.limit:
         cands = cands.head(a.limit)
     u = Units(GM_SUN, GM_EMB)
+    mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     dirs = fibonacci_sphere(a.directions)
     tracks: dict = {}
     rows = []
@@ -331,6 +352,9 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             r = solve_candidate(s0, tracks[key], u, dirs, a.magnitudes, a.tof_max_days, a.ceiling_ms, a.starts,
                                 a.miss_max_km)
+            if r["feasible"]:
+                r["stage_model_miss_km"] = stage_model_miss(dep.loc[(c["lpoint"], int(c["departure_index"]))], r, u,
+                                                            eph_blocks(eph, key), mu_stage)
             stage_ok = bool(c["feasible"]) or bool(c.get("ceiling_feasible", False))
             row = {"designation": c["designation"], "ca_tdb_jd": c["ca_tdb_jd"], "lpoint": c["lpoint"],
                    "departure_index": int(c["departure_index"]), "why": c["why"],
@@ -342,7 +366,7 @@ def main(argv=None) -> int:
             print(f"[{len(rows)}/{len(cands)} {time.perf_counter() - t_all:.0f} s] {c['designation']} {c['lpoint']} "
                   f"dep {int(c['departure_index'])} ({c['why']}): stage "
                   f"{'%.2f m/s (%d imp.)' % (row['stage_dv_ms'], row['stage_n_impulses']) if stage_ok else 'infeasible'}"
-                  f"; independent {'%.2f m/s, %.1f d' % (r['dv_ms'], r['tof_days']) if r['feasible'] else ('none within the limits (cheapest converged %.1f m/s, %.1f d)' % (r['dv_ms'], r['tof_days']) if r['miss_km'] < a.miss_max_km else 'none (closest %.0f km)' % r['miss_km'])}",
+                  f"; independent {'%.2f m/s, %.1f d (flown by the stage: miss %.3f km)' % (r['dv_ms'], r['tof_days'], r['stage_model_miss_km']) if r['feasible'] else ('none within the limits (cheapest converged %.1f m/s, %.1f d)' % (r['dv_ms'], r['tof_days']) if r['miss_km'] < a.miss_max_km else 'none (closest %.0f km)' % r['miss_km'])}",
                   flush=True)
     d = pd.DataFrame(rows)
     if a.out:
@@ -357,7 +381,9 @@ def summarize(d: pd.DataFrame, ceiling_ms: float, budget_ms: float = 80.0) -> No
           f"single-impulse search feasible {int(ind.sum())}")
     new = ind & ~st
     print(f"found by the independent search and not by the stage: {int(new.sum())}"
-          + (f" ({int((new & (d['ind_dv_ms'] <= budget_ms)).sum())} within {budget_ms:g} m/s)" if new.any() else ""))
+          + (f" ({int((new & (d['ind_dv_ms'] <= budget_ms)).sum())} within {budget_ms:g} m/s; flown by the stage's own "
+             f"propagation and track they miss by at most {d.loc[new, 'ind_stage_model_miss_km'].max():.3f} km)"
+             if new.any() else ""))
     lost = st & ~ind
     print(f"found by the stage and not by the independent single-impulse search: {int(lost.sum())} "
           f"(of them {int((lost & (d['stage_n_impulses'] == 2)).sum())} two-impulse designs)")
