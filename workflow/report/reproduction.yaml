@@ -317,14 +317,14 @@
   # no study_number: the run's own search applies the size filters (previous row); the unfiltered 7-year
   # figure comes from the diagnosis, so this row is read against its finding
   finding: >-
-    Explained: the study's 15 is its unfiltered search ("no limitations on the size of the NEO", "a mission
-    lifetime of over seven years", section 3); with the size filters the pipeline applies by default (D > 50 m,
-    at least one member > 150 m, section 3.2) and a 3-year tour the study's longest in 2023 is 5, as here.
-    The stage's own search on the 2019 catalogue, most populated IO (rp 1.00, ra 1.05 au, argp 110 deg), 4
-    start dates x 360 M0: configured longest 4 (1,006 asteroids searched); D < 500 m only and 7 years longest
-    14 (4,470 asteroids); 10 years longest 17. On the study's IO 4 (rp 1.00, ra 1.10 au, argp 95 deg) at its
-    date 2023-11-30: configured 3, unfiltered 3 years 8, unfiltered 7 years 12, and 12 again with a 10x beam,
-    so the beam does not limit it; the tour lifetime does.
+    Differs by one on the study's own case. The study names its IO 4 (rp 1.00, ra 1.10 au, argp 95 deg) on
+    2023-11-30 as the only case with 15 asteroids (no size limit, over seven years). The stage's own search there on
+    the 2019 catalogue (4,235 asteroids with MOID < 0.01 au, 360 M0): longest 12 over 7 years, 14 over 10 years, and
+    12 again over 7 years with a 10x beam, so the beam does not limit it; the tour lifetime does. With the size
+    filters the pipeline applies by default (D > 50 m, at least one > 150 m, section 3.2) and a 3-year tour the
+    longest is 5, as the study's filtered search (previous row). On the most populated IO (rp 1.00, ra 1.05 au, argp
+    110 deg), 4 dates: D < 500 m only and 7 years 14; 10 years 17. The catalogues differ (the study's JPL database
+    of its time, here the MPC July 2019 file). Diagnosis re-runs the stage's search (consistency).
   diagnosis: "python -m neoflyby.diagnostics.tour_search --results results --dates 4 --only configured 'no size filter, 7 years' 'no size filter, 10 years'; ... --io 1.0 1.1 95 --start 2023-11-30 --dates 1"
 - key: reference_tour_dv
   study: "03"
@@ -334,13 +334,44 @@
   check: artifact
   study_value: "1.56 km/s + 0.7 km/s (4 flybys)"
   finding: >-
-    Compare: a different tour (5 flybys of the 2019 catalogue's best-ranked sequence, 705-day Earth transfer)
-    at 3.14 km/s in all; its flyby legs' impulsive estimate is 0.71 km/s, the study's 0.7 km/s for 4. The
-    collocation's controls re-flown open loop missed the initial-orbit junction by 1,611 km and the flybys
-    by 3-70 km (cumulative up to 4,735 km); closed on the flown trajectory (Newton on smooth control
-    corrections of at most 3e-5 of T_max, 1-2 iterations per phase) the stored controls re-fly every
-    junction and flyby within 1.5 m, at 3.142 instead of 3.141 km/s.
+    Differs in the Earth transfer. Decomposed by phase (Isp 3000 s, mass 24 -> 21.57 kg): Earth (C3 = 0) to the
+    initial orbit 2.50 km/s over 705 days, the five flyby legs 0.20 + 0.16 + 0.03 + 0.18 + 0.08 = 0.65 km/s (their
+    impulsive estimate 0.71), total 3.14 km/s, against the study's 1.56 + 0.7 km/s for 4 flybys and its stated total
+    below 3 km/s. The legs agree; the gap is the transfer: the run's reference tour is the 2019 catalogue's best-
+    ranked sequence on another initial orbit (rp 1.00, ra 1.15 au, argp 115 deg, where the study's is ra 1.10 au,
+    argp 95 deg), whose larger aphelion costs more from C3 = 0. The collocation's controls re-flown open loop missed
+    the initial-orbit junction by 1,611 km and the flybys by 3-70 km; closed on the flown trajectory the stored
+    controls re-fly every junction and flyby within 1.5 m, at 3.142 instead of 3.141 km/s. The transfer to the
+    study's IO 4 at its date is not computed here.
   diagnosis: "logs/tours/reference_tour.log (closure line); results/tours/reference_tour.parquet (metadata facts)"
+- key: tour_io_census
+  study: "03"
+  section: "3.1"
+  item: "initial orbits of the census (rp, ra in [0.8, 1.2] au by 0.05, argp by 5 deg)"
+  criterion: "number of initial orbits; agrees only when equal, read with how circular orbits are counted"
+  check: artifact
+  study_value: "3240"
+  study_number: 3240
+  agree_within: 0
+  finding: >-
+    Differs by counting, not by grid: 45 (rp, ra) pairs with rp <= ra on the study's grid, 36 of them non-circular
+    with 72 arguments of perihelion (2,592) and 9 circular counted once (an argument of perihelion means nothing for
+    them), 2,601 in all; the study's 3,240 is 45 x 72, every circular orbit counted 72 times.
+  diagnosis: "results/tours/initial_orbits.parquet"
+- key: tour_io_top
+  study: "03"
+  section: "3.1"
+  item: "(rp, ra) combinations with more than 3000 asteroids at MOID < 0.01 au"
+  criterion: "number of (rp, ra) combinations whose best argp has more than 3000 asteroids with MOID < 0.01 au; agrees within 1"
+  check: artifact
+  study_value: "4: (1, 1), (1, 1.05), (1.05, 1.05), (1, 1.1) au"
+  study_number: 4
+  agree_within: 1
+  finding: >-
+    Differs with the 2019 catalogue (20,060 orbits): 12 combinations pass 3000; the four most populated are (1, 1.05),
+    (1, 1.1), (1.05, 1.05) and (1, 1.15) au, three of the study's four, with (1, 1) fifth (3,719). A count threshold
+    moves with the catalogue's size; the stage takes the four most populated (tours.initial_orbits.n_top_pairs).
+  diagnosis: "results/tours/initial_orbits.parquet"
 - key: isr_noise
   study: "03"
   section: "5.2, 5.3"

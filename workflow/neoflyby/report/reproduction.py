@@ -240,6 +240,25 @@ def _tour_len(inp, cfg):
         int(s["n_asteroids"].max())
 
 
+def _io_census(inp, cfg):
+    """Number of initial orbits of the census (rp, ra grid x argp grid; a circular orbit once)."""
+    io = _pq(inp, "initial_orbits")
+    circ = int(np.isclose(io["rp_au"], io["ra_au"]).sum())
+    pairs = io.drop_duplicates(["rp_au", "ra_au"]).shape[0]
+    return (f"{len(io)} ({pairs} (rp, ra) pairs: {pairs - circ} non-circular x "
+            f"{int(io[~np.isclose(io['rp_au'], io['ra_au'])].groupby(['rp_au', 'ra_au']).size().max())} argp + "
+            f"{circ} circular)"), float(len(io))
+
+
+def _io_top(inp, cfg):
+    """(rp, ra) combinations whose best argp has more than 3000 asteroids with MOID < 0.01 au."""
+    io = _pq(inp, "initial_orbits")
+    g = io.groupby(["rp_au", "ra_au"])["n_moid_lt_001"].max().sort_values(ascending=False)
+    top = g[g > 3000]
+    lst = ", ".join(f"({rp:g}, {ra:g}) {int(n)}" for (rp, ra), n in top.head(6).items())
+    return f"{len(top)} combinations above 3000; the most populated: {lst}", float(len(top))
+
+
 def _ref_tour(inp, cfg):
     facts = _meta(inp, "reference_tour").get("facts", {})
     if not facts:
@@ -425,6 +444,8 @@ MEASURES: dict[str, Callable] = {
     "tour_max_length": _tour_len,
     "tour_max_length_filtered": _tour_len,
     "reference_tour_dv": _ref_tour,
+    "tour_io_census": _io_census,
+    "tour_io_top": _io_top,
     "isr_noise": _isr,
     "ranging_reach": _ranging_reach,
     "mass_floor_nominal": _floor("nominal"),
