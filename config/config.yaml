@@ -104,6 +104,9 @@ impulsive:
   polish: true              # SLSQP on the continuous problem from the best solutions
   polish_basins: 8          # polish starts: the cheapest GA solution of each of this many (TOF, epoch) basins
   polish_tilt_rad: 0.2      # and, where a solution exists, one-impulse minima from 4 directions tilted this much
+  grid_directions: 100      # and one-impulse corrections from the impulses of a grid (directions x magnitudes)
+  grid_magnitudes_ms: [5, 10, 20, 40, 70, 100]   # whose trajectories pass closest to the track
+  grid_best: 8
   seed: 20190101            # per-candidate seeds derive from this and the candidate key
   n_batches: 8
   reach:                    # reachable-set screen before the search (neoflyby.impulsive.reach)

@@ -473,3 +473,34 @@ def test_ephemeris_selection_keeps_the_cr3bp_feasible_rows_only():
     assert not out["feasible"].any() and out["ceiling_feasible"].all()
     with pytest.raises(ValueError, match="no ephemeris-model search row"):
         select_ephemeris(eph.iloc[[1]], cr, 80.0, 150.0)
+
+
+def test_grid_starts_reach_a_flyby_the_unstable_direction_scan_cannot_start_in(departure):
+    """A flyby constructed with a 20 m/s impulse 2.2 rad away from the departure's unstable direction (the
+    kind of family the independent search found for 2010 XC15 from L1): the scan along the unstable
+    direction converges nowhere within 30 m/s, the grid starts converge, and the polish from them reaches the
+    track at no more than the constructed 20 m/s; every grid solution re-propagates to the track within 1 km."""
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    dv = dc.dv_vector(20e-3 / U["V_kms"], e + 1.1, th + 2.0)
+    assert np.degrees(np.arccos(dv @ vdir / np.linalg.norm(dv) / np.linalg.norm(vdir))) > 60
+    s = s0.copy()
+    s[3:] += dv
+    P = cr3bp.propagate(s, 120.0 / U["T_days"], MU)[:3]
+    w = np.array([3e-4, -2e-4, 1e-4])
+    t = 2460000.0 + np.linspace(-60, 60, 481)
+    st = search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
+                      ast_t=t, ast_X=np.ascontiguousarray(P + np.outer(t - 2460000.0, w)),
+                      ast_V=np.ascontiguousarray(np.tile(w, (t.size, 1))), free_epoch=True, time_scale=U["T_days"],
+                      t_dep_fixed=0.0, tof_max=150.0 / U["T_days"], dv_unit=1e-3 / U["V_kms"], dv_max_ms=30.0,
+                      rtol=1e-12, atol=np.full(42, 1e-14), tol=0.1 / L)
+    assert search.one_impulse_min(st, 2.0) is None
+    # the corrector's basin in this geometry is a few degrees wide: 400 directions (about 10 deg apart)
+    sols, n = search.grid_one_impulse(st, 400, [5, 10, 15, 20, 25, 30], 8)
+    assert n == 2400 and sols
+    for sol in sols:
+        Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+        assert reprop_miss_cr3bp(st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, MU, Pt)[1] * L < 1.0
+    best = min((p for p in (search.polish(st, s) for s in sols) if p is not None), key=lambda p: p.total_ms)
+    assert best.total_ms <= 20.0 + 1e-6, best.total_ms

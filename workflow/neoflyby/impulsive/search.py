@@ -326,8 +326,52 @@ def tilted_one_impulse(st: Setup, step_ms: float, tilt_rad: float) -> list:
     return out
 
 
+def fibonacci_directions(n: int) -> np.ndarray:
+    """``n`` unit vectors spread evenly over the sphere (a Fibonacci lattice), propagation-frame axes."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = np.pi * (1.0 + 5.0 ** 0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list, int]:
+    """One-impulse corrector runs started from the departure impulses of a grid whose trajectories pass
+    closest to the asteroid's track: ``n_dirs`` directions (:func:`fibonacci_directions`) times the
+    magnitudes ``mags_ms`` (m/s, capped at the ceiling) are flown to the TOF ceiling, their closest approach
+    to the track is found as the corrector's own re-selection finds it (``corrector.closest_on_track``), and
+    the ``n_best`` closest start the corrector at their magnitude, direction and TOF. Returns (converged
+    solutions, trajectories flown).
+
+    Why (issue 33): the scan and the GA start every correction along the departure's unstable direction (or
+    four directions tilted 0.2 rad from it), and a family of flybys whose impulse points elsewhere is never
+    reached from there. An independent search (``neoflyby.diagnostics.independent_search``: own dynamics,
+    scipy DOP853, a grid of impulses and an SQP) found 2010 XC15 from L1 at 7.1 m/s (departure 6) and 12.0
+    m/s (departure 7; the study lists it at about 12 m/s) where the stage declared every candidate of the
+    pair infeasible."""
+    D = st.dynamics(st.atol[:6])
+    T = st.track()
+    trials = []
+    for m in mags_ms:
+        if m > st.dv_max_ms + 1e-9:
+            continue
+        for d in fibonacci_directions(int(n_dirs)):
+            tsc, _, dmin = dc.closest_on_track(D, d * (m * st.dv_unit), st.t0, np.zeros(3), False,
+                                               st.t0 + st.tof_max, st.n_sc, T)
+            trials.append((float(dmin), float(m), d, float(tsc - st.t0)))
+    trials.sort(key=lambda x: x[0])
+    out = []
+    for _, m, d, tof in trials[:int(n_best)]:
+        e, th = dc.angles_of(d)
+        sol = solve_fixed(st, m, False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, max(tof, 1e-6)))
+        if sol.ok and sol.total_ms <= st.dv_max_ms + 1e-9 and _within(sol, st.tof_max):
+            sol.source = "grid"
+            out.append(sol)
+    return out, len(trials)
+
+
 def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float, do_polish: bool = True,
-           seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0):
+           seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0, grid=None):
     """Full per-candidate search. Returns (best Solution or None, info dict).
 
     The polish starts from the one-impulse minimum and from the cheapest converged GA individual of each of
@@ -339,9 +383,12 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
     With ``tilt_rad`` > 0, a candidate that has any solution also gets the one-impulse minima from four
     tilted directions (:func:`tilted_one_impulse`) as polish starts: the search for optimality is spent only
     where the search for feasibility succeeded (1997 XF11 L1 departure 3: 9.37 -> 0.24 m/s; the scan of
-    the unstable direction alone never starts in that family)."""
+    the unstable direction alone never starts in that family).
+
+    ``grid`` = (directions, magnitudes m/s, best): the grid starts of :func:`grid_one_impulse`, for every
+    candidate, their solutions polish starts too; None or 0 directions: off."""
     (best, info), = design_levels(st, pop_size, n_gen, seed, one_impulse_step_ms, do_polish, seeds, polish_basins,
-                                  tilt_rad)
+                                  tilt_rad, grid=grid)
     return best, info
 
 
@@ -371,7 +418,7 @@ def _polished(st: Setup, starts: list, best: Solution | None, info: dict) -> Sol
 
 def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float,
                   do_polish: bool = True, seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0,
-                  tof_levels=()) -> list:
+                  tof_levels=(), grid=None) -> list:
     """The search of :func:`design` once, to the ceiling of ``st`` (its ``dv_max_ms`` and ``tof_max``), and
     the cheapest design under each TOF level: a list of (best Solution or None, info dict), one per level of
     ``tof_levels`` (model time units, each <= ``st.tof_max``) and last the ceiling's own.
@@ -393,8 +440,13 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     cands = [s for s in (ga, one) if s is not None] + [s for s in starts if s is not ga]
     if cands and tilt_rad > 0.0:
         cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
+    n_grid = 0
+    if grid is not None and int(grid[0]) > 0:
+        found_g, n_grid = grid_one_impulse(st, int(grid[0]), grid[1], int(grid[2]))
+        cands += found_g
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
-            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands),
+            "grid_trajectories": n_grid}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]

@@ -271,7 +271,8 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
             found = search.design_levels(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
                                          p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
                                          tilt_rad=p["polish_tilt_rad"],
-                                         tof_levels=[prob.days(lv) for lv in levels[:-1]])
+                                         tof_levels=[prob.days(lv) for lv in levels[:-1]],
+                                         grid=(p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]))
             return [_cr3bp_record(c, st, best, info, p, mu, length_unit_km, window_tdb_jd, lv, extra)
                     for lv, (best, info) in zip(levels, found)]
 
