@@ -13,6 +13,8 @@ run directory holding it; artifacts are found through ``neoflyby.artifacts``):
         [--seed 20261217] [--n-infeasible 150] [--min-total 200]
     python tests/benchmarks/design_reference.py cr3bp tests/benchmarks/reference/sample.parquet --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--budget 10]
+    python tests/benchmarks/design_reference.py cr3bp-grid tests/benchmarks/reference/sample.parquet --results RESULTS_DIR
+        --out DIR [--chunk K] [--of N] [--grid-directions 400] [--grid-best 24]
     python tests/benchmarks/design_reference.py ephemeris DIR_OR_CR3BP_PARQUET_OR_SAMPLE --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--budget 10] [--tof-limits 120 150]
     python tests/benchmarks/design_reference.py freeze DIR --out tests/benchmarks/reference/
@@ -578,7 +580,40 @@ def cr3bp_search(st, p: dict, budget: int, seed: int, tilt: float, tof_caps, n_b
     return pool
 
 
-def cr3bp_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a) -> list[dict]:
+def cr3bp_grid_search(st, p: dict, a, tof_caps, n_basins: int, day: float, polish_iter: int, cnt: Counter) -> list:
+    """The grid-start supplement of the reference (issue 33: the stage's unstable-direction starts missed whole
+    flyby families - 2010 XC15 and 1999 AN10 from L1 - that an independent search found): the one-impulse
+    corrector from the ``a.grid_best`` trajectories closest to the track of a grid of ``a.grid_directions``
+    directions x ``a.grid_magnitudes`` (m/s) (``search.grid_one_impulse``, four times the stage's default
+    directions and twice its magnitudes), at the TOF ceiling and at each cap of ``tof_caps``, then the
+    polish of :func:`cr3bp_search` (step 4) from their basins. (Solution, source) pairs."""
+    from neoflyby.impulsive import search
+
+    pool = []
+
+    def keep(sol, source):
+        if sol is not None and sol.ok and sol.total_ms <= st.dv_max_ms + DV_TOL_MS:
+            pool.append((sol, source))
+
+    setups = [(TOF_CEILING_DAYS, st)] + [(c, capped(st, c, day)) for c in tof_caps if c < TOF_CEILING_DAYS]
+    for cap, sc in setups:
+        tag = "" if cap >= TOF_CEILING_DAYS else f" tof<={cap:g}"
+        cnt.phase("grid starts")
+        sols, n = search.grid_one_impulse(sc, a.grid_directions, a.grid_magnitudes, a.grid_best)
+        cnt.calls += n
+        for sol in sols:
+            keep(sol, "grid start" + tag)
+    cnt.phase("polish")
+    found = [s for s, _ in pool]
+    for cap, sc in setups:
+        tag = "" if cap >= TOF_CEILING_DAYS else f" tof<={cap:g}"
+        for s in polish_starts(sc, [s for s in found if s.tof <= sc.tof_max * (1 + 1e-9)], n_basins):
+            keep(polish_round(cnt, sc, s, polish_iter), "grid polish" + tag)
+    cnt.phase("")
+    return pool
+
+
+def cr3bp_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a, grid: bool = False) -> list[dict]:
     """The reference rows of one sampled candidate ``c``: its verified (dV, TOF) Pareto front within the
     ceiling, or one ``found=False`` row; the Setup is built exactly as ``stage.design_cr3bp`` builds it."""
     from neoflyby.cr3bp.stage import units
@@ -599,8 +634,11 @@ def cr3bp_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a) -> list[di
     cnt = Counter()
     seed = candidate_seed(a.seed, c)
     tilt = a.tilt_rad if a.tilt_rad is not None else (p.get("polish_tilt_rad") or 0.2)
-    pool = cr3bp_search(st, p, a.budget, seed, tilt, a.tof_caps, a.polish_basins, pr.day, a.polish_iter, cnt,
-                        candidate_seed(p["seed"], c))
+    if grid:
+        pool = cr3bp_grid_search(st, p, a, a.tof_caps, a.polish_basins, pr.day, a.polish_iter, cnt)
+    else:
+        pool = cr3bp_search(st, p, a.budget, seed, tilt, a.tof_caps, a.polish_basins, pr.day, a.polish_iter, cnt,
+                            candidate_seed(p["seed"], c))
     recs, outside = [], 0
     for sol, src in pool:
         rec, dv1, dv2 = cr3bp_record(st, sol, src, u)
@@ -710,8 +748,16 @@ def cmd_cr3bp(a) -> int:
     sample = read_sample(a.sample)
     cfg = run_settings(a.results)
     dep, groups = problem_inputs(a.results, sample["designation"])
-    return run_chunks("cr3bp", sample, a, lambda c: cr3bp_candidate(c, dep, groups, cfg, a),
-                      meta_extra={"settings": cfg, "sample": {"file": str(a.sample), "sha256": file_sha256(a.sample)}})
+    grid = a.func is cmd_cr3bp_grid
+    meta = {"settings": cfg, "sample": {"file": str(a.sample), "sha256": file_sha256(a.sample)}}
+    if grid:
+        meta["grid"] = {"directions": a.grid_directions, "magnitudes_ms": list(a.grid_magnitudes), "best": a.grid_best}
+    return run_chunks("cr3bp_grid" if grid else "cr3bp", sample, a,
+                      lambda c: cr3bp_candidate(c, dep, groups, cfg, a, grid=grid), meta_extra=meta)
+
+
+def cmd_cr3bp_grid(a) -> int:
+    return cmd_cr3bp(a)
 
 
 # -------------------------------------------------------------------------------------- ephemeris
@@ -719,7 +765,7 @@ def read_designs(path) -> pd.DataFrame:
     """CR3BP reference designs: a frozen ``cr3bp.parquet`` or a directory of ``cr3bp_chunk_*`` files."""
     p = Path(path)
     if p.is_dir():
-        files = sorted(p.glob("cr3bp_chunk_*.parquet"))
+        files = sorted(p.glob("cr3bp_chunk_*.parquet")) + sorted(p.glob("cr3bp_grid_chunk_*.parquet"))
         if not files:
             raise InputError(f"{p}: no cr3bp_chunk_*.parquet files")
         return pd.concat([read_table(f) for f in files], ignore_index=True)
@@ -917,7 +963,7 @@ def cmd_freeze(a) -> int:
     else:
         keys = None
         problems.append(f"{sample}: no sample beside the reference")
-    for model in ("cr3bp", "ephemeris", "low_thrust_cr3bp", "low_thrust_ephemeris"):
+    for model in ("cr3bp", "cr3bp_grid", "ephemeris", "low_thrust_cr3bp", "low_thrust_ephemeris"):
         df, metas, probs = gather(d, model)
         if df is None:
             continue
@@ -1212,6 +1258,16 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--tof-caps", type=float, nargs="*", default=list(TOF_LIMITS_DAYS[:-1]),
                    help="TOF limits (days) of the extra multi-starts and polishes (front below the ceiling)")
     c.set_defaults(func=cmd_cr3bp)
+    g = sub.add_parser("cr3bp-grid", help="grid-start supplement of the CR3BP reference (cr3bp_grid_chunk_* files)")
+    g.add_argument("sample")
+    design_args(g, 8)
+    g.add_argument("--tof-caps", type=float, nargs="*", default=list(TOF_LIMITS_DAYS[:-1]),
+                   help="TOF limits (days) of the extra grid starts and polishes")
+    g.add_argument("--grid-directions", type=int, default=400, help="impulse directions of the grid")
+    g.add_argument("--grid-magnitudes", type=float, nargs="+",
+                   default=[2, 5, 10, 15, 20, 30, 40, 55, 70, 85, 100], help="impulse magnitudes (m/s)")
+    g.add_argument("--grid-best", type=int, default=24, help="closest grid trajectories that start the corrector")
+    g.set_defaults(func=cmd_cr3bp_grid)
     e = sub.add_parser("ephemeris", help="high-effort ephemeris-model search from the CR3BP reference designs")
     e.add_argument("source", help="CR3BP reference (chunk directory or cr3bp.parquet), or the sample")
     design_args(e, 4)
