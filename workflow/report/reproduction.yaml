@@ -16,24 +16,26 @@
   section: "6, App. 1"
   item: "(asteroid, L-point) pairs reachable in the CR3BP, dV <= 80 m/s, TOF <= 150 d"
   criterion: "count of (asteroid, L-point) pairs with a feasible CR3BP row (dV <= 80 m/s, TOF <= 150 d); agrees within 2. The count only: which pairs is a separate question (finding)"
-  check: consistency
+  check: independent
   study_value: "41"
   study_number: 41
   agree_within: 2
   finding: >-
-    Differs since the search to the 100-m/s ceiling (issue 32): run4 (62c7dc7) finds 51 pairs and 208 rows at <= 80
-    m/s instead of 41 and 168, none lost; the 40 new rows (e.g. 1999 AN10 L2 dep. 3 at 8.27 m/s, 2005 WD L2 dep. 8
-    at 33.15) had been declared 'no converged trajectory' when the GA box and the one-impulse scan were capped at 80
-    m/s, so the polish, which walks down to the cheap designs, had no start (`python
-    tests/benchmarks/design_compare.py OLD NEW`). The study's 41 may carry the same limit. Which pairs (issue 33,
-    against the study's Appendix 1 list, not in shared/methods): at the 41-pair run 34 of the study's pairs were
-    found and 7 not (2010 XC15 and 1999 AN10 from L1, about 12 and 25 m/s in the study; 2005 WD, 2015 BK509, 2004
-    UE, 2012 EY11 and 2011 LJ19 from L2, all above 50 m/s), and 8 found that the study does not list. The
-    completeness check (ten times the GA budget on a seeded sample of 100 infeasible candidates: 0 found feasible,
-    95 % upper bound 3 %; it led to the basin and tilted polish starts) re-runs the stage's own corrector: a
-    consistency check. The independent design search (another integrator and targeting) that would say whether the 7
-    exist is not built yet.
-  diagnosis: "python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 --feasible 20 --asteroids '(99942) Apophis'"
+    Differs in count, and the set is now closer to the study's. Since the search to the 100-m/s ceiling (issue 32)
+    run4 (62c7dc7) found 51 pairs and 208 rows at <= 80 m/s against the study's 41. Against the study's Appendix 1
+    list (issue 33; not in shared/methods) 34 of its 41 pairs were found and 7 not. An independent search
+    (neoflyby.diagnostics.independent_search: its own CR3BP, scipy DOP853, a grid of impulses, an SQP; every
+    solution flown back through the stage's own propagation and track, miss < 0.001 km) found single-impulse flybys
+    the stage had declared infeasible, e.g. 2010 XC15 L1 departure 6 at 7.12 m/s and 7 at 12.04 (the study: about
+    12), 1999 AN10 L1 from 2.42 m/s: the stage started every correction along the unstable direction and never
+    reached those families. Fixed in the stage (impulsive.grid_directions: one-impulse corrections from the 8 of 600
+    grid impulses whose trajectories pass closest to the track). The CR3BP stage rerun on the whole catalogue with
+    it (9819992): 258 rows and 62 pairs at <= 80 m/s, none lost, 3 rows cheaper (by up to 56.4 m/s), none dearer; of
+    the study's 7 missing pairs 2010 XC15 L1 (5 rows, from 7.12 m/s), 1999 AN10 L1 (8 rows, from 5.92), 2015 BK509
+    L2 (39.62) and 2012 EY11 L2 (from 61.47) are found, 2005 WD L2 was already (33.15); 2004 UE L2 and 2011 LJ19 L2
+    still are not (2011 LJ19 only above 80 m/s). So 39 of the study's 41 pairs and 23 more: the study's count is
+    below what its stated model and limits admit. The 'ours' column is computed from the run the report is built on.
+  diagnosis: "python -m neoflyby.diagnostics.independent_search --results results --out search.csv; python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 (consistency)"
 - key: ephemeris_survival
   study: "01"
   section: "4.1, 6.2"
