@@ -219,6 +219,58 @@
     two-TCM that waits. In the 11 cases the bound allows within budget the ratio is 1.0 under both readings.
     Diagnosis re-runs the stage's Monte Carlo with the other reading (consistency).
   diagnosis: "python -m neoflyby.diagnostics.navigation_bound --results results --readings"
+- key: nav_tcm1_timing
+  study: "02"
+  section: "4.2, 5"
+  item: "accurate flybys as TCM1's timing changes (heuristic, threshold, prescheduled; one TCM for comparison)"
+  criterion: "the study's criterion (3-sigma < 100 km) count per TCM1 timing strategy, budget-respecting in brackets; read against the study's 11 -> 9 -> 4"
+  check: artifact
+  study_value: "11 -> 9 -> 4 accurate as TCM1 moves (the 1,060-km threshold TCM1 gives an about 1.5x larger ellipse)"
+  finding: >-
+    Differs: in run4 (62c7dc7) the heuristic gives 17 (6), the threshold TCM1 17 (5) and the TCM1 prescheduled 20 days
+    before detection 18 (5): the timing hardly moves the count, because in 33 of 44 visible cases no TCM2 fits the
+    budget at detection whatever TCM1 did (nav_accurate_two_tcm). The pipeline's threshold is the configured 5,000 km
+    (navigation.tcm1_threshold_km), not the study's 1,060 km, which is not in shared/methods; not rerun with it yet.
+  diagnosis: "results/navigation/montecarlo.parquet (strategies tcm1_threshold, tcm1_prescheduled)"
+- key: nav_p997_within_5pct
+  study: "02"
+  section: "5"
+  item: "the 99.7th percentile of the B-plane miss against the 3-sigma semi-major axis"
+  criterion: "share of the visible (case, strategy) rows whose 99.7th percentile is within 5 % of the 3-sigma value (percent); the study says it is (read as at least 90 %)"
+  check: artifact
+  study_value: "99.7th percentile within 5 % of the 3-sigma value"
+  study_number: 90
+  agree_within: ">="
+  finding: >-
+    Differs: in run4 (62c7dc7) only 27 % of the 264 visible (case, strategy) rows are within 5 %; the median ratio is
+    1.33 (0.95-2.22). The B-plane misses are not Gaussian after budget-limited TCMs: a run fires its TCM2 at the
+    first candidate once its budget is spent, so the tail is a mixture of the early and late firings. Not
+    diagnosed further.
+  diagnosis: "results/navigation/montecarlo.parquet (miss_p997_km / bplane_sma_3sigma_km)"
+- key: nav_planet_visibility
+  study: "02"
+  section: "4.1"
+  item: "planets visible along the flyby trajectories (share of the deep-space navigation time)"
+  criterion: "lowest share over the visible cases of the deep-space observation epochs with a planet seen (percent); agrees when above the study's 80 %"
+  check: artifact
+  study_value: "more than 80 % of the time"
+  study_number: 80
+  agree_within: ">="
+  diagnosis: "results/navigation/montecarlo.parquet (planet_obs_share)"
+- key: nav_tcm2_executed
+  study: "02"
+  section: "5"
+  item: "executed TCM2 of the accurate flybys"
+  criterion: "largest median executed TCM2 over the accurate, budget-respecting two-TCM cases (m/s); agrees when it does not exceed the study's 40 m/s"
+  check: artifact
+  study_value: "below 40 m/s"
+  study_number: 40
+  agree_within: "<="
+  finding: >-
+    Differs slightly: in run4 (62c7dc7) the 10 accurate budget-respecting case rows execute a median TCM2 of 21.4 m/s,
+    the largest 46.4 m/s; counting the accurate cases that overspend, TCM2 goes to 853 m/s - the study's criterion
+    alone lets a TCM take the dV it needs (nav_accurate_two_tcm).
+  diagnosis: "results/navigation/montecarlo.parquet (tcm2_dv_median_ms)"
 - key: nav_scenario_vlim7
   study: "02"
   section: "5.3"

@@ -193,6 +193,52 @@ def _nav_ratio(inp, cfg):
     return f"median {r.median():.1f}x over {len(r)} cases", float(r.median())
 
 
+def _nav_p997(inp, cfg):
+    """Share of the visible (case, strategy) rows whose 99.7th percentile B-plane miss is within 5 % of the
+    3-sigma semi-major axis (percent), with the median ratio."""
+    m, _, _, _ = _nav_base(inp, cfg)
+    v = m[m["visible"].astype(bool)]
+    r = (v["miss_p997_km"] / v["bplane_sma_3sigma_km"]).dropna()
+    share = 100.0 * float(((r - 1.0).abs() <= 0.05).mean()) if len(r) else np.nan
+    return (f"{share:.0f} % of {len(r)} (case, strategy) rows within 5 % (median ratio {r.median():.2f}, "
+            f"{r.min():.2f}-{r.max():.2f})"), share
+
+
+def _nav_planets(inp, cfg):
+    """Share of the deep-space observation epochs with a planet seen, over the visible cases (percent)."""
+    _, two, _, _ = _nav_base(inp, cfg)
+    s = two["planet_obs_share"].dropna()
+    return f"median {100 * s.median():.0f} % (lowest {100 * s.min():.0f} %, {len(s)} cases)", 100.0 * float(s.min())
+
+
+def _nav_tcm2(inp, cfg):
+    """Median executed TCM2 of the accurate two-TCM cases (m/s): the largest over the budget-respecting ones,
+    and over all accurate ones."""
+    _, two, acc, share = _nav_base(inp, cfg)
+    a = two[two["bplane_sma_3sigma_km"] < acc]
+    ok = a[a["over_budget_share"] <= share]
+    return (f"budget-respecting accurate cases ({len(ok)}): median TCM2 {ok['tcm2_dv_median_ms'].median():.1f}, "
+            f"largest {ok['tcm2_dv_median_ms'].max():.1f} m/s; all accurate cases ({len(a)}): up to "
+            f"{a['tcm2_dv_median_ms'].max():.0f} m/s"), (float(ok["tcm2_dv_median_ms"].max()) if len(ok) else None)
+
+
+def _nav_tcm1_timing(inp, cfg):
+    """Accurate (asteroid, L-point) pairs per TCM1 timing strategy: the study's criterion, budget-respecting in
+    brackets."""
+    m, _, acc, share = _nav_base(inp, cfg)
+    v = m[m["visible"].astype(bool)]
+    parts = []
+    for st in ("two_tcm", "tcm1_threshold", "tcm1_prescheduled", "one_tcm"):
+        g = v[v["strategy"] == st]
+        if g.empty:
+            continue
+        a = g[g["bplane_sma_3sigma_km"] < acc].drop_duplicates(["designation", "lpoint"])
+        b = g[(g["bplane_sma_3sigma_km"] < acc) & (g["over_budget_share"] <= share)].drop_duplicates(
+            ["designation", "lpoint"])
+        parts.append(f"{st} {len(a)} ({len(b)})")
+    return ", ".join(parts), None
+
+
 def _scenario(name):
     def f(inp, cfg):
         sc = _pq(inp, "navigation_scenarios")
@@ -435,6 +481,10 @@ MEASURES: dict[str, Callable] = {
     "nav_cases_analysed": _nav_cases,
     "nav_accurate_two_tcm": _nav_accurate,
     "nav_two_vs_one_tcm": _nav_ratio,
+    "nav_p997_within_5pct": _nav_p997,
+    "nav_planet_visibility": _nav_planets,
+    "nav_tcm2_executed": _nav_tcm2,
+    "nav_tcm1_timing": _nav_tcm1_timing,
     "nav_scenario_vlim7": _scenario("vlim7"),
     "nav_scenario_vlim15": _scenario("vlim15"),
     "nav_scenario_dv90": _scenario("dv90"),
