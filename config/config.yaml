@@ -179,7 +179,7 @@ navigation:
   planet_sun_exclusion_deg: 40
   tcm1_every_days: 5
   tcm2_every_h: 12
-  tcm2_first_at_detection: false   # first TCM2 candidate one spacing after detection (true: at detection)
+  tcm2_first_at_detection: false   # first TCM2 candidate one spacing after detection (true: detection itself too)
   tcm2_last_before_flyby_h: 1
   nav_cutoff_before_tcm_min: 15
   tcm1_threshold_km: 5000       # tcm1_threshold strategy

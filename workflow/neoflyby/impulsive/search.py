@@ -352,10 +352,11 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
     D = st.dynamics(st.atol[:6])
     T = st.track()
     trials = []
+    dirs = fibonacci_directions(int(n_dirs))
     for m in mags_ms:
         if m > st.dv_max_ms + 1e-9:
             continue
-        for d in fibonacci_directions(int(n_dirs)):
+        for d in dirs:
             tsc, _, dmin = dc.closest_on_track(D, d * (m * st.dv_unit), st.t0, np.zeros(3), False,
                                                st.t0 + st.tof_max, st.n_sc, T)
             trials.append((float(dmin), float(m), d, float(tsc - st.t0)))

@@ -173,13 +173,14 @@ def build(ref: Reference, H: float, G: float, p: dict, vlim: float, doppler_days
     tcm1 = np.arange(end1, k1_start, -tcm1_every)[::-1] if end1 > k1_start else np.array([], int)
     tcm2_every = int(round(p["tcm2_every_h"] * 3600 / step))
     last = n - 1 - int(round(p["tcm2_last_before_flyby_h"] * 3600 / step))
-    # study 02 section 4.2.1: candidates "every 12 hours after asteroid detection" - from one spacing after it
-    # (the default: the first asteroid observations are in) or from the moment of detection itself
-    first2 = det if p["tcm2_first_at_detection"] else det + tcm2_every
-    tcm2 = np.arange(first2, last + 1, tcm2_every) if det < last else np.array([], int)
+    tcm2 = np.arange(det + tcm2_every, last + 1, tcm2_every) if det < last else np.array([], int)
     first_obs = det + int(round(p["phase2_every_min"] * 60 / step)) + int(round(p["nav_cutoff_before_tcm_min"] * 60 / step))
     if tcm2.size == 0 and first_obs < last:
         tcm2 = np.array([last])  # visible less than 12 h: one TCM2 at the latest allowed epoch
+    # study 02 section 4.2.1 ("every 12 hours after asteroid detection") read the other way: the moment of
+    # detection itself is a candidate too, before any asteroid observation (the same candidates after it)
+    if p["tcm2_first_at_detection"] and det < last:
+        tcm2 = np.concatenate([[det], tcm2]).astype(int)
     return Schedule(np.asarray(idx, int)[order], np.array(rows).reshape(-1, 2, 12)[order], np.array(kinds)[order],
                     det, visible_h, tcm1.astype(int), tcm2.astype(int), max(end1, 0),
                     n_planet / max(len(k1), 1))
