@@ -68,7 +68,7 @@ def test_every_row_states_its_criterion_and_what_kind_of_check_its_diagnosis_is(
 def test_a_study_bound_agrees_only_when_ours_does_not_pass_it():
     assert rp._within(2.62, 3.0, "<=") and not rp._within(3.01, 3.0, "<=")
     assert rp._within(95.0, 50.0, ">=") and not rp._within(49.0, 50.0, ">=")
-    assert rp._within(0.0651, 0.065, 0.0005) and not rp._within(0.0175, 0.016, 0.0005)
+    assert rp._within(0.0651, 0.0655, "<=") and rp._within(0.03, 0.0655, "<=") and not rp._within(0.0175, 0.0165, "<=")
 
 
 def test_short_arc_row_takes_the_studys_encounter_not_the_best_one(tmp_path):
@@ -88,12 +88,13 @@ def test_short_arc_row_takes_the_studys_encounter_not_the_best_one(tmp_path):
 
 def test_study_01_rows_from_a_small_design_table(tmp_path):
     """TOF >= 125 d share per pair, 2011 GA's departure points and ranges, and the flyby speed range."""
-    cr = pd.DataFrame({"designation": ["2011 GA"] * 3 + ["X"] * 2 + ["Y"],
+    cr = pd.DataFrame({"designation": ["2011 GA"] * 3 + ["X"] * 2 + ["2011 GAX"],
                        "lpoint": ["L1", "L1", "L1", "L2", "L2", "L1"],
                        "feasible": [True, True, True, True, True, False],
                        "tof_days": [99.5, 150.0, 130.0, 126.0, 140.0, 90.0],
                        "dv_total_ms": [10.0, 55.2, 30.0, 20.0, 21.0, np.nan],
-                       "v_flyby_kms": [5.2, 6.0, 7.0, 34.3, 20.0, 3.0]})
+                       "v_flyby_kms": [5.2, 6.0, 7.0, 34.3, 20.0, 3.0],
+                       "departure_index": [0, 3, 5, 1, 2, 4]})
     cr.to_parquet(tmp_path / "cr.parquet")
     inp = {"impulsive_cr3bp": str(tmp_path / "cr.parquet")}
     text, share = rp.MEASURES["long_tof_share"](inp, {})

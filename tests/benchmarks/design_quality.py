@@ -313,6 +313,9 @@ def evaluate(results, reference: Path, stages, dv_max=None, tof_max=None, n_list
     ref_cr = None
     if (reference / "cr3bp.parquet").exists():
         ref_cr = read_table(reference / "cr3bp.parquet", "CR3BP reference")
+        if (reference / "cr3bp_grid.parquet").exists():      # the grid-start supplement (design_reference cr3bp-grid)
+            ref_cr = pd.concat([ref_cr, read_table(reference / "cr3bp_grid.parquet", "CR3BP reference, grid starts")],
+                               ignore_index=True)
     for stage in STAGES:
         if stage.name not in stages:
             continue

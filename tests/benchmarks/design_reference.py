@@ -542,7 +542,9 @@ def cr3bp_search(st, p: dict, budget: int, seed: int, tilt: float, tof_caps, n_b
     cnt.phase("stage")
     best, info = search.design(st, p["ga_pop_size"], p["ga_n_gen"], stage_seed, p["one_impulse_step_ms"],
                                p.get("polish", True), polish_basins=p.get("polish_basins", 1),
-                               tilt_rad=p.get("polish_tilt_rad", 0.0))
+                               tilt_rad=p.get("polish_tilt_rad", 0.0),
+                               grid=(p.get("grid_directions", 0), p.get("grid_magnitudes_ms", [1.0]),
+                                     p.get("grid_best", 1)))
     cnt.calls += int(info.get("n_eval") or 0)
     cnt.polish += int(info.get("polish_starts") or 0)
     keep(best, "stage search")
@@ -769,7 +771,11 @@ def read_designs(path) -> pd.DataFrame:
         if not files:
             raise InputError(f"{p}: no cr3bp_chunk_*.parquet files")
         return pd.concat([read_table(f) for f in files], ignore_index=True)
-    return read_table(p, "CR3BP reference designs or sample")
+    df = read_table(p, "CR3BP reference designs or sample")
+    grid = p.with_name("cr3bp_grid.parquet")
+    if p.name == "cr3bp.parquet" and grid.exists():      # a frozen reference: its grid-start supplement too
+        df = pd.concat([df, read_table(grid, "CR3BP reference, grid-start supplement")], ignore_index=True)
+    return df
 
 
 def ephemeris_problems(src: pd.DataFrame, results, tof_limits=(120.0, TOF_CEILING_DAYS)) -> pd.DataFrame:

@@ -540,21 +540,21 @@
   study: "01"
   section: "6.1"
   item: "every reachable encounter: distance to Earth at the close approach"
-  criterion: "largest Earth close-approach distance of a reachable encounter (au); agrees when it does not exceed the study's 0.065 au by more than its rounding (0.0005 au)"
+  criterion: "largest Earth close-approach distance of a reachable encounter (au); agrees when it does not exceed the study's 0.065 au by more than its rounding (0.0005 au), i.e. <= 0.0655"
   check: artifact
   study_value: "within 0.065 au of Earth"
-  study_number: 0.065
-  agree_within: 0.0005
+  study_number: 0.0655
+  agree_within: "<="
   diagnosis: "results/ingest/close_approaches.parquet (ca_dist_au of the feasible rows' encounters)"
 - key: encounter_manifold_distances
   study: "01"
   section: "6.1"
   item: "every reachable encounter: distance to the approximated unstable manifolds"
-  criterion: "largest manifold distance (prune's min_dist_au) of a feasible CR3BP row (au); agrees when it does not exceed the study's 0.016 au by more than its rounding (0.0005 au)"
+  criterion: "largest manifold distance (prune's min_dist_au) of a feasible CR3BP row (au); agrees when it does not exceed the study's 0.016 au by more than its rounding (0.0005 au), i.e. <= 0.0165"
   check: artifact
   study_value: "within 0.016 au of the manifolds"
-  study_number: 0.016
-  agree_within: 0.0005
+  study_number: 0.0165
+  agree_within: "<="
   finding: >-
     Differs slightly (run4 at 62c7dc7: 0.0175 au): the candidates are pruned at the study's 0.02 au (section 3) and the
     search finds a design for a few beyond 0.016 au. Not diagnosed further.
@@ -586,7 +586,7 @@
   study_value: "up to +-30 m/s"
   study_number: 30
   agree_within: 5
-  diagnosis: "results/flyby_catalogue/agreement.json (dv_diff_ms)"
+  diagnosis: "results/impulsive/ephemeris.parquet (dv_total_ms - dv_total_cr3bp_ms of the surviving rows; also results/flyby_catalogue/agreement.json)"
 - key: phasing_drift
   study: "01"
   section: "7.1"

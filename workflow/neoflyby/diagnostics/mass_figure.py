@@ -7,9 +7,10 @@ Three parts.
 1. **The run** (``--results RUN``): the mass stage's Monte Carlo (``results/mass/summary.parquet``: RMS relative
    error over its noise runs, decade mass grid, both model sides, the 1-km and the most-likely-distance flybys of
    the run's reference tour) beside the independent bound of :mod:`neoflyby.diagnostics.mass_crb` for each
-   flyby's speed, distance and ISR noise (tier ``gm``, the stage's estimator's own unknowns, and ``gm+relative``).
+   flyby's speed, distance and ISR noise (tier ``gm``: the stage's estimator's own unknowns).
 
-2. **A fine mass grid** (factor ``--step`` = 2 by default, 1e6 to 1e11 kg) in the study's own geometry (node on
+2. **A fine mass grid** (factor ``--step`` = 2 by default, from 1e6 kg up to at most 1e11 kg: 6.6e10 with
+   the factor 2) in the study's own geometry (node on
    the x axis at 1 au, the relative velocity along y, the pair at +-b; the study's four reference-tour speeds
    9.53, 8.91, 7.89, 3.06 km/s; b = 1 km and the study's most likely distance 9.8 km), fitted with the stage's
    estimator (:func:`neoflyby.mass.dual_flyby.fit_mass`: grid, then finer grids, on Eq. 15) for both model
@@ -110,16 +111,11 @@ def fit_runs(v_kms: float, b_km: float, mass_kg: float, sigma_mm: float, t: np.n
 
 
 def floor(masses, passes) -> float:
-    """Lowest grid mass from which every larger grid mass passes (nan if the largest fails)."""
-    m = np.asarray(masses, dtype=float)
-    ok = np.asarray(passes, dtype=bool)[np.argsort(m)]
-    m = np.sort(m)
-    if not ok[-1]:
-        return float("nan")
-    k = len(ok) - 1
-    while k > 0 and ok[k - 1]:
-        k -= 1
-    return float(m[k])
+    """Lowest grid mass from which every larger grid mass passes (nan if the largest fails): the mass stage's
+    own rule (:func:`neoflyby.mass.stage.mass_floor`)."""
+    from ..mass.stage import mass_floor
+
+    return mass_floor(masses, passes)
 
 
 def fine_grid(masses, speeds, distances, samplings, sigma_mm: float, runs: int, seed: int, log=print) -> pd.DataFrame:

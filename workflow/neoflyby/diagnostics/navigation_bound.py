@@ -91,8 +91,7 @@ def tcm2_bound(model, accurate_km: float) -> dict:
 
 
 def main(argv=None) -> int:
-    import yaml
-
+    from ..config import load_config
     from ..io import read_parquet
     from ..navigation import montecarlo as mc
     from ..navigation import stage as ns
@@ -110,7 +109,7 @@ def main(argv=None) -> int:
             R / "impulsive" / "ephemeris.parquet", R / "ingest" / "ephemerides.parquet", R / "ingest" / "catalog.parquet"]
     if missing("navigation_bound", need, "navigation"):
         return 2
-    pn = yaml.safe_load(a.config.read_text())["navigation"]
+    pn = load_config(a.config)["navigation"]
     runs = int(a.runs or pn["runs"])
     mcr = read_parquet(need[0])
     vis = mcr[mcr["visible"].astype(bool)]
@@ -173,8 +172,17 @@ def main(argv=None) -> int:
     if a.readings:
         r2 = (d["one_tcm_3s_at_det_km"] / d["two_tcm_3s_at_det_km"]).median()
         eq = (d["one_tcm_3s_at_det_km"] / d["no_relnav_3s_km"] - 1).abs()
-        print(f"one/two-TCM 3-sigma ratio, first TCM2 at detection: median {r2:.2f}; one-TCM within 1e-3 of the "
-              f"no-relative-navigation 3-sigma in {int((eq < 1e-3).sum())} of {len(d)} cases")
+        # two 3-sigma estimates from independent samples of N runs each scatter by about sqrt(2) / sqrt(2 N)
+        tol = 3.0 / np.sqrt(runs)
+        print(f"one/two-TCM 3-sigma ratio, first TCM2 at detection: median {r2:.2f}; one-TCM within {100 * tol:.1f} % "
+              f"(three times the sampling scatter of two {runs}-run 3-sigma estimates) of the no-relative-navigation "
+              f"3-sigma in {int((eq < tol).sum())} of {len(d)} cases ({int((eq[d['visible_h'] < 24] < tol).sum())} of "
+              f"the {int((d['visible_h'] < 24).sum())} visible for less than 24 h)")
+        mixed = (d["one_tcm_3s_at_det_km"] / d["two_tcm_3s_km"]).median()
+        print(f"one-TCM at detection over the default reading's two-TCM: median {mixed:.1f}; in the "
+              f"{int(d['possible_within_budget'].sum())} cases the bound allows within budget: default "
+              f"{(d['one_tcm_3s_km'] / d['two_tcm_3s_km'])[d['possible_within_budget']].median():.2f}, at detection "
+              f"{(d['one_tcm_3s_at_det_km'] / d['two_tcm_3s_at_det_km'])[d['possible_within_budget']].median():.2f}")
     return 0
 
 

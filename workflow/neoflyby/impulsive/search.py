@@ -338,8 +338,10 @@ def fibonacci_directions(n: int) -> np.ndarray:
 def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list, int]:
     """One-impulse corrector runs started from the departure impulses of a grid whose trajectories pass
     closest to the asteroid's track: ``n_dirs`` directions (:func:`fibonacci_directions`) times the
-    magnitudes ``mags_ms`` (m/s, capped at the ceiling) are flown to the TOF ceiling, their closest approach
-    to the track is found as the corrector's own re-selection finds it (``corrector.closest_on_track``), and
+    magnitudes ``mags_ms`` (m/s; those above the ceiling are skipped) are flown to the TOF ceiling, their
+    closest approach to the track is found as the free-epoch corrector's own re-selection finds it
+    (``corrector.closest_on_track``; the CR3BP, where the encounter epoch is free - in a fixed-epoch model
+    the closest approach would not rank the starts, so the function refuses one), and
     the ``n_best`` closest start the corrector at their magnitude, direction and TOF. Returns (converged
     solutions, trajectories flown).
 
@@ -349,6 +351,9 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
     scipy DOP853, a grid of impulses and an SQP) found 2010 XC15 from L1 at 7.1 m/s (departure 6) and 12.0
     m/s (departure 7; the study lists it at about 12 m/s) where the stage declared every candidate of the
     pair infeasible."""
+    if not st.free_epoch:
+        raise ValueError("grid_one_impulse: the grid starts rank by the closest approach to the track, which "
+                         "needs a free encounter epoch (the CR3BP search)")
     D = st.dynamics(st.atol[:6])
     T = st.track()
     trials = []
@@ -433,7 +438,8 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     within it and from the next longer level's best. Levels are solved longest first; a level whose longer
     neighbour's best already fits reuses it and its record (no work). Last, a cheaper design of a shorter
     level replaces a longer level's (it satisfies the longer limit too), so the cheapest dV never rises with
-    the limit. Every returned design is within its level."""
+    the limit. Every returned design is within its level. ``grid``: the grid starts of :func:`design` (at the
+    ceiling; their solutions join the pool the levels draw from)."""
     t0 = _time.perf_counter()
     ga, n_eval, converged = ga_search(st, pop_size, n_gen, seed, seeds)
     one = one_impulse_min(st, one_impulse_step_ms)
@@ -441,13 +447,10 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     cands = [s for s in (ga, one) if s is not None] + [s for s in starts if s is not ga]
     if cands and tilt_rad > 0.0:
         cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
-    n_grid = 0
     if grid is not None and int(grid[0]) > 0:
-        found_g, n_grid = grid_one_impulse(st, int(grid[0]), grid[1], int(grid[2]))
-        cands += found_g
+        cands += grid_one_impulse(st, int(grid[0]), grid[1], int(grid[2]))[0]
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
-            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands),
-            "grid_trajectories": n_grid}
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]

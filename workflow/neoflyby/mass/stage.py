@@ -204,7 +204,22 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
                  rel_err_max=("rel_err", lambda x: float(np.max(np.abs(x))))).reset_index()
     summ["measurable"] = summ["rel_err_rms"] <= fl["measurable_rel_err"]
     for (des, case, side), s in summ.groupby(["designation", "case", "model_side"]):
-        ok = s[s.measurable]
-        log.info("%s (%s, model side %s, %.2f km, %.2f km/s): lowest measurable mass %s", des, case, side,
-                 s.flyby_km.iat[0], s.v_rel_kms.iat[0], f"{ok.true_mass_kg.min():.0e} kg" if len(ok) else "none in the grid")
+        low = mass_floor(s.true_mass_kg, s.measurable)
+        log.info("%s (%s, model side %s, %.2f km, %.2f km/s): mass floor %s", des, case, side,
+                 s.flyby_km.iat[0], s.v_rel_kms.iat[0], f"{low:.0e} kg" if np.isfinite(low) else "none in the grid")
     return est, summ
+
+
+def mass_floor(masses, passes) -> float:
+    """The mass floor of a grid of true masses (kg): the lowest grid mass from which every larger grid mass
+    passes (is measurable); nan when the largest fails. A low mass that passes by a lucky noise draw below a
+    failing one does not lower it."""
+    m = np.asarray(masses, dtype=float)
+    o = np.argsort(m)
+    m, ok = m[o], np.asarray(passes, dtype=bool)[o]
+    if not len(m) or not ok[-1]:
+        return float("nan")
+    k = len(ok) - 1
+    while k > 0 and ok[k - 1]:
+        k -= 1
+    return float(m[k])

@@ -265,7 +265,7 @@ def _ground_short_arc(inp, cfg):
     g = _pq(inp, "ground_campaign")
     parts = []
     for des, date in SHORT_ARC.items():
-        r = g[g["designation"].str.contains(des, regex=False)]
+        r = g[_named(g["designation"], des)]
         if date is not None and len(r):
             jd = float(utc_to_tdb_jd(date))
             near = r.loc[(r["ca_tdb_jd"] - jd).abs() <= 5.0]
@@ -289,11 +289,12 @@ def _tour_len(inp, cfg):
 def _io_census(inp, cfg):
     """Number of initial orbits of the census (rp, ra grid x argp grid; a circular orbit once)."""
     io = _pq(inp, "initial_orbits")
-    circ = int(np.isclose(io["rp_au"], io["ra_au"]).sum())
-    pairs = io.drop_duplicates(["rp_au", "ra_au"]).shape[0]
-    return (f"{len(io)} ({pairs} (rp, ra) pairs: {pairs - circ} non-circular x "
-            f"{int(io[~np.isclose(io['rp_au'], io['ra_au'])].groupby(['rp_au', 'ra_au']).size().max())} argp + "
-            f"{circ} circular)"), float(len(io))
+    pairs = io.drop_duplicates(["rp_au", "ra_au"])
+    circ = int(np.isclose(pairs["rp_au"], pairs["ra_au"]).sum())
+    nc = io[~np.isclose(io["rp_au"], io["ra_au"])]
+    per = f"{int(nc.groupby(['rp_au', 'ra_au']).size().max())} argp" if len(nc) else "no argp"
+    return (f"{len(io)} ({len(pairs)} (rp, ra) pairs: {len(pairs) - circ} non-circular x {per} + {circ} circular)"), \
+        float(len(io))
 
 
 def _io_top(inp, cfg):
@@ -336,6 +337,13 @@ def _csv(inp: dict, key: str) -> pd.DataFrame:
     return pd.read_csv(inp[key])
 
 
+def _named(designations: pd.Series, name: str) -> pd.Series:
+    """Rows whose designation is ``name`` or its numbered form ``(N) name`` (not a longer designation that
+    merely contains it, such as 2005 WD1 for 2005 WD)."""
+    d = designations.astype(str)
+    return (d == name) | d.str.endswith(") " + name)
+
+
 def _feasible_cr3bp(inp) -> pd.DataFrame:
     c = _pq(inp, "impulsive_cr3bp")
     return c[c["feasible"].astype(bool)]
@@ -367,13 +375,14 @@ def _long_tof_share(inp, cfg):
 def _asteroid_2011ga(inp, cfg):
     """2011 GA's feasible CR3BP departure points, dV and TOF ranges (01 section 6)."""
     f = _feasible_cr3bp(inp)
-    g = f[f["designation"].str.contains("2011 GA", regex=False)]
+    g = f[_named(f["designation"], "2011 GA")]
     if not len(g):
         return "not reachable", 0.0
     n_dep = (cfg.get("departures") or {}).get("n_points", "?")
-    parts = [f"{lp}: {len(h)} of {n_dep} departure points, {h['dv_total_ms'].min():.1f}-{h['dv_total_ms'].max():.1f} m/s, "
+    parts = [f"{lp}: {h['departure_index'].nunique()} of {n_dep} departure points, "
+             f"{h['dv_total_ms'].min():.1f}-{h['dv_total_ms'].max():.1f} m/s, "
              f"{h['tof_days'].min():.1f}-{h['tof_days'].max():.1f} d" for lp, h in g.groupby("lpoint")]
-    return "; ".join(parts), float(g.groupby("lpoint").size().max())
+    return "; ".join(parts), float(g.groupby("lpoint")["departure_index"].nunique().max())
 
 
 def _encounter_distances(inp, cfg):
@@ -445,6 +454,8 @@ def _ranging_reach(inp, cfg):
 
 
 def _floor(case):
+    from ..mass.stage import mass_floor
+
     def f(inp, cfg):
         ms = _pq(inp, "mass_summary")
         if "model_side" not in ms.columns:
@@ -453,8 +464,7 @@ def _floor(case):
         for side, g in ms[ms["case"] == case].groupby("model_side"):
             per = []
             for des, h in g.groupby("designation"):
-                ok = h[h["measurable"]]
-                low = float(ok["true_mass_kg"].min()) if len(ok) else np.nan
+                low = mass_floor(h["true_mass_kg"], h["measurable"])
                 if side == "eq16" and np.isfinite(low):
                     eq16.append(low)
                 per.append(f"{des} {low:.0e}" if np.isfinite(low) else f"{des} none")
