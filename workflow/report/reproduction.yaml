@@ -212,9 +212,10 @@
     after detection, 23 asteroid observations processed) gives a single TCM the relative knowledge: in run4
     (62c7dc7, 44 visible cases) its 3-sigma is 0.3-5 % of the no-relative-navigation one and the one/two ratio is
     median 1.41. With the first candidate at detection (navigation.tcm2_first_at_detection; 10,000 runs per case)
-    the one-TCM fires on deep-space knowledge and its 3-sigma is within 2 % of the no-relative-navigation 3-sigma in
+    the one-TCM fires on deep-space knowledge and its 3-sigma is within 3 % (three times the sampling scatter of
+    two 10,000-run estimates) of the no-relative-navigation 3-sigma in
     15 cases (15 of the 21 visible for less than 24 h) - the study's pattern - but the two-TCM then fires its TCM2
-    at detection too wherever TCM1's residual already needs more than the dV left, and the ratio is median 1.56. A
+    at detection too wherever TCM1's residual already needs more than the dV left, and the ratio is median 1.57. A
     ratio of the study's size (median 234) appears only by mixing the readings: the one-TCM at detection against the
     two-TCM that waits. In the 11 cases the bound allows within budget the ratio is 1.0 under both readings.
     Diagnosis re-runs the stage's Monte Carlo with the other reading (consistency).
