@@ -49,12 +49,11 @@ ENERGIES_UJ = (125.0, 250.0, 500.0, 1000.0, 1500.0)
 
 
 def threshold(lid, range_km: float, diameter_m: float, k_sigma: float, n_dark: int, seed: int) -> float:
-    """Detection threshold at ``range_km``: mean + k sigma of the largest fitted amplitude of dark gates."""
+    """Detection threshold at ``range_km``: mean + k sigma of the largest fitted amplitude of dark gates
+    (``mass.lidar.dark_threshold``)."""
     from ..mass import lidar as L
 
-    rng = np.random.default_rng(seed)
-    dark = np.array([L.simulate_ranging(lid, 0.0, range_km, diameter_m, rng)[0] for _ in range(n_dark)])
-    return float(dark.mean() + k_sigma * dark.std(ddof=1))
+    return L.dark_threshold(lid, n_dark, k_sigma, np.random.default_rng(seed), range_km, diameter_m)[0]
 
 
 def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: float, n: int, seed: int) -> float:
@@ -67,16 +66,10 @@ def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: flo
 
 
 def max_range(ranges, p, level: float) -> float:
-    """Largest range of the leading run of ranges (ascending) with P_det >= level; 0 when the first fails.
+    """The mass stage's reach rule (:func:`neoflyby.mass.stage.max_range`)."""
+    from ..mass.stage import max_range as rule
 
-    The same rule as the mass stage's max-range table (a range counts only when every shorter one does
-    too, so that a false alarm at long range is not a reach)."""
-    out = 0.0
-    for r, q in zip(ranges, p):
-        if q < level:
-            break
-        out = float(r)
-    return out
+    return rule(ranges, p, level)
 
 
 def reach_table(lid, diameter_m: float, k_sigma: float, n_pulses: int, n_dark: int, seed: int,

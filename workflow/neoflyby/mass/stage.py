@@ -66,16 +66,13 @@ def lidar_tables(lid: "L.Lidar", rg: dict, isr: dict, seed: int, threads: int):
                      "n_pulses": len(a), "range_err_mean_m": float(err_m.mean()) if det.any() else np.nan,
                      "range_err_sigma_m": float(err_m.std(ddof=1)) if det.sum() > 1 else np.nan})
     ranging = pd.DataFrame(rows)
-    # maximum range per energy and detection probability: largest grid range with p_detect >= level
-    # (and every shorter range too)
+    # maximum range per energy and detection probability (max_range: every shorter range passes too)
     mx = []
     for E in energies:
         sub = ranging[ranging.energy_uj == E].sort_values("range_km")
         for lvl in rg["p_detect_levels"]:
-            ok = (sub["p_detect"].to_numpy() >= lvl)
-            n = int(np.argmin(ok)) if not ok.all() else len(ok)
             mx.append({"energy_uj": E, "p_detect_level": lvl,
-                       "max_range_km": float(sub["range_km"].iloc[n - 1]) if n > 0 else 0.0})
+                       "max_range_km": max_range(sub["range_km"], sub["p_detect"], lvl)})
     maxr = pd.DataFrame(mx)
     for _, r in maxr.iterrows():
         log.info("E %.0f uJ, P_det >= %.2f: max range %.0f km", r.energy_uj, r.p_detect_level, r.max_range_km)
@@ -208,6 +205,18 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         log.info("%s (%s, model side %s, %.2f km, %.2f km/s): mass floor %s", des, case, side,
                  s.flyby_km.iat[0], s.v_rel_kms.iat[0], f"{low:.0e} kg" if np.isfinite(low) else "none in the grid")
     return est, summ
+
+
+def max_range(ranges_km, p_detect, level: float) -> float:
+    """Largest range (km) of the leading run of ``ranges_km`` (ascending) with detection probability >= ``level``;
+    0 when the shortest already fails: a range counts only when every shorter one does too, so that a false
+    alarm at long range is not a reach (study 03 section 5.3.1, Fig. 21)."""
+    out = 0.0
+    for r, q in zip(ranges_km, p_detect):
+        if q < level:
+            break
+        out = float(r)
+    return out
 
 
 def mass_floor(masses, passes) -> float:
