@@ -166,6 +166,23 @@ def coarse(mu: float, s0: np.ndarray, track: Track, u: Units, dirs: np.ndarray, 
                          "t_enc_jd": track.t[idx.reshape(len(dv), len(tt))[n, k]]})
 
 
+def _constraint(mu: float, s0: np.ndarray, track: Track, x: np.ndarray, rtol: float, fd: float):
+    """The flyby constraint c = r_sc(tau) - r_ast(t_enc) (n, 3) of the iterates x = (dv nd, tau nd, t_enc JD)
+    (n, 5) and its Jacobian (n, 3, 5): finite differences in dv (three extra trajectories per iterate), the
+    spacecraft velocity for tau, the track's rate (per day) for t_enc."""
+    n = len(x)
+    dv, tau, te = x[:, :3], x[:, 3], x[:, 4]
+    pert = [dv] + [dv + fd * np.eye(3)[j] for j in range(3)]
+    S = propagate_to(mu, s0, np.concatenate(pert), np.tile(tau, 4), rtol).reshape(4, n, 6)
+    c = S[0, :, :3] - track(te)
+    J = np.empty((n, 3, 5))
+    for j in range(3):
+        J[:, :, j] = (S[1 + j, :, :3] - S[0, :, :3]) / fd
+    J[:, :, 3] = S[0, :, 3:]                       # d r / d tau (non-dimensional)
+    J[:, :, 4] = -track.rate(te)                   # per day
+    return c, J
+
+
 def local_solve(mu: float, s0: np.ndarray, track: Track, u: Units, starts: pd.DataFrame, tof_max_d: float,
                 iters: int = 60, newton: int = 6, rtol: float = 1e-11, fd: float = 1e-7):
     """The SQP of the module docstring from every start at once. Returns a DataFrame of the final iterates
@@ -175,15 +192,8 @@ def local_solve(mu: float, s0: np.ndarray, track: Track, u: Units, starts: pd.Da
     n = len(x)
     tmax = tof_max_d / u.T_d
     for _ in range(iters):
-        dv, tau, te = x[:, :3], x[:, 3], x[:, 4]
-        pert = [dv] + [dv + fd * np.eye(3)[j] for j in range(3)]
-        S = propagate_to(mu, s0, np.concatenate(pert), np.tile(tau, 4), rtol).reshape(4, n, 6)
-        c = S[0, :, :3] - track(te)
-        J = np.empty((n, 3, 5))
-        for j in range(3):
-            J[:, :, j] = (S[1 + j, :, :3] - S[0, :, :3]) / fd
-        J[:, :, 3] = S[0, :, 3:]                       # d r / d tau (non-dimensional)
-        J[:, :, 4] = -track.rate(te)                   # per day
+        dv = x[:, :3]
+        c, J = _constraint(mu, s0, track, x, rtol, fd)
         # min |dv|^2 subject to c + J delta = 0, with a small weight on tau and t_enc; KKT per start
         H = np.zeros((n, 5, 5))
         H[:, 0, 0] = H[:, 1, 1] = H[:, 2, 2] = 2.0
@@ -211,15 +221,7 @@ def local_solve(mu: float, s0: np.ndarray, track: Track, u: Units, starts: pd.Da
     # the damped SQP leaves without moving the impulse far from its optimum
     w = np.array([1.0, 1.0, 1.0, 1e-3, 1e-4])
     for _ in range(newton):
-        dv, tau, te = x[:, :3], x[:, 3], x[:, 4]
-        pert = [dv] + [dv + fd * np.eye(3)[j] for j in range(3)]
-        S = propagate_to(mu, s0, np.concatenate(pert), np.tile(tau, 4), rtol).reshape(4, n, 6)
-        c = S[0, :, :3] - track(te)
-        J = np.empty((n, 3, 5))
-        for j in range(3):
-            J[:, :, j] = (S[1 + j, :, :3] - S[0, :, :3]) / fd
-        J[:, :, 3] = S[0, :, 3:]
-        J[:, :, 4] = -track.rate(te)
+        c, J = _constraint(mu, s0, track, x, rtol, fd)
         Js = J * w[None, None, :]
         step = -np.einsum("nij,nj->ni", np.linalg.pinv(Js), c) * w[None, :]
         x = x + step

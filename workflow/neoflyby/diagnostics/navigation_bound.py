@@ -49,32 +49,11 @@ def _major(C, P):
 
 
 def knowledge_at(model, k_to: int) -> np.ndarray:
-    """Estimator covariance (12 x 12) at grid index ``k_to`` with every scheduled observation up to it processed,
-    from the Monte Carlo's own a priori (initial errors, asteroid a priori, nominal manoeuvres' execution
-    errors); no TCM."""
-    from ..navigation.montecarlo import _cov_update
+    """Estimator covariance (12 x 12) at grid index ``k_to`` with every scheduled observation up to it processed
+    (:func:`neoflyby.diagnostics.navigation_cases.covariance_at`); no TCM."""
+    from .navigation_cases import covariance_at
 
-    ref, p = model.ref, model.p
-    sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
-    P = np.zeros((12, 12))
-    P[:3, :3] = np.eye(3) * sr**2 / 3.0
-    P[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
-    phi_0f = ref.phi_ast[0]
-    Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
-    P[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
-    P = P + model.q_man(ref.dv1[None, :])[0]
-    k2 = int(np.argmin(np.abs(ref.times_s - ref.t2))) if ref.t2 is not None else None
-    k_prev = 0
-    for k in sorted({kk for kk in (k2, k_to) if kk is not None and kk <= k_to}):
-        F = model.phi12(k, k_prev)
-        P = F @ P @ F.T
-        _, L, _ = model.block(k_prev, k, k)
-        if L.shape[1]:
-            P = _cov_update(P[None], L)[0][0]
-        if k == k2 and ref.dv2 is not None:
-            P = P + model.q_man(ref.dv2[None, :])[0]
-        k_prev = k
-    return P
+    return covariance_at(model, k_to, True)
 
 
 def tcm2_bound(model, accurate_km: float) -> dict:

@@ -51,35 +51,44 @@ def _sma3(C, P):
     return 3.0 * float(np.sqrt(max(w[-1], 0.0)))
 
 
-def case_facts(model) -> dict:
-    """Covariance facts of one case's :class:`neoflyby.navigation.montecarlo.Model` (see the module docstring)."""
-    ref, s, p = model.ref, model.s, model.p
+def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
+    """Estimator covariance (12 x 12; spacecraft and asteroid, km, km/s) of a case's
+    :class:`neoflyby.navigation.montecarlo.Model` at grid index ``k_to``, from the Monte Carlo's own a priori
+    (initial errors, asteroid a priori, the nominal manoeuvres' execution errors), with every scheduled
+    observation up to ``k_to`` processed (``observe``) or none; no TCM."""
+    from ..navigation.montecarlo import _cov_update
+
+    ref, p = model.ref, model.p
     sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
-    P0 = np.zeros((12, 12))
-    P0[:3, :3] = np.eye(3) * sr**2 / 3.0
-    P0[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
+    P = np.zeros((12, 12))
+    P[:3, :3] = np.eye(3) * sr**2 / 3.0
+    P[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
     phi_0f = ref.phi_ast[0]
     Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
-    P0[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
-    P0 = P0 + model.q_man(ref.dv1[None, :])[0]
+    P[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
+    P = P + model.q_man(ref.dv1[None, :])[0]
     k2 = int(np.argmin(np.abs(ref.times_s - ref.t2))) if ref.t2 is not None else None
+    k_prev = 0
+    for k in sorted({kk for kk in (k2, k_to) if kk is not None and kk <= k_to}):
+        F = model.phi12(k, k_prev)
+        P = F @ P @ F.T
+        if observe:
+            _, L, _ = model.block(k_prev, k, k)
+            if L.shape[1]:
+                P = _cov_update(P[None], L)[0][0]
+        if k == k2 and ref.dv2 is not None:
+            P = P + model.q_man(ref.dv2[None, :])[0]
+        k_prev = k
+    return P
+
+
+def case_facts(model) -> dict:
+    """Covariance facts of one case's :class:`neoflyby.navigation.montecarlo.Model` (see the module docstring)."""
+    s = model.s
     end1 = int(s.end1_idx)
 
     def run(observe: bool, k_to: int):
-        P, k_prev = P0.copy(), 0
-        for k in sorted({kk for kk in (k2, k_to) if kk is not None and kk <= k_to}):
-            F = model.phi12(k, k_prev)
-            P = F @ P @ F.T
-            if observe:
-                _, L, _ = model.block(k_prev, k, k)
-                if L.shape[1]:
-                    from ..navigation.montecarlo import _cov_update
-
-                    P = _cov_update(P[None], L)[0][0]
-            if k == k2 and ref.dv2 is not None:
-                P = P + model.q_man(ref.dv2[None, :])[0]
-            k_prev = k
-        return P
+        return covariance_at(model, k_to, observe)
 
     kf = model.kf
     P_f = run(False, kf)
