@@ -37,7 +37,6 @@ Units: m/s, days, km; frames as above; epochs TDB Julian dates.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
