@@ -34,9 +34,10 @@
     the study's 7 missing pairs 2010 XC15 L1 (5 rows, from 7.12 m/s), 1999 AN10 L1 (8 rows, from 5.92), 2015 BK509
     L2 (39.62) and 2012 EY11 L2 (from 61.47) are found, 2005 WD L2 was already (33.15); 2004 UE L2 and 2011 LJ19 L2
     still are not (2011 LJ19 only above 80 m/s). So 39 of the study's 41 pairs and 23 more: the study's count is
-    below what its stated model and limits admit. On the first 126 of the independent search's 225 candidates (all 63
-    of the 7 pairs) it finds 45 single-impulse rows; the stage with the grid starts has 43 of them (without, 19); it
-    still misses 1999 AN10 L1 dep. 5 (2.42 m/s) and 2005 WD L2 dep. 0 (72.87 m/s), and has 62.68 m/s where the
+    below what its stated model and limits admit. On its 225 candidates (the 63 of the 7 pairs, 62 of 5 feasible
+    asteroids, 100 seeded infeasible ones) the independent search finds 52 single-impulse rows, 7 of them in the
+    infeasible sample; the stage without the grid starts had 20 of the 52, with them 49; it still misses 1999 AN10
+    L1 dep. 5 (2.42 m/s), 2005 WD L2 dep. 0 (72.87) and 2005 RX3 L1 dep. 5 (75.35), and has 62.68 m/s where the
     independent search has 6.76 (1999 AN10 L1 dep. 1): the 100-direction grid is not complete. The 'ours' column is
     computed from the run the report is built on.
   diagnosis: "python -m neoflyby.diagnostics.independent_search --results results --out search.csv; python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 (consistency)"
