@@ -71,11 +71,11 @@ def tcm2_bound(model, accurate_km: float) -> dict:
 
 def main(argv=None) -> int:
     from ..config import load_config
-    from ..io import read_parquet
     from ..navigation import montecarlo as mc
     from ..navigation import stage as ns
     from ..seeds import derive
     from . import missing, parser
+    from .navigation_cases import NEEDS, visible_cases
 
     ap = parser(__doc__)
     ap.add_argument("--readings", action="store_true", help="also simulate one and two TCMs with the first TCM2 "
@@ -83,33 +83,17 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per case (default: the config's)")
     ap.add_argument("--out", default=None, help="write the table as CSV here")
     a = ap.parse_args(argv)
-    R = a.results
-    need = [R / "navigation" / "montecarlo.parquet", R / "navigation" / "ground_campaign.parquet",
-            R / "impulsive" / "ephemeris.parquet", R / "ingest" / "ephemerides.parquet", R / "ingest" / "catalog.parquet"]
-    if missing("navigation_bound", need, "navigation"):
+    if missing("navigation_bound", [a.results / x / y for x, y in NEEDS], "navigation"):
         return 2
     pn = load_config(a.config)["navigation"]
     runs = int(a.runs or pn["runs"])
-    mcr = read_parquet(need[0])
-    vis = mcr[mcr["visible"].astype(bool)]
-    post = ns.post_from_table(read_parquet(need[1]))
-    cases = ns.analysed_cases(read_parquet(need[2]), pn)
-    eph = read_parquet(need[3])
-    eph = eph[eph["designation"].isin(set(vis["designation"]))]
-    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
-    cat = read_parquet(need[4]).drop_duplicates("designation").set_index("designation")
-    piv = vis.pivot_table(index=ns.CASE_KEY, columns="strategy",
-                          values=["bplane_sma_3sigma_km", "over_budget_share", "tcm1_dv_median_ms"])
     pn_det = dict(pn, tcm2_first_at_detection=True)
     rows = []
-    for key, r in piv.iterrows():
+    for key, r, c, block, post in visible_cases(
+            a.results, pn, ["bplane_sma_3sigma_km", "over_budget_share", "tcm1_dv_median_ms"]):
         des, ca, lp, case = key
-        c = cases[(cases["designation"] == des) & (cases["ca_tdb_jd"] == ca) & (cases["lpoint"] == lp)
-                  & (cases["case"] == case)].iloc[0].copy()
-        k = cat.loc[des]
-        c["H"], c["G"] = float(k["H"]), float(k["G"])
         cache: dict = {}
-        ref, s, model = ns.case_model(c, groups[(des, ca)], post[(des, ca, lp)], pn, pn["vlim"], cache=cache)
+        ref, s, model = ns.case_model(c, block, post, pn, pn["vlim"], cache=cache)
         left = pn["dv_budget_ms"] - float(c["dv_total_ms"]) - ref.retarget_dv_ms
         row = {"designation": des, "lpoint": lp, "case": case, "visible_h": s.visible_h, "dv_left_ms": left,
                **tcm2_bound(model, pn["accurate_km"]),
@@ -121,7 +105,7 @@ def main(argv=None) -> int:
                "two_tcm_tcm1_median_ms": r[("tcm1_dv_median_ms", "two_tcm")]}
         row["possible_within_budget"] = bool(row["dv_accurate_ms"] <= left)
         if a.readings:
-            _, _, model_d = ns.case_model(c, groups[(des, ca)], post[(des, ca, lp)], pn_det, pn["vlim"], cache=cache)
+            _, _, model_d = ns.case_model(c, block, post, pn_det, pn["vlim"], cache=cache)
             for st in ("one_tcm", "two_tcm"):
                 o = mc.simulate(model_d, st, runs, derive(pn["seed"], "tcm2_at_detection", des, ca, lp, case, st),
                                 left * 1e-3)

@@ -82,6 +82,40 @@ def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
     return P
 
 
+NEEDS = (("navigation", "montecarlo.parquet"), ("navigation", "ground_campaign.parquet"),
+         ("impulsive", "ephemeris.parquet"), ("ingest", "ephemerides.parquet"), ("ingest", "catalog.parquet"))
+
+
+def visible_cases(results, pn: dict, values, only=None):
+    """The visible analysed cases of a finished run's navigation Monte Carlo, one at a time: yields (key, r, c,
+    block, post) with the case key (designation, ca_tdb_jd, lpoint, case), ``r`` the case's Monte Carlo
+    ``values`` pivoted by strategy, ``c`` its analysed-case row with the asteroid's H and G, ``block`` its
+    ephemeris block and ``post`` its post-campaign entry - the inputs of ``navigation.stage.case_model``.
+    ``only``: designations to keep (None: all)."""
+    from ..io import read_parquet
+    from ..navigation import stage as ns
+
+    need = [results / a / b for a, b in NEEDS]
+    mcr = read_parquet(need[0])
+    vis = mcr[mcr["visible"].astype(bool)]
+    if only:
+        vis = vis[vis["designation"].isin(only)]
+    post = ns.post_from_table(read_parquet(need[1]))
+    cases = ns.analysed_cases(read_parquet(need[2]), pn)
+    eph = read_parquet(need[3])
+    eph = eph[eph["designation"].isin(set(vis["designation"]))]
+    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
+    cat = read_parquet(need[4]).drop_duplicates("designation").set_index("designation")
+    piv = vis.pivot_table(index=ns.CASE_KEY, columns="strategy", values=list(values))
+    for key, r in piv.iterrows():
+        des, ca, lp, case = key
+        c = cases[(cases["designation"] == des) & (cases["ca_tdb_jd"] == ca) & (cases["lpoint"] == lp)
+                  & (cases["case"] == case)].iloc[0].copy()
+        k = cat.loc[des]
+        c["H"], c["G"] = float(k["H"]), float(k["G"])
+        yield key, r, c, groups[(des, ca)], post[(des, ca, lp)]
+
+
 def case_facts(model) -> dict:
     """Covariance facts of one case's :class:`neoflyby.navigation.montecarlo.Model` (see the module docstring)."""
     s = model.s
@@ -116,41 +150,23 @@ def main(argv=None) -> int:
     import pandas as pd
     import yaml
 
-    from ..io import read_parquet
     from ..navigation import stage as ns
     from . import missing, parser
 
     ap = parser(__doc__)
     ap.add_argument("--only", nargs="*", default=None, help="designations to diagnose (default: every visible case)")
     a = ap.parse_args(argv)
-    R = a.results
-    need = [R / "navigation" / "montecarlo.parquet", R / "navigation" / "ground_campaign.parquet",
-            R / "impulsive" / "ephemeris.parquet", R / "ingest" / "ephemerides.parquet", R / "ingest" / "catalog.parquet"]
-    if missing("navigation_cases", need, "navigation"):
+    if missing("navigation_cases", [a.results / x / y for x, y in NEEDS], "navigation"):
         return 2
     pn = yaml.safe_load(a.config.read_text())["navigation"]
-    mcr = read_parquet(need[0])
-    vis = mcr[mcr["visible"].astype(bool)]
-    if a.only:
-        vis = vis[vis["designation"].isin(a.only)]
-    post = ns.post_from_table(read_parquet(need[1]))
-    cases = ns.analysed_cases(read_parquet(need[2]), pn)
-    eph = read_parquet(need[3])
-    eph = eph[eph["designation"].isin(set(vis["designation"]))]
-    groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
-    cat = read_parquet(need[4]).drop_duplicates("designation").set_index("designation")
-    piv = vis.pivot_table(index=ns.CASE_KEY, columns="strategy", values=["bplane_sma_3sigma_km", "over_budget_share"])
     print(f"{'asteroid':22s} {'LP':2s} {'case':6s} {'vis h':>6s} {'budget':>6s} {'ast 3s':>9s} {'sc 3s':>8s} "
           f"{'DSN gain':>8s} {'inner':>5s} {'dv3s first':>10s} {'dv3s last':>10s} {'2TCM 3s':>8s} {'1TCM 3s':>8s} {'ratio':>6s} "
           f"{'over 2TCM':>9s}")
     rows = []
-    for key, r in piv.iterrows():
+    for key, r, c, block, post in visible_cases(a.results, pn, ["bplane_sma_3sigma_km", "over_budget_share"],
+                                                a.only):
         des, ca, lp, case = key
-        c = cases[(cases["designation"] == des) & (cases["ca_tdb_jd"] == ca) & (cases["lpoint"] == lp)
-                  & (cases["case"] == case)].iloc[0].copy()
-        k = cat.loc[des]
-        c["H"], c["G"] = float(k["H"]), float(k["G"])
-        ref, s, model = ns.case_model(c, groups[(des, ca)], post[(des, ca, lp)], pn, pn["vlim"])
+        ref, s, model = ns.case_model(c, block, post, pn, pn["vlim"])
         f = case_facts(model)
         budget = pn["dv_budget_ms"] - float(c["dv_total_ms"]) - ref.retarget_dv_ms
         two, one = r[("bplane_sma_3sigma_km", "two_tcm")], r[("bplane_sma_3sigma_km", "one_tcm")]
