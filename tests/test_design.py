@@ -1,4 +1,6 @@
 """Impulsive design: corrector on a constructed flyby, polish Jacobian vs finite differences, polish feasibility."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -504,3 +506,44 @@ def test_grid_starts_reach_a_flyby_the_unstable_direction_scan_cannot_start_in(d
         assert reprop_miss_cr3bp(st.s0, sol.dv1, 0.0, np.zeros(3), sol.tof, MU, Pt)[1] * L < 1.0
     best = min((p for p in (search.polish(st, s) for s in sols) if p is not None), key=lambda p: p.total_ms)
     assert best.total_ms <= 20.0 + 1e-6, best.total_ms
+
+
+def test_closest_on_track_caps_equals_a_fresh_flight_to_each_cap(departure):
+    """One flight ranked over its prefixes (``corrector.closest_on_track_caps``, the reference's grid
+    supplement) gives, for each cap on a sample of the longest flight, exactly what a fresh flight to that
+    cap with as many samples finds (``closest_on_track``), and the single-cap case is the grid starts' old
+    ranking; a shorter cap never finds a closer approach than a longer one, and never one after itself."""
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    s = s0.copy()
+    s[3:] += 10e-3 / U["V_kms"] * vdir / np.linalg.norm(vdir)
+    P = cr3bp.propagate(s, 90.0 / U["T_days"], MU)[:3]
+    w = np.array([3e-4, -2e-4, 1e-4])
+    t = 2460000.0 + np.linspace(-60, 60, 481)
+    st = search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
+                      ast_t=t, ast_X=np.ascontiguousarray(P + np.outer(t - 2460000.0, w)),
+                      ast_V=np.ascontiguousarray(np.tile(w, (t.size, 1))), free_epoch=True, time_scale=U["T_days"],
+                      t_dep_fixed=0.0, tof_max=150.0 / U["T_days"], dv_unit=1e-3 / U["V_kms"], dv_max_ms=30.0,
+                      rtol=1e-12, atol=np.full(42, 1e-14), tol=0.1 / L)
+    D, T = st.dynamics(st.atol[:6]), st.track()
+    n_sc = st.n_sc
+    grid = np.linspace(0.0, st.tof_max, n_sc)
+    js = [60, 120, 180, n_sc - 1]                  # caps on samples of the longest flight: 30, 60, 90, 150 days
+    for d in search.fibonacci_directions(12):
+        dv1 = d * 10.0 * st.dv_unit
+        tsc, tast, dist = dc.closest_on_track_caps(D, dv1, grid[js], n_sc, T)
+        for k, j in enumerate(js):
+            f_tsc, f_tast, f_d = dc.closest_on_track(D, dv1, 0.0, np.zeros(3), False, grid[j], j + 1, T)
+            assert dist[k] == pytest.approx(f_d, rel=1e-9, abs=1e-15)
+            assert tsc[k] == pytest.approx(f_tsc, rel=1e-9, abs=1e-12) and tsc[k] <= grid[j] + 1e-12
+            assert tast[k] == pytest.approx(f_tast, rel=1e-12)
+        assert np.all(np.diff(dist) <= 1e-15)
+    # one setup: the grid starts' ranking and solutions of the single-limit function
+    short = dataclasses.replace(st, tof_max=100.0 / U["T_days"])
+    (a, b), n = search.grid_one_impulse_caps([st, short], 60, [5, 10], 4)
+    one, n1 = search.grid_one_impulse(st, 60, [5, 10], 4)
+    assert n == n1 == 120
+    assert [x.total_ms for x in a] == [x.total_ms for x in one]
+    assert all(x.tof <= short.tof_max * (1 + 1e-9) for x in b)
+    with pytest.raises(ValueError, match="differ only in tof_max"):
+        search.grid_one_impulse_caps([st, dataclasses.replace(st, dv_max_ms=20.0)], 10, [5], 1)

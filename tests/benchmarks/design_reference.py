@@ -586,9 +586,12 @@ def cr3bp_grid_search(st, p: dict, a, tof_caps, n_basins: int, day: float, polis
     """The grid-start supplement of the reference (issue 33: the stage's unstable-direction starts missed whole
     flyby families - 2010 XC15 and 1999 AN10 from L1 - that an independent search found): the one-impulse
     corrector from the ``a.grid_best`` trajectories closest to the track of a grid of ``a.grid_directions``
-    directions x ``a.grid_magnitudes`` (m/s) (``search.grid_one_impulse``, four times the stage's default
-    directions and twice its magnitudes), at the TOF ceiling and at each cap of ``tof_caps``, then the
-    polish of :func:`cr3bp_search` (step 4) from their basins. (Solution, source) pairs."""
+    directions x ``a.grid_magnitudes`` (m/s) (``search.grid_one_impulse_caps``, four times the stage's default
+    directions and twice its magnitudes), at the TOF ceiling and at each cap of ``tof_caps`` (each grid
+    trajectory flown once, to the ceiling, and ranked over its prefix up to each cap: chunk 0 was built with
+    a fresh flight per cap, ``search.grid_one_impulse`` per setup: on 1999 AN10 L2 departure 2 the grid
+    starts took 19 s of CPU that way, 6.5 s this way, the whole candidate 32 s and 22 s), then the polish of
+    :func:`cr3bp_search` (step 4) from their basins. (Solution, source) pairs."""
     from neoflyby.impulsive import search
 
     pool = []
@@ -598,11 +601,12 @@ def cr3bp_grid_search(st, p: dict, a, tof_caps, n_basins: int, day: float, polis
             pool.append((sol, source))
 
     setups = [(TOF_CEILING_DAYS, st)] + [(c, capped(st, c, day)) for c in tof_caps if c < TOF_CEILING_DAYS]
-    for cap, sc in setups:
+    cnt.phase("grid starts")
+    per_cap, n = search.grid_one_impulse_caps([sc for _, sc in setups], a.grid_directions, a.grid_magnitudes,
+                                              a.grid_best)
+    cnt.calls += n
+    for (cap, _), sols in zip(setups, per_cap):
         tag = "" if cap >= TOF_CEILING_DAYS else f" tof<={cap:g}"
-        cnt.phase("grid starts")
-        sols, n = search.grid_one_impulse(sc, a.grid_directions, a.grid_magnitudes, a.grid_best)
-        cnt.calls += n
         for sol in sols:
             keep(sol, "grid start" + tag)
     cnt.phase("polish")

@@ -205,13 +205,22 @@ def closest_on_track(D, dv1, t2, dv2, two, t_max, n_sc, T):
     else:
         Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, abs(t_max - t0), 5_000_000)
     # coarse: the closest (spacecraft sample, asteroid sample) pair
-    bi, bj, best = nearest_pair(Y, ast_X)
+    bi, bj, _ = nearest_pair(Y, ast_X)
+    return refine_closest(Y, grid, n_sc, bi, bj, ast_t, ast_X, ast_V)
+
+
+@njit(cache=True)
+def refine_closest(Y, grid, n, bi, bj, ast_t, ast_X, ast_V):
+    """(spacecraft time, asteroid time, distance) of the closest approach near the closest sample pair
+    (spacecraft sample ``bi`` of the first ``n`` rows of ``Y`` at times ``grid``, asteroid sample ``bj`` of the
+    track ``ast_t``, ``ast_X``, ``ast_V``): the spacecraft chord around ``bi`` against the asteroid re-sampled
+    densely (Hermite) around ``bj``, 33 x 33 points."""
     # local refinement: spacecraft position linear in its samples is too coarse, so re-sample
     # the asteroid densely around bj against the spacecraft chord around bi
     ja = max(bj - 1, 0)
     jb = min(bj + 1, ast_t.size - 1)
     ia = max(bi - 1, 0)
-    ib = min(bi + 1, n_sc - 1)
+    ib = min(bi + 1, n - 1)
     best = np.inf
     tsc = grid[bi]
     tast = ast_t[bj]
@@ -235,6 +244,37 @@ def closest_on_track(D, dv1, t2, dv2, two, t_max, n_sc, T):
                 tast = ta
                 tsc = grid[ia] + (grid[ib] - grid[ia]) * f
     return tsc, tast, np.sqrt(best)
+
+
+@njit(cache=True)
+def closest_on_track_caps(D, dv1, t_caps, n_sc, T):
+    """:func:`closest_on_track` of a one-impulse trajectory (``dv1`` at t0) for several end times at once:
+    the trajectory is flown once to ``t_caps[-1]`` on ``n_sc`` samples, and for each ``t_caps[k]`` (ascending,
+    model time) the closest pair is searched among the samples up to it and refined as
+    :func:`closest_on_track` refines it. The capped trajectories are prefixes of the longest, so one flight
+    serves every cap; the samples of a shorter cap are the longest one's (spacing (t_caps[-1] - t0) /
+    (n_sc - 1)), not a fresh ``n_sc`` over the cap. Returns arrays (spacecraft time, asteroid time,
+    distance), one entry per cap."""
+    model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
+    ast_t, ast_X, ast_V = T.t, T.X, T.V
+    t_max = t_caps[-1]
+    grid = np.linspace(t0, t_max, n_sc)
+    y = np.zeros(6)
+    y[:] = s0
+    y[3:6] += dv1
+    Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, abs(t_max - t0), 5_000_000)
+    nc = t_caps.size
+    tsc = np.empty(nc)
+    tast = np.empty(nc)
+    dist = np.empty(nc)
+    for k in range(nc):
+        n = 0
+        while n < n_sc and grid[n] <= t_caps[k] + 1e-12 * (t_max - t0):
+            n += 1
+        n = max(n, 2)
+        bi, bj, _ = nearest_pair(Y[:n], ast_X)
+        tsc[k], tast[k], dist[k] = refine_closest(Y, grid, n, bi, bj, ast_t, ast_X, ast_V)
+    return tsc, tast, dist
 
 
 @njit(cache=True)

@@ -351,29 +351,49 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
     scipy DOP853, a grid of impulses and an SQP) found 2010 XC15 from L1 at 7.1 m/s (departure 6) and 12.0
     m/s (departure 7; the study lists it at about 12 m/s) where the stage declared every candidate of the
     pair infeasible."""
+    (sols,), n = grid_one_impulse_caps([st], n_dirs, mags_ms, n_best)
+    return sols, n
+
+
+def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tuple[list, int]:
+    """:func:`grid_one_impulse` for several TOF limits at once: ``setups`` differ only in ``tof_max`` (model
+    time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once, to the longest
+    limit, and ranked per limit over its prefix (``corrector.closest_on_track_caps``; with one setup exactly
+    :func:`grid_one_impulse`'s ranking); the ``n_best`` closest of each limit start the corrector in that
+    limit's setup. Returns (one list of converged solutions per setup, trajectories flown)."""
+    st = setups[0]
     if not st.free_epoch:
         raise ValueError("grid_one_impulse: the grid starts rank by the closest approach to the track, which "
                          "needs a free encounter epoch (the CR3BP search)")
+    if any(s.t0 != st.t0 or s.dv_max_ms != st.dv_max_ms or s.n_sc != st.n_sc for s in setups):
+        raise ValueError("grid_one_impulse_caps: the setups must differ only in tof_max")
+    order = np.argsort([s.tof_max for s in setups], kind="stable")
+    caps = np.array([st.t0 + setups[i].tof_max for i in order])
     D = st.dynamics(st.atol[:6])
     T = st.track()
-    trials = []
+    trials = [[] for _ in setups]
     dirs = fibonacci_directions(int(n_dirs))
+    n = 0
     for m in mags_ms:
         if m > st.dv_max_ms + 1e-9:
             continue
         for d in dirs:
-            tsc, _, dmin = dc.closest_on_track(D, d * (m * st.dv_unit), st.t0, np.zeros(3), False,
-                                               st.t0 + st.tof_max, st.n_sc, T)
-            trials.append((float(dmin), float(m), d, float(tsc - st.t0)))
-    trials.sort(key=lambda x: x[0])
+            tsc, _, dmin = dc.closest_on_track_caps(D, d * (m * st.dv_unit), caps, st.n_sc, T)
+            n += 1
+            for k, i in enumerate(order):
+                trials[i].append((float(dmin[k]), float(m), d, float(tsc[k] - st.t0)))
     out = []
-    for _, m, d, tof in trials[:int(n_best)]:
-        e, th = dc.angles_of(d)
-        sol = solve_fixed(st, m, False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, max(tof, 1e-6)))
-        if sol.ok and sol.total_ms <= st.dv_max_ms + 1e-9 and _within(sol, st.tof_max):
-            sol.source = "grid"
-            out.append(sol)
-    return out, len(trials)
+    for sc, tr in zip(setups, trials):
+        tr.sort(key=lambda x: x[0])
+        sols = []
+        for _, m, d, tof in tr[:int(n_best)]:
+            e, th = dc.angles_of(d)
+            sol = solve_fixed(sc, m, False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, max(tof, 1e-6)))
+            if sol.ok and sol.total_ms <= sc.dv_max_ms + 1e-9 and _within(sol, sc.tof_max):
+                sol.source = "grid"
+                sols.append(sol)
+        out.append(sols)
+    return out, n
 
 
 def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float, do_polish: bool = True,
