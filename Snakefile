@@ -39,11 +39,9 @@ rule all:
         rules.report.output,
         rules.montecarlo.output,
         rules.nav_scenarios.output,
-        rules.initial_orbits.output,
-        rules.sequences.output,
-        rules.approach.output,
-        rules.reference_tour.output,
-        rules.lidar.output,
-        rules.mass_sensitivity.output,
-        rules.mass_estimates.output,
+        # study 03 (scope.tours, scope.mass: off in a named-target run, neoflyby target)
+        *([rules.initial_orbits.output, rules.sequences.output, rules.approach.output, rules.reference_tour.output]
+          if config["scope"]["tours"] else []),
+        *([rules.lidar.output, rules.mass_sensitivity.output, rules.mass_estimates.output]
+          if config["scope"]["mass"] else []),
     default_target: True

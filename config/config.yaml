@@ -24,6 +24,8 @@ catalog:
   max_bad_fraction: 0.01    # more malformed records than this share stops the run
   select: []                # designations/names/numbers to keep; empty = whole catalogue
   stride: 1                 # keep every k-th record (after select), for cost-versus-size runs
+  sbdb_objects: []          # named targets (neoflyby target): their JPL SBDB solutions are the catalogue
+  sbdb_answer_files: []     # recorded SBDB answers of those objects (offline), read instead of the service
 
 window:
   start_utc: "2019-01-01"
@@ -48,6 +50,7 @@ ephemerides:
 
 covariances:
   source: modelled          # modelled (offline model) | sbdb | neocc | neodys (service covariance, mapped to the encounter)
+  fallback_modelled: false  # a service answer without covariance gets the modelled one (else: an error)
   n_sim_obs: 120
   min_elongation_deg: 60
   default_rms_arcsec: 0.5
@@ -110,6 +113,7 @@ impulsive:
   seed: 20190101            # per-candidate seeds derive from this and the candidate key
   n_batches: 8
   reach:                    # reachable-set screen before the search (neoflyby.impulsive.reach)
+    enabled: true             # false: no reach clouds, nothing screened (neoflyby target)
     screen: true
     n_traj: 4000              # sampled trajectories per departure point
     n_check: 1000             # independent trajectories that measure the cloud's gap
@@ -331,3 +335,8 @@ mass:
 report:
   compare_with: ""            # a previous run's results/ or summary JSON: adds a "what changed" page (empty: none)
   compare_tolerances: ""      # its neoflyby diff tolerance file (empty: the diff defaults)
+
+scope:
+  # study 03's stages; a named-target run (neoflyby target) leaves both out
+  tours: true
+  mass: true

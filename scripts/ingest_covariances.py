@@ -18,8 +18,13 @@ with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
     s = p.settings
     if s["source"] != "modelled":
         # a service's covariance (SBDB, NEOCC, NEODyS), converted and mapped to each encounter
+        def modelled(rows):
+            return ingest.covariances(rows, cat, ctx, s["n_sim_obs"], s["min_elongation_deg"], s["default_rms_arcsec"],
+                                      s["prior_sigma_pos_au"], s["prior_sigma_vel_kms"])
+
         cov, ident = live.service_covariances(s["source"], part, ctx, p.cache_dir, p.timeout_s, retries=p.retries,
-                                              log=log)
+                                              log=log, answer_files=list(p.sbdb_answer_files),
+                                              fallback=modelled if s["fallback_modelled"] else None)
         inputs = {s["source"]: ident}
     else:
         cov = ingest.covariances(part, cat, ctx, s["n_sim_obs"], s["min_elongation_deg"], s["default_rms_arcsec"],

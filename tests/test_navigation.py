@@ -118,6 +118,7 @@ def test_guidance_beats_no_correction_and_respects_the_budget(synthetic_case):
     ref, s, model, _ = synthetic_case
     no = mc.summarize(mc.simulate(model, "no_tcm", 500, 5, 0.08))
     two = mc.summarize(mc.simulate(model, "two_tcm", 500, 5, 0.08))
+    assert tuple(no) == mc.SUMMARY_COLS and tuple(two) == mc.SUMMARY_COLS   # the columns an all-invisible batch gets
     assert two["bplane_sma_3sigma_km"] < 0.1 * no["bplane_sma_3sigma_km"]
     assert two["over_budget_share"] < 0.05
 

@@ -472,6 +472,22 @@ def _cmd_flybys(a) -> int:
     return 0
 
 
+def _cmd_target(a) -> int:
+    from pathlib import Path
+
+    from .config import ConfigError
+    from .report.browse import slug
+    from .target import TargetError, run
+
+    results = Path(a.results) if a.results else Path("targets") / slug("-".join(a.designations))
+    try:
+        return run(list(a.designations), list(a.sbdb_file), tuple(a.window) if a.window else None, list(a.lpoints),
+                   results, a.cores, list(a.overlay), ["neoflyby", *sys.argv[1:]] if sys.argv else ["neoflyby"])
+    except (TargetError, ConfigError) as exc:
+        print(f"neoflyby target: {exc}", file=sys.stderr)
+        return 2
+
+
 def _cmd_show(a) -> int:
     from pathlib import Path
 
@@ -609,6 +625,20 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--results", default="results", help="results directory of a pipeline run")
     sh.add_argument("--json", action="store_true")
     sh.set_defaults(func=_cmd_show)
+    tg = sub.add_parser("target", help="a named asteroid (JPL SBDB answer, live or recorded) through the whole flyby "
+                                       "chain: designs, refinements, navigation, report, and its options table")
+    tg.add_argument("designations", nargs="+", metavar="DESIGNATION", help="designation, number or name (e.g. '2024 YR4')")
+    tg.add_argument("--sbdb-file", action="append", default=[], metavar="FILE",
+                    help="a recorded SBDB API answer (JSON) of one of the objects, read instead of the service")
+    tg.add_argument("--window", nargs=2, metavar=("START", "END"), default=None,
+                    help="UTC dates of the encounters searched (default: today to ten years ahead; inside DE421)")
+    tg.add_argument("--lpoints", nargs="+", choices=["L1", "L2"], default=["L1", "L2"])
+    tg.add_argument("--results", default=None, help="run directory (default targets/<designation>)")
+    tg.add_argument("--cores", type=_count(1), default=2)
+    tg.add_argument("--overlay", action="append", default=[], metavar="FILE",
+                    help="a configuration overlay over config/config.yaml applied before the target's own "
+                         "(e.g. tests/config/config.yaml)")
+    tg.set_defaults(func=_cmd_target)
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
     inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
     inf.set_defaults(func=_cmd_info)
@@ -620,7 +650,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
-    if args.command in ("diff", "resume", "config-doc", "flybys", "show"):
+    if args.command in ("diff", "resume", "config-doc", "flybys", "show", "target"):
         try:
             return args.func(args)
         except BrokenPipeError:             # the reader stopped early (| head): not an error of this command

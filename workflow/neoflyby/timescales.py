@@ -46,6 +46,12 @@ def tdb_jd_to_utc_iso(tdb_jd, precision: int = 0):
     return t.utc.isot
 
 
+def tdb_jd_to_tt_jd(tdb_jd) -> float:
+    """TDB Julian date -> TT Julian date (SBDB's epochs are TDB; the catalogue keeps both)."""
+    t = Time(float(tdb_jd), format="jd", scale="tdb")
+    return float(t.tt.jd1 + t.tt.jd2)
+
+
 def tt_jd_to_tdb_jd(tt_jd):
     """TT Julian date(s) -> TDB Julian date(s) (the MPC's epochs are TT)."""
     t = Time(np.asarray(tt_jd, dtype=float), format="jd", scale="tt")

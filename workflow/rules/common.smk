@@ -48,5 +48,11 @@ def propagator_params():
     p = config["propagator"]
     return {"bodies": list(p["bodies"]), "gr": p["gr"], "rtol": p["rtol"]}
 
+NAMED = bool(config["catalog"]["sbdb_objects"])   # named targets: the catalogue is their SBDB solutions
+
 def catalog_input(wildcards):
+    """The files the catalogue is read from: the recorded SBDB answers of named targets, else the MPC file
+    (none in live mode: the service's)."""
+    if NAMED:
+        return list(config["catalog"]["sbdb_answer_files"])
     return [] if LIVE else [config["data"]["catalog_path"]]

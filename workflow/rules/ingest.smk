@@ -13,6 +13,8 @@ rule catalog:
         max_bad_fraction=config["catalog"]["max_bad_fraction"],
         select=config["catalog"]["select"],
         stride=config["catalog"]["stride"],
+        sbdb_objects=config["catalog"]["sbdb_objects"],
+        sbdb_answer_files=config["catalog"]["sbdb_answer_files"],
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],
         retries=config["ingest"]["retries"],
@@ -61,10 +63,13 @@ rule close_approaches_batch:
 rule targets:
     input:
         close_approaches=A("close_approaches"),
+        answers=config["catalog"]["sbdb_answer_files"],    # named targets: their published sizes
     output:
         A("targets"),
     params:
         h_max=config["targets"]["h_max"],
+        named=NAMED,
+        sbdb_answer_files=config["catalog"]["sbdb_answer_files"],
         albedo_default=config["targets"]["albedo_default"],
         source=config["ingest"]["source"],
         cache_dir=config["ingest"]["cache_dir"],
@@ -113,6 +118,8 @@ rule covariances_batch:
     input:
         targets=A("targets"),
         catalog=A("catalog"),
+        # recorded SBDB answers of named targets, when the covariance is SBDB's
+        answers=lambda wc: list(config["catalog"]["sbdb_answer_files"]) if config["covariances"]["source"] == "sbdb" else [],
     output:
         shard("covariances"),
     params:
@@ -120,6 +127,7 @@ rule covariances_batch:
         batch=lambda wc: int(wc.batch),
         n_batches=config["ingest"]["n_batches"],
         settings=config["covariances"],
+        sbdb_answer_files=config["catalog"]["sbdb_answer_files"],
         propagator=propagator_params(),
         cache_dir=config["ingest"]["cache_dir"],
         timeout_s=config["ingest"]["timeout_s"],

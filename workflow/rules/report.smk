@@ -6,9 +6,11 @@ REPORT_INPUTS = ["catalog", "close_approaches", "targets", "covariances", "ephem
                  "departures", "manifolds_png", "candidates", "impulsive_cr3bp", "impulsive_ephemeris",
                  "flyby_catalogue_csv", "per_year_png", "cum_dv_png", "cum_tof_png", "dv_diff_png", "likelihood_csv", "phasing_csv",
                  "agreement_json", "polar", "comparisons_csv", "per_departure_csv", "lt_facts", "refine_figures",
-                 "ground_campaign", "navigation_baseline", "navigation_scenarios", "initial_orbits", "sequences",
-                 "reference_tour", "acquisition", "reachable", "lidar_isr", "lidar_max_range", "mass_summary",
-                 "mass_sensitivity"] + (["cad_crosscheck"] if LIVE else [])
+                 "ground_campaign", "navigation_baseline", "navigation_scenarios"] + \
+                (["initial_orbits", "sequences", "reference_tour", "acquisition", "reachable"]
+                 if config["scope"]["tours"] else []) + \
+                (["lidar_isr", "lidar_max_range", "mass_summary", "mass_sensitivity"] if config["scope"]["mass"] else []) + \
+                (["cad_crosscheck"] if LIVE else [])
 
 
 rule report:

@@ -133,8 +133,16 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
     one synodic track per encounter. Columns: the key, ``reach_km`` (lower bound of the track's distance from
     the cloud, km), ``reach_gap_km`` (the cloud's gap, km), ``reach_ratio`` (their ratio) and ``screened``
     (ratio above ``impulsive.reach.factor`` and the screen on). ``p``: the ``impulsive`` settings; ``threads``:
-    propagation threads of the clouds (the table does not depend on it)."""
+    propagation threads of the clouds (the table does not depend on it). With ``impulsive.reach.enabled``
+    false no cloud is built: the reach columns are NaN (not measured) and no candidate is screened (a run
+    of a few candidates, ``neoflyby target``, where the clouds cost more than the searches they save)."""
     r = p["reach"]
+    if not r.get("enabled", True):      # no clouds, no screen: every candidate is searched (reach not measured)
+        out = cands[KEY].drop_duplicates().copy()
+        for c in ("reach_km", "reach_gap_km", "reach_ratio"):
+            out[c] = np.nan
+        out["screened"] = False
+        return out.sort_values(KEY).reset_index(drop=True)
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     deps = departures.set_index(["lpoint", "departure_index"])
     tracks = {}
@@ -173,8 +181,9 @@ def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, b
     a screened candidate costs nothing - and of each asteroid's, whose costs are alike. Every candidate is in
     exactly one batch; a candidate without a reach row is refused."""
     c = cands.drop(columns=[k for k in REACH_COLS if k in cands.columns]).merge(
-        reach_rows[KEY + REACH_COLS], on=KEY, how="left", validate="one_to_one")
-    missing = c[c["reach_ratio"].isna()]
+        reach_rows[KEY + REACH_COLS], on=KEY, how="left", validate="one_to_one", indicator=True)
+    missing = c[c["_merge"] != "both"]
+    c = c.drop(columns="_merge")
     if len(missing):
         raise KeyError(f"reach table has no row for {len(missing)} candidates, e.g. "
                        f"{tuple(missing.iloc[0][KEY])}")

@@ -115,18 +115,35 @@ def map_to_encounter(ctx, sol: dict, ca_tdb_jd: float) -> np.ndarray:
 
 
 def service_covariances(source: str, targets: pd.DataFrame, ctx, cache_dir, timeout_s: float = 60.0,
-                        session=None, log=None, retries: int = 2) -> tuple[pd.DataFrame, dict]:
+                        session=None, log=None, retries: int = 2, answer_files=(),
+                        fallback=None) -> tuple[pd.DataFrame, dict]:
     """The covariance of every target at each of its encounters from ``source`` (see the module docstring).
-    Returns the covariance rows (the artifact's columns) and the identity of the answers."""
+    ``answer_files``: recorded SBDB answers (``source`` sbdb) read instead of the service. ``fallback``: a
+    function (target rows) -> covariance rows, called for the targets whose answer has no covariance
+    (:class:`.sbdb.NoCovarianceError`; a short-arc or two-body solution): without it such a target is an
+    error. Returns the covariance rows (the artifact's columns, the fallback's rows with their own
+    ``source``) and the identity of the answers (``fallback`` lists the designations it served)."""
+    from .sbdb import NoCovarianceError
     from .stage import COV_COLS
 
-    client = covariance_client(source, cache_dir, timeout_s, session, retries)
-    rows, idents, sols = [], [], {}
+    client = (SbdbClient(cache_dir, timeout_s, session, retries, answer_files=answer_files) if source == "sbdb"
+              else covariance_client(source, cache_dir, timeout_s, session, retries))
+    rows, idents, sols, no_cov = [], [], {}, []
     prog = Progress(log, len(targets), f"{source} covariances") if log is not None else None
     for _, row in targets.iterrows():
         des = row["designation"]
+        if des in no_cov:
+            continue
         if des not in sols:
-            sols[des], ident = service_solution(client, des)
+            try:
+                sols[des], ident = service_solution(client, des)
+            except NoCovarianceError as exc:
+                if fallback is None:
+                    raise
+                if log is not None:
+                    log.info("%s; its covariance is the modelled one (covariances.fallback_modelled)", exc)
+                no_cov.append(des)
+                continue
             idents.append(ident)
         sol = sols[des]
         P = map_to_encounter(ctx, sol, float(row["ca_tdb_jd"]))
@@ -141,19 +158,27 @@ def service_covariances(source: str, targets: pd.DataFrame, ctx, cache_dir, time
             prog.update()
     cols = ["designation", "ca_tdb_jd", "epoch_tdb_jd"] + COV_COLS + ["sigma3_pos_km", "source", "solution_id",
                                                                       "solution_epoch_tdb_jd"]
-    return pd.DataFrame(rows, columns=cols), {"service": source, "queries": len(idents),
-                                              "sha256": sorted(i["sha256"] for i in idents)}
+    out = pd.DataFrame(rows, columns=cols)
+    if no_cov:
+        fb = fallback(targets[targets["designation"].isin(no_cov)])
+        out = pd.concat([out, fb], ignore_index=True) if len(out) else fb.reset_index(drop=True)
+        key = targets[["designation", "ca_tdb_jd"]].reset_index(drop=True).reset_index()
+        out = out.merge(key, on=["designation", "ca_tdb_jd"], how="left").sort_values("index").drop(columns="index")
+        out = out.reset_index(drop=True)
+    return out, {"service": source, "queries": len(idents), "sha256": sorted(i["sha256"] for i in idents),
+                 "fallback_modelled": sorted(no_cov)}
 
 
 def published_sizes(targets: pd.DataFrame, cache_dir, timeout_s: float = 60.0, session=None, retries: int = 2,
-                    log=None) -> tuple[pd.DataFrame, dict]:
+                    log=None, answer_files=()) -> tuple[pd.DataFrame, dict]:
     """Live mode: the targets with JPL SBDB's published geometric albedo and diameter where it has them
     (``albedo_source`` / ``diameter_source`` ``sbdb``); elsewhere the albedo stays the configured default and
     the diameter follows from H and that albedo (``default`` / ``H``). One SBDB answer per asteroid, the same
-    query (and cache entry) as the ``sbdb`` covariance source. Returns the table and counts."""
+    query (and cache entry) as the ``sbdb`` covariance source; with ``answer_files`` (recorded SBDB answers of
+    named targets) those files. Returns the table and counts."""
     from .stage import diameter_m
 
-    client = SbdbClient(cache_dir, timeout_s, session, retries)
+    client = SbdbClient(cache_dir, timeout_s, session, retries, answer_files=answer_files)
     t = targets.copy()
     t["diameter_source"] = "H"
     n_alb = n_diam = 0

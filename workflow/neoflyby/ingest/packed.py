@@ -87,3 +87,36 @@ def unpack_epoch(packed: str) -> tuple[int, int, int]:
     if not 1 <= day <= 31:
         raise PackedFormatError(f"packed epoch {packed!r}: day {day} out of range")
     return year, month, day
+
+
+def pack_number(number: int) -> str:
+    """433 -> '00433', 100345 -> 'A0345', 620000 -> '~0000' (the inverse of :func:`unpack_number`)."""
+    n = int(number)
+    if n < 1:
+        raise PackedFormatError(f"number {number!r} is not a positive minor-planet number")
+    if n < 100000:
+        return f"{n:05d}"
+    if n < 620000:
+        return f"{_B62[n // 10000]}{n % 10000:04d}"
+    k, s = n - 620000, ""
+    for _ in range(4):
+        k, r = divmod(k, 62)
+        s = _B62[r] + s
+    if k:
+        raise PackedFormatError(f"number {number!r} is beyond the packed form's range (15,396,335)")
+    return "~" + s
+
+
+def pack_provisional(designation: str) -> str:
+    """'2011 GA' -> 'K11G00A', '1997 XF11' -> 'J97X11F', '2024 YR4' -> 'K24Y04R' (the inverse of
+    :func:`unpack_provisional` for the usual 'YYYY LL[n]' form; survey designations are not packed here)."""
+    import re
+
+    m = re.fullmatch(r"(\d{4}) ([A-HJ-Y])([A-HJ-Z])(\d*)", str(designation).strip())
+    if not m:
+        raise PackedFormatError(f"provisional designation {designation!r} is not of the form 'YYYY LL[n]'")
+    year, half, second, cyc = int(m[1]), m[2], m[3], int(m[4] or 0)
+    century = {v: k for k, v in _CENTURY.items()}.get(year // 100)
+    if century is None or cyc >= 620:
+        raise PackedFormatError(f"provisional designation {designation!r}: year or cycle count out of range")
+    return f"{century}{year % 100:02d}{half}{_B62[cyc // 10]}{cyc % 10}{second}"

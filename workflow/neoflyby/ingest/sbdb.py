@@ -27,6 +27,11 @@ _ELEMENT_KEYS = {"e": "e", "q": "q", "tp": "tp", "node": "om", "peri": "w", "i":
 _UNITS = {"e": None, "q": "AU", "tp": "d", "node": "deg", "peri": "deg", "i": "deg"}
 
 
+class NoCovarianceError(LiveSourceError):
+    """The answer names one object and its orbit but carries no covariance (a short-arc or a two-body
+    solution): the caller may fall back to the modelled covariance (``covariances.fallback_modelled``)."""
+
+
 def _value(x, unit: str | None):
     if hasattr(x, "to_value"):
         return float(x.to_value(unit)) if unit else float(x.value)
@@ -57,8 +62,8 @@ def solution(d: dict, designation: str = "") -> dict:
     orb = d["orbit"]
     cov = orb.get("covariance")
     if not cov or "data" not in cov:
-        raise LiveSourceError(f"sbdb: no covariance for {designation!r} (asked with cov=mat); its orbit "
-                              f"{orb.get('orbit_id')} has none")
+        raise NoCovarianceError(f"sbdb: no covariance for {designation!r} (asked with cov=mat); its orbit "
+                                f"{orb.get('orbit_id')} has none")
     labels = [str(x) for x in cov["labels"]]
     if labels[:6] != COMETARY:
         raise LiveSourceError(f"sbdb: covariance labels {labels} for {designation!r}; expected {COMETARY} first")
@@ -82,11 +87,20 @@ def solution(d: dict, designation: str = "") -> dict:
 
 
 class SbdbClient:
+    """JPL SBDB answers of named objects: from the verified cache or the service (astroquery), or, for the
+    objects of ``answer_files`` (paths of recorded SBDB API answers, JSON), from those files - offline, each
+    checked to name the object it is read for (:func:`read_answer_file`)."""
+
     SERVICE = "sbdb"
 
-    def __init__(self, cache_dir, timeout_s=60.0, session=None, retries=2):
+    def __init__(self, cache_dir, timeout_s=60.0, session=None, retries=2, answer_files=()):
         self.cache = RawCache(cache_dir, self.SERVICE, timeout_s, session, retries)
         self.timeout_s = timeout_s
+        self.recorded = {}
+        for f in answer_files or ():
+            d, ident = read_answer_file(f)
+            for k in keys_of(d):
+                self.recorded[k] = (d, ident)
 
     def query_payload(self, sstr: str) -> dict:
         from astroquery.jplsbdb import SBDBClass
@@ -101,6 +115,13 @@ class SbdbClient:
         from astroquery.jplsbdb import core as sbdb_core
 
         sstr = match_key(designation)        # SBDB's search string: the number, else the designation
+        if self.recorded:
+            hit = self.recorded.get(sstr.replace(" ", "").upper())
+            if hit is None:
+                raise LiveSourceError(f"sbdb: no recorded answer for {designation!r} among the answer files "
+                                      f"({sorted(i['file'] for _, i in self.recorded.values())}); give its file "
+                                      f"or leave the answer files out to ask the service")
+            return hit
         payload = self.query_payload(sstr)
 
         def transport():
@@ -133,3 +154,48 @@ def physical(d: dict) -> dict:
 
     diam = value("diameter", "km")
     return {"H": value("H"), "diameter_m": None if diam is None else 1000.0 * diam, "albedo": value("albedo")}
+
+
+def object_key(d: dict) -> str:
+    """The object of a parsed answer as a comparable key: its number, else its designation, blanks removed,
+    upper case (``99942``, ``2024YR4``)."""
+    return str(d["object"]["des"]).replace(" ", "").upper()
+
+
+def keys_of(d: dict) -> set[str]:
+    """Every key (:func:`object_key` form) the answer's object is known by: number, principal and alternate
+    designations, name."""
+    o = d["object"]
+    keys = {object_key(d)}
+    alt = o.get("des_alt") or {}
+    for v in (alt.values() if isinstance(alt, dict) else alt):
+        for x in (v if isinstance(v, list) else [v]):
+            keys.add(str(x).replace(" ", "").upper())
+    short = str(o.get("shortname") or "")
+    if short and " " in short and short.split(" ", 1)[0].isdigit():
+        keys.add(short.split(" ", 1)[1].replace(" ", "").upper())          # the name of a numbered object
+    return keys
+
+
+def read_answer_file(path) -> tuple[dict, dict]:
+    """A recorded SBDB API answer (JSON text, as ``sbdb.api`` returns it with ``full-prec``, ``cov=mat``,
+    ``phys-par``) -> (astroquery's parsed answer, identity {service, file, sha256, recorded: True}). Errors
+    (:class:`LiveSourceError`) name the file: missing, not an SBDB answer, no orbit."""
+    import hashlib
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise LiveSourceError(f"sbdb answer file {p}: not found")
+    text = p.read_text()
+    try:
+        d = parse(text, str(p))
+    except LiveSourceError as exc:
+        raise LiveSourceError(f"sbdb answer file {p}: {exc}") from None
+    return d, {"service": "sbdb", "file": str(p), "sha256": hashlib.sha256(text.encode()).hexdigest(),
+               "recorded": True, "cached": False}
+
+
+def answer_names(d: dict, designation: str) -> bool:
+    """True when the parsed answer ``d`` is for the object ``designation`` (number, designation or name)."""
+    return match_key(designation).replace(" ", "").upper() in keys_of(d)

@@ -102,13 +102,14 @@ def close_approaches(catalog: pd.DataFrame, ctx, start_tdb_jd: float, end_tdb_jd
     return out[order], failed
 
 
-def select_targets(ca: pd.DataFrame, h_max: float, albedo_default: float) -> tuple[pd.DataFrame, dict]:
+def select_targets(ca: pd.DataFrame, h_max: float | None, albedo_default: float) -> tuple[pd.DataFrame, dict]:
     """Encounters of asteroids with H <= h_max; diameter from H and albedo.
 
-    Asteroids without H cannot be size-filtered: they are counted and left out.
+    Asteroids without H cannot be size-filtered: they are counted and left out. ``h_max`` None: no size cut
+    (named targets, ``neoflyby target``: the survey's cut does not apply to an object asked for by name).
     """
     no_h = ca["H"].isna()
-    keep = (~no_h) & (ca["H"] <= h_max)
+    keep = (~no_h) & (ca["H"] <= (np.inf if h_max is None else h_max))
     t = ca[keep].copy()
     t["albedo"] = albedo_default
     t["albedo_source"] = "default"

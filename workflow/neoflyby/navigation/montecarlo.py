@@ -382,8 +382,13 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                    x_e - x_t, (P if P.shape[0] == N else np.broadcast_to(P, (N, 12, 12)).copy()).mean(axis=0))
 
 
+SUMMARY_COLS = ("runs", "bplane_sma_3sigma_km", "bplane_smi_3sigma_km", "bplane_angle_deg", "miss_p997_km",
+                "tcm1_dv_median_ms", "tcm2_dv_median_ms", "tcm_total_dv_p997_ms", "tcm1_days_before_median",
+                "tcm2_hours_before_median", "over_budget_share", "rel_err_tcm2_3sigma_km")
+
+
 def summarize(out: Outcome) -> dict:
-    """The contract statistics of one (case, strategy)."""
+    """The contract statistics of one (case, strategy): the keys of :data:`SUMMARY_COLS`."""
     cov = np.cov(out.B.T)
     a, b, ang = bplane.ellipse_3sigma(cov)
     total = out.tcm1_dv + out.tcm2_dv

@@ -194,7 +194,12 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
         out += memo.get(parts, lambda r=r, block=block, post=post: _case_rows(
             r, block, post, pn, strategies, runs, vlim, budget_ms, seed, doppler_days, label, cache))
         prog.update()
-    return pd.DataFrame(out)
+    df = pd.DataFrame(out)
+    if len(df):      # cases none of which is visible have no statistics: the columns are there, empty (NaN)
+        for c in mc.SUMMARY_COLS:
+            if c not in df.columns:
+                df[c] = np.nan
+    return df
 
 
 def _case_rows(r: dict, block, post, pn: dict, strategies, runs, vlim, budget_ms, seed, doppler_days, label,

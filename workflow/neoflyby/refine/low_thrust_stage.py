@@ -155,6 +155,16 @@ def _evaluate(pr, seg, tf, t_enc, ref, p):
     return miss_km, v_kms, float(y[6]), dv
 
 
+# the columns of the suboptimal guess and of the collocation, which a row that failed before them lacks
+_SEG = [f"{k}_seg_{c}" for k in ("sub", "opt") for c in
+        ("t0_days", "t1_days", "T0_x_uN", "T1_x_uN", "T0_y_uN", "T1_y_uN", "T0_z_uN", "T1_z_uN")]
+RESULT_COLS = ("subopt_dv_ms", "subopt_m_final_kg", "subopt_thrust_on_days", "subopt_n_arcs", "subopt_tof_days",
+               "subopt_miss_km", "subopt_iterations", "ipopt_iterations_all", "solve_all_wall_s",
+               "collocation_attempts", "ipopt_iterations", "ipopt_status", "solve_wall_s", "collocation_intervals",
+               "collocation_attempt_used", "bangbang_share", "collocation_miss_km", "trim_iterations", "m_final_kg",
+               "thrust_on_days", "n_arcs", "peak_thrust_un", *_SEG)
+
+
 def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
                     p: dict, pe: dict, seed: int, memo: RowMemo | None = None) -> pd.DataFrame:
     """Low-thrust rows for the feasible impulsive rows of one model. ``memo`` (:class:`neoflyby.rowmemo.RowMemo`)
@@ -173,6 +183,9 @@ def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph
     df = pd.DataFrame(rows)
     if df.empty:
         return df
+    for c in RESULT_COLS:      # a table of failed rows only still has every column (NaN, segments [])
+        if c not in df.columns:
+            df[c] = np.nan
     for c in df.columns:
         if "_seg_" in c:
             df[c] = [v if isinstance(v, list) else [] for v in df[c]]
