@@ -251,3 +251,35 @@ def test_without_the_reach_screen_every_candidate_is_searched_and_nothing_is_mea
     assert len(b) == 3 and not b["screened"].any()
     with pytest.raises(KeyError, match="no row for 1 candidates"):
         stage.cr3bp_batch(cands, r.iloc[:2], 1, 0)
+
+
+@needs_fixtures
+def test_the_live_path_fetches_once_into_the_run_cache_and_the_rules_read_it_offline(tmp_path, monkeypatch):
+    """Without --sbdb-file the answer is asked of SBDB through astroquery (here the recorded answer replayed at
+    astroquery's HTTP call) into the run's verified cache before any rule runs; the catalogue rule's reader
+    then takes it from the cache without another request, and its row is the file-based one."""
+    from astroquery.jplsbdb import SBDBClass
+    from test_live import _astroquery_transport
+
+    seen = _astroquery_transport(monkeypatch, SBDBClass, YR4)
+    objs = target.resolve_answers(["2024 YR4"], [], tmp_path / "cache", 5.0, 0)
+    assert objs == [{"requested": "2024 YR4", "designation": "2024 YR4", "file": None, "solution_id": "JPL 78"}]
+    assert len(seen) == 1 and seen[0]["sstr"] == "2024 YR4" and seen[0]["cov"] == "mat"
+    live_df, prov = named.named_catalog(["2024 YR4"], [], tmp_path / "cache")
+    assert len(seen) == 1 and "url" in prov["objects"][0]
+    file_df, _ = named.named_catalog(["2024 YR4"], [str(YR4)], tmp_path / "other")
+    pd.testing.assert_frame_equal(live_df, file_df)
+
+
+@needs_fixtures
+def test_a_window_without_an_earth_approach_stops_after_the_ingest_with_one_message(tmp_path):
+    """2024 YR4 passes Earth in December 2028 and 2032, not in the first half of 2027: the run stops after the
+    ingest (exit 3) with the message, and nothing past the targets was computed."""
+    r = subprocess.run([sys.executable, "-m", "neoflyby.cli", "target", "2024 YR4", "--sbdb-file", str(YR4),
+                        "--window", "2027-01-01", "2027-06-30", "--results", str(tmp_path / "run"), "--overlay",
+                        str(ROOT / "tests" / "config" / "config.yaml")], capture_output=True, text=True, timeout=600,
+                       cwd=ROOT)
+    assert r.returncode == 3, (r.stdout[-2000:], r.stderr[-2000:])
+    assert ("no close approach below 0.1 au between 2027-01-01 and 2027-06-30 (close_approaches.dist_max_au); "
+            "try another --window") in r.stdout
+    assert not (tmp_path / "run/results/prune").exists()

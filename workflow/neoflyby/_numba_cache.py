@@ -76,9 +76,14 @@ def import_closure(paths) -> list[Path]:
     return sorted(seen)
 
 
+_USES_NUMBA = __import__("re").compile(r"^[ \t]*(import numba|from numba[ .])", __import__("re").M)
+
+
 def compiled_sources() -> list[Path]:
-    """Modules that use numba and, transitively, the package modules they import."""
-    return import_closure(p for p in PKG.rglob("*.py") if "numba" in p.read_text(errors="replace")
+    """Modules that import numba and, transitively, the package modules they import. A module that only
+    names numba (the CLI's version list, a docstring) is not one: before, editing ``cli.py`` purged every
+    cached kernel (found when a target run recompiled its close approaches after a CLI edit)."""
+    return import_closure(p for p in PKG.rglob("*.py") if _USES_NUMBA.search(p.read_text(errors="replace"))
                           and p.resolve() != Path(__file__).resolve())
 
 

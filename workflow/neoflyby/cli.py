@@ -349,6 +349,27 @@ def _live_snakemake(workdir) -> list[int]:
     return pids
 
 
+def clear_stale_run_state(wd, base: list[str]) -> tuple[list, list]:
+    """What a killed run leaves in the run directory ``wd``, removed: the temporary files of writes that never
+    reached their atomic rename (``results/**/.*.tmp``; finished artifacts are never touched) and Snakemake's
+    stale lock (``base + --unlock``, ``base`` the Snakemake command without targets). Call it only when no
+    Snakemake process works in ``wd`` (:func:`_live_snakemake`). Returns (lock files, temporary files);
+    RuntimeError when the unlock fails."""
+    import subprocess
+    from pathlib import Path
+
+    wd = Path(wd)
+    stale = [p for p in (wd / "results").rglob(".*.tmp")] if (wd / "results").is_dir() else []
+    for p in stale:
+        p.unlink(missing_ok=True)
+    locks = list((wd / ".snakemake" / "locks").glob("*")) if (wd / ".snakemake" / "locks").is_dir() else []
+    if locks:
+        r = subprocess.run(base + ["--unlock", "--cores", "1"], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"snakemake --unlock failed: {r.stderr.strip().splitlines()[-1:]}")
+    return locks, stale
+
+
 def _cmd_resume(a) -> int:
     """Resume an interrupted run (SIGINT, SIGKILL, power loss) with one command.
 
@@ -375,15 +396,11 @@ def _cmd_resume(a) -> int:
         base += ["--snakefile", a.snakefile]
     for c in a.configfile or []:
         base += ["--configfile", c]
-    stale = [p for p in (wd / "results").rglob(".*.tmp")] if (wd / "results").is_dir() else []
-    for p in stale:
-        p.unlink(missing_ok=True)
-    locks = list((wd / ".snakemake" / "locks").glob("*")) if (wd / ".snakemake" / "locks").is_dir() else []
-    if locks:
-        r = subprocess.run(base + ["--unlock", "--cores", "1"], capture_output=True, text=True)
-        if r.returncode != 0:
-            print(f"neoflyby resume: snakemake --unlock failed: {r.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
-            return 2
+    try:
+        locks, stale = clear_stale_run_state(wd, base)
+    except RuntimeError as exc:
+        print(f"neoflyby resume: {exc}", file=sys.stderr)
+        return 2
     print(f"neoflyby resume: {len(locks)} stale lock file(s) removed, {len(stale)} unfinished temporary "
           f"file(s) deleted; rerunning incomplete jobs", file=sys.stderr)
     cores = [] if any(x in ("--cores", "-c", "--jobs", "-j", "--profile") for x in extra) else ["--cores", "2"]

@@ -163,9 +163,24 @@ def write_run_config(results: Path, base: dict, ov: dict, provenance: dict) -> P
 
 
 def snakemake(results: Path, cfg_file: Path, cores: int, targets: list[str], log) -> None:
-    """Run the workflow in ``results`` on ``cfg_file`` up to ``targets`` (run-relative paths; none: all)."""
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory", str(results),
-           "--configfile", str(cfg_file), "--cores", str(int(cores)), *targets]
+    """Run the workflow in ``results`` on ``cfg_file`` up to ``targets`` (run-relative paths; none: all).
+
+    An interrupted target run resumes with the same command: a stale lock and unfinished temporary files
+    are cleared first (as ``neoflyby resume`` does) and jobs Snakemake recorded as incomplete rerun; a
+    Snakemake process still working in the directory is an error."""
+    from .cli import _live_snakemake, clear_stale_run_state
+
+    base = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory", str(results),
+            "--configfile", str(cfg_file)]
+    live = _live_snakemake(results)
+    if live:
+        raise TargetError(f"a Snakemake run is still working in {results} (pid {', '.join(map(str, live))}); wait "
+                          f"for it or stop it first")
+    try:
+        clear_stale_run_state(results, base)
+    except RuntimeError as exc:
+        raise TargetError(str(exc)) from None
+    cmd = base + ["--cores", str(int(cores)), "--rerun-incomplete", *targets]
     with open(log, "a") as fh:
         fh.write(f"\n$ {' '.join(cmd)}\n")
         fh.flush()
