@@ -32,11 +32,17 @@ with rule_logging(sm.log[0], "approach") as log:
     tgt = pd.DataFrame({"designation": geo.designation, "ca_tdb_jd": geo.flyby_tdb_jd})
     settings = dict(p.covariances)
     source = settings.pop("source", "modelled")
+    fallback = settings.pop("fallback_modelled", False)
+    ctx_cov = model_context(p.propagator)
+
+    def modelled(rows):
+        return ingest.covariances(rows, cat, ctx_cov, **settings)
+
     if source == "modelled":
-        cov = ingest.covariances(tgt, cat, model_context(p.propagator), **settings)
+        cov = modelled(tgt)
     else:
-        cov, _ = live.service_covariances(source, tgt, model_context(p.propagator), p.cache_dir, p.timeout_s,
-                                          retries=p.retries, log=log)
+        cov, _ = live.service_covariances(source, tgt, ctx_cov, p.cache_dir, p.timeout_s, retries=p.retries, log=log,
+                                          fallback=modelled if fallback else None)
     ctx = nbody.make_context(bodies=[], gr=False)
     tctx = thrust.nbody_ctx([], False, rc["low_isp_s"])
     dirs = ap.fibonacci_sphere(rc["n_directions"])

@@ -283,3 +283,21 @@ def test_a_window_without_an_earth_approach_stops_after_the_ingest_with_one_mess
     assert ("no close approach below 0.1 au between 2027-01-01 and 2027-06-30 (close_approaches.dist_max_au); "
             "try another --window") in r.stdout
     assert not (tmp_path / "run/results/prune").exists()
+
+
+def test_an_object_the_service_does_not_know_is_one_message_naming_the_way_offline(tmp_path, monkeypatch):
+    """SBDB's own answer for an unknown designation (its 'specified object was not found' message), replayed
+    at astroquery's HTTP call: the target command stops before any rule with the service's reason."""
+    from astroquery.jplsbdb import SBDBClass
+    from test_live import _astroquery_transport
+
+    f = tmp_path / "unknown.json"
+    f.write_text(json.dumps({"message": "specified object was not found", "code": "200"}))
+    _astroquery_transport(monkeypatch, SBDBClass, f)
+    with pytest.raises(target.TargetError) as e:
+        target.resolve_answers(["2099 XX"], [], tmp_path / "cache", 5.0, 0)
+    msg = str(e.value)
+    assert msg.startswith("'2099 XX': sbdb does not know object '2099 XX' as one body (specified object was not "
+                          "found)")
+    assert msg.endswith("Offline, give a recorded SBDB answer with --sbdb-file FILE")
+    assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").rglob("*.json"))   # nothing cached
