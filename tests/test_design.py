@@ -477,26 +477,34 @@ def test_ephemeris_selection_keeps_the_cr3bp_feasible_rows_only():
         select_ephemeris(eph.iloc[[1]], cr, 80.0, 150.0)
 
 
+def _constructed_flyby(departure, dv, tof_days: float):
+    """A free-epoch CR3BP Setup (ceiling 30 m/s, 150 days) whose asteroid track passes, on a straight line
+    through the synodic frame, the point the departure reaches ``tof_days`` after the impulse ``dv``
+    (non-dimensional): a flyby that exists by construction."""
+    s0 = departure[stage.ND].to_numpy(dtype=float)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    s = s0.copy()
+    s[3:] += dv
+    P = cr3bp.propagate(s, tof_days / U["T_days"], MU)[:3]
+    w = np.array([3e-4, -2e-4, 1e-4])
+    t = 2460000.0 + np.linspace(-60, 60, 481)
+    return search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
+                        ast_t=t, ast_X=np.ascontiguousarray(P + np.outer(t - 2460000.0, w)),
+                        ast_V=np.ascontiguousarray(np.tile(w, (t.size, 1))), free_epoch=True,
+                        time_scale=U["T_days"], t_dep_fixed=0.0, tof_max=150.0 / U["T_days"],
+                        dv_unit=1e-3 / U["V_kms"], dv_max_ms=30.0, rtol=1e-12, atol=np.full(42, 1e-14), tol=0.1 / L)
+
+
 def test_grid_starts_reach_a_flyby_the_unstable_direction_scan_cannot_start_in(departure):
     """A flyby constructed with a 20 m/s impulse 2.2 rad away from the departure's unstable direction (the
     kind of family the independent search found for 2010 XC15 from L1): the scan along the unstable
     direction converges nowhere within 30 m/s, the grid starts converge, and the polish from them reaches the
     track at no more than the constructed 20 m/s; every grid solution re-propagates to the track within 1 km."""
-    s0 = departure[stage.ND].to_numpy(dtype=float)
     vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
     e, th = dc.angles_of(vdir)
     dv = dc.dv_vector(20e-3 / U["V_kms"], e + 1.1, th + 2.0)
     assert np.degrees(np.arccos(dv @ vdir / np.linalg.norm(dv) / np.linalg.norm(vdir))) > 60
-    s = s0.copy()
-    s[3:] += dv
-    P = cr3bp.propagate(s, 120.0 / U["T_days"], MU)[:3]
-    w = np.array([3e-4, -2e-4, 1e-4])
-    t = 2460000.0 + np.linspace(-60, 60, 481)
-    st = search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
-                      ast_t=t, ast_X=np.ascontiguousarray(P + np.outer(t - 2460000.0, w)),
-                      ast_V=np.ascontiguousarray(np.tile(w, (t.size, 1))), free_epoch=True, time_scale=U["T_days"],
-                      t_dep_fixed=0.0, tof_max=150.0 / U["T_days"], dv_unit=1e-3 / U["V_kms"], dv_max_ms=30.0,
-                      rtol=1e-12, atol=np.full(42, 1e-14), tol=0.1 / L)
+    st = _constructed_flyby(departure, dv, 120.0)
     assert search.one_impulse_min(st, 2.0) is None
     # the corrector's basin in this geometry is a few degrees wide: 400 directions (about 10 deg apart)
     sols, n = search.grid_one_impulse(st, 400, [5, 10, 15, 20, 25, 30], 8)
@@ -513,18 +521,8 @@ def test_closest_on_track_caps_equals_a_fresh_flight_to_each_cap(departure):
     supplement) gives, for each cap on a sample of the longest flight, exactly what a fresh flight to that
     cap with as many samples finds (``closest_on_track``), and the single-cap case is the grid starts' old
     ranking; a shorter cap never finds a closer approach than a longer one, and never one after itself."""
-    s0 = departure[stage.ND].to_numpy(dtype=float)
     vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
-    s = s0.copy()
-    s[3:] += 10e-3 / U["V_kms"] * vdir / np.linalg.norm(vdir)
-    P = cr3bp.propagate(s, 90.0 / U["T_days"], MU)[:3]
-    w = np.array([3e-4, -2e-4, 1e-4])
-    t = 2460000.0 + np.linspace(-60, 60, 481)
-    st = search.Setup(model=models.CR3BP, ctx=models.make_ctx(params=[MU]), t0=0.0, s0=s0, v_unstable=vdir,
-                      ast_t=t, ast_X=np.ascontiguousarray(P + np.outer(t - 2460000.0, w)),
-                      ast_V=np.ascontiguousarray(np.tile(w, (t.size, 1))), free_epoch=True, time_scale=U["T_days"],
-                      t_dep_fixed=0.0, tof_max=150.0 / U["T_days"], dv_unit=1e-3 / U["V_kms"], dv_max_ms=30.0,
-                      rtol=1e-12, atol=np.full(42, 1e-14), tol=0.1 / L)
+    st = _constructed_flyby(departure, 10e-3 / U["V_kms"] * vdir / np.linalg.norm(vdir), 90.0)
     D, T = st.dynamics(st.atol[:6]), st.track()
     n_sc = st.n_sc
     grid = np.linspace(0.0, st.tof_max, n_sc)
