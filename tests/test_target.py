@@ -301,3 +301,18 @@ def test_an_object_the_service_does_not_know_is_one_message_naming_the_way_offli
                           "found)")
     assert msg.endswith("Offline, give a recorded SBDB answer with --sbdb-file FILE")
     assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").rglob("*.json"))   # nothing cached
+
+
+@needs_fixtures
+def test_objects_with_and_without_answer_files_in_one_run(tmp_path, monkeypatch):
+    """Apophis from its recorded file, 2024 YR4 from the service (replayed): one catalogue of both, the
+    service asked once, for 2024 YR4 only."""
+    from astroquery.jplsbdb import SBDBClass
+    from test_live import _astroquery_transport
+
+    seen = _astroquery_transport(monkeypatch, SBDBClass, YR4)
+    objs = target.resolve_answers(["Apophis", "2024 YR4"], [str(APOPHIS)], tmp_path, 5.0, 0)
+    assert [o["designation"] for o in objs] == ["(99942) Apophis", "2024 YR4"] and objs[1]["file"] is None
+    df, _ = named.named_catalog(["Apophis", "2024 YR4"], [str(APOPHIS)], tmp_path)
+    assert list(df["designation"]) == ["(99942) Apophis", "2024 YR4"]
+    assert len(seen) == 1 and seen[0]["sstr"] == "2024 YR4"

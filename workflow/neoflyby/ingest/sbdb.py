@@ -87,9 +87,9 @@ def solution(d: dict, designation: str = "") -> dict:
 
 
 class SbdbClient:
-    """JPL SBDB answers of named objects: from the verified cache or the service (astroquery), or, for the
-    objects of ``answer_files`` (paths of recorded SBDB API answers, JSON), from those files - offline, each
-    checked to name the object it is read for (:func:`read_answer_file`)."""
+    """JPL SBDB answers of named objects: for the objects of ``answer_files`` (paths of recorded SBDB API
+    answers, JSON) from those files, offline; for the others from the verified cache or the service
+    (astroquery). Which object a file answers for is read from the file (:func:`keys_of`)."""
 
     SERVICE = "sbdb"
 
@@ -115,12 +115,8 @@ class SbdbClient:
         from astroquery.jplsbdb import core as sbdb_core
 
         sstr = match_key(designation)        # SBDB's search string: the number, else the designation
-        if self.recorded:
-            hit = self.recorded.get(sstr.replace(" ", "").upper())
-            if hit is None:
-                raise LiveSourceError(f"sbdb: no recorded answer for {designation!r} among the answer files "
-                                      f"({sorted(i['file'] for _, i in self.recorded.values())}); give its file "
-                                      f"or leave the answer files out to ask the service")
+        hit = self.recorded.get(sstr.replace(" ", "").upper())
+        if hit is not None:          # a recorded answer file; an object without one is asked of the service
             return hit
         payload = self.query_payload(sstr)
 
