@@ -236,8 +236,10 @@
     Differs: in run4 (62c7dc7) the heuristic gives 17 (6), the threshold TCM1 17 (5) and the TCM1 prescheduled 20 days
     before detection 18 (5): the timing hardly moves the count, because in 33 of 44 visible cases no TCM2 fits the
     budget at detection whatever TCM1 did (nav_accurate_two_tcm). The pipeline's threshold is the configured 5,000 km
-    (navigation.tcm1_threshold_km), not the study's 1,060 km, which is not in shared/methods; not rerun with it yet.
-  diagnosis: "results/navigation/montecarlo.parquet (strategies tcm1_threshold, tcm1_prescheduled)"
+    (navigation.tcm1_threshold_km), not the study's 1,060 km, which is not in shared/methods. Rerun at 1,060 km (a
+    consistency check: the stage's own Monte Carlo, which at 5,000 km reproduces the run's 17 (5)): 17 (4), TCM1 a
+    median 2.08 rather than 2.48 days before the flyby - the threshold does not produce the study's decline either.
+  diagnosis: "python -m neoflyby.diagnostics.tcm1_threshold --results RUN/results --thresholds-km 1060 (5 min on run4)"
 - key: nav_p997_within_5pct
   study: "02"
   section: "5"
