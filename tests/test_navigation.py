@@ -287,3 +287,18 @@ def test_first_tcm2_candidate_at_detection_sees_no_asteroid_observation(syntheti
     nr = mc.summarize(mc.simulate(m1, "no_relnav", 2000, 5, 1e-9))["bplane_sma_3sigma_km"]
     a_det = mc.summarize(one_det)["bplane_sma_3sigma_km"]
     assert abs(a_det / nr - 1) < 0.10, (a_det, nr)
+
+
+def test_tcm1_threshold_counts_pairs_by_the_reproduction_rule():
+    """The diagnostic's count: accurate (asteroid, L-point) pairs among visible rows, budget-respecting
+    separately; a pair counts once however many of its cases are accurate; invisible rows never count."""
+    import pandas as pd
+
+    from neoflyby.diagnostics.tcm1_threshold import counts
+
+    rows = pd.DataFrame({"designation": ["A", "A", "B", "C", "D"], "lpoint": ["L1", "L1", "L2", "L1", "L1"],
+                         "visible": [True, True, True, True, False],
+                         "bplane_sma_3sigma_km": [50.0, 20.0, 80.0, 150.0, 1.0],
+                         "over_budget_share": [0.5, 0.0, 0.2, 0.0, 0.0]})
+    assert counts(rows, 100.0, 0.1) == (2, 1)
+    assert counts(rows, 60.0, 0.1) == (1, 1) and counts(rows, 100.0, 0.3) == (2, 2)
