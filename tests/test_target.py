@@ -80,6 +80,12 @@ def test_answer_files_for_another_object_are_refused_with_both_names(tmp_path):
         target.resolve_answers(["2024 YR4"], [str(APOPHIS)], tmp_path, 1.0, 0)
     with pytest.raises(target.TargetError, match="not found"):
         target.resolve_answers(["2024 YR4"], [str(tmp_path / "missing.json")], tmp_path, 1.0, 0)
+    twin = tmp_path / "yr4_copy.json"
+    twin.write_text(YR4.read_text())
+    with pytest.raises(target.TargetError, match="are both answers for 2024 YR4; give one per object"):
+        target.resolve_answers(["2024 YR4"], [str(YR4), str(twin)], tmp_path, 1.0, 0)
+    with pytest.raises(LiveSourceError, match="are both for .2024 YR4.; give one per object"):
+        named.named_catalog(["2024 YR4"], [str(YR4), str(twin)], tmp_path)
 
 
 @needs_fixtures

@@ -99,6 +99,9 @@ def resolve_answers(designations: list[str], answer_files: list[str], cache_dir:
             raise TargetError(f"--sbdb-file {f} is the answer for {named.designation_parts(d['object'])['designation']}"
                               f", not for {' or '.join(designations)}; give the file of the object, or the "
                               f"object of the file")
+        if who[0] in by_file:
+            raise TargetError(f"--sbdb-file {by_file[who[0]][0]} and {f} are both answers for {who[0]}; give one "
+                              f"per object")
         by_file[who[0]] = (f, d)
     out = []
     client = None

@@ -100,6 +100,9 @@ class SbdbClient:
         for f in answer_files or ():
             d, ident = read_answer_file(f)
             for k in keys_of(d):
+                if k in self.recorded and self.recorded[k][1]["file"] != ident["file"]:
+                    raise LiveSourceError(f"sbdb answer files {self.recorded[k][1]['file']} and {ident['file']} "
+                                          f"are both for {d['object'].get('fullname') or k}; give one per object")
                 self.recorded[k] = (d, ident)
 
     def query_payload(self, sstr: str) -> dict:
