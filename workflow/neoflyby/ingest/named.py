@@ -6,7 +6,7 @@ as it reads the MPC catalogue.
 Each answer comes from the service through astroquery (``ingest.source: live``; cached and checksum-verified,
 :mod:`.raw_cache`) or from a recorded answer file (``catalog.sbdb_answer_files``, offline). A row holds the
 osculating elements of the orbit solution at its epoch (SBDB's ``epoch``: TDB Julian date; heliocentric
-ecliptic J2000 elements, degrees and au), H from the physical parameters (``phys_par``; else the orbit's),
+ecliptic J2000 elements, degrees and au), H from the physical parameters (``phys_par``),
 the fit's observation count, arc and normalised RMS (the modelled covariance's inputs when the answer has no
 covariance) and, as provenance, the solution id. SBDB epochs are TDB; ``epoch_tt_jd`` is converted from it
 (TT - TDB < 2 ms).
@@ -17,17 +17,13 @@ the object's name: the chain's orbit propagation and size estimate need all thre
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pandas as pd
 
-from .cad import match_key
+from .mpc import GAUSS_K_DEG_DAY      # the MPC parser's Kepler check uses the same constant
 from .packed import PackedFormatError, pack_number, pack_provisional
 from .raw_cache import LiveSourceError
 from .sbdb import SbdbClient, _value, answer_names
-
-GAUSS_K_DEG_DAY = math.degrees(0.01720209895)   # Gaussian gravitational constant, deg/day
 
 
 def designation_parts(obj: dict) -> dict:
@@ -134,4 +130,4 @@ def named_catalog(objects: list[str], answer_files: list[str], cache_dir, timeou
     return df, {"service": "sbdb", "objects": idents}
 
 
-__all__ = ["catalog_record", "designation_parts", "match_key", "named_catalog"]
+__all__ = ["catalog_record", "designation_parts", "named_catalog"]
