@@ -240,17 +240,15 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
 
 def options_table(results: Path, designations: list[str]) -> tuple[str, list[str], int]:
     """(the options table, notes, feasible rows) of the named objects in a finished target run."""
-    from .cli import _text_table
+    from .cli import _TABLE_COLS, _text_table
     from .flyby_catalogue import view
 
     notes: list[str] = []
     df = view.flyby_rows(results / "results", notes=notes)
     df = df[df["designation"].isin(designations)].reset_index(drop=True)
-    cols = [("designation", "asteroid", "{}"), ("encounter_utc", "encounter (UTC)", "{:.16}"),
-            ("lpoint", "L", "{}"), ("departure_index", "dep", "{:d}"), ("departure_utc", "departure (UTC)", "{:.10}"),
-            ("model", "model", "{}"), ("dv_ms", "dV m/s", "{:.1f}"), ("tof_days", "TOF d", "{:.1f}"),
-            ("v_flyby_kms", "v km/s", "{:.2f}"), ("quasi_impulsive_dv_ms", "QI m/s", "{:.1f}"),
-            ("low_thrust_dv_ms", "LT m/s", "{:.1f}"), ("navigation", "navigation", "{}")]
+    # neoflyby flybys' columns, with the departure date after the departure point
+    k = [c for c, _, _ in _TABLE_COLS].index("departure_index") + 1
+    cols = _TABLE_COLS[:k] + [("departure_utc", "departure (UTC)", "{:.10}")] + _TABLE_COLS[k:]
     return (_text_table(df, cols) if len(df) else ""), notes, int(len(df))
 
 
