@@ -41,8 +41,7 @@ with rule_logging(sm.log[0], f"{mode} batch {sm.params.batch}") as log:
             frames.append(oc)
             log.info("%s: outcomes %s", name, oc["outcome"].value_counts().to_dict())
     out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["designation", "ca_tdb_jd", "lpoint", "case", "strategy"] if mode == "baseline"
-        else ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome"])
+        columns=ns.BASELINE_EMPTY_COLS if mode == "baseline" else ns.SCENARIO_EMPTY_COLS)
     log.info(memo.summary())
     if mode == "baseline" and len(out):
         for (st,), g in out[out["visible"].astype(bool)].groupby(["strategy"]):

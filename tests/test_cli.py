@@ -112,3 +112,105 @@ def test_diff_refuses_what_is_not_a_run_with_exit_2(tmp_path, capsys):
     other = tmp_path / "other"
     _write_run(other, pd.DataFrame({"designation": ["a"], "x": [1.0], "sim_wall_s": [99.0]}))
     assert main(["diff", str(run), str(other)]) == 0
+
+
+J2000_UTC = "2000-01-01T11:58:55.816"     # J2000.0 = TDB JD 2451545.0 (TT - UTC = 64.184 s; TDB - TT < 2 ms)
+
+
+def test_negative_numbers_in_scientific_notation_and_iso_utc_epochs(capsys):
+    """A state with -2.6e7 parses (argparse alone reads it as an option), and an ISO UTC epoch is the same
+    instant as its TDB Julian date: J2000.0's UTC calendar time against JD 2451545.0, to 2 ms (TDB - TT)."""
+    st = ["-2.6e7", "1.45e8", "0", "-29.8", "-5.3", "0"]
+    assert main(["propagate", "--state", *st, "--epoch-tdb-jd", "2451545.0", "--to", "2451555.0"]) == 0
+    by_jd = json.loads(capsys.readouterr().out)
+    assert main(["propagate", "--state", *st, "--epoch", J2000_UTC, "--to", "2451555.0", "--scale", "tdb"]) == 0
+    assert "not a valid" not in capsys.readouterr().err
+    assert main(["propagate", "--state", *st, "--epoch", J2000_UTC, "--to", "2451555.0"]) == 0
+    by_utc = json.loads(capsys.readouterr().out)
+    assert abs(by_utc["from_epoch_tdb_jd"] - 2451545.0) * 86400 < 2e-3
+    assert np.allclose(by_utc["state"], by_jd["state"], rtol=0, atol=1e-3 * 30)   # km; 30 km/s x 1 ms
+    assert by_jd["state"][0] < 0 and by_jd["units"]["state"].startswith("km")
+    assert by_utc["from_epoch_utc"].startswith("2000-01-01T11:58:55.8")
+    # a UTC Julian date differs from the TDB one by 64.184 s
+    assert main(["propagate", "--state", *st, "--epoch", "2451545.0", "--to", "2451555.0", "--scale", "utc"]) == 0
+    assert abs((json.loads(capsys.readouterr().out)["from_epoch_tdb_jd"] - 2451545.0) * 86400 - 64.184) < 2e-3
+
+
+CONVENTION_CASES = [
+    (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch", "tomorrow", "--to", "2451546"], "--epoch"),
+    (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch", "2029-13-01", "--to", "2451546"],
+     "not a valid calendar date"),
+    (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch", "2060-01-01", "--to", "2451546"],
+     "outside the DE421"),
+    (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch-tdb-jd", "2451545", "--to", "2451546",
+      "--scale", "utc"], "--epoch-tdb-jd"),
+    (["show", "  "], "empty name"),
+    (["flybys", "--asteroid", ""], "empty name"),
+]
+
+
+def test_convention_refusals_are_one_line(capsys):
+    for argv, text in CONVENTION_CASES:
+        try:
+            rc = main(argv)
+        except SystemExit as exc:
+            rc = exc.code
+        cap = capsys.readouterr()
+        lines = [ln for ln in cap.err.splitlines() if ln.strip()]
+        assert rc == 2 and not cap.out and len(lines) == 1 and text in lines[0], (argv, cap.err)
+
+
+def _walk(parser, prog="neoflyby"):
+    import argparse
+
+    yield prog, parser
+    for act in parser._actions:
+        if isinstance(act, argparse._SubParsersAction):
+            for name, sub in act.choices.items():
+                yield from _walk(sub, f"{prog} {name}")
+
+
+def test_every_option_has_help_and_shows_its_default():
+    """Every option of every command has help text; a non-trivial default is shown in it."""
+    from neoflyby.cli import build_parser
+
+    missing = []
+    for prog, parser in _walk(build_parser()):
+        for act in parser._actions:
+            if act.option_strings and not (act.help or "").strip():
+                missing.append(f"{prog} {'/'.join(act.option_strings)}")
+        text = " ".join(parser.format_help().split())
+        assert "``" not in parser.format_help().splitlines()[0], prog
+        if prog == "neoflyby navigate":
+            assert "(default: 1000)" in text and "(default: results)" in text
+    assert not missing, missing
+    assert build_parser().description == "neoflyby command line: thin wrappers over the package."
+
+
+def test_version_and_diagnose_listing(capsys):
+    import pkgutil
+
+    from neoflyby import __version__, diagnostics
+
+    try:
+        main(["--version"])
+    except SystemExit as exc:
+        assert exc.code == 0
+    assert capsys.readouterr().out.strip() == f"neoflyby {__version__}"
+    assert main(["diagnose"]) == 0
+    listed = [ln.split()[0] for ln in capsys.readouterr().out.splitlines() if ln.strip()]
+    mods = sorted(m.name for m in pkgutil.iter_modules(diagnostics.__path__) if not m.name.startswith("_"))
+    assert listed == mods and len(mods) >= 17
+    assert main(["diagnose", "no_such_diagnosis"]) == 2
+    assert "known: cad_crosscheck" in capsys.readouterr().err
+    # a diagnosis runs with its own arguments; --help exits 0 and names the command
+    assert main(["diagnose", "ranging_reach", "--help"]) == 0
+    assert capsys.readouterr().out.startswith("usage: neoflyby diagnose ranging_reach")
+
+
+def test_resume_refuses_a_directory_without_the_project(tmp_path, capsys):
+    assert main(["resume", "--directory", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(tmp_path) in err[0] and "no Snakefile" in err[0]
+    assert main(["resume", "--directory", str(tmp_path / "nope")]) == 2
+    assert "no such directory" in capsys.readouterr().err

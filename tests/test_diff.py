@@ -50,10 +50,14 @@ def pair(tmp_path):
 
 def test_identical_runs_pass(pair, capsys, tmp_path):
     a, b, _ = pair
-    assert _run(a, b, "--json", tmp_path / "r.json") == 0
+    assert _run(a, b, "--report", tmp_path / "r.json") == 0
     rep = json.loads((tmp_path / "r.json").read_text())
     assert rep["ok"] and len(rep["artifacts"]) == 2
     assert "WITHIN TOLERANCE" in capsys.readouterr().out
+    # --json: the same report on stdout, instead of the text (as --json means in every command)
+    assert _run(a, b, "--json") == 0
+    out = capsys.readouterr().out
+    assert "WITHIN TOLERANCE" not in out and json.loads(out)["ok"] is True
 
 
 def test_change_within_and_beyond_tolerance(pair, tmp_path, capsys):
@@ -66,7 +70,7 @@ def test_change_within_and_beyond_tolerance(pair, tmp_path, capsys):
     assert _run(a, b, "--tolerances", tol) == 0
     d2.loc[2, "dv_total_ms"] += 0.5
     _write(b, d2)
-    assert _run(a, b, "--tolerances", tol, "--json", tmp_path / "r.json") == 1
+    assert _run(a, b, "--tolerances", tol, "--report", tmp_path / "r.json") == 1
     out = capsys.readouterr().out
     assert "dv_total_ms: 1 row(s) beyond abs 0.01" in out
     rep = json.loads((tmp_path / "r.json").read_text())
@@ -154,7 +158,7 @@ def test_rows_in_another_order_are_paired_by_key_and_a_change_is_found_at_its_ke
     d2.loc[i, "miss_km"] += 1.0
     d2.at[(i + 1) % len(d2), "imp_t_days"] = [0.1, 0.2]          # ragged: a list of another length
     _write(b, d2)
-    assert _run(a, b, "--json", tmp_path / "r.json") == 1
+    assert _run(a, b, "--report", tmp_path / "r.json") == 1
     rep = json.loads((tmp_path / "r.json").read_text())
     art = [r for r in rep["artifacts"] if r["artifact"] == "impulsive/cr3bp.parquet"][0]
     vals = {v["column"]: v for v in art["values"]}

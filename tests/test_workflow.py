@@ -426,7 +426,7 @@ def test_artifacts_match_the_committed_expected_summary(run):
     wd, _, _ = run
     exp = ROOT / "tests" / "expected"
     r = subprocess.run([sys.executable, "-m", "neoflyby.cli", "diff", str(wd / "results"), str(exp / "summary.json"),
-                        "--tolerances", str(exp / "tolerances.yaml"), "--json", str(wd / "diff.json")],
+                        "--tolerances", str(exp / "tolerances.yaml"), "--report", str(wd / "diff.json")],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
 
@@ -536,6 +536,7 @@ def test_query_commands_answer_from_the_finished_run(run, capsys, tmp_path):
     assert cli.main(["flybys", "--results", str(res), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["n"] == feas > 0
+    assert out["units"]["dv_ms"] == "m/s" and out["units"]["ca_tdb_jd"] == "TDB Julian date"
     rows = out["rows"]
     assert {r["model"] for r in rows} <= {"cr3bp", "ephemeris"} and all(r["navigation"] for r in rows)
     cheap = min(r["dv_ms"] for r in rows)
@@ -546,7 +547,7 @@ def test_query_commands_answer_from_the_finished_run(run, capsys, tmp_path):
     assert cli.main(["show", des, "--results", str(res), "--json"]) == 0
     shown = json.loads(capsys.readouterr().out)
     assert shown["designation"] == des and len(shown["flybys"]) == sum(r["designation"] == des for r in rows)
-    assert shown["encounters"]
+    assert shown["encounters"] and shown["units"]["ca_dist_au"] == "au" and shown["units"]["v_rel_kms"] == "km/s"
     assert cli.main(["show", "1999 NOPE", "--results", str(res)]) == 2
     assert "not a target" in capsys.readouterr().err
     assert cli.main(["flybys", "--results", str(tmp_path / "none")]) == 2

@@ -376,3 +376,30 @@ def units(name: str) -> dict:
         return dict(get(name).units)
     except UnknownArtifact:
         return {}
+
+
+# the project's column-name convention (DESIGN.md): a suffix names the unit
+_SUFFIX_UNITS = (("_tdb_jd", "TDB Julian date"), ("_tt_jd", "TT Julian date"), ("_utc", "UTC ISO 8601"),
+                 ("_kms", "km/s"), ("_ms", "m/s"), ("_mms", "mm/s"), ("_km", "km"), ("_au", "au"), ("_m", "m"),
+                 ("_days", "day"), ("_h", "hour"), ("_s", "s"), ("_deg", "deg"), ("_rad", "rad"), ("_kg", "kg"),
+                 ("_mag", "mag"))
+_NAMED_UNITS = {"H": "mag (absolute magnitude)", "G": "slope parameter (dimensionless)", "year": "UTC year",
+                "vlim": "mag (limiting)", "visible_h": "hour"}
+
+
+def units_by_suffix(columns) -> dict:
+    """{column: unit} for the columns whose name carries a unit by the project's suffix convention (``_ms``
+    m/s, ``_kms`` km/s, ``_km``, ``_au``, ``_days``, ``_tdb_jd`` ...) or is a known dimensioned name (``H``);
+    columns without one (counts, flags, names) are left out. For rows that are not one registered artifact
+    (the CLI's joined flyby rows), where :func:`units` has no entry."""
+    out = {}
+    for c in columns:
+        c = str(c)
+        if c in _NAMED_UNITS:
+            out[c] = _NAMED_UNITS[c]
+            continue
+        for suf, unit in _SUFFIX_UNITS:
+            if c.endswith(suf):
+                out[c] = unit
+                break
+    return out

@@ -1,13 +1,16 @@
-"""``neoflyby`` command line: thin wrappers over the package.
+"""neoflyby command line: thin wrappers over the package.
 
-States are heliocentric ECLIPJ2000, km and km/s; epochs TDB Julian dates.
-Output is strict JSON on stdout (RFC 8259: a value that is not a finite
-number is written as ``null`` and named under ``"non_finite"``). Every
-argument is checked before any computation (finite numbers, epochs inside
-DE421's coverage, a > 0 and 0 <= e < 1 for MOID, positive counts); every
-failure is one line on stderr naming the argument, exit code 2 (``diff``:
-0 same, 1 different, 2 error). ``NEOFLYBY_DEBUG=1`` adds the traceback of an
-unexpected error.
+States are heliocentric ECLIPJ2000, km and km/s. Epochs are ISO UTC calendar
+dates or Julian dates (``propagate --scale`` says which time scale; a Julian
+date is TDB unless told otherwise). ``--json`` means the same in every
+command: machine-readable output on stdout, strict JSON (RFC 8259: a value
+that is not a finite number is written as ``null`` and named under
+``"non_finite"``) with a ``"units"`` entry naming the unit of every
+dimensioned field. Every argument is checked before any computation (finite
+numbers, epochs inside DE421's coverage, a > 0 and 0 <= e < 1 for MOID,
+positive counts, non-empty names); every failure is one line on stderr
+naming the argument, exit code 2 (``diff``: 0 same, 1 different, 2 error).
+``NEOFLYBY_DEBUG=1`` adds the traceback of an unexpected error.
 """
 
 from __future__ import annotations
@@ -16,19 +19,53 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
+
+from pathlib import Path
 
 import numpy as np
 
 SUN_RADIUS_KM = 695_700.0
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """Help text with each option's default appended (``(default: X)``), unless the default is None, False or
+    an empty list (nothing to show) or the help already says it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if (action.option_strings and d not in (None, False, [], argparse.SUPPRESS) and "default" not in text
+                and not isinstance(action, (argparse._HelpAction, argparse._VersionAction))):
+            shown = " ".join(map(str, d)) if isinstance(d, (list, tuple)) else d
+            text = f"{text} (default: {shown})" if text else f"(default: {shown})"
+        return text
+
+
+# a negative number, also in scientific notation (-2.6e7, -.5, -1E-3): a value, never an option
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse, with every usage error as one line on stderr and exit code 2."""
+    """argparse, with every usage error as one line on stderr and exit code 2, defaults shown in the help, and
+    negative numbers in scientific notation read as values (argparse's own pattern knows only -1 and -1.5)."""
+
+    def __init__(self, *args, **kw):
+        kw.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):
         sys.stderr.write(f"{self.prog}: {message}\n")
         sys.exit(2)
+
+
+def _name(text: str) -> str:
+    """A designation, name or number: non-empty after stripping (an empty name would match every asteroid)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty name; give a designation, name or number (e.g. 'Apophis')")
+    return text.strip()
 
 
 def _finite(text: str) -> float:
@@ -62,13 +99,47 @@ def _count(minimum: int):
 
 def _epoch(text: str) -> float:
     """A TDB Julian date inside DE421's coverage (the perturbers are evaluated there; no extrapolation)."""
+    return epoch_tdb_jd(text, "tdb")
+
+
+def epoch_tdb_jd(text: str, scale: str | None) -> float:
+    """TDB Julian date of an epoch given as a Julian date (``2462240.4``) or an ISO calendar date
+    (``2029-04-13``, ``2029-04-13T21:46``, ``2029-04-13T21:46:30.5``) in the time scale ``scale`` ('utc' or
+    'tdb'; None: UTC for a calendar date, TDB for a Julian date). It must lie inside DE421's coverage.
+    ArgumentTypeError (one line) otherwise."""
+    from . import timescales as ts
     from .ephem import de421
 
-    v = _finite(text)
+    text = text.strip()
+    try:
+        jd = float(text)
+    except ValueError:
+        jd = None
+    if jd is not None:
+        if not math.isfinite(jd):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        v = jd if (scale or "tdb") == "tdb" else float(ts.utc_jd_to_tdb_jd(jd))
+    else:
+        if not re.fullmatch(r"\d{4}-\d{2}-\d{2}([T ]\d{2}:\d{2}(:\d{2}(\.\d*)?)?)?", text):
+            raise argparse.ArgumentTypeError(f"{text!r} is neither a Julian date nor an ISO date "
+                                             f"(YYYY-MM-DD[THH:MM[:SS]])")
+        try:
+            v = float(ts.iso_to_tdb_jd(text, scale or "utc"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a valid calendar date or time") from None
     lo, hi = de421.coverage_tdb_jd()
     if not lo <= v <= hi:
-        raise argparse.ArgumentTypeError(f"{text} is outside the DE421 ephemeris (TDB JD {lo:.1f} to {hi:.1f})")
+        raise argparse.ArgumentTypeError(f"{text} is outside the DE421 ephemeris (TDB JD {lo:.1f} to {hi:.1f}, "
+                                         f"{ts.tdb_jd_to_utc_iso(lo)[:10]} to {ts.tdb_jd_to_utc_iso(hi)[:10]} UTC)")
     return v
+
+
+class _EpochText(argparse.Action):
+    """Keeps an epoch's text and the option it came by (``--epoch-tdb-jd`` fixes the TDB scale) for
+    :func:`epoch_tdb_jd` after parsing, when ``--scale`` is known."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, (values, option_string))
 
 
 def _vlim(text: str) -> float:
@@ -106,17 +177,36 @@ def dump_json(out: dict, stream) -> None:
     stream.write("\n")
 
 
+def _resolve_epoch(given, scale: str | None, name: str) -> float:
+    text, opt = given
+    if opt and opt.endswith("-tdb-jd"):
+        if scale == "utc":
+            raise ValueError(f"{opt}: a TDB Julian date by its name; with --scale utc use {name} instead")
+        scale = "tdb"
+    try:
+        return epoch_tdb_jd(text, scale)
+    except argparse.ArgumentTypeError as exc:
+        raise ValueError(f"{opt or name}: {exc}") from None
+
+
 def _cmd_propagate(a) -> dict:
     from . import timescales as ts
     from .dynamics import nbody
 
+    t0_jd = _resolve_epoch(a.epoch, a.scale, "--epoch")
+    t1_jd = _resolve_epoch(a.to, a.scale, "--to")
     r = float(np.linalg.norm(a.state[:3]))
     if r <= SUN_RADIUS_KM:
         raise ValueError(f"--state: heliocentric distance {r:.0f} km is inside the Sun (radius {SUN_RADIUS_KM:.0f} km)")
     ctx = nbody.make_context(bodies=a.bodies, gr=not a.no_gr)
-    t0, t1 = float(ts.jd_to_et(a.epoch_tdb_jd)), float(ts.jd_to_et(a.to_tdb_jd))
-    out = {"epoch_tdb_jd": a.to_tdb_jd, "frame": "ECLIPJ2000", "center": "Sun", "units": "km, km/s",
-           "bodies": list(a.bodies), "gr": not a.no_gr}
+    t0, t1 = float(ts.jd_to_et(t0_jd)), float(ts.jd_to_et(t1_jd))
+    out = {"epoch_tdb_jd": t1_jd, "epoch_utc": ts.tdb_jd_to_utc_iso(t1_jd, precision=3),
+           "from_epoch_tdb_jd": t0_jd, "from_epoch_utc": ts.tdb_jd_to_utc_iso(t0_jd, precision=3),
+           "frame": "ECLIPJ2000", "center": "Sun", "bodies": list(a.bodies), "gr": not a.no_gr,
+           "units": {"state": "km (x, y, z), km/s (vx, vy, vz)", "epoch_tdb_jd": "TDB Julian date",
+                     "from_epoch_tdb_jd": "TDB Julian date", "epoch_utc": "UTC ISO 8601",
+                     "from_epoch_utc": "UTC ISO 8601", "stm": "d(state at epoch)/d(state at from_epoch), "
+                                                          "km, km/s, s"}}
     if a.stm:
         s, phi = nbody.propagate_state(ctx, t0, a.state, t1, rtol=a.rtol, stm=True)
         out["stm"] = phi.tolist()
@@ -150,6 +240,7 @@ def _cmd_info(a) -> dict:
         "data_sources": {"ingest.source": cfg["ingest"]["source"], "catalog_path": cfg["data"]["catalog_path"],
                          "cache_dir": cfg["ingest"]["cache_dir"],
                          "live_services": ["mpc NEA.txt", "cneos cad.api", "jpl sbdb.api", "jpl horizons.api"]},
+        "units": {"ephemeris.coverage_tdb_jd": "TDB Julian date", "ephemeris.coverage_utc": "UTC ISO 8601"},
     }
 
 
@@ -173,7 +264,11 @@ def _cmd_halo(a) -> dict:
     return {"lpoint": a.lpoint, "family": h.family, "mu": mu, "frame": "Sun-EMB synodic, non-dimensional",
             "state0": [float(x) for x in h.state0], "period_nd": h.period, "period_days": h.period * u["T_days"],
             "extents_km": [float(x) for x in h.extents_nd * L], "jacobi": h.jacobi,
-            "stability_index": h.stability_index, "closure_err": h.closure_err}
+            "stability_index": h.stability_index, "closure_err": h.closure_err,
+            "units": {"state0": "non-dimensional synodic (length: cr3bp.length_unit_km, time: period / 2 pi)",
+                      "period_nd": "non-dimensional time", "period_days": "day", "extents_km": "km",
+                      "jacobi": "non-dimensional", "stability_index": "dimensionless",
+                      "closure_err": "non-dimensional synodic state"}}
 
 
 def _cmd_moid(a) -> dict:
@@ -184,7 +279,9 @@ def _cmd_moid(a) -> dict:
             raise ValueError(f"--elements (orbit {k}): expected a > 0 au, 0 <= e < 1 and 0 <= i <= 180 deg, got "
                              f"a = {sa:g}, e = {e:g}, i = {i:g}")
     d, flag = moid(a.elements[0], a.elements[1], degrees=True)
-    return {"moid_au": d, "moid_flag": flag, "elements": a.elements, "units": "a in au, angles in deg"}
+    return {"moid_au": d, "moid_flag": flag, "elements": a.elements,
+            "units": {"moid_au": "au", "elements": "a (au), e, i, node, argument of perihelion (deg, ecliptic "
+                                                   "J2000)"}}
 
 
 def _cmd_design(a) -> dict:
@@ -245,7 +342,6 @@ def _cmd_design(a) -> dict:
 
 def _cmd_navigate(a) -> dict:
     """B-plane statistics of one (asteroid, L-point, departure point) from a pipeline run's artifacts."""
-    from pathlib import Path
 
     import pandas as pd
 
@@ -296,8 +392,6 @@ def _cmd_navigate(a) -> dict:
 
 def _cmd_diff(a) -> int:
     """Compare two runs (results directories or summary JSONs); 0 within tolerance, 1 not, 2 on error."""
-    from pathlib import Path
-
     from . import diff as df
 
     try:
@@ -314,22 +408,74 @@ def _cmd_diff(a) -> int:
             return 0
         if a.run_b is None:
             raise df.DiffError("give RUN_B (or --write-summary FILE)")
+        if a.report and Path(a.report).is_dir():
+            raise df.DiffError(f"--report {a.report}: is a directory; give a file name (e.g. {a.report}/diff.json)")
         tol = df.Tolerances.load(a.tolerances)
         rep = df.compare(df.load_side(a.run_a), df.load_side(a.run_b), tol, a.strict_provenance)
     except df.DiffError as exc:
         print(f"neoflyby diff: {exc}", file=sys.stderr)
         return 2
-    print(df.render(rep))
     if a.json:
+        dump_json(json.loads(json.dumps(rep, default=str)), sys.stdout)
+    else:
+        print(df.render(rep))
+    if a.report:
         from .io import write_text_atomic
 
-        write_text_atomic(a.json, json.dumps(rep, indent=1, default=str))
+        write_text_atomic(a.report, json.dumps(rep, indent=1, default=str))
     return 0 if rep["ok"] else 1
+
+
+def diagnoses() -> dict:
+    """{name: first line of its docstring} of the modules of :mod:`neoflyby.diagnostics`, read from the source
+    (nothing is imported, so listing is instant)."""
+    import ast
+    import pkgutil
+
+    from . import diagnostics
+
+    out = {}
+    for m in sorted(pkgutil.iter_modules(diagnostics.__path__), key=lambda m: m.name):
+        if m.name.startswith("_"):
+            continue
+        src = Path(diagnostics.__path__[0]) / f"{m.name}.py"
+        doc = ast.get_docstring(ast.parse(src.read_text(encoding="utf-8"))) or ""
+        out[m.name] = " ".join(doc.split("\n\n")[0].split()).replace("``", "")
+    return out
+
+
+def _cmd_diagnose(a) -> int:
+    """List the diagnoses, or run one: ``neoflyby diagnose NAME ARGS...`` is ``python -m
+    neoflyby.diagnostics.NAME ARGS...`` (its ``main(argv)``; exit code passed on)."""
+    import importlib
+
+    known = diagnoses()
+    if a.name is None:
+        w = max(map(len, known))
+        for name, line in known.items():
+            print(f"{name.ljust(w)}  {line}")
+        print(f"\n{len(known)} diagnoses; run one with 'neoflyby diagnose NAME [ARGS]' ('NAME --help' for its "
+              f"arguments)", file=sys.stderr)
+        return 0
+    if a.name not in known:
+        print(f"neoflyby diagnose: no diagnosis {a.name!r}; known: {', '.join(known)}", file=sys.stderr)
+        return 2
+    mod = importlib.import_module(f"{__package__}.diagnostics.{a.name}")
+    args = list(a.args)
+    if args and args[0] == "--":
+        args = args[1:]
+    argv0, sys.argv[0] = sys.argv[0], f"neoflyby diagnose {a.name}"    # argparse's prog in its usage lines
+    try:
+        rc = mod.main(args)
+    except SystemExit as exc:           # argparse's --help and usage errors inside the diagnosis
+        rc = exc.code
+    finally:
+        sys.argv[0] = argv0
+    return int(rc or 0) if not isinstance(rc, str) else 2
 
 
 def _live_snakemake(workdir) -> list[int]:
     """PIDs of running Snakemake processes working in ``workdir`` (Linux /proc: cwd or --directory)."""
-    from pathlib import Path
 
     wd = Path(workdir).resolve()
     pids = []
@@ -356,7 +502,6 @@ def clear_stale_run_state(wd, base: list[str]) -> tuple[list, list]:
     Snakemake process works in ``wd`` (:func:`_live_snakemake`). Returns (lock files, temporary files);
     RuntimeError when the unlock fails."""
     import subprocess
-    from pathlib import Path
 
     wd = Path(wd)
     stale = [p for p in (wd / "results").rglob(".*.tmp")] if (wd / "results").is_dir() else []
@@ -370,6 +515,9 @@ def clear_stale_run_state(wd, base: list[str]) -> tuple[list, list]:
     return locks, stale
 
 
+SNAKEFILES = ("Snakefile", "workflow/Snakefile", "snakefile", "workflow/snakefile")   # Snakemake's search
+
+
 def _cmd_resume(a) -> int:
     """Resume an interrupted run (SIGINT, SIGKILL, power loss) with one command.
 
@@ -380,12 +528,19 @@ def _cmd_resume(a) -> int:
     with ``--rerun-incomplete`` - every job Snakemake recorded as started but
     not finished runs again, everything finished is kept."""
     import subprocess
-    from pathlib import Path
 
     extra = list(a.snakemake_args)
     if extra and extra[0] == "--":
         extra = extra[1:]
     wd = Path(a.directory).resolve()
+    if not wd.is_dir():
+        print(f"neoflyby resume: --directory {a.directory}: no such directory", file=sys.stderr)
+        return 2
+    if not a.snakefile and not any((wd / f).is_file() for f in SNAKEFILES):
+        print(f"neoflyby resume: {wd} holds no Snakefile ({' or '.join(SNAKEFILES)}): not a neoflyby run "
+              f"directory; give the run's directory with --directory, or its Snakefile with --snakefile",
+              file=sys.stderr)
+        return 2
     live = _live_snakemake(wd)
     if live:
         print(f"neoflyby resume: a Snakemake run is still working in {wd} (pid {', '.join(map(str, live))}); "
@@ -449,7 +604,10 @@ def _text_table(df, cols=_TABLE_COLS) -> str:
 
 def _emit(df, a) -> None:
     if a.json:
-        dump_json({"n": int(len(df)), "rows": json.loads(df.to_json(orient="records"))}, sys.stdout)
+        from .artifacts import units_by_suffix
+
+        dump_json({"n": int(len(df)), "units": units_by_suffix(df.columns),
+                   "rows": json.loads(df.to_json(orient="records"))}, sys.stdout)
     elif a.csv:
         df.to_csv(sys.stdout, index=False)
     else:
@@ -490,7 +648,6 @@ def _cmd_flybys(a) -> int:
 
 
 def _cmd_target(a) -> int:
-    from pathlib import Path
 
     from .config import ConfigError
     from .report.browse import slug
@@ -506,7 +663,6 @@ def _cmd_target(a) -> int:
 
 
 def _cmd_show(a) -> int:
-    from pathlib import Path
 
     from .flyby_catalogue import view
     from .io import read_parquet
@@ -526,12 +682,17 @@ def _cmd_show(a) -> int:
     gc = read_parquet(root / "navigation/ground_campaign.parquet") if (root / "navigation/ground_campaign.parquet").is_file() else None
     camp = gc[gc["designation"] == des] if gc is not None else None
     if a.json:
+        from .artifacts import units_by_suffix
+
         out = {"designation": des,
                "encounters": json.loads(known[["ca_utc", "ca_tdb_jd", "ca_dist_au", "v_rel_kms", "H", "diameter_m"]]
                                         .to_json(orient="records")) if len(known) else [],
                "flybys": json.loads(rows.to_json(orient="records")),
                "ground_campaign": json.loads(camp[["lpoint", "observable", "sigma3_before_km", "sigma3_after_km",
                                                    "n_campaign_obs"]].to_json(orient="records")) if camp is not None else []}
+        out["units"] = units_by_suffix({k for part in ("encounters", "flybys", "ground_campaign")
+                                        for row in out[part] for k in row})
+        out["units"] = dict(sorted(out["units"].items()))
         dump_json(out, sys.stdout)
         return 0
     print(des)
@@ -556,108 +717,165 @@ def _cmd_show(a) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
     from .dynamics.nbody import DEFAULT_PERTURBERS
 
     p = _Parser(prog="neoflyby", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    pr = sub.add_parser("propagate", help="propagate a heliocentric ECLIPJ2000 state in the n-body model")
-    pr.add_argument("--epoch-tdb-jd", type=_epoch, required=True, help="TDB Julian date inside DE421")
+    p.add_argument("--version", action="version", version=f"neoflyby {__version__}",
+                   help="print the package version and exit")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    cfg_help = "configuration file (default: config/config.yaml of this checkout)"
+
+    pr = sub.add_parser("propagate", help="propagate a heliocentric ECLIPJ2000 state in the n-body model (JSON)",
+                        description="Propagate a heliocentric ECLIPJ2000 state (km, km/s) in the n-body model "
+                                    "(DE421 perturbers) from --epoch to --to; JSON on stdout.")
+    ep = pr.add_mutually_exclusive_group(required=True)
+    ep.add_argument("--epoch", action=_EpochText, metavar="EPOCH",
+                    help="epoch of --state: ISO date (2029-04-13T21:46) or Julian date, in --scale")
+    ep.add_argument("--epoch-tdb-jd", dest="epoch", action=_EpochText, metavar="JD",
+                    help="epoch of --state as a TDB Julian date (the older spelling of --epoch JD --scale tdb)")
+    to = pr.add_mutually_exclusive_group(required=True)
+    to.add_argument("--to", action=_EpochText, metavar="EPOCH",
+                    help="epoch to propagate to: ISO date or Julian date, in --scale")
+    to.add_argument("--to-tdb-jd", dest="to", action=_EpochText, metavar="JD",
+                    help="epoch to propagate to as a TDB Julian date (the older spelling of --to JD --scale tdb)")
+    pr.add_argument("--scale", choices=["utc", "tdb"], default=None,
+                    help="time scale of --epoch and --to (default: UTC for an ISO date, TDB for a Julian date); "
+                         "both must lie inside DE421 (neoflyby info prints its coverage)")
     pr.add_argument("--state", type=_finite, nargs=6, required=True, metavar=("X", "Y", "Z", "VX", "VY", "VZ"),
-                    help="km and km/s")
-    pr.add_argument("--to-tdb-jd", type=_epoch, required=True, help="TDB Julian date inside DE421")
-    pr.add_argument("--bodies", nargs="*", default=list(DEFAULT_PERTURBERS))
+                    help="heliocentric ECLIPJ2000 position (km) and velocity (km/s) at --epoch; negative values "
+                         "and scientific notation are fine (-2.6e7)")
+    pr.add_argument("--bodies", nargs="*", default=list(DEFAULT_PERTURBERS), metavar="BODY",
+                    help="perturbing bodies besides the Sun (DE421 names)")
     pr.add_argument("--no-gr", action="store_true", help="drop the 1PN solar term")
-    pr.add_argument("--rtol", type=_positive, default=1e-12)
+    pr.add_argument("--rtol", type=_positive, default=1e-12, help="relative tolerance of the DOP853 integrator")
     pr.add_argument("--stm", action="store_true", help="also print the 6x6 state-transition matrix")
+    pr.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     pr.set_defaults(func=_cmd_propagate)
+
     ha = sub.add_parser("halo", help="corrected halo orbit about Sun-EMB L1/L2 (JSON)")
-    ha.add_argument("--lpoint", choices=["L1", "L2"], required=True)
+    ha.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of the Sun-EMB CR3BP")
     g = ha.add_mutually_exclusive_group()
     g.add_argument("--az-km", type=_positive, help="z range of the orbit (km)")
     g.add_argument("--extents-km", type=_positive, nargs=3, metavar=("X", "Y", "Z"),
-                   help="x, y, z ranges (km), matched in the least-squares sense (default: config)")
-    ha.add_argument("--family", choices=["northern", "southern"], default="northern")
-    ha.add_argument("--config", default=None)
+                   help="x, y, z ranges (km), matched in the least-squares sense (default: halo.extents_km of "
+                        "the config)")
+    ha.add_argument("--family", choices=["northern", "southern"], default="northern", help="halo family")
+    ha.add_argument("--config", default=None, help=cfg_help)
+    ha.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     ha.set_defaults(func=_cmd_halo)
-    mo = sub.add_parser("moid", help="minimum orbit intersection distance of two orbits (au)")
+
+    mo = sub.add_parser("moid", help="minimum orbit intersection distance of two orbits (au, JSON)")
     mo.add_argument("--elements", type=_finite, nargs=5, action="append", required=True,
-                    metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"), help="give twice")
+                    metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"),
+                    help="semi-major axis (au), eccentricity, inclination, node, argument of perihelion (deg, "
+                         "ecliptic J2000) of one orbit; give it twice")
+    mo.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     mo.set_defaults(func=_cmd_moid)
+
     de = sub.add_parser("design", help="impulsive flyby of one asteroid from one departure point (JSON)")
-    de.add_argument("--asteroid", required=True, help="designation, name or number")
-    de.add_argument("--lpoint", choices=["L1", "L2"], required=True)
-    de.add_argument("--departure", type=_count(0), required=True, help="departure point index")
-    de.add_argument("--model", choices=["cr3bp", "ephemeris"], default="cr3bp")
-    de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: first)")
-    de.add_argument("--config", default=None)
+    de.add_argument("--asteroid", type=_name, required=True, help="designation, name or number")
+    de.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of departure")
+    de.add_argument("--departure", type=_count(0), required=True, help="departure point index (0-based)")
+    de.add_argument("--model", choices=["cr3bp", "ephemeris"], default="cr3bp", help="dynamical model of the design")
+    de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: the first)")
+    de.add_argument("--config", default=None, help=cfg_help)
+    de.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     de.set_defaults(func=_cmd_design)
+
     di = sub.add_parser("diff", help="compare the artifacts of two runs table by table (exit 0 same, 1 differ, 2 error)")
     di.add_argument("run_a", help="results directory or summary JSON")
     di.add_argument("run_b", nargs="?", help="results directory or summary JSON")
-    di.add_argument("--tolerances", default=None, help="YAML/JSON: default/columns/artifacts/ignore_columns")
-    di.add_argument("--json", default=None, help="also write the machine-readable report here")
+    di.add_argument("--tolerances", default=None, help="YAML/JSON file: default/columns/artifacts/ignore_columns "
+                                                        "(default: exact comparison, wall-clock columns ignored)")
+    di.add_argument("--json", action="store_true", help="print the machine-readable report on stdout instead of text")
+    di.add_argument("--report", default=None, metavar="FILE", help="also write the machine-readable report to FILE")
     di.add_argument("--strict-provenance", action="store_true", help="provenance differences fail the comparison")
     di.add_argument("--write-summary", default=None, metavar="FILE",
                     help="write RUN_A's summary JSON (schema, provenance, rows or statistics) and exit")
     di.set_defaults(func=_cmd_diff)
+
     nv = sub.add_parser("navigate", help="Monte Carlo B-plane statistics of one flyby from a run's artifacts (JSON)")
-    nv.add_argument("--asteroid", required=True, help="designation, name or number")
-    nv.add_argument("--lpoint", choices=["L1", "L2"], required=True)
+    nv.add_argument("--asteroid", type=_name, required=True, help="designation, name or number")
+    nv.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of departure")
     nv.add_argument("--departure", type=_count(0), default=None, help="departure point (default: the cheapest)")
     nv.add_argument("--runs", type=_count(10), default=1000, help="Monte Carlo runs (at least 10)")
     nv.add_argument("--strategy", default="two-tcm",
-                    choices=["two-tcm", "one-tcm", "no-tcm", "no-relnav", "tcm1-threshold", "tcm1-prescheduled"])
-    nv.add_argument("--vlim", type=_vlim, default=None, help="camera limiting magnitude (default: config)")
+                    choices=["two-tcm", "one-tcm", "no-tcm", "no-relnav", "tcm1-threshold", "tcm1-prescheduled"],
+                    help="guidance strategy (study 02 section 4)")
+    nv.add_argument("--vlim", type=_vlim, default=None,
+                    help="camera limiting magnitude (default: navigation.vlim of the config)")
     nv.add_argument("--results", default="results", help="results directory of a pipeline run")
-    nv.add_argument("--config", default=None)
+    nv.add_argument("--config", default=None, help=cfg_help)
+    nv.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     nv.set_defaults(func=_cmd_navigate)
+
     rs = sub.add_parser("resume", help="resume an interrupted or killed run: unlock, clean, rerun incomplete jobs")
-    rs.add_argument("--directory", default=".", help="the run's working directory (default: here)")
-    rs.add_argument("--snakefile", default=None)
-    rs.add_argument("--configfile", action="append", default=None)
+    rs.add_argument("--directory", default=".", help="the run's working directory, holding the project's Snakefile")
+    rs.add_argument("--snakefile", default=None, help="Snakefile (default: Snakemake's search in --directory)")
+    rs.add_argument("--configfile", action="append", default=None, metavar="FILE",
+                    help="configuration overlay of the run (repeatable)")
     rs.add_argument("snakemake_args", nargs=argparse.REMAINDER, help="passed on to snakemake (after --)")
     rs.set_defaults(func=_cmd_resume)
+
     cd = sub.add_parser("config-doc", help="the configuration reference (every key, default, bounds, meaning) as Markdown")
     cd.add_argument("--write", default=None, metavar="FILE", help="write it here (e.g. config/README.md) instead of stdout")
     cd.set_defaults(func=_cmd_config_doc)
+
     fl = sub.add_parser("flybys", help="feasible flybys of a finished run, filtered (table, --json or --csv)")
     fl.add_argument("--results", default="results", help="results directory of a pipeline run")
-    fl.add_argument("--lpoint", choices=["L1", "L2"], default=None)
+    fl.add_argument("--lpoint", choices=["L1", "L2"], default=None, help="only flybys from this libration point")
     fl.add_argument("--year", type=_count(1900), default=None, help="encounter year (UTC)")
     fl.add_argument("--dv-max", type=_positive, default=None,
                     help="largest total dV (m/s); above the run's budget, up to its search ceiling, answered from "
-                         "the stored search rows without a rerun")
+                         "the stored search rows without a rerun (default: the run's impulsive.dv_max_ms)")
     fl.add_argument("--tof-max", type=_positive, default=None,
-                    help="longest TOF (days), answered at the longest searched TOF level not above it")
-    fl.add_argument("--model", choices=["cr3bp", "ephemeris"], default=None)
-    fl.add_argument("--asteroid", default=None, help="designation, name or number")
-    fl.add_argument("--sort", choices=["dv_ms", "tof_days", "v_flyby_kms", "ca_tdb_jd", "designation"], default=None)
+                    help="longest TOF (days), answered at the longest searched TOF level not above it (default: "
+                         "the run's impulsive.tof_max_days)")
+    fl.add_argument("--model", choices=["cr3bp", "ephemeris"], default=None, help="only designs in this model")
+    fl.add_argument("--asteroid", type=_name, default=None, help="designation, name or number")
+    fl.add_argument("--sort", choices=["dv_ms", "tof_days", "v_flyby_kms", "ca_tdb_jd", "designation"], default=None,
+                    help="sort by this column (default: the run's order)")
     fl.add_argument("--limit", type=_count(1), default=None, help="at most this many rows")
     fo = fl.add_mutually_exclusive_group()
-    fo.add_argument("--json", action="store_true")
-    fo.add_argument("--csv", action="store_true")
+    fo.add_argument("--json", action="store_true", help="JSON rows with their units on stdout")
+    fo.add_argument("--csv", action="store_true", help="CSV rows on stdout")
     fl.set_defaults(func=_cmd_flybys)
+
     sh = sub.add_parser("show", help="everything a finished run knows about one asteroid")
-    sh.add_argument("asteroid", help="designation, name or number")
+    sh.add_argument("asteroid", type=_name, help="designation, name or number")
     sh.add_argument("--results", default="results", help="results directory of a pipeline run")
-    sh.add_argument("--json", action="store_true")
+    sh.add_argument("--json", action="store_true", help="JSON with units on stdout instead of text")
     sh.set_defaults(func=_cmd_show)
+
     tg = sub.add_parser("target", help="a named asteroid (JPL SBDB answer, live or recorded) through the whole flyby "
                                        "chain: designs, refinements, navigation, report, and its options table")
-    tg.add_argument("designations", nargs="+", metavar="DESIGNATION", help="designation, number or name (e.g. '2024 YR4')")
+    tg.add_argument("designations", nargs="+", type=_name, metavar="DESIGNATION",
+                    help="designation, number or name (e.g. '2024 YR4')")
     tg.add_argument("--sbdb-file", action="append", default=[], metavar="FILE",
                     help="a recorded SBDB API answer (JSON) of one of the objects, read instead of the service")
     tg.add_argument("--window", nargs=2, metavar=("START", "END"), default=None,
                     help="UTC dates of the encounters searched (default: today to ten years ahead; inside DE421)")
-    tg.add_argument("--lpoints", nargs="+", choices=["L1", "L2"], default=["L1", "L2"])
-    tg.add_argument("--results", default=None, help="run directory (default targets/<designation>)")
-    tg.add_argument("--cores", type=_count(1), default=2)
+    tg.add_argument("--lpoints", nargs="+", choices=["L1", "L2"], default=["L1", "L2"],
+                    help="libration points of departure")
+    tg.add_argument("--results", default=None, help="run directory (default: targets/<designation>)")
+    tg.add_argument("--cores", type=_count(1), default=2, help="cores Snakemake may use")
     tg.add_argument("--overlay", action="append", default=[], metavar="FILE",
                     help="a configuration overlay over config/config.yaml applied before the target's own "
                          "(e.g. tests/config/config.yaml)")
     tg.set_defaults(func=_cmd_target)
-    inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources")
-    inf.add_argument("--config", default=None, help="config file (default config/config.yaml)")
+
+    dg = sub.add_parser("diagnose", help="list the diagnoses of differences from the studies, or run one",
+                        description="Without NAME: the diagnoses (neoflyby.diagnostics) with their first line. With "
+                                    "NAME: run it with the arguments after NAME ('neoflyby diagnose NAME --help' "
+                                    "lists them).")
+    dg.add_argument("name", nargs="?", default=None, metavar="NAME", help="diagnosis to run (default: list them)")
+    dg.add_argument("args", nargs=argparse.REMAINDER, help="its arguments")
+    dg.set_defaults(func=_cmd_diagnose)
+
+    inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources (JSON)")
+    inf.add_argument("--config", default=None, help=cfg_help)
+    inf.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     inf.set_defaults(func=_cmd_info)
     return p
 
@@ -667,7 +885,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "moid" and len(args.elements) != 2:
         print("neoflyby moid: give --elements exactly twice", file=sys.stderr)
         return 2
-    if args.command in ("diff", "resume", "config-doc", "flybys", "show", "target"):
+    if args.command in ("diff", "resume", "config-doc", "flybys", "show", "target", "diagnose"):
         try:
             return args.func(args)
         except BrokenPipeError:             # the reader stopped early (| head): not an error of this command
@@ -685,6 +903,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"neoflyby {args.command}: unexpected {type(exc).__name__}: {exc} (NEOFLYBY_DEBUG=1 shows the "
               f"traceback)", file=sys.stderr)
         return 2
+    if "units" not in out:
+        from .artifacts import units_by_suffix
+
+        out["units"] = units_by_suffix(out)
     dump_json(out, sys.stdout)
     return 0
 

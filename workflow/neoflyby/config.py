@@ -296,6 +296,25 @@ def validate_config(config: dict) -> dict:
     return config
 
 
+def check_catalog_select(config: dict) -> None:
+    """Refuse, at start-up, ``catalog.select`` names that are in no record of the offline catalogue
+    (``data.catalog_path``; :func:`neoflyby.ingest.mpc.absent_queries`). Live mode, named SBDB targets and an
+    empty selection are left to the catalogue rule. ConfigError naming the key, the names and the file."""
+    sel = list(config.get("catalog", {}).get("select") or [])
+    if not sel or config["ingest"]["source"] != "snapshot" or config["catalog"].get("sbdb_objects"):
+        return
+    from .ingest.mpc import absent_queries
+
+    path = Path(config["data"]["catalog_path"])
+    if not path.is_file():
+        raise ConfigError(f"invalid configuration:\n  data.catalog_path: {path} is not a file")
+    missing = absent_queries(path, sel)
+    if missing:
+        raise ConfigError(f"invalid configuration:\n  catalog.select: {missing} not in the catalogue {path} "
+                          f"(give designations, names or numbers of its records, e.g. 'Apophis', '2011 GA', "
+                          f"'99942')")
+
+
 def merge(base: dict, overlay: dict) -> dict:
     """``base`` updated key by key with ``overlay`` (nested mappings merged, everything else - lists too -
     replaced), as Snakemake merges a second ``--configfile``; neither argument is modified."""

@@ -75,7 +75,7 @@ class ArtifactError(ValueError):
 
 
 def check_contract(df: pd.DataFrame, artifact: str, path: str | Path) -> None:
-    """Raise :class:`ArtifactError` when a non-empty ``df`` lacks a column the registry requires of
+    """Raise :class:`ArtifactError` when ``df`` (empty or not) lacks a column the registry requires of
     ``artifact`` or repeats a row key; unregistered artifact names pass (ad-hoc tables of diagnostics)."""
     from .artifacts import UnknownArtifact, get
 
@@ -83,12 +83,12 @@ def check_contract(df: pd.DataFrame, artifact: str, path: str | Path) -> None:
         a = get(artifact)
     except UnknownArtifact:
         return
-    if not len(df):
-        return
     missing = [c for c in a.columns_required() if c not in df.columns]
-    if missing:
+    if missing:                 # an empty table too: it keeps its columns (the DAG's empty-population rule)
         raise ArtifactError(f"{path}: artifact {artifact!r} lacks required column(s) {missing} "
                             f"(neoflyby.artifacts entry {a.name!r})")
+    if not len(df):
+        return
     if a.keys:
         dup = df.duplicated(list(a.keys))
         if dup.any():

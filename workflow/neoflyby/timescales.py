@@ -39,6 +39,21 @@ def utc_to_tdb_jd(utc) -> np.ndarray | float:
     return t.tdb.jd1 + t.tdb.jd2
 
 
+def iso_to_tdb_jd(text: str, scale: str = "utc") -> float:
+    """ISO calendar date ('2029-04-13', '2029-04-13T21:46', '2029-04-13T21:46:30.5') in ``scale`` ('utc' or
+    'tdb') -> TDB Julian date. ValueError for a date astropy cannot read."""
+    if scale not in ("utc", "tdb"):
+        raise ValueError(f"time scale {scale!r}: 'utc' or 'tdb' expected")
+    t = Time(text.replace(" ", "T"), format="isot", scale=scale)
+    return float(t.tdb.jd1 + t.tdb.jd2)
+
+
+def utc_jd_to_tdb_jd(utc_jd: float) -> float:
+    """UTC Julian date (astropy's convention: the day of a leap second stretched) -> TDB Julian date."""
+    t = Time(float(utc_jd), format="jd", scale="utc")
+    return float(t.tdb.jd1 + t.tdb.jd2)
+
+
 def tdb_jd_to_utc_iso(tdb_jd, precision: int = 0):
     """TDB JD(s) -> ISO UTC string(s) 'YYYY-MM-DDTHH:MM:SS'."""
     t = Time(np.asarray(tdb_jd, dtype=float), format="jd", scale="tdb")

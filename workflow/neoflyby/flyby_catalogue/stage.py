@@ -39,10 +39,19 @@ def _year(jd):
     return pd.Series(ts.tdb_jd_to_utc_iso(np.asarray(jd, dtype=float))).str[:4].astype(int).to_numpy()
 
 
+PER_ASTEROID_COLS = ["model", "designation", "ca_tdb_jd", "lpoint", "dv_min_ms", "dv_max_ms", "tof_min_days",
+                     "tof_max_days", "v_flyby_min_kms", "v_flyby_max_kms", "n_halo_points", "ca_utc", "H",
+                     "diameter_m", "ca_dist_au"]
+
+
 def per_asteroid(df: pd.DataFrame, targets: pd.DataFrame, model: str) -> pd.DataFrame:
+    """One row per reachable (asteroid encounter, L-point) of a design table in ``model``: the dV (m/s), TOF
+    (days) and flyby speed (km/s) ranges over its feasible departure points, with the target's facts. No
+    feasible design: an empty table with the same columns (:data:`PER_ASTEROID_COLS`)."""
     ok = df[df["feasible"]]
     if ok.empty:
-        return pd.DataFrame()
+        return pd.DataFrame({c: pd.Series(dtype="string" if c in ("model", "designation", "lpoint", "ca_utc")
+                                          else "float64") for c in PER_ASTEROID_COLS})
     g = ok.groupby(["designation", "ca_tdb_jd", "lpoint"])
     out = g.agg(dv_min_ms=("dv_total_ms", "min"), dv_max_ms=("dv_total_ms", "max"),
                 tof_min_days=("tof_days", "min"), tof_max_days=("tof_days", "max"),

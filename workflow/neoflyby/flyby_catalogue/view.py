@@ -166,6 +166,8 @@ def flyby_rows(results: str | Path, dv_max: float | None = None, tof_max: float 
             f = f.merge(lq, on=KEY, how="left")
         parts.append(f)
     df = pd.concat(parts, ignore_index=True)
+    if df.empty:                # no feasible design in the run (report.stage.empty_run_reason says why)
+        return pd.DataFrame({c: pd.Series(dtype=object) for c in COLUMNS})
     df = df.merge(nav, on=KEY, how="left")
     df["navigation"] = df["navigation"].fillna("not simulated" if mc is not None else "not run")
     if tg is not None:

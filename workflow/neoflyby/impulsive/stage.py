@@ -287,7 +287,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
 
         rows += memo.get((c, d, e), compute)
         prog.update()
-    return _finish(rows)
+    return _finish(rows, also=["n_eval", "solve_wall_s", "tof_level_days", *(REACH_COLS[:3] if has_reach else [])])
 
 
 def select_level(levels, tof_max_days: float) -> float:
@@ -511,11 +511,15 @@ COLUMNS = KEY + ["feasible", "reason", "dv_total_ms", "dv1_ms", "dv2_ms", "n_imp
                  "dc_iterations", "source"]
 
 
-def _finish(rows) -> pd.DataFrame:
+def _finish(rows, also=()) -> pd.DataFrame:
+    """The design rows as a frame in the :data:`COLUMNS` order (then the stage's own columns); ``also`` names
+    stage columns an empty result must still carry (no candidate: the table keeps its schema)."""
     df = pd.DataFrame(rows)
-    for c in COLUMNS:
+    for c in [*COLUMNS, *also]:
         if c not in df.columns:
             df[c] = np.nan
+    if df.empty:                # the key columns keep the types a table with rows has (merges stay valid)
+        df = df.astype({"designation": object, "lpoint": object, "departure_index": "int64", "source": object})
     for c, src in (("departure_utc", "departure_tdb_jd"), ("encounter_utc", "encounter_tdb_jd")):
         ok = df[src].notna()
         df[c] = pd.Series([None] * len(df), dtype="string")

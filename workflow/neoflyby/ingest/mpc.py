@@ -425,6 +425,18 @@ def select_asteroids(catalog: pd.DataFrame, queries: list[str]) -> pd.DataFrame:
     return catalog[catalog["designation"].isin(keep)].reset_index(drop=True)
 
 
+def absent_queries(path, queries: list[str]) -> list[str]:
+    """The ``catalog.select`` queries that cannot match any record of the MPC file ``path``: a query that
+    :func:`find_asteroid` matches is a substring of some line's readable designation (columns 167-194, which
+    hold the number, name and designation), so a query found in none of them is certainly unknown. Reads only
+    those columns of each line (milliseconds for the whole NEA file), so that the workflow refuses a typo at
+    start-up instead of in the catalogue rule; the rule's :func:`select_asteroids` stays the exact check."""
+    wanted = {q: str(q).strip().lower().strip("()") for q in queries}
+    with open(path, encoding="ascii", errors="replace") as fh:
+        fields = "\n".join(line[166:194].strip().lower() for line in fh)   # a query holds no newline
+    return [q for q, k in wanted.items() if not k or k not in fields]
+
+
 def take_every(catalog: pd.DataFrame, stride: int) -> pd.DataFrame:
     """Every ``stride``-th record of the parsed catalogue in file order (rows 0, stride, 2 stride, ...): a
     deterministic thinning for cost-versus-size measurements (issue 32 point 5). ``stride`` 1 keeps all."""

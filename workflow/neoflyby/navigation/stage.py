@@ -29,6 +29,10 @@ from . import schedule as sch
 
 from ..seeds import derive
 
+# the columns of a Monte Carlo table without any case (no feasible ephemeris-model flyby in the run)
+BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "strategy", "visible", *mc.SUMMARY_COLS]
+SCENARIO_EMPTY_COLS = ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome"]
+
 log = logging.getLogger("neoflyby")
 CASE_KEY = ["designation", "ca_tdb_jd", "lpoint", "case"]
 
@@ -96,7 +100,19 @@ def ground_rows(cases: pd.DataFrame, catalog: pd.DataFrame, cov: pd.DataFrame, e
                      "sigma3_before_km": res["sigma3_before_km"], "sigma3_after_km": res["sigma3_after_km"],
                      "window_start_tdb_jd": res["window_start_tdb_jd"], "n_campaign_obs": res["n_campaign_obs"],
                      "v_min_before_departure": res["v_min_before_departure"], "departure_tdb_jd": g["departure_tdb_jd"].min()})
-    return pd.DataFrame(rows), post
+    return (pd.DataFrame(rows) if rows else empty_ground()), post
+
+
+GROUND_COLS = ["designation", "ca_tdb_jd", "lpoint", "observable", "arc_before_days", "arc_after_days",
+               "sigma3_before_km", "sigma3_after_km", "window_start_tdb_jd", "n_campaign_obs",
+               "v_min_before_departure", "departure_tdb_jd", "post_epoch_tdb_jd",
+               *[f"post_state_{i}" for i in range(6)], *[f"post_cov_{i}{j}" for i in range(6) for j in range(6)]]
+
+
+def empty_ground() -> pd.DataFrame:
+    """The ground-campaign table without a case (no analysed flyby), with every column of :func:`ground_rows`."""
+    return pd.DataFrame({c: pd.Series(dtype=object if c in ("designation", "lpoint") else
+                                      bool if c == "observable" else float) for c in GROUND_COLS})
 
 
 def post_from_table(ground: pd.DataFrame) -> dict:

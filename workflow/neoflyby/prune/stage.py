@@ -81,6 +81,10 @@ class ManifoldSet:
                 "tau_days": float(tau[b]), "ast_syn": syn[a, :3], "man_syn": M[b]}
 
 
+PAIR_COLS = ["designation", "ca_tdb_jd", "lpoint", "departure_index", "dv_ms", "min_dist_au", "closest_tdb_jd",
+             "tau_days", "departure_tdb_jd", "ast_x", "ast_y", "ast_z", "man_x", "man_y", "man_z", "H", "diameter_m"]
+
+
 def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFrame, time_unit_days: float,
           threshold_au: float, window_tdb_jd: tuple[float, float]) -> pd.DataFrame:
     """Candidate (asteroid, L-point, departure point) rows; see the module docstring."""
@@ -109,9 +113,9 @@ def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFr
                 "H": tg["H"], "diameter_m": tg["diameter_m"],
             })
         prog.update()
-    allpairs = pd.DataFrame(rows)
-    if allpairs.empty:
-        return allpairs, allpairs
+    allpairs = pd.DataFrame(rows, columns=PAIR_COLS)
+    if allpairs.empty:          # no target encounter (or no manifold): empty tables with every column
+        return allpairs.copy(), allpairs
     # one row per (asteroid encounter, L-point, departure point): the closest over the dv family
     best = allpairs.sort_values("min_dist_au").drop_duplicates(["designation", "ca_tdb_jd", "lpoint", "departure_index"])
     keep = (best["min_dist_au"] <= threshold_au) & (best["departure_tdb_jd"] >= window_tdb_jd[0]) & \
@@ -134,6 +138,8 @@ def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) ->
     from ..elements import cartesian_to_kepler
     from ..moid import moid_many
 
+    if not len(catalog_rows):               # no target (no Earth approach in the window): nothing to measure
+        return np.zeros(0), np.zeros(0, dtype=np.int64)
     ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())
     earth = helio_ecl_state(code, ets)
     k = cartesian_to_kepler(earth, GM_SUN + GM_KM3_S2[code])

@@ -191,9 +191,11 @@ def _quasi_row(m, r, model, dep, block, mu, L, p, pe) -> dict:
 
 
 def _refine_finish(rows):
+    """The refinement rows in the design-row column order; no row (no feasible impulsive design): the table
+    still carries the design columns and ``dv_impulsive_ms``."""
     df = pd.DataFrame(rows)
     if df.empty:
-        return df
+        return _finish([], also=("dv_impulsive_ms",))
     for c in df.columns:
         if c.startswith(("imp_", "arc_")):
             df[c] = [v if isinstance(v, list) else [] for v in df[c]]

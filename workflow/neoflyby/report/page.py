@@ -59,6 +59,7 @@ class Page:
     n_fig: int = 0
     n_tab: int = 0
     used: set = field(default_factory=set)      # caption names used so far
+    empty: str | None = None                    # why the run has no flyby (report.stage.empty_run_reason)
 
     def cap(self, name: str, **fields) -> str:
         """The caption ``name`` filled from the configuration, ``src`` and ``fields``."""

@@ -552,8 +552,10 @@ def load_spec(path: Path = SPEC) -> list[dict]:
     return rows
 
 
-def table(inp: dict, cfg: dict, spec: list[dict] | None = None) -> pd.DataFrame:
-    """One row per headline number: study, section, item, study value, ours, status, finding, diagnosis."""
+def table(inp: dict, cfg: dict, spec: list[dict] | None = None, empty: str | None = None) -> pd.DataFrame:
+    """One row per headline number: study, section, item, study value, ours, status, finding, diagnosis.
+    ``empty``: why the run has no flyby (:func:`neoflyby.report.stage.empty_run_reason`); only then does a
+    measure that cannot be computed on the empty tables give the status "no data" instead of an error."""
     rows = []
     for r in spec if spec is not None else load_spec():
         try:
@@ -564,6 +566,10 @@ def table(inp: dict, cfg: dict, spec: list[dict] | None = None) -> pd.DataFrame:
                 status = "compare"
         except Missing as e:
             ours, status = f"not built ({e})", "not built"
+        except (KeyError, ValueError, IndexError, ZeroDivisionError):
+            if not empty:               # a run with flybys: a failing measure is a defect, never hidden
+                raise
+            ours, status = f"no data ({empty})", "no data"
         rows.append({"study": r["study"], "section": r["section"], "item": r["item"], "study_value": r["study_value"],
                      "ours": ours, "status": status, "criterion": r.get("criterion", ""),
                      "finding": r.get("finding", ""), "diagnosis": r["diagnosis"], "check": r.get("check", "")})

@@ -33,7 +33,7 @@ def reproduction(page: Page, inp: dict):
 
     page.section("reproduction", "Reproduction: the studies' headline numbers beside this run's")
     spec = rp.load_spec(Path(inp["reproduction_spec"])) if "reproduction_spec" in inp else None
-    rep = rp.table(inp, page.cfg, spec)
+    rep = rp.table(inp, page.cfg, spec, empty=page.empty)
     page.table(rep, "reproduction", page.cap("reproduction", status_counts=rep["status"].value_counts().to_dict()),
                max_rows=100, css_class="text")
 

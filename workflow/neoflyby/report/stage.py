@@ -26,6 +26,33 @@ SECTIONS = (sections.reproduction, sections.data, sections.cr3bp, sections.prune
             sections.refine, sections.navigation, tours.tours, tours.mass)
 
 
+def empty_run_reason(inp: dict, cfg: dict) -> str | None:
+    """Why the run has no flyby to show, naming the configuration keys to change, or None when it has one. The
+    DAG's one behaviour for an empty population (no encounter, no candidate, no design within the budget): every
+    stage writes its tables with their columns and no rows, and the report says this at its top."""
+    from ..io import read_parquet
+
+    def rows(name):
+        return len(read_parquet(inp[name])) if name in inp and Path(inp[name]).exists() else None
+
+    w = cfg["window"]
+    if rows("targets") == 0:
+        return (f"no Earth encounter closer than {cfg['close_approaches']['dist_max_au']:g} au "
+                f"(close_approaches.dist_max_au) between {w['start_utc']} and {w['end_utc']} (window.start_utc, "
+                f"window.end_utc) of an asteroid with H <= {cfg['targets']['h_max']:g} (targets.h_max): widen the "
+                f"window or raise those limits")
+    if rows("candidates") == 0:
+        return (f"no target encounter passes within {cfg['prune']['threshold_au']:g} au (prune.threshold_au) of "
+                f"a halo's unstable manifold: raise prune.threshold_au or widen the window")
+    feasible = [int(read_parquet(inp[n])["feasible"].sum()) for n in ("impulsive_cr3bp", "impulsive_ephemeris")
+                if n in inp and Path(inp[n]).exists()]
+    if feasible and not any(feasible):
+        imp = cfg["impulsive"]
+        return (f"no impulsive design within {imp['dv_max_ms']:g} m/s (impulsive.dv_max_ms) and "
+                f"{imp['tof_max_days']:g} days (impulsive.tof_max_days) in either model")
+    return None
+
+
 def build(out: Path, inp: dict, cfg: dict) -> dict:
     """Write the report into ``out`` (a fresh directory). ``inp``: artifact registry name -> path of the run's
     artifacts (missing names are reported as not built) and ``reproduction_spec``; ``cfg``: the run's config.
@@ -34,6 +61,7 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
 
     meta_cat = read_meta(inp["catalog"]) if "catalog" in inp else {}
     page = Page(out, cfg=cfg, src=source_line(meta_cat))
+    page.empty = empty_run_reason(inp, cfg)
     for builder in SECTIONS:
         if builder is sections.data:
             builder(page, inp, meta_cat.get("counts", {}))
@@ -44,6 +72,9 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
              f"{html.escape(str(meta_cat.get('package_version', '?')))}; catalogue config sha256 "
              f"{html.escape(str(meta_cat.get('config_sha256', '?'))[:16])}&hellip;. "
              f"Every table is also a CSV under <code>tables/</code>; click a figure for full size.</p>")
+    if page.empty:
+        intro += (f'<p class="missing"><b>This run has no flyby:</b> {html.escape(page.empty)}. Its tables are '
+                  f'written with their columns and no rows; the sections below say what each stage had.</p>')
     from . import browse
 
     b = {"catalogue_rows": 0, "asteroid_pages": 0}
