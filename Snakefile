@@ -1,6 +1,7 @@
 # neoflyby - main workflow. Stages live in workflow/rules/<stage>.smk.
 from neoflyby import _cpu_kernels
-from neoflyby.config import check_catalog_select, validate_config
+from neoflyby.config import validate_config
+from neoflyby.ingest.mpc import check_catalog_select
 
 # every job inherits the environment: the same BLAS and numpy SIMD kernels on every AVX2/AVX-512 x86 CPU
 # (neoflyby._cpu_kernels; this process may have loaded numpy already, the jobs load it after this)

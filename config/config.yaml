@@ -1,5 +1,5 @@
 # neoflyby configuration. Units are in the key names. Validated at start-up
-# against workflow/schemas/config.schema.json (unknown keys are errors).
+# against workflow/neoflyby/data/config.schema.json (unknown keys are errors).
 
 data:
   # MPC orbit catalogue (MPCORB fixed-column format); read, never copied.

@@ -1,5 +1,5 @@
 """Rule `impulsive_ephemeris_batch`: ephemeris-model flybys for one batch of the CR3BP rows feasible at the ceiling."""
-from neoflyby.ingest.stage import batch_interleaved
+from neoflyby.sharding import batch_interleaved
 from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.rowmemo import RowMemo

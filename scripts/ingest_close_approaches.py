@@ -1,6 +1,7 @@
 """Rule `close_approaches_batch`: Earth encounters of one catalogue batch."""
 import numba
 
+from neoflyby.sharding import batch_slice
 from neoflyby.ingest import cad, live, stage as ingest
 from neoflyby.ingest.rulectx import de421_identity, model_context, window_tdb_jd
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
@@ -11,7 +12,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"close_approaches_batch {p.batch}") as log:
     numba.set_num_threads(sm.threads)
     cat = read_parquet(sm.input.catalog)
-    part = cat.iloc[ingest.batch_slice(len(cat), p.n_batches, p.batch)]
+    part = cat.iloc[batch_slice(len(cat), p.n_batches, p.batch)]
     log.info("read %s: %d orbits in batch %d/%d", sm.input.catalog, len(part), p.batch, p.n_batches)
     start, end = window_tdb_jd(p.start_utc, p.end_utc)
     ctx = model_context(p.propagator)

@@ -1,6 +1,7 @@
 """Rule `covariances_batch`: a priori covariance of each target at each encounter, one batch."""
 import numba
 
+from neoflyby.sharding import batch_slice
 from neoflyby.ingest import live, stage as ingest
 from neoflyby.ingest.rulectx import de421_identity, model_context
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
@@ -11,7 +12,7 @@ p = sm.params
 with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
     numba.set_num_threads(sm.threads)
     targets = read_parquet(sm.input.targets)
-    part = targets.iloc[ingest.batch_slice(len(targets), p.n_batches, p.batch)]
+    part = targets.iloc[batch_slice(len(targets), p.n_batches, p.batch)]
     cat = read_parquet(sm.input.catalog)
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
     ctx = model_context(p.propagator)

@@ -3,7 +3,7 @@ import numpy as np
 
 from neoflyby.prune import stage as prune
 from neoflyby.ingest.rulectx import window_tdb_jd
-from neoflyby.cr3bp.stage import units
+from neoflyby.dynamics.cr3bp import units
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
 from neoflyby.runlog import rule_logging
 

@@ -1,7 +1,7 @@
 """Rule `low_thrust_batch`: suboptimal 100-uN arcs (GA + augmented-STM corrector), collocation, validation."""
 import numpy as np
 
-from neoflyby.ingest.stage import batch_interleaved
+from neoflyby.sharding import batch_interleaved
 from neoflyby.refine import low_thrust_stage
 from neoflyby.impulsive import stage
 from neoflyby.io import provenance, read_meta, read_parquet, write_parquet

@@ -56,3 +56,50 @@ def test_gather_rules_are_generated_from_the_registry():
         defined = set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))
         assert not defined & names, (smk.name, defined & names)
     assert Path(ROOT / "scripts" / "gather_shards.py").is_file()
+
+
+# modules that find a run's files only through the registry (artifacts.locate / artifacts.path); the
+# diagnostics still spell some paths themselves (issue 35, listed in its note)
+REGISTRY_ONLY = ["cli.py", "target.py", "flyby_catalogue/view.py", "report/stage.py", "report/sections.py"]
+
+
+def _code_strings(src: str) -> list[str]:
+    """String constants of a module's code (docstrings excluded), including the literal parts of f-strings."""
+    import ast
+
+    tree = ast.parse(src)
+    docs = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                docs.add(id(first.value))
+    return [n.value for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs]
+
+
+def test_core_modules_locate_artifacts_through_the_registry():
+    """No string in their code names an artifact's file (``targets.parquet``, ``impulsive/cr3bp.parquet``...):
+    the run's files are found with ``artifacts.locate`` by registry name. The check can fail: the pattern
+    catches both a relative path and a bare file name of any registered table."""
+    import neoflyby
+
+    pkg = Path(neoflyby.__file__).parent
+    files = {a.path.rsplit("/", 1)[-1] for a in A.REGISTRY if a.is_table and "{" not in a.path}
+    files |= {a.path.rsplit("/", 1)[-1].format(model=m) for a in A.REGISTRY if "{model}" in a.path
+              for m in A.MODELS}
+    bad = {}
+    for rel in REGISTRY_ONLY:
+        hits = [s for s in _code_strings((pkg / rel).read_text()) if any(s.endswith(f) for f in files)]
+        if hits:
+            bad[rel] = hits
+    assert not bad, bad
+    # the pattern itself finds what it must
+    assert [s for s in _code_strings('x = root / "ingest/targets.parquet"\n') if s.endswith("targets.parquet")]
+
+
+def test_locate_accepts_the_run_directory_or_its_results_folder(tmp_path):
+    (tmp_path / "run" / "results").mkdir(parents=True)
+    assert A.locate(tmp_path / "run", "targets") == tmp_path / "run" / "results" / "ingest" / "targets.parquet"
+    assert A.locate(tmp_path / "run" / "results", "targets") == tmp_path / "run/results/ingest/targets.parquet"
+    assert A.locate(tmp_path / "run", "low_thrust_{model}", model="cr3bp").name == "low_thrust_cr3bp.parquet"

@@ -214,3 +214,14 @@ def test_resume_refuses_a_directory_without_the_project(tmp_path, capsys):
     assert len(err) == 1 and str(tmp_path) in err[0] and "no Snakefile" in err[0]
     assert main(["resume", "--directory", str(tmp_path / "nope")]) == 2
     assert "no such directory" in capsys.readouterr().err
+
+
+def test_live_mode_without_astroquery_names_the_extra(monkeypatch):
+    """astroquery is the live extra: without it the live clients stop with one message naming the extra."""
+    import pytest
+
+    from neoflyby.ingest.raw_cache import LiveSourceError, astroquery_module
+
+    monkeypatch.setitem(sys.modules, "astroquery.jplsbdb", None)      # an import of it raises ImportError
+    with pytest.raises(LiveSourceError, match=r"install the live extra: pip install -e '\.\[live\]'"):
+        astroquery_module("jplsbdb")

@@ -344,7 +344,7 @@ def test_cr3bp_batches_share_the_searched_candidates():
 def test_interleaved_batches_partition_the_rows_and_split_every_cluster():
     """batch_interleaved: every row in exactly one batch, sizes within one, and a run of consecutive rows (one
     asteroid's dear candidates) spread over all batches instead of filling one."""
-    from neoflyby.ingest.stage import batch_interleaved, batch_slice
+    from neoflyby.sharding import batch_interleaved, batch_slice
 
     for n, nb in ((0, 4), (3, 4), (103, 8), (169, 4)):
         parts = [batch_interleaved(n, nb, b) for b in range(nb)]

@@ -199,3 +199,32 @@ def test_vectorised_list_comparison_equals_the_row_by_row_rule():
     got = diff._lists_close_many(sa, sb, 0.0, 1e-9)
     want = np.array([diff._lists_close(x, y, 0.0, 1e-9) for x, y in zip(a, b)])
     assert (got == want).all() and (~want).sum() >= 10
+
+
+def test_environment_is_recorded_and_its_difference_printed_first(pair, tmp_path, capsys):
+    """Every artifact records the numerical stack and the commit; diff prints their difference before the
+    artifacts and does not fail on it alone."""
+    import copy
+    from importlib.metadata import version
+
+    from neoflyby.io import read_meta
+
+    a, b, df = pair
+    env = read_meta(a / "impulsive/cr3bp.parquet")["environment"]
+    assert env["packages"]["numpy"] == np.__version__ and env["packages"]["scipy"] == version("scipy")
+    assert env["commit"] == "not a git checkout" or len(env["commit"].split("+")[0]) == 40
+    assert _run(a, b) == 0
+    assert capsys.readouterr().out.splitlines()[0].startswith("environment: the same")
+    # B as if computed with another numpy and at another commit
+    meta = provenance("impulsive_cr3bp", {"x": 1}, {"catalog": {"sha256": "abc"}}, {"dv_total_ms": "m/s"})
+    meta["environment"] = copy.deepcopy(meta["environment"])
+    meta["environment"]["packages"]["numpy"] = "1.0.0"
+    meta["environment"]["commit"] = "0" * 40
+    write_parquet(df, b / "impulsive/cr3bp.parquet", meta)
+    assert _run(a, b, "--json") == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["environment"]["numpy"] == [np.__version__, "1.0.0"] and "commit" in rep["environment"]
+    assert rep["environments_per_side"] == [1, 2]      # B: two artifacts, two environments (a partial rerun)
+    assert _run(a, b) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("environment (A -> B):") and f"numpy {np.__version__} -> 1.0.0" in first

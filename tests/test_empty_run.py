@@ -15,8 +15,9 @@ import yaml
 from conftest import ROOT, catalog_path
 
 from neoflyby.artifacts import get as artifact
-from neoflyby.config import ConfigError, check_catalog_select, load_config, load_overlay
-from neoflyby.impulsive.stage import COLUMNS, KEY
+from neoflyby.config import ConfigError, load_config, load_overlay
+from neoflyby.ingest.mpc import check_catalog_select
+from neoflyby.design_rows import COLUMNS, KEY
 
 
 def test_prune_with_no_target_gives_tables_with_their_columns():
@@ -36,10 +37,11 @@ def test_prune_with_no_target_gives_tables_with_their_columns():
 
 def test_design_tables_keep_their_schema_when_empty():
     from neoflyby.flyby_catalogue.stage import PER_ASTEROID_COLS, per_asteroid
-    from neoflyby.impulsive.stage import _finish, select_designs
+    from neoflyby.design_rows import finish_rows
+    from neoflyby.impulsive.stage import select_designs
     from neoflyby.refine.stage import _refine_finish
 
-    rows = _finish([], also=["tof_level_days"])
+    rows = finish_rows([], also=["tof_level_days"])
     assert list(rows.columns[:len(COLUMNS)]) == COLUMNS and "tof_level_days" in rows.columns and rows.empty
     assert rows["designation"].dtype == object and rows["departure_index"].dtype == np.int64
     # the selection over an empty search, and a merge on the key with a typed table, both work

@@ -5,7 +5,7 @@ from conftest import state_of
 
 from neoflyby import timescales as ts
 from neoflyby.ingest.encounters import find_encounters
-from neoflyby.ingest.ephemerides import sample_orbit
+from neoflyby.dynamics.nbody import sample_orbit
 from neoflyby.constants import AU_KM
 from neoflyby.ephem.de421 import helio_ecl_state
 

@@ -5,7 +5,9 @@ from conftest import state_of
 from neoflyby import timescales as ts
 from neoflyby.ingest import covariance
 from neoflyby.ingest.encounters import find_encounters
-from neoflyby.ingest.ephemerides import HermiteEphemeris, encounter_grid, sample_orbit
+from neoflyby.dynamics.nbody import sample_orbit
+from neoflyby.ingest.ephemerides import encounter_grid
+from neoflyby.interpolation import HermiteEphemeris
 from neoflyby.constants import AU_KM
 
 WINDOW = ts.jd_to_et(ts.utc_to_tdb_jd(["2019-01-01", "2030-12-31"]))

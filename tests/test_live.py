@@ -9,9 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neoflyby.constants import AU_KM, DAY_S
-from neoflyby.ingest import cad, horizons, live, oef, sbdb
-from neoflyby.ingest.raw_cache import LiveSourceError, RawCache
+pytest.importorskip("astroquery", reason="the live extra is not installed (pip install -e '.[live]')")
+
+from neoflyby.constants import AU_KM, DAY_S  # noqa: E402
+from neoflyby.ingest import cad, horizons, live, oef, sbdb  # noqa: E402
+from neoflyby.ingest.raw_cache import LiveSourceError, RawCache  # noqa: E402
 
 FIX = Path(__file__).resolve().parents[2] / "shared" / "data" / "fixtures"
 if not FIX.is_dir():  # a clone elsewhere: the fixtures sit beside the data the config names

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neoflyby.ingest.ephemerides import sample_orbit
+from neoflyby.dynamics.nbody import sample_orbit
 from neoflyby.dynamics import nbody
 from neoflyby.ephem.de421 import helio_ecl_state
 from neoflyby.navigation import bplane
@@ -302,3 +302,22 @@ def test_tcm1_threshold_counts_pairs_by_the_reproduction_rule():
                          "over_budget_share": [0.5, 0.0, 0.2, 0.0, 0.0]})
     assert counts(rows, 100.0, 0.1) == (2, 1)
     assert counts(rows, 60.0, 0.1) == (1, 1) and counts(rows, 100.0, 0.3) == (2, 2)
+
+
+def test_tcm_budget_has_one_definition():
+    """The dV left for the TCMs (budget - nominal dV - re-targeting) is computed by Reference.tcm_budget_ms
+    only: no other module of the package subtracts the re-targeting dV itself (issue 35)."""
+    import re
+    from pathlib import Path
+
+    import neoflyby
+    from neoflyby.navigation.reference import Reference
+
+    pkg = Path(neoflyby.__file__).parent
+    pat = re.compile(r"-\s*(?:\w+\.)?retarget_dv_ms|retarget_dv_ms\s*[-+]")
+    offenders = [str(p.relative_to(pkg)) for p in pkg.rglob("*.py")
+                 if p.name != "reference.py" and pat.search(p.read_text())]
+    assert not offenders, offenders
+    ref = Reference.__new__(Reference)
+    ref.retarget_dv_ms = 2.5
+    assert ref.tcm_budget_ms(110.0, 47.5) == 60.0

@@ -5,7 +5,7 @@ import pytest
 from neoflyby import timescales as ts
 from neoflyby.prune import stage as prune
 from neoflyby.ingest import stage as ingest
-from neoflyby.ingest.ephemerides import HermiteEphemeris
+from neoflyby.interpolation import HermiteEphemeris
 from neoflyby.ingest.mpc import select_asteroids
 from neoflyby.constants import AU_KM
 from neoflyby.cr3bp import stage

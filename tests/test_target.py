@@ -11,6 +11,9 @@ import pytest
 import yaml
 from conftest import ROOT
 
+# a named target's SBDB answer is read with astroquery's parser: the live extra
+pytest.importorskip("astroquery", reason="the live extra is not installed (pip install -e '.[live]')")
+
 from neoflyby.ingest import named, packed, sbdb
 from neoflyby.ingest.raw_cache import LiveSourceError
 from neoflyby import target

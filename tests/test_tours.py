@@ -453,7 +453,7 @@ def test_reference_tour_controls_close_on_the_flown_trajectory_within_10_m():
 
 
 def test_pmap_keeps_order_and_counts_progress_whatever_the_workers():
-    from neoflyby.tours.parallel import pmap
+    from neoflyby.parallel import pmap
 
     for workers in (1, 2):
         calls = []

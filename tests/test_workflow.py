@@ -76,7 +76,7 @@ def test_impulsive_solutions_reach_the_asteroid_when_re_propagated(run):
     import numpy as np
 
     from neoflyby import timescales as ts
-    from neoflyby.ingest.ephemerides import HermiteEphemeris
+    from neoflyby.interpolation import HermiteEphemeris
     from neoflyby.cr3bp.stage import ND, units
     from neoflyby.flyby_problem import synodic_track
     from neoflyby.dynamics import cr3bp, nbody
@@ -337,7 +337,7 @@ def test_report_is_self_contained(run):
         assert f'id="{anchor}"' in page
     assert "sha256" in page and "Selected flyby" in page
     assert (rep / "tables/refine_comparisons.csv").is_file()
-    # every caption template of workflow/report/captions.yaml is used by this run's report (none is dead text),
+    # every caption template of workflow/neoflyby/data/captions.yaml is used by this run's report (none is dead text),
     # but for the live-only ones
     from neoflyby.report.sections import LIVE_ONLY_CAPTIONS
 

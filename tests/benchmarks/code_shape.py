@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     print(f"key-column literals outside the registry (package, scripts, tests): {len(lits)}")
     for p, ln in lits[:40]:
         print(f"  {p.relative_to(a.root)}:{ln}")
-    sch = json.loads((a.root / "workflow" / "schemas" / "config.schema.json").read_text())
+    sch = json.loads((a.root / "workflow" / "neoflyby" / "data" / "config.schema.json").read_text())
     n_keys = n_desc = 0
 
     def walk(node):

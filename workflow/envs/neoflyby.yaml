@@ -6,4 +6,5 @@ dependencies:
   - python=3.11
   - pip
   - pip:
+      - -c ../../constraints.txt   # the versions the expected summary was made with
       - -e ../..

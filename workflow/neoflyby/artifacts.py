@@ -354,6 +354,18 @@ def path(name: str, **wc) -> str:
     return a.path.format(**wc) if wc else a.path
 
 
+def locate(results, name: str, **wc):
+    """Path of the artifact ``name`` (``model=`` for a per-model one) of the run at ``results``: its run
+    directory (holding ``results/``) or its ``results/`` folder itself (a folder that holds no ``results/``
+    subfolder is taken as the latter). The one way the CLI, the flyby-catalogue view and ``neoflyby target``
+    find a run's files."""
+    from pathlib import Path
+
+    root = Path(results)
+    rel = path(name, **wc)
+    return root / rel if (root / "results").is_dir() else root / rel[len("results/"):]
+
+
 def by_relpath(rel: str) -> Artifact | None:
     """The entry of a path relative to the run directory or to its ``results/`` folder (any model)."""
     rel = rel if rel.startswith("results/") else "results/" + rel

@@ -21,10 +21,11 @@ import math
 import os
 import re
 import sys
-
 from pathlib import Path
 
 import numpy as np
+
+from .artifacts import locate
 
 SUN_RADIUS_KM = 695_700.0
 
@@ -217,37 +218,32 @@ def _cmd_propagate(a) -> dict:
 
 
 def _cmd_info(a) -> dict:
-    from importlib.metadata import PackageNotFoundError, version
-
     from . import __version__
     from .config import load_config
+    from .environment import environment
     from .ephem import de421
-    from .timescales import tdb_jd_to_utc_iso
+    from .timescales import leap_second_expiry, tdb_jd_to_utc_iso
 
-    vers = {}
-    for pkg in ("numpy", "scipy", "numba", "spiceypy", "skyfield-data", "astropy", "pandas", "pyarrow", "snakemake"):
-        try:
-            vers[pkg] = version(pkg)
-        except PackageNotFoundError:
-            vers[pkg] = None
     lo, hi = de421.coverage_tdb_jd()
     cfg = load_config(a.config)
     return {
         "neoflyby": __version__,
-        "packages": vers,
+        "environment": environment(),
+        "leap_seconds_expire_utc": leap_second_expiry()[1],
         "ephemeris": {"file": str(de421.kernel_path()), "sha256": de421.kernel_sha256(),
                       "coverage_tdb_jd": [lo, hi], "coverage_utc": [tdb_jd_to_utc_iso(lo), tdb_jd_to_utc_iso(hi)]},
         "data_sources": {"ingest.source": cfg["ingest"]["source"], "catalog_path": cfg["data"]["catalog_path"],
                          "cache_dir": cfg["ingest"]["cache_dir"],
                          "live_services": ["mpc NEA.txt", "cneos cad.api", "jpl sbdb.api", "jpl horizons.api"]},
-        "units": {"ephemeris.coverage_tdb_jd": "TDB Julian date", "ephemeris.coverage_utc": "UTC ISO 8601"},
+        "units": {"ephemeris.coverage_tdb_jd": "TDB Julian date", "ephemeris.coverage_utc": "UTC ISO 8601",
+                  "leap_seconds_expire_utc": "UTC date"},
     }
 
 
 def _cmd_halo(a) -> dict:
     from .config import load_config
     from .cr3bp import halo as halo_mod
-    from .cr3bp.stage import units
+    from .dynamics.cr3bp import units
 
     cfg = load_config(a.config)
     mu, L = cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
@@ -354,25 +350,25 @@ def _cmd_navigate(a) -> dict:
     cfg = load_config(a.config)
     pn = cfg["navigation"]
     res = Path(a.results)
-    imp = read_parquet(res / "impulsive" / "ephemeris.parquet")
-    cat = read_parquet(res / "ingest" / "catalog.parquet")
+    imp = read_parquet(locate(res, "impulsive_ephemeris"))
+    cat = read_parquet(locate(res, "catalog"))
     from .ingest.mpc import find_asteroid
 
     try:
         des = find_asteroid(cat, a.asteroid)["designation"]
     except KeyError:
-        raise ValueError(f"--asteroid: {a.asteroid!r} is not in {res / 'ingest' / 'catalog.parquet'}") from None
+        raise ValueError(f"--asteroid: {a.asteroid!r} is not in {locate(res, 'catalog')}") from None
     rows = imp[(imp["designation"] == des) & (imp["lpoint"] == a.lpoint) & imp["feasible"]]
     if a.departure is not None:
         rows = rows[rows["departure_index"] == a.departure]
     if not len(rows):
         raise ValueError(f"no feasible ephemeris-model flyby of {des} from {a.lpoint}"
                          + (f" departure point {a.departure}" if a.departure is not None else "")
-                         + f" in {res / 'impulsive' / 'ephemeris.parquet'}")
+                         + f" in {locate(res, 'impulsive_ephemeris')}")
     r = rows.sort_values("dv_total_ms").iloc[0].to_dict() | {"case": "cli"}
     cases = pd.DataFrame([r])
-    cov = read_parquet(res / "ingest" / "covariances.parquet")
-    eph = read_parquet(res / "ingest" / "ephemerides.parquet")
+    cov = read_parquet(locate(res, "covariances"))
+    eph = read_parquet(locate(res, "ephemerides"))
     eph = eph[eph["designation"] == des]
     g, post = ns.ground_rows(cases, cat, cov, eph, None, pn)
     k = cat[cat["designation"] == des].iloc[0]
@@ -385,7 +381,7 @@ def _cmd_navigate(a) -> dict:
            "sigma3_apriori_km": float(g["sigma3_after_km"].iloc[0]), "strategy": a.strategy.replace("-", "_")}
     if s.visible_h <= pn["min_visible_h"]:
         return out | {"visible": False}
-    budget = (pn["dv_budget_ms"] - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
+    budget = ref.tcm_budget_ms(pn["dv_budget_ms"], r["dv_total_ms"]) * 1e-3
     o = mc.simulate(model, out["strategy"], a.runs, seeds.derive(pn["seed"], "cli", des, a.lpoint), budget)
     return out | {"visible": True} | mc.summarize(o)
 
@@ -474,7 +470,7 @@ def _cmd_diagnose(a) -> int:
     return int(rc or 0) if not isinstance(rc, str) else 2
 
 
-def _live_snakemake(workdir) -> list[int]:
+def live_snakemake(workdir) -> list[int]:
     """PIDs of running Snakemake processes working in ``workdir`` (Linux /proc: cwd or --directory)."""
 
     wd = Path(workdir).resolve()
@@ -499,7 +495,7 @@ def clear_stale_run_state(wd, base: list[str]) -> tuple[list, list]:
     """What a killed run leaves in the run directory ``wd``, removed: the temporary files of writes that never
     reached their atomic rename (``results/**/.*.tmp``; finished artifacts are never touched) and Snakemake's
     stale lock (``base + --unlock``, ``base`` the Snakemake command without targets). Call it only when no
-    Snakemake process works in ``wd`` (:func:`_live_snakemake`). Returns (lock files, temporary files);
+    Snakemake process works in ``wd`` (:func:`live_snakemake`). Returns (lock files, temporary files);
     RuntimeError when the unlock fails."""
     import subprocess
 
@@ -541,7 +537,7 @@ def _cmd_resume(a) -> int:
               f"directory; give the run's directory with --directory, or its Snakefile with --snakefile",
               file=sys.stderr)
         return 2
-    live = _live_snakemake(wd)
+    live = live_snakemake(wd)
     if live:
         print(f"neoflyby resume: a Snakemake run is still working in {wd} (pid {', '.join(map(str, live))}); "
               f"wait for it or stop it first", file=sys.stderr)
@@ -576,14 +572,14 @@ def _cmd_config_doc(a) -> int:
 
 # --- questions to a finished run: neoflyby flybys / neoflyby show -------------------------------------------------
 
-_TABLE_COLS = [("designation", "asteroid", "{}"), ("encounter_utc", "encounter (UTC)", "{:.16}"),
+TABLE_COLS = [("designation", "asteroid", "{}"), ("encounter_utc", "encounter (UTC)", "{:.16}"),
                ("lpoint", "L", "{}"), ("departure_index", "dep", "{:d}"), ("model", "model", "{}"),
                ("dv_ms", "dV m/s", "{:.1f}"), ("tof_days", "TOF d", "{:.1f}"), ("v_flyby_kms", "v km/s", "{:.2f}"),
                ("quasi_impulsive_dv_ms", "QI m/s", "{:.1f}"), ("low_thrust_dv_ms", "LT m/s", "{:.1f}"),
                ("navigation", "navigation", "{}")]
 
 
-def _text_table(df, cols=_TABLE_COLS) -> str:
+def text_table(df, cols=TABLE_COLS) -> str:
     import pandas as pd
 
     cells = [[head for _, head, _ in cols]]
@@ -611,7 +607,7 @@ def _emit(df, a) -> None:
     elif a.csv:
         df.to_csv(sys.stdout, index=False)
     else:
-        print(_text_table(df) if len(df) else "no flyby matches")
+        print(text_table(df) if len(df) else "no flyby matches")
 
 
 def _run_rows(a):
@@ -672,14 +668,15 @@ def _cmd_show(a) -> int:
         return 2
     rows = view.select(df, asteroid=a.asteroid)
     root = Path(a.results)
-    tg = read_parquet(root / "ingest/targets.parquet") if (root / "ingest/targets.parquet").is_file() else None
+    tg = read_parquet(locate(root, "targets")) if locate(root, "targets").is_file() else None
     known = tg[view.matches(tg["designation"], a.asteroid)] if tg is not None else rows.iloc[0:0]
     if not len(rows) and not len(known):
         print(f"neoflyby show: {a.asteroid!r} is not a target of {a.results} (no encounter in the window, or "
               f"fainter than targets.h_max)", file=sys.stderr)
         return 2
     des = (rows["designation"].iloc[0] if len(rows) else known["designation"].iloc[0])
-    gc = read_parquet(root / "navigation/ground_campaign.parquet") if (root / "navigation/ground_campaign.parquet").is_file() else None
+    gc_path = locate(root, "ground_campaign")
+    gc = read_parquet(gc_path) if gc_path.is_file() else None
     camp = gc[gc["designation"] == des] if gc is not None else None
     if a.json:
         from .artifacts import units_by_suffix
@@ -701,7 +698,7 @@ def _cmd_show(a) -> int:
               f"D ~{r.diameter_m:.0f} m")
     if len(rows):
         print()
-        print(_text_table(rows, [c for c in _TABLE_COLS if c[0] != "designation"]))
+        print(text_table(rows, [c for c in TABLE_COLS if c[0] != "designation"]))
         best = rows.loc[rows["dv_ms"].idxmin()]
         print(f"\ncheapest: {best['dv_ms']:.1f} m/s from {best['lpoint']} departure point {int(best['departure_index'])} "
               f"({best['model']}), {best['tof_days']:.1f} d, flyby at {best['v_flyby_kms']:.2f} km/s")

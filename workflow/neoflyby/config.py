@@ -1,6 +1,6 @@
 """Configuration loading and validation against the JSON schema.
 
-The schema lives at ``workflow/schemas/config.schema.json`` (the Snakefile
+The schema lives at ``workflow/neoflyby/data/config.schema.json`` (the Snakefile
 and the CLI both validate with it). Errors name the key path and what was
 expected, e.g. ``config key 'targets.h_mx': unknown key``.
 
@@ -33,8 +33,12 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.json"
-DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config" / "config.yaml"
+from . import data
+
+SCHEMA_PATH = data.path("config.schema.json")
+# the default configuration: in a checkout data/config.yaml links to config/config.yaml (resolved here, so
+# messages name the file users edit); an installed wheel carries its content
+DEFAULT_CONFIG = data.path("config.yaml").resolve()
 
 
 class ConfigError(ValueError):
@@ -296,25 +300,6 @@ def validate_config(config: dict) -> dict:
     return config
 
 
-def check_catalog_select(config: dict) -> None:
-    """Refuse, at start-up, ``catalog.select`` names that are in no record of the offline catalogue
-    (``data.catalog_path``; :func:`neoflyby.ingest.mpc.absent_queries`). Live mode, named SBDB targets and an
-    empty selection are left to the catalogue rule. ConfigError naming the key, the names and the file."""
-    sel = list(config.get("catalog", {}).get("select") or [])
-    if not sel or config["ingest"]["source"] != "snapshot" or config["catalog"].get("sbdb_objects"):
-        return
-    from .ingest.mpc import absent_queries
-
-    path = Path(config["data"]["catalog_path"])
-    if not path.is_file():
-        raise ConfigError(f"invalid configuration:\n  data.catalog_path: {path} is not a file")
-    missing = absent_queries(path, sel)
-    if missing:
-        raise ConfigError(f"invalid configuration:\n  catalog.select: {missing} not in the catalogue {path} "
-                          f"(give designations, names or numbers of its records, e.g. 'Apophis', '2011 GA', "
-                          f"'99942')")
-
-
 def merge(base: dict, overlay: dict) -> dict:
     """``base`` updated key by key with ``overlay`` (nested mappings merged, everything else - lists too -
     replaced), as Snakemake merges a second ``--configfile``; neither argument is modified."""
@@ -371,7 +356,7 @@ def reference_markdown() -> str:
         return str(v).replace("|", "\\|").replace("\n", " ")
 
     rows = ["# Configuration reference", "",
-            "Generated from `workflow/schemas/config.schema.json` and the defaults of `config/config.yaml` by",
+            "Generated from `workflow/neoflyby/data/config.schema.json` and the defaults of `config/config.yaml` by",
             "`neoflyby config-doc --write config/README.md`; do not edit by hand. Units are in the key names and the",
             "descriptions. Cross-field rules (checked at start-up): see `neoflyby.config.CROSS_RULES`.", "",
             "| key | default | type | bounds | meaning |", "|---|---|---|---|---|"]

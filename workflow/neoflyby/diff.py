@@ -18,7 +18,11 @@ outcome of a small run. For each artifact present on either side:
   are compared with the same tolerances;
 * provenance: differences of the metadata (package version, config
   sha256, input sha256s) are reported; they fail the comparison only with
-  ``strict_provenance``.
+  ``strict_provenance``;
+* environment: the numerical stack's versions and the commit each side was
+  computed in (:mod:`neoflyby.environment`, the most common over a side's
+  artifacts) are compared first and printed before the artifacts; they
+  never fail the comparison by themselves (the values do).
 
 Tolerances (YAML or JSON file): ``default: {abs, rel}``, ``columns: {name:
 {abs, rel, unit}}`` for every artifact, and ``artifacts: {relpath:
@@ -158,7 +162,7 @@ def load_dir(root: Path) -> dict:
         if not meta.get("artifact"):
             raise DiffError(f"{p}: not a neoflyby artifact (no provenance metadata); diff compares pipeline runs")
         out[rel] = {"schema": {c: str(t) for c, t in df.dtypes.items()}, "frame": df,
-                    "provenance": _prov(meta)}
+                    "provenance": _prov(meta), "environment": meta.get("environment")}
     if not out:
         raise DiffError(f"{root}: no Parquet artifacts under it (not a results directory of a run)")
     return out
@@ -180,7 +184,8 @@ def summarize(root: Path) -> dict:
     for rel, a in art.items():
         df = a["frame"]
         scalar = [c for c in df.columns if not _is_list_col(df[c])]
-        entry = {"schema": a["schema"], "provenance": a["provenance"], "n_rows": int(len(df))}
+        entry = {"schema": a["schema"], "provenance": a["provenance"], "environment": a.get("environment"),
+                 "n_rows": int(len(df))}
         if len(df) <= MAX_SUMMARY_ROWS:
             rows = df[scalar].astype(object).where(df[scalar].notna(), None)
             entry["rows"] = [{k: _jsonable(v) for k, v in r.items()} for r in rows.to_dict("records")]
@@ -224,7 +229,7 @@ def load_side(path: str | Path) -> dict:
             if fr is not None and len(fr) == 0:
                 fr = pd.DataFrame(columns=list(e["schema"]))
             out[rel] = {"schema": e["schema"], "frame": fr, "stats": e.get("stats"), "n_rows": e.get("n_rows"),
-                        "provenance": e.get("provenance", {})}
+                        "provenance": e.get("provenance", {}), "environment": e.get("environment")}
         return out
     return load_dir(p)
 
@@ -475,9 +480,26 @@ def _lists_close(a, b, atol, rtol):
         return a == b
 
 
+def side_environment(side: dict) -> tuple[dict | None, int]:
+    """(the environment most of a side's artifacts were computed in, how many distinct ones it has): a run
+    partly rerun after an upgrade has more than one."""
+    from collections import Counter
+
+    envs = [a.get("environment") for a in side.values() if a.get("environment")]
+    if not envs:
+        return None, 0
+    keyed = Counter(json.dumps(e, sort_keys=True) for e in envs)
+    return json.loads(keyed.most_common(1)[0][0]), len(keyed)
+
+
 def compare(side_a: dict, side_b: dict, tol: Tolerances, strict_provenance: bool = False) -> dict:
+    from .environment import difference
+
     names = sorted(set(side_a) | set(side_b))
-    report = {"artifacts": [], "only_in_a": [n for n in names if n not in side_b],
+    (env_a, n_a), (env_b, n_b) = side_environment(side_a), side_environment(side_b)
+    report = {"environment": {k: list(v) for k, v in difference(env_a, env_b).items()},
+              "environments_per_side": [n_a, n_b],
+              "artifacts": [], "only_in_a": [n for n in names if n not in side_b],
               "only_in_b": [n for n in names if n not in side_a]}
     ok = not report["only_in_a"] and not report["only_in_b"]
     for n in names:
@@ -492,8 +514,20 @@ def compare(side_a: dict, side_b: dict, tol: Tolerances, strict_provenance: bool
 
 
 def render(report: dict) -> str:
-    """Human-readable summary of :func:`compare`'s report."""
+    """Human-readable summary of :func:`compare`'s report: the environment difference first (it explains
+    differences below it), then the artifacts."""
     lines = []
+    env = report.get("environment") or {}
+    if env:
+        lines.append("environment (A -> B): " + "; ".join(f"{k} {a} -> {b}" for k, (a, b) in env.items()))
+    else:
+        lines.append("environment: the same numerical stack and commit on both sides" if
+                     all(report.get("environments_per_side", [0, 0])) else
+                     "environment: not recorded on one side (artifacts written before it was recorded)")
+    for side, n in zip("AB", report.get("environments_per_side", [])):
+        if n > 1:
+            lines.append(f"environment: side {side}'s artifacts come from {n} different environments "
+                         f"(a partial rerun); the most common is compared")
     for n in report["only_in_a"]:
         lines.append(f"- {n}: only in A")
     for n in report["only_in_b"]:

@@ -35,7 +35,7 @@ import pandas as pd
 
 from . import timescales as ts
 from .constants import DAY_S, GM_EMB, GM_SUN, STATE_COLS
-from .cr3bp.stage import ND, units
+from .dynamics.cr3bp import ND, units
 from .dynamics import models, nbody, thrust
 from .ephem.de421 import helio_ecl_state
 from .frames import inertial_to_synodic_many, synodic_basis, synodic_to_inertial

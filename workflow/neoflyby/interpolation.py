@@ -73,3 +73,34 @@ def hermite_many(t, X, V, tq, derivative: bool = True):
     d01 = (-6 * u**2 + 6 * u) / h
     d11 = 3 * u**2 - 2 * u
     return pos, d00 * X[k] + d10 * V[k] + d01 * X[k + 1] + d11 * V[k + 1]
+
+
+class HermiteEphemeris:
+    """Piecewise cubic Hermite interpolation of sampled states.
+
+    t_s: (m,) strictly increasing epochs, s past J2000 TDB;
+    states: (m, 6) heliocentric ECLIPJ2000 km, km/s.
+    ``__call__(t)`` returns (..., 6) states; outside the sampled span it raises.
+    """
+
+    def __init__(self, t_s, states):
+        t = np.asarray(t_s, dtype=float)
+        s = np.asarray(states, dtype=float)
+        if t.ndim != 1 or s.shape != (t.size, 6) or t.size < 2:
+            raise ValueError("HermiteEphemeris needs m >= 2 epochs and (m, 6) states")
+        if np.any(np.diff(t) <= 0):
+            raise ValueError("HermiteEphemeris epochs must be strictly increasing")
+        self.t = t
+        self.s = s
+
+    @property
+    def span(self):
+        return self.t[0], self.t[-1]
+
+    def __call__(self, t_s):
+        tq = np.atleast_1d(np.asarray(t_s, dtype=float))
+        if tq.min() < self.t[0] - 1e-6 or tq.max() > self.t[-1] + 1e-6:
+            raise ValueError(f"epoch outside the sampled ephemeris span [{self.t[0]}, {self.t[-1]}] s")
+        pos, vel = hermite_many(self.t, self.s[:, :3], self.s[:, 3:], tq)
+        out = np.concatenate([pos, vel], axis=1)
+        return out[0] if np.ndim(t_s) == 0 else out

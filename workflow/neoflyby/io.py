@@ -42,14 +42,17 @@ def config_hash(subset: Any) -> str:
 def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units: dict[str, str] | None = None,
                **extra: Any) -> dict:
     """The metadata document of an artifact; its column units come from the registry
-    (:mod:`neoflyby.artifacts`), ``units`` adds to or overrides them."""
+    (:mod:`neoflyby.artifacts`), ``units`` adds to or overrides them; ``environment`` is the numerical stack's
+    versions and the commit (:func:`neoflyby.environment.environment`)."""
     from . import __version__
     from .artifacts import units as registry_units
+    from .environment import environment
 
     units = {**registry_units(artifact), **(units or {})}
     return {
         "artifact": artifact,
         "package_version": __version__,
+        "environment": environment(),
         "config_sha256": config_hash(config_subset),
         "config": config_subset,
         "inputs": inputs,

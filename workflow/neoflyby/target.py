@@ -43,9 +43,11 @@ from pathlib import Path
 
 import yaml
 
+from . import artifacts
+from .artifacts import locate
 from .config import DEFAULT_CONFIG, ConfigError, merge, validate_config
 
-ROOT = DEFAULT_CONFIG.parents[1]          # the checkout holding the Snakefile
+ROOT = Path(__file__).resolve().parents[2]    # the checkout holding the Snakefile (workflow/neoflyby/target.py)
 
 
 class TargetError(RuntimeError):
@@ -171,11 +173,11 @@ def snakemake(results: Path, cfg_file: Path, cores: int, targets: list[str], log
     An interrupted target run resumes with the same command: a stale lock and unfinished temporary files
     are cleared first (as ``neoflyby resume`` does) and jobs Snakemake recorded as incomplete rerun; a
     Snakemake process still working in the directory is an error."""
-    from .cli import _live_snakemake, clear_stale_run_state
+    from .cli import live_snakemake, clear_stale_run_state
 
     base = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory", str(results),
             "--configfile", str(cfg_file)]
-    live = _live_snakemake(results)
+    live = live_snakemake(results)
     if live:
         raise TargetError(f"a Snakemake run is still working in {results} (pid {', '.join(map(str, live))}); wait "
                           f"for it or stop it first")
@@ -197,8 +199,8 @@ def no_approach_message(results: Path, cfg: dict) -> str | None:
     """The message of an object with no close approach in the window, else None."""
     import pandas as pd
 
-    ca = pd.read_parquet(results / "results/ingest/close_approaches.parquet")
-    tg = pd.read_parquet(results / "results/ingest/targets.parquet")
+    ca = pd.read_parquet(locate(results, "close_approaches"))
+    tg = pd.read_parquet(locate(results, "targets"))
     if len(tg):
         return None
     w = cfg["window"]
@@ -219,10 +221,10 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
     from .constants import AU_KM
     from . import timescales as ts
 
-    cand = pd.read_parquet(results / "results/prune/candidates.parquet")
+    cand = pd.read_parquet(locate(results, "candidates"))
     if len(cand):
         return None
-    allp = pd.read_parquet(results / "results/prune/all_pairs.parquet")
+    allp = pd.read_parquet(locate(results, "prune_all_pairs"))
     thr = cfg["prune"]["threshold_au"]
     lines = [f"no candidate: no encounter passes within {thr:g} au ({thr * AU_KM:,.0f} km) of a departure's "
              f"stable/unstable manifold (prune.threshold_au)."]
@@ -240,16 +242,16 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
 
 def options_table(results: Path, designations: list[str]) -> tuple[str, list[str], int]:
     """(the options table, notes, feasible rows) of the named objects in a finished target run."""
-    from .cli import _TABLE_COLS, _text_table
+    from .cli import TABLE_COLS, text_table
     from .flyby_catalogue import view
 
     notes: list[str] = []
-    df = view.flyby_rows(results / "results", notes=notes)
+    df = view.flyby_rows(results, notes=notes)
     df = df[df["designation"].isin(designations)].reset_index(drop=True)
     # neoflyby flybys' columns, with the departure date after the departure point
-    k = [c for c, _, _ in _TABLE_COLS].index("departure_index") + 1
-    cols = _TABLE_COLS[:k] + [("departure_utc", "departure (UTC)", "{:.10}")] + _TABLE_COLS[k:]
-    return (_text_table(df, cols) if len(df) else ""), notes, int(len(df))
+    k = [c for c, _, _ in TABLE_COLS].index("departure_index") + 1
+    cols = TABLE_COLS[:k] + [("departure_utc", "departure (UTC)", "{:.10}")] + TABLE_COLS[k:]
+    return (text_table(df, cols) if len(df) else ""), notes, int(len(df))
 
 
 def describe_objects(results: Path) -> list[str]:
@@ -257,9 +259,9 @@ def describe_objects(results: Path) -> list[str]:
     source at each encounter."""
     import pandas as pd
 
-    cat = pd.read_parquet(results / "results/ingest/catalog.parquet")
-    tg = pd.read_parquet(results / "results/ingest/targets.parquet")
-    cov = pd.read_parquet(results / "results/ingest/covariances.parquet")
+    cat = pd.read_parquet(locate(results, "catalog"))
+    tg = pd.read_parquet(locate(results, "targets"))
+    cov = pd.read_parquet(locate(results, "covariances"))
     out = []
     for _, c in cat.iterrows():
         des = c["designation"]
@@ -313,14 +315,14 @@ def run(designations: list[str], answer_files: list[str], window: tuple[str, str
     log.parent.mkdir(parents=True, exist_ok=True)
     print(f"neoflyby target: {', '.join(o['designation'] for o in objs)}; window {window[0]} to {window[1]}; "
           f"{', '.join(lpoints)}; run in {results} (workflow log {log})", file=out, flush=True)
-    snakemake(results, cfg_file, cores, ["results/ingest/targets.parquet", "results/ingest/covariances.parquet"], log)
+    snakemake(results, cfg_file, cores, [artifacts.path("targets"), artifacts.path("covariances")], log)
     for line in describe_objects(results):
         print(line, file=out)
     msg = no_approach_message(results, cfg)
     if msg:
         print(f"neoflyby target: {msg}", file=out)
         return 3
-    snakemake(results, cfg_file, cores, ["results/prune/candidates.parquet"], log)
+    snakemake(results, cfg_file, cores, [artifacts.path("candidates")], log)
     msg = no_candidate_message(results, cfg)
     if msg:
         print(f"neoflyby target: {msg}", file=out)
@@ -337,7 +339,7 @@ def run(designations: list[str], answer_files: list[str], window: tuple[str, str
     from .report.browse import slug
 
     for o in objs:
-        page = results / "results" / "report" / "asteroids" / f"{slug(o['designation'])}.html"
+        page = locate(results, "report") / "asteroids" / f"{slug(o['designation'])}.html"
         print(f"report page: {page if page.is_file() else results / 'results' / 'report' / 'index.html'}", file=out)
     print(f"{n} feasible designs; {wall / 60:.1f} min wall on {cores} cores", file=out)
     return 0 if n else 3
@@ -348,7 +350,7 @@ def no_design_message(results: Path, cfg: dict) -> str:
     ceiling), or that nothing converged within the ceiling."""
     import pandas as pd
 
-    cr = pd.read_parquet(results / "results/impulsive/cr3bp.parquet")
+    cr = pd.read_parquet(locate(results, "impulsive_cr3bp"))
     imp = cfg["impulsive"]
     lines = [f"no reachable candidate: no design within the dV budget {imp['dv_max_ms']:g} m/s and TOF limit "
              f"{imp['tof_max_days']:g} d ({len(cr)} candidates searched)."]

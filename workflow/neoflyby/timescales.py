@@ -7,18 +7,53 @@ applies leap seconds and the TT-TDB periodic terms.
 
 UTC epochs after the end of astropy's leap-second table (future dates) are
 converted assuming no further leap seconds; ERFA's "dubious year" warning
-for them is silenced here, once, rather than repeated for every call.
+for them is silenced here, and replaced by one log line per process
+(:func:`note_leap_second_expiry`) naming the bundled table's expiry. The
+conversions never download: astropy's IERS and leap-second auto-download is
+off (``NEOFLYBY_IERS_DOWNLOAD=1`` turns it back on), so an offline run stays
+offline and uses the tables of the installed ``astropy-iers-data``.
 """
 
 from __future__ import annotations
 
+import functools
+import logging
+import os
 import warnings
 
 import numpy as np
 from astropy.time import Time
+from astropy.utils import iers
 from erfa import ErfaWarning
 
 warnings.filterwarnings("ignore", category=ErfaWarning, message=".*dubious year.*")
+
+iers.conf.auto_download = os.environ.get("NEOFLYBY_IERS_DOWNLOAD") == "1"   # offline runs stay offline
+log = logging.getLogger(__name__)
+_EXPIRY_NOTED = []
+
+
+@functools.lru_cache(maxsize=1)
+def leap_second_expiry() -> tuple[float, str]:
+    """(TDB Julian date, UTC calendar date) at which the installed leap-second table (astropy-iers-data)
+    expires."""
+    t = iers.LeapSeconds.auto_open().expires
+    return float(t.tdb.jd1 + t.tdb.jd2), str(t.utc.iso)[:10]
+
+
+def note_leap_second_expiry(tdb_jd) -> None:
+    """Log once per process when an epoch lies past the leap-second table's expiry: UTC there assumes no new
+    leap second (an error of whole seconds at most in UTC labels; TDB, the pipeline's scale, is unaffected)."""
+    if _EXPIRY_NOTED:
+        return
+    jd = np.asarray(tdb_jd, dtype=float)
+    if not jd.size or not np.isfinite(jd).any():
+        return
+    exp, day = leap_second_expiry()
+    if np.nanmax(jd) > exp:
+        _EXPIRY_NOTED.append(True)
+        log.warning("UTC dates after %s (the installed leap-second table's expiry, astropy-iers-data) are "
+                    "converted assuming no further leap second", day)
 
 from .constants import DAY_S, J2000_JD
 
@@ -36,7 +71,9 @@ def et_to_jd(et_s):
 def utc_to_tdb_jd(utc) -> np.ndarray | float:
     """UTC calendar string(s) (ISO, e.g. '2019-01-01' or '2029-04-13T21:46') -> TDB JD."""
     t = Time(utc, scale="utc")
-    return t.tdb.jd1 + t.tdb.jd2
+    out = t.tdb.jd1 + t.tdb.jd2
+    note_leap_second_expiry(out)
+    return out
 
 
 def iso_to_tdb_jd(text: str, scale: str = "utc") -> float:
@@ -58,6 +95,7 @@ def tdb_jd_to_utc_iso(tdb_jd, precision: int = 0):
     """TDB JD(s) -> ISO UTC string(s) 'YYYY-MM-DDTHH:MM:SS'."""
     t = Time(np.asarray(tdb_jd, dtype=float), format="jd", scale="tdb")
     t.precision = precision
+    note_leap_second_expiry(tdb_jd)
     return t.utc.isot
 
 

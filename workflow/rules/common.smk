@@ -1,6 +1,9 @@
 # Shared helpers of the rule files - artifact paths from the registry (neoflyby/artifacts.py), the shard
 # counts. The gather rules of the sharded artifacts are generated from the registry in gather.smk.
 from neoflyby import artifacts as _artifacts
+from neoflyby.data import path as _data_path
+
+REPRODUCTION_SPEC = _data_path("reproduction.yaml")   # package data: the studies' headline numbers
 
 LIVE = config["ingest"]["source"] == "live"
 

@@ -1,6 +1,4 @@
 # Report: one self-contained HTML page with every table and figure of the stages that exist.
-import os
-
 # the artifacts the report reads, by registry name (each section is skipped when its artifacts are absent)
 REPORT_INPUTS = ["catalog", "close_approaches", "targets", "covariances", "ephemerides", "halo", "halo_samples",
                  "departures", "manifolds_png", "candidates", "impulsive_cr3bp", "impulsive_ephemeris",
@@ -19,7 +17,7 @@ rule report:
         # the flyby catalogue pages read the refinements of both models
         **{f"{kind}_{m}": A(f"{kind}_{{model}}", model=m) for kind in ("quasi_impulsive", "low_thrust")
            for m in ("cr3bp", "ephemeris")},
-        reproduction_spec=os.path.join(workflow.basedir, "workflow", "report", "reproduction.yaml"),
+        reproduction_spec=str(REPRODUCTION_SPEC),
     output:
         directory(A("report")),
     params:

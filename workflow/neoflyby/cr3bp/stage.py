@@ -12,17 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..constants import AU_KM, DAY_S, GM_EMB, GM_SUN
+from ..constants import AU_KM
+from ..dynamics.cr3bp import ND, units  # noqa: F401  (the CR3BP frame and units live beside its dynamics)
 from . import halo as halo_mod
 from . import manifolds as mf
-
-ND = ["x", "y", "z", "vx", "vy", "vz"]
-
-
-def units(length_unit_km: float) -> dict:
-    """Length (km), time (s, days) and velocity (km/s) units of the Sun-EMB CR3BP."""
-    n = np.sqrt((GM_SUN + GM_EMB) / length_unit_km**3)
-    return {"L_km": length_unit_km, "T_s": 1.0 / n, "T_days": 1.0 / n / DAY_S, "V_kms": length_unit_km * n}
 
 
 def compute_halos(lpoints, family, extents_km, mu, length_unit_km, n_samples):

@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     from ..constants import GM_SUN
     from ..element_covariance import covariance_to_cartesian
     from ..ingest import live, oef, sbdb
-    from ..ingest.covariance import sigma3_position_km
+    from ..astrometry import sigma3_position_km
     from ..ingest.rulectx import model_context
     from ..ingest.stage import COV_COLS
     from ..io import read_parquet

@@ -39,6 +39,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..artifacts import PLAN_KEYS
+
 BINS = [0.0, 100.0, 130.0, 145.0, 150.0 + 1e-6]
 LABELS = ["<=100 d", "100-130 d", "130-145 d", ">145 d"]
 
@@ -121,7 +123,7 @@ def summarise(df: pd.DataFrame, stage_eph: pd.DataFrame | None) -> str:
     hdr = f"{'CR3BP TOF':>10} {'rows':>5} {'old conv':>9} {'new conv':>9}" + (" stage feasible" if stage_eph is not None else "")
     out.append(hdr)
     if stage_eph is not None:
-        key = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+        key = list(PLAN_KEYS)
         df = df.merge(stage_eph[key + ["feasible"]], on=key, how="left")
     for lab in LABELS:
         g = df[df["bin"] == lab]

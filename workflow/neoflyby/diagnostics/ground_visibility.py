@@ -29,7 +29,7 @@ import yaml
 
 def main(argv=None) -> int:
     from .. import timescales as ts
-    from ..ingest.ephemerides import sample_orbit
+    from ..dynamics.nbody import sample_orbit
     from ..constants import AU_KM
     from ..dynamics import nbody
     from ..ephem.de421 import helio_ecl_state

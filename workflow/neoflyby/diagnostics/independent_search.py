@@ -46,6 +46,8 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 from scipy.spatial import cKDTree
 
+from ..artifacts import PLAN_KEYS
+
 AU_KM = 149597870.7
 STATE = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 DEP = ["x", "y", "z", "vx", "vy", "vz"]
@@ -281,7 +283,7 @@ def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, se
     of ``feasible_asteroids`` asteroids with a feasible row (seeded choice) and ``n_infeasible`` seeded
     infeasible candidates of other asteroids."""
     rng = np.random.default_rng(seed)
-    key = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+    key = list(PLAN_KEYS)
     parts = []
     for p in pairs:
         des, lp = p.rsplit(":", 1)

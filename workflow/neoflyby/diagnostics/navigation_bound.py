@@ -94,7 +94,7 @@ def main(argv=None) -> int:
         des, ca, lp, case = key
         cache: dict = {}
         ref, s, model = ns.case_model(c, block, post, pn, pn["vlim"], cache=cache)
-        left = pn["dv_budget_ms"] - float(c["dv_total_ms"]) - ref.retarget_dv_ms
+        left = ref.tcm_budget_ms(pn["dv_budget_ms"], c["dv_total_ms"])
         row = {"designation": des, "lpoint": lp, "case": case, "visible_h": s.visible_h, "dv_left_ms": left,
                **tcm2_bound(model, pn["accurate_km"]),
                "two_tcm_3s_km": r[("bplane_sma_3sigma_km", "two_tcm")],

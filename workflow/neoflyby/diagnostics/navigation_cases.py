@@ -56,7 +56,7 @@ def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
     :class:`neoflyby.navigation.montecarlo.Model` at grid index ``k_to``, from the Monte Carlo's own a priori
     (initial errors, asteroid a priori, the nominal manoeuvres' execution errors), with every scheduled
     observation up to ``k_to`` processed (``observe``) or none; no TCM."""
-    from ..navigation.montecarlo import _cov_update
+    from ..navigation.montecarlo import cov_update
 
     ref, p = model.ref, model.p
     sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
@@ -75,7 +75,7 @@ def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
         if observe:
             _, L, _ = model.block(k_prev, k, k)
             if L.shape[1]:
-                P = _cov_update(P[None], L)[0][0]
+                P = cov_update(P[None], L)[0][0]
         if k == k2 and ref.dv2 is not None:
             P = P + model.q_man(ref.dv2[None, :])[0]
         k_prev = k
@@ -168,7 +168,7 @@ def main(argv=None) -> int:
         des, ca, lp, case = key
         ref, s, model = ns.case_model(c, block, post, pn, pn["vlim"])
         f = case_facts(model)
-        budget = pn["dv_budget_ms"] - float(c["dv_total_ms"]) - ref.retarget_dv_ms
+        budget = ref.tcm_budget_ms(pn["dv_budget_ms"], c["dv_total_ms"])
         two, one = r[("bplane_sma_3sigma_km", "two_tcm")], r[("bplane_sma_3sigma_km", "one_tcm")]
         over = r[("over_budget_share", "two_tcm")]
         rows.append({"designation": des, "lpoint": lp, "case": case, "visible_h": s.visible_h, "budget_ms": budget,

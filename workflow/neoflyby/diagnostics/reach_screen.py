@@ -79,7 +79,7 @@ def _tail(cfg: dict, R, n: int) -> None:
     """Largest distance of ``n`` further trajectories per departure point from the run's cloud, in gaps."""
     import numpy as np
 
-    from ..cr3bp.stage import ND, units
+    from ..dynamics.cr3bp import ND, units
     from ..dynamics import models
     from ..impulsive import reach as rs
 

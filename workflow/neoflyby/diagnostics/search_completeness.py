@@ -89,7 +89,7 @@ def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
 
 
 def main(argv=None) -> int:
-    from ..cr3bp.stage import units
+    from ..dynamics.cr3bp import units
     from ..flyby_problem import FlybyProblem
     from ..seeds import candidate_seed
     from ..io import read_parquet

@@ -16,8 +16,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import DAY_S, GM_EMB, GM_SUN
 from . import models
 from .cr3bp_kernels import jacobian, rhs, rhs_stm  # noqa: F401
+
+
+ND = ["x", "y", "z", "vx", "vy", "vz"]    # the non-dimensional synodic state columns of every table
+
+
+def units(length_unit_km: float) -> dict:
+    """Length (km), time (s, days) and velocity (km/s) units of the Sun-EMB CR3BP: the length unit is the
+    Sun-EMB distance ``cr3bp.length_unit_km``, the time unit 1/n with n the mean motion of the two masses
+    (GM_Sun + GM_EMB), the velocity unit L n."""
+    n = np.sqrt((GM_SUN + GM_EMB) / length_unit_km**3)
+    return {"L_km": length_unit_km, "T_s": 1.0 / n, "T_days": 1.0 / n / DAY_S, "V_kms": length_unit_km * n}
 
 
 def jacobi_constant(state, mu):

@@ -99,3 +99,34 @@ def propagate_state(ctx, t0_s: float, state0, t1_s: float, rtol: float = DEFAULT
     if stm:
         return y1[:6], y1[6:].reshape(6, 6)
     return y1
+
+
+def sample_orbit(ctx, et0_s: float, state0, times_s, rtol: float = 1e-12, stm: bool = False):
+    """States at ``times_s`` (any order) from (et0, state0). Returns (m, 6) or (m, 42) with STM."""
+    times = np.asarray(times_s, dtype=np.float64)
+    y0 = np.asarray(state0, dtype=np.float64)
+    if stm:
+        y0 = np.concatenate([y0[:6], np.eye(6).ravel()])
+    from . import dop853
+
+    f = models.NBODY_STM if stm else models.NBODY
+    atol = default_atol(y0.size)
+    out = np.empty((times.size, y0.size))
+    order = np.argsort(times)
+    ts_sorted = times[order]
+    back = ts_sorted < et0_s
+    res = np.empty((times.size, y0.size))
+    if back.any():
+        tb = ts_sorted[back][::-1].copy()
+        Y, _, st = dop853.propagate_grid(f, ctx, float(et0_s), y0, tb, rtol, atol, 20 * 86400.0, 5_000_000)
+        if st != 0:
+            raise RuntimeError(f"ephemeris propagation failed (status {st})")
+        res[np.nonzero(back)[0]] = Y[::-1]
+    if (~back).any():
+        tf = ts_sorted[~back].copy()
+        Y, _, st = dop853.propagate_grid(f, ctx, float(et0_s), y0, tf, rtol, atol, 20 * 86400.0, 5_000_000)
+        if st != 0:
+            raise RuntimeError(f"ephemeris propagation failed (status {st})")
+        res[np.nonzero(~back)[0]] = Y
+    out[order] = res
+    return out

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
+from ..artifacts import PLAN_KEYS
 
 COST_PER_DBETA_MS = 700.0
 
@@ -91,7 +92,7 @@ def cumulative(df: pd.DataFrame, model: str, dv_grid, tof_grid) -> pd.DataFrame:
 
 
 def agreement(cr: pd.DataFrame, ep: pd.DataFrame) -> dict:
-    key = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+    key = list(PLAN_KEYS)
     a = cr[cr["feasible"]][key + ["dv_total_ms", "tof_days"]]
     b = ep[ep["feasible"]][key + ["dv_total_ms", "tof_days"]]
     m = a.merge(b, on=key, suffixes=("_cr3bp", "_eph"))
@@ -243,7 +244,7 @@ def plots(per_year_df, cum_df, cr, ep, outdir) -> list[str]:
         fig.savefig(p)
         plt.close(fig)
         paths.append(p)
-    key = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+    key = list(PLAN_KEYS)
     m = cr[cr["feasible"]].merge(ep[ep["feasible"]], on=key, suffixes=("_c", "_e"))
     fig, ax = plt.subplots(figsize=(5.5, 3.6), dpi=110)
     if len(m):

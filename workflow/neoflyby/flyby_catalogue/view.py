@@ -23,9 +23,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+from ..artifacts import PLAN_KEYS, locate, path
+
+KEY = list(PLAN_KEYS)               # one flyby candidate (the registry's key)
 MODELS = ("cr3bp", "ephemeris")
-REQUIRED = ("impulsive/cr3bp.parquet",)
+REQUIRED = ("impulsive_cr3bp",)          # artifact registry names (neoflyby.artifacts)
 COLUMNS = ["designation", "encounter_utc", "year", "lpoint", "departure_index", "model", "dv_ms", "tof_days",
            "v_flyby_kms", "departure_utc", "quasi_impulsive_dv_ms", "low_thrust_dv_ms", "low_thrust_subopt_dv_ms",
            "navigation", "bplane_sma_3sigma_km", "ca_tdb_jd", "encounter_tdb_jd", "diameter_m", "H"]
@@ -35,10 +37,11 @@ class RunIncomplete(Exception):
     """The results directory is missing or lacks an artifact the view needs."""
 
 
-def _read(root: Path, rel: str, columns=None) -> pd.DataFrame | None:
+def _read(root: Path, name: str, columns=None, **wc) -> pd.DataFrame | None:
+    """The artifact ``name`` (registry name) of the run at ``root``, or None when it is not there."""
     from ..io import read_parquet
 
-    p = root / rel
+    p = locate(root, name, **wc)
     return read_parquet(p, columns) if p.is_file() else None
 
 
@@ -46,7 +49,7 @@ def check_run(root: Path) -> None:
     root = Path(root)
     if not root.is_dir():
         raise RunIncomplete(f"{root}: no results directory (run the pipeline first: see the README)")
-    missing = [r for r in REQUIRED if not (root / r).is_file()]
+    missing = [path(r) for r in REQUIRED if not locate(root, r).is_file()]
     if missing:
         raise RunIncomplete(f"{root}: the run is incomplete, {', '.join(missing)} missing (finish it with "
                             f"'neoflyby resume')")
@@ -89,7 +92,7 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
     from ..impulsive import stage
     from ..io import read_meta
 
-    cr_path = root / "impulsive/cr3bp.parquet"
+    cr_path = locate(root, "impulsive_cr3bp")
     cfg = read_meta(cr_path).get("config", {}) if cr_path.is_file() else {}
     run_dv, run_tof = cfg.get("dv_max_ms"), cfg.get("tof_max_days")
     dv = run_dv if dv_max is None else float(dv_max)
@@ -97,13 +100,13 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
     notes = []
     if run_dv is None or (dv <= run_dv and tof == run_tof):
         # within the run's own budget and limit its tables hold every row (select() filters a smaller budget)
-        return {m: _read(root, f"impulsive/{m}.parquet") for m in MODELS}, notes
-    search = _read(root, "impulsive/cr3bp_search.parquet")
+        return {m: _read(root, f"impulsive_{m}") for m in MODELS}, notes
+    search = _read(root, "impulsive_cr3bp_search")
     if search is None:
-        raise RunIncomplete(f"{root}: impulsive/cr3bp_search.parquet is missing; the budget and TOF limit of this "
+        raise RunIncomplete(f"{root}: {path('impulsive_cr3bp_search')} is missing; the budget and TOF limit of this "
                             f"run ({run_dv:g} m/s, {run_tof:g} d) are the only ones it can answer")
     ceiling = float(search["tof_level_days"].max())
-    ceil_dv = float((read_meta(root / "impulsive/cr3bp_search.parquet").get("config", {}).get("settings", {})
+    ceil_dv = float((read_meta(locate(root, "impulsive_cr3bp_search")).get("config", {}).get("settings", {})
                      .get("search_dv_ceiling_ms", dv)))
     if dv > ceil_dv + 1e-9:
         raise RunIncomplete(f"dV {dv:g} m/s is above the run's search ceiling {ceil_dv:g} m/s "
@@ -115,7 +118,7 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
     except ValueError as e:
         raise RunIncomplete(str(e)) from None
     out = {"cr3bp": cr, "ephemeris": None}
-    eph = _read(root, "impulsive/ephemeris_search.parquet")
+    eph = _read(root, "impulsive_ephemeris_search")
     if eph is not None and same_level:
         out["ephemeris"] = stage.select_ephemeris(eph, cr, dv, tof)
     elif eph is not None:
@@ -143,9 +146,9 @@ def flyby_rows(results: str | Path, dv_max: float | None = None, tof_max: float 
     tables, why = impulsive_tables(root, dv_max, tof_max)
     if notes is not None:
         notes.extend(why)
-    tg = _read(root, "ingest/targets.parquet", ["designation", "ca_tdb_jd", "diameter_m", "H"])
-    mc = _read(root, "navigation/montecarlo.parquet")
-    nav = navigation_classes(mc, read_meta(root / "navigation/montecarlo.parquet") if mc is not None else None)
+    tg = _read(root, "targets", ["designation", "ca_tdb_jd", "diameter_m", "H"])
+    mc = _read(root, "navigation_baseline")
+    nav = navigation_classes(mc, read_meta(locate(root, "navigation_baseline")) if mc is not None else None)
     parts = []
     for model in MODELS:
         imp = tables[model]
@@ -154,11 +157,11 @@ def flyby_rows(results: str | Path, dv_max: float | None = None, tof_max: float 
         f = imp[imp["feasible"].astype(bool)].copy()
         f = f.rename(columns={"dv_total_ms": "dv_ms"})
         f["model"] = model
-        qi = _read(root, f"refine/quasi_impulsive_{model}.parquet")
+        qi = _read(root, "quasi_impulsive_{model}", model=model)
         if qi is not None:
             q = qi[qi["feasible"].astype(bool)][KEY + ["dv_total_ms"]].rename(columns={"dv_total_ms": "quasi_impulsive_dv_ms"})
             f = f.merge(q, on=KEY, how="left")
-        lt = _read(root, f"refine/low_thrust_{model}.parquet")
+        lt = _read(root, "low_thrust_{model}", model=model)
         if lt is not None:
             lcols = KEY + ["dv_total_ms"] + (["subopt_dv_ms"] if "subopt_dv_ms" in lt.columns else [])
             lq = lt[lt["feasible"].astype(bool)][lcols].rename(

@@ -25,9 +25,9 @@ import numpy as np
 import pandas as pd
 
 from .. import timescales as ts
-from ..cr3bp.stage import ND as ND_STATE, units
+from ..dynamics.cr3bp import ND as ND_STATE, units
 from ..dynamics import cr3bp, nbody
-from ..ingest.stage import batch_interleaved
+from ..sharding import batch_interleaved
 from ..runlog import Progress
 from ..interpolation import hermite
 from . import reach, search
@@ -35,9 +35,9 @@ from ..constants import STATE_COLS
 from ..flyby_problem import FlybyProblem, synodic_track, synodic_vector_to_inertial
 from ..seeds import candidate_seed
 from ..rowmemo import RowMemo, row_part
+from ..design_rows import COLUMNS, KEY, finish_rows  # noqa: F401  (KEY, COLUMNS: part of this stage's interface)
 
 log = logging.getLogger("neoflyby")
-KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
 
 
 def _blank(row, reason):
@@ -177,7 +177,7 @@ REACH_COLS = ["reach_km", "reach_gap_km", "reach_ratio", "screened"]
 def cr3bp_batch(cands: pd.DataFrame, reach_rows: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
     """Candidates of CR3BP batch ``batch`` of ``n_batches`` with their reach columns (:func:`reach_table`):
     every ``n_batches``-th of the searched candidates and, separately, of the screened ones (both in key order,
-    :func:`neoflyby.ingest.stage.batch_interleaved`), so that every batch gets its share of the searched ones -
+    :func:`neoflyby.sharding.batch_interleaved`), so that every batch gets its share of the searched ones -
     a screened candidate costs nothing - and of each asteroid's, whose costs are alike. Every candidate is in
     exactly one batch; a candidate without a reach row is refused."""
     c = cands.drop(columns=[k for k in REACH_COLS if k in cands.columns]).merge(
@@ -287,7 +287,7 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
 
         rows += memo.get((c, d, e), compute)
         prog.update()
-    return _finish(rows, also=["n_eval", "solve_wall_s", "tof_level_days", *(REACH_COLS[:3] if has_reach else [])])
+    return finish_rows(rows, also=["n_eval", "solve_wall_s", "tof_level_days", *(REACH_COLS[:3] if has_reach else [])])
 
 
 def select_level(levels, tof_max_days: float) -> float:
@@ -454,7 +454,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         part = row_part(c, exclude=("ceiling_feasible",))
         rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe, ctx)))
         prog.update()
-    out = _finish(rows)
+    out = finish_rows(rows)
     out.attrs["counts"] = {"from_ceiling_level": n_up}
     return out
 
@@ -504,28 +504,3 @@ def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
         "dv_total_cr3bp_ms": c["dv_total_ms"], "tof_cr3bp_days": c["tof_days"],
     })
     return rec
-
-
-COLUMNS = KEY + ["feasible", "reason", "dv_total_ms", "dv1_ms", "dv2_ms", "n_impulses", "t_dv2_days", "tof_days",
-                 "departure_tdb_jd", "departure_utc", "encounter_tdb_jd", "encounter_utc", "miss_km", "v_flyby_kms",
-                 "dc_iterations", "source"]
-
-
-def _finish(rows, also=()) -> pd.DataFrame:
-    """The design rows as a frame in the :data:`COLUMNS` order (then the stage's own columns); ``also`` names
-    stage columns an empty result must still carry (no candidate: the table keeps its schema)."""
-    df = pd.DataFrame(rows)
-    for c in [*COLUMNS, *also]:
-        if c not in df.columns:
-            df[c] = np.nan
-    if df.empty:                # the key columns keep the types a table with rows has (merges stay valid)
-        df = df.astype({"designation": object, "lpoint": object, "departure_index": "int64", "source": object})
-    for c, src in (("departure_utc", "departure_tdb_jd"), ("encounter_utc", "encounter_tdb_jd")):
-        ok = df[src].notna()
-        df[c] = pd.Series([None] * len(df), dtype="string")
-        if ok.any():
-            df.loc[ok, c] = ts.tdb_jd_to_utc_iso(df.loc[ok, src].to_numpy(dtype=float))
-    df["feasible"] = df["feasible"].astype(bool)
-    df["reason"] = df["reason"].fillna("").astype("string")
-    rest = [c for c in df.columns if c not in COLUMNS]
-    return df[COLUMNS + rest]

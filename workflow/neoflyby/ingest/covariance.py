@@ -37,27 +37,10 @@ import numpy as np
 
 from ..constants import AU_KM, DAY_S
 from ..ephem.de421 import helio_ecl_state
-from ..frames import ECL_FROM_EQ
-from .ephemerides import sample_orbit
+from ..astrometry import ARCSEC, angle_partials, sigma3_position_km  # noqa: F401
+from ..dynamics.nbody import sample_orbit
 
 METHOD = "modelled:astrometric-information-v1"
-ARCSEC = np.pi / (180.0 * 3600.0)
-
-
-def _angle_partials(rho_ecl: np.ndarray) -> np.ndarray:
-    """(k, 2, 3) partials of (cos(dec) RA, dec) w.r.t. the ECLIPJ2000 geocentric vector."""
-    rho = rho_ecl @ ECL_FROM_EQ  # ecl -> eq: v_eq = R^T v_ecl ; row form v @ R
-    x, y, z = rho[:, 0], rho[:, 1], rho[:, 2]
-    rxy2 = x * x + y * y
-    rxy = np.sqrt(rxy2)
-    r2 = rxy2 + z * z
-    cosd = rxy / np.sqrt(r2)
-    dra = np.stack([-y / rxy2, x / rxy2, np.zeros_like(x)], axis=1) * cosd[:, None]
-    ddec = np.stack([-x * z / (r2 * rxy), -y * z / (r2 * rxy), rxy / r2], axis=1)
-    D_eq = np.stack([dra, ddec], axis=1)  # (k, 2, 3) w.r.t. equatorial
-    return D_eq @ ECL_FROM_EQ.T  # chain rule: d/d ecl = d/d eq * R^T ... (R maps ecl<-eq)
-
-
 def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, arc_days: float, n_obs: int | None,
                         rms_arcsec: float | None, last_obs_et_s: float | None, *, n_sim: int = 120,
                         min_elongation_deg: float = 60.0, default_rms_arcsec: float = 0.5,
@@ -82,7 +65,7 @@ def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, arc_days: flo
     rms = float(rms_arcsec) if rms_arcsec is not None and np.isfinite(rms_arcsec) and rms_arcsec > 0 else default_rms_arcsec
     sigma = rms * ARCSEC
     w = nobs / pick.size
-    D = _angle_partials(rho[pick])  # (k, 2, 3)
+    D = angle_partials(rho[pick])  # (k, 2, 3)
     Phi = Y[pick, 6:].reshape(-1, 6, 6)
     H = np.einsum("kij,kjl->kil", D, Phi[:, :3, :])  # (k, 2, 6)
     J = w * np.einsum("kil,kim->lm", H, H) / sigma**2
@@ -100,9 +83,3 @@ def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, arc_days: flo
     diag = {"n_sim_obs": int(pick.size), "arc_start_et_s": t_start, "arc_end_et_s": t_end,
             "rms_used_arcsec": rms, "weight": w}
     return P, diag
-
-
-def sigma3_position_km(P: np.ndarray) -> float:
-    """Largest 3-sigma semi-axis of the position block."""
-    ev = np.linalg.eigvalsh(P[:3, :3])
-    return float(3.0 * np.sqrt(max(ev.max(), 0.0)))

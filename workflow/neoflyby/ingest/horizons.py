@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..constants import AU_KM, DAY_S
-from .raw_cache import LiveSourceError, RawCache, TextResponse
+from .raw_cache import LiveSourceError, RawCache, TextResponse, astroquery_module
 from .cad import match_key
 
 URL = "https://ssd.jpl.nasa.gov/api/horizons.api"
@@ -21,7 +21,7 @@ COLS = ["tdb_jd", "x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
 
 
 def _query(designation: str, start_tdb_jd: float, stop_tdb_jd: float, step_min: int):
-    from astroquery.jplhorizons import Horizons
+    Horizons = astroquery_module("jplhorizons").Horizons
 
     return Horizons(id=match_key(designation), id_type="smallbody", location="500@10",
                     epochs={"start": f"JD{start_tdb_jd:.6f}", "stop": f"JD{stop_tdb_jd:.6f}", "step": f"{step_min}m"})

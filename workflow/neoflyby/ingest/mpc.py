@@ -65,6 +65,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..config import ConfigError
 from .packed import PackedFormatError, unpack_designation, unpack_epoch
 
 RECORD_LENGTH = 202
@@ -435,6 +436,23 @@ def absent_queries(path, queries: list[str]) -> list[str]:
     with open(path, encoding="ascii", errors="replace") as fh:
         fields = "\n".join(line[166:194].strip().lower() for line in fh)   # a query holds no newline
     return [q for q, k in wanted.items() if not k or k not in fields]
+
+
+def check_catalog_select(config: dict) -> None:
+    """Refuse, at start-up, ``catalog.select`` names that are in no record of the offline catalogue
+    (``data.catalog_path``; :func:`absent_queries`). Live mode, named SBDB targets and an
+    empty selection are left to the catalogue rule. ConfigError naming the key, the names and the file."""
+    sel = list(config.get("catalog", {}).get("select") or [])
+    if not sel or config["ingest"]["source"] != "snapshot" or config["catalog"].get("sbdb_objects"):
+        return
+    path = Path(config["data"]["catalog_path"])
+    if not path.is_file():
+        raise ConfigError(f"invalid configuration:\n  data.catalog_path: {path} is not a file")
+    missing = absent_queries(path, sel)
+    if missing:
+        raise ConfigError(f"invalid configuration:\n  catalog.select: {missing} not in the catalogue {path} "
+                          f"(give designations, names or numbers of its records, e.g. 'Apophis', '2011 GA', "
+                          f"'99942')")
 
 
 def take_every(catalog: pd.DataFrame, stride: int) -> pd.DataFrame:

@@ -43,6 +43,19 @@ class LiveSourceError(RuntimeError):
     """A live service could not give a usable answer; the message names the service and the way back."""
 
 
+def astroquery_module(name: str):
+    """``astroquery.<name>`` (the JPL clients of live mode and of named targets), or LiveSourceError saying
+    which extra installs it: astroquery and its tree are the ``live`` extra, off the default install."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"astroquery.{name}")
+    except ImportError:
+        raise LiveSourceError(f"astroquery is not installed: live mode and neoflyby target read JPL SBDB/Horizons "
+                              f"through it; install the live extra: pip install -e '.[live]' -c constraints.txt "
+                              f"(or pip install 'neoflyby[live]')") from None
+
+
 def _sha(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 

@@ -19,7 +19,7 @@ import numpy as np
 from ..constants import GM_SUN
 from ..element_covariance import covariance_to_cartesian
 from .cad import match_key
-from .raw_cache import LiveSourceError, RawCache, TextResponse
+from .raw_cache import LiveSourceError, RawCache, TextResponse, astroquery_module
 
 URL = "https://ssd-api.jpl.nasa.gov/sbdb.api"
 COMETARY = ["e", "q", "tp", "node", "peri", "i"]          # covariance labels
@@ -41,7 +41,7 @@ def _value(x, unit: str | None):
 def parse(text: str, designation: str = "") -> dict:
     """An SBDB API answer (JSON text) -> astroquery's parsed dictionary; LiveSourceError on a wrong-shaped
     answer or an object the service does not know."""
-    from astroquery.jplsbdb import SBDBClass
+    SBDBClass = astroquery_module("jplsbdb").SBDBClass
 
     q = SBDBClass()
     q._return_raw, q._uri = False, None
@@ -106,7 +106,7 @@ class SbdbClient:
                 self.recorded[k] = (d, ident)
 
     def query_payload(self, sstr: str) -> dict:
-        from astroquery.jplsbdb import SBDBClass
+        SBDBClass = astroquery_module("jplsbdb").SBDBClass
 
         return dict(SBDBClass().query_async(sstr, full_precision=True, covariance="mat", phys=True,
                                             get_query_payload=True))
@@ -114,8 +114,8 @@ class SbdbClient:
     def answer(self, designation: str) -> tuple[dict, dict]:
         """(astroquery's parsed answer, response identity) of one object: orbit, covariance, physical
         parameters; the answer is cached only when it names one known object."""
-        from astroquery.jplsbdb import SBDBClass
-        from astroquery.jplsbdb import core as sbdb_core
+        SBDBClass = astroquery_module("jplsbdb").SBDBClass
+        sbdb_core = astroquery_module("jplsbdb.core")
 
         sstr = match_key(designation)        # SBDB's search string: the number, else the designation
         hit = self.recorded.get(sstr.replace(" ", "").upper())

@@ -19,7 +19,8 @@ from ..constants import AU_KM, GM_SUN, STATE_COLS
 from ..runlog import Progress
 from . import covariance as cov
 from .encounters import find_encounters
-from .ephemerides import encounter_grid, sample_orbit
+from ..dynamics.nbody import sample_orbit
+from .ephemerides import encounter_grid
 
 log = logging.getLogger("neoflyby")
 
@@ -37,26 +38,6 @@ def epoch_states(catalog: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 def diameter_m(H, albedo):
     """D = 1329 km / sqrt(p_v) * 10^(-H/5), in metres."""
     return 1329e3 / np.sqrt(albedo) * 10.0 ** (-np.asarray(H, dtype=float) / 5.0)
-
-
-def batch_slice(n: int, n_batches: int, batch: int) -> slice:
-    """Contiguous slice of ``n`` rows for ``batch`` of ``n_batches``."""
-    if not 0 <= batch < n_batches:
-        raise ValueError(f"batch {batch} outside 0..{n_batches - 1}")
-    edges = np.linspace(0, n, n_batches + 1).round().astype(int)
-    return slice(int(edges[batch]), int(edges[batch + 1]))
-
-
-def batch_interleaved(n: int, n_batches: int, batch: int) -> np.ndarray:
-    """Positions ``batch, batch + n_batches, ...`` of ``n`` rows: batch ``batch`` of ``n_batches``, every row in
-    exactly one batch. For the design stages, whose rows in key order come in clusters of similar cost (one
-    asteroid's departure points and L-points): an interleaved batch takes a share of every cluster, where a
-    contiguous slice can take a whole dear one (the full run at a1561f1, per-row times of the low-thrust
-    ephemeris rows: contiguous batches 481-849 s, interleaved 542-646 s). Each row's result does not depend
-    on its batch (its seed is its key), so the gathered artifact is the same."""
-    if not 0 <= batch < n_batches:
-        raise ValueError(f"batch {batch} outside 0..{n_batches - 1}")
-    return np.arange(batch, n, n_batches)
 
 
 def close_approaches(catalog: pd.DataFrame, ctx, start_tdb_jd: float, end_tdb_jd: float, dist_max_au: float,

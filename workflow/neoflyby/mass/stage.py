@@ -20,7 +20,7 @@ import pandas as pd
 
 from ..seeds import generator
 from ..runlog import Progress
-from ..tours.parallel import pmap
+from ..parallel import pmap
 from . import dual_flyby as dfm
 from . import lidar as L
 

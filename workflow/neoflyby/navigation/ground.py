@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import timescales as ts
-from ..ingest.covariance import ARCSEC, _angle_partials, sigma3_position_km
-from ..ingest.ephemerides import sample_orbit
+from ..astrometry import ARCSEC, angle_partials, sigma3_position_km
+from ..dynamics.nbody import sample_orbit
 from ..constants import AU_KM
 from ..ephem.de421 import helio_ecl_state
 from . import photometry as ph
@@ -70,7 +70,7 @@ def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, 
         first -= 1
     pick = np.arange(first, min(first + p["n_obs"], last + 1))
     sig = p["sigma_3sigma_arcsec"] / 3.0 * ARCSEC
-    D = _angle_partials(rho[pick])                                # (k, 2, 3)
+    D = angle_partials(rho[pick])                                # (k, 2, 3)
     Phi = Y[pick, 6:].reshape(-1, 6, 6)                           # Phi(t_k, t_enc)
     A = np.einsum("kij,kjl->kil", D, Phi[:, :3, :]).reshape(-1, 6) / sig
     S = np.eye(A.shape[0]) + A @ P_enc @ A.T

@@ -176,7 +176,7 @@ class Model:
         return out
 
 
-def _cov_update(P, L):
+def cov_update(P, L):
     """Covariance update with whitened information rows L^T (12 x r): Joseph form, so P stays symmetric positive
     semi-definite to round-off even when one block carries metre-level ranging and the a priori is 1e5 km.
     Returns (P+, K) with K = P L (I + L^T P L)^-1 (N, 12, r)."""
@@ -194,7 +194,7 @@ def _update(P, x_e, x_t, J, L, rng):
     if L.shape[1] == 0:
         return P, x_e
     N = x_t.shape[0]
-    P_new, K = _cov_update(P, L)
+    P_new, K = cov_update(P, L)
     # whitened pseudo-measurements y = L^T x_t + w carry exactly the block's information J = L L^T
     y = x_t @ L + rng.standard_normal((N, L.shape[1]))
     x_e = x_e + np.einsum("nir,nr->ni", np.broadcast_to(K, (N,) + K.shape[1:]), y - x_e @ L)
@@ -332,7 +332,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
                         J, L, _ = model.block(k, kn, kn, excluded)
                         Pp = F @ P_w @ F.T
                         if L.shape[1]:
-                            Pp, _ = _cov_update(Pp, L)
+                            Pp, _ = cov_update(Pp, L)
                         _, L_next, tot_next = latest_tcm2(kn, Pp, x_e[w] @ F.T, budget[w])
                         # waiting no longer lets TCM2 be later; while no TCM2 fits the budget at all, waiting
                         # no longer lowers the smallest total dV

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..ingest.ephemerides import sample_orbit
+from ..dynamics.nbody import sample_orbit
 from ..interpolation import hermite
 from ..dynamics import nbody
 
@@ -45,6 +45,12 @@ class Reference:
     phi_ast: np.ndarray            # (n, 6, 6) Phi_ast(t_k, tf)
     retarget_dv_ms: float
     nominal_miss_km: float
+
+    def tcm_budget_ms(self, budget_ms: float, dv_nominal_ms: float) -> float:
+        """The dV left for the TCMs (m/s; study 02 section 4: the mission budget less the nominal flyby's dV
+        and the re-targeting of the reference, :attr:`retarget_dv_ms`). The one definition of it: the
+        navigation stage, the CLI and the diagnoses all call this."""
+        return float(budget_ms) - float(dv_nominal_ms) - float(self.retarget_dv_ms)
 
 
 def _fly(ctx, t0, s0, dv1, t2, dv2, times):

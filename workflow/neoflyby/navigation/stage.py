@@ -166,7 +166,7 @@ def _reference_and_covariance(row, eph_block, post_entry, pn: dict):
     ref = reference.build(row, eph_block, grid, pn["bodies"], pn["gr"])
     t_cov, state_c, P_after = post_entry
     # covariance at this case's flyby epoch (the campaign's is at the catalogue encounter epoch)
-    from ..ingest.ephemerides import sample_orbit
+    from ..dynamics.nbody import sample_orbit
 
     ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
     Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]
@@ -231,7 +231,7 @@ def _case_rows(r: dict, block, post, pn: dict, strategies, runs, vlim, budget_ms
              "n_tcm2_candidates": int(s.tcm2_idx.size)}
     if s.visible_h <= pn["min_visible_h"]:
         return [base | {"strategy": "", "visible": False}]
-    budget_kms = (budget_ms - r["dv_total_ms"] - ref.retarget_dv_ms) * 1e-3
+    budget_kms = ref.tcm_budget_ms(budget_ms, r["dv_total_ms"]) * 1e-3
     out = []
     for st in strategies:
         t1 = _time.perf_counter()

@@ -32,7 +32,7 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from .. import timescales as ts
-from ..ingest.ephemerides import HermiteEphemeris
+from ..interpolation import HermiteEphemeris
 from ..constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
 from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many

@@ -54,7 +54,7 @@ from ..runlog import Progress
 from . import collocation as col
 from . import low_thrust as lt
 from .stage import design_part, feasible_with_context
-from ..impulsive.stage import KEY, _finish
+from ..design_rows import KEY, finish_rows
 
 log = logging.getLogger("neoflyby")
 
@@ -189,7 +189,7 @@ def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph
     for c in df.columns:
         if "_seg_" in c:
             df[c] = [v if isinstance(v, list) else [] for v in df[c]]
-    return apply_budget(_finish(df.to_dict("records")), p)
+    return apply_budget(finish_rows(df.to_dict("records")), p)
 
 
 def _one(r, model, dep, eph_block, mu, L, p, pe, seed):

@@ -26,7 +26,7 @@ from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
 from ..flyby_problem import FlybyProblem
 from . import quasi_impulsive as qi
-from ..impulsive.stage import KEY, _finish
+from ..design_rows import KEY, finish_rows
 
 log = logging.getLogger("neoflyby")
 
@@ -195,11 +195,11 @@ def _refine_finish(rows):
     still carries the design columns and ``dv_impulsive_ms``."""
     df = pd.DataFrame(rows)
     if df.empty:
-        return _finish([], also=("dv_impulsive_ms",))
+        return finish_rows([], also=("dv_impulsive_ms",))
     for c in df.columns:
         if c.startswith(("imp_", "arc_")):
             df[c] = [v if isinstance(v, list) else [] for v in df[c]]
     for c in ("dv_total_ms", "miss_km", "v_flyby_kms", "dv1_ms", "dv2_ms", "t_dv2_days"):
         if c not in df.columns:
             df[c] = np.nan
-    return _finish(df.to_dict("records"))
+    return finish_rows(df.to_dict("records"))

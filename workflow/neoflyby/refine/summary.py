@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..impulsive.stage import KEY
+from ..design_rows import KEY
 
 COMPARISONS = ["intermediate_vs_impulsive", "quasi_vs_intermediate", "lt_suboptimal_vs_impulsive",
                "lt_optimal_vs_suboptimal", "lt_optimal_vs_impulsive"]

@@ -180,7 +180,7 @@ def _dv_figure(rows: pd.DataFrame):
 
 def cr3bp_path(r, dep: pd.Series, mu: float, u: dict, n: int = 200) -> np.ndarray:
     """Synodic (nd) positions of a CR3BP impulsive design from its departure state and impulses, n+1 samples."""
-    from ..cr3bp.stage import ND
+    from ..dynamics.cr3bp import ND
     from ..dynamics import cr3bp
 
     s = dep[ND].to_numpy(dtype=float)
@@ -234,7 +234,7 @@ class Context:
     """What the per-asteroid pages share: the run's tables and models (read once)."""
 
     def __init__(self, results: Path, inp: dict, cfg: dict):
-        from ..cr3bp.stage import units
+        from ..dynamics.cr3bp import units
         from ..io import read_parquet
 
         def rd(name):

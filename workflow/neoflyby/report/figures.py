@@ -51,7 +51,7 @@ def selected_flyby(imp: pd.DataFrame, dep: pd.DataFrame, halo_samples: pd.DataFr
     """Plot the cheapest feasible CR3BP flyby in the synodic frame (EMB-centred, au); returns its row as a dict."""
     plt_ = plt()
 
-    from ..cr3bp.stage import ND, units
+    from ..dynamics.cr3bp import ND, units
     from ..flyby_problem import synodic_track
     from ..dynamics import cr3bp
 

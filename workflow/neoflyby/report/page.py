@@ -3,7 +3,7 @@
 :class:`Page` collects sections in pipeline order and renders a self-contained
 ``index.html`` (figures are PNG files under ``figures/`` linked relatively,
 every table is inline HTML plus a CSV under ``tables/``). Captions come from
-the templates of ``workflow/report/captions.yaml`` (:meth:`Page.cap`): a
+the templates of ``workflow/neoflyby/data/captions.yaml`` (:meth:`Page.cap`): a
 template names configuration values by section (``{manifolds[dv_ms]}``) and
 the values the section builder measured; a caption the builder asks for that
 the file lacks, or a field it does not supply, is an error naming both.
@@ -20,7 +20,9 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-CAPTIONS = Path(__file__).resolve().parents[2] / "report" / "captions.yaml"
+from .. import data
+
+CAPTIONS = data.path("captions.yaml")
 
 
 class CaptionError(KeyError):

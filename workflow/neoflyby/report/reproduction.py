@@ -1,7 +1,7 @@
 """Reproduction table: every headline number of the three studies beside this run's own (issue: reproduction).
 
 The studies' values, sections, comparison rules and diagnosed findings are
-data (``workflow/report/reproduction.yaml``); this module computes "ours"
+data (``workflow/neoflyby/data/reproduction.yaml``); this module computes "ours"
 from a run's artifacts (Parquet/CSV under ``results/``), one function per
 key in :data:`MEASURES`, and classifies each row:
 
@@ -31,7 +31,9 @@ import numpy as np
 import pandas as pd
 import yaml
 
-SPEC = Path(__file__).resolve().parents[2] / "report" / "reproduction.yaml"
+from .. import data
+
+SPEC = data.path("reproduction.yaml")
 
 
 class Missing(Exception):

@@ -3,7 +3,7 @@
 Every builder takes the :class:`~.page.Page`, the run's artifacts by registry
 name (``inp``; :mod:`neoflyby.artifacts`) and adds its section; an artifact
 that is missing is named on the page instead of the section being left out.
-Captions are the templates of ``workflow/report/captions.yaml``.
+Captions are the templates of ``workflow/neoflyby/data/captions.yaml``.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Opened from disk without a server: figures are PNG files next to the page
 (relative links), tables are inline HTML and CSV copies under ``tables/``.
 Every figure and table has a caption (templates in
-``workflow/report/captions.yaml``) naming the model, the parameters that
+``workflow/neoflyby/data/captions.yaml``) naming the model, the parameters that
 produced it and the data source (catalogue file and sha256, or live service
 and retrieval time, from the artifacts' provenance). Sections follow the
 pipeline's stages (:data:`SECTIONS`: one builder each, in
@@ -72,6 +72,13 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
              f"{html.escape(str(meta_cat.get('package_version', '?')))}; catalogue config sha256 "
              f"{html.escape(str(meta_cat.get('config_sha256', '?'))[:16])}&hellip;. "
              f"Every table is also a CSV under <code>tables/</code>; click a figure for full size.</p>")
+    env = meta_cat.get("environment")
+    if env:
+        from ..environment import flatten
+
+        intro += ("<p>Computed with " + html.escape(", ".join(f"{k} {v}" for k, v in flatten(env).items()
+                                                             if v is not None)) + " (the catalogue artifact's "
+                  "environment; <code>neoflyby diff</code> names any difference between two runs).</p>")
     if page.empty:
         intro += (f'<p class="missing"><b>This run has no flyby:</b> {html.escape(page.empty)}. Its tables are '
                   f'written with their columns and no rows; the sections below say what each stage had.</p>')

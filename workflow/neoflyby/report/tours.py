@@ -2,7 +2,7 @@
 
 Called by :func:`neoflyby.report.stage.build` with its page; every artifact
 that is missing is named instead of being left out. Captions are the
-templates of ``workflow/report/captions.yaml``.
+templates of ``workflow/neoflyby/data/captions.yaml``.
 """
 
 from __future__ import annotations

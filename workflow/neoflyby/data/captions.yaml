@@ -5,7 +5,7 @@
 
 reproduction: >-
   Every headline number of the three studies (../shared/methods/), the study's value, this run's value computed
-  from its artifacts, and the status: <em>agrees</em> within the row's tolerance (workflow/report/reproduction.yaml),
+  from its artifacts, and the status: <em>agrees</em> within the row's tolerance (workflow/neoflyby/data/reproduction.yaml),
   <em>differs</em>, <em>compare</em> (a range or statement to read against ours) or <em>not built</em>.
   <em>criterion</em> says how the two are compared (the study's own criterion where it states one),
   <em>finding</em> is the diagnosed cause of a difference, measured on the main configuration over the whole
