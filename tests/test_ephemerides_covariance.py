@@ -8,6 +8,7 @@ from neoflyby.ingest.encounters import find_encounters
 from neoflyby.dynamics.nbody import sample_orbit
 from neoflyby.ingest.ephemerides import encounter_grid
 from neoflyby.interpolation import HermiteEphemeris
+from neoflyby.astrometry import angle_partials
 from neoflyby.constants import AU_KM
 
 WINDOW = ts.jd_to_et(ts.utc_to_tdb_jd(["2019-01-01", "2030-12-31"]))
@@ -39,7 +40,7 @@ def test_angle_partials_match_finite_differences(rng):
     # step put the round-off (eps / (h / rho)) at 1.0e-6, the tolerance itself, so the test passed or failed on
     # the last bits of arctan2 and the BLAS product (it failed with numpy 2.4.6)
     step = 1.0e3
-    D = covariance._angle_partials(rho)
+    D = angle_partials(rho)
     for k in range(5):
         dec = angles(rho[k])[1]
         for j in range(3):
@@ -63,7 +64,7 @@ def test_least_squares_covariance_matches_monte_carlo_scatter(ctx, catalog, rng)
     from neoflyby.ephem.de421 import helio_ecl_state
 
     rho = Y[:, :3] - helio_ecl_state(399, t)[:, :3]
-    H = np.einsum("kij,kjl->kil", covariance._angle_partials(rho), Y[:, 6:].reshape(-1, 6, 6)[:, :3, :]).reshape(-1, 6)
+    H = np.einsum("kij,kjl->kil", angle_partials(rho), Y[:, 6:].reshape(-1, 6, 6)[:, :3, :]).reshape(-1, 6)
     sigma = 0.5 * covariance.ARCSEC
     S = np.diag([AU_KM] * 3 + [AU_KM / 86400.0] * 3)
     Hs = H @ S

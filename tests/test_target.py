@@ -183,6 +183,7 @@ def target_run(tmp_path_factory):
     return wd, r.stdout
 
 
+@pytest.mark.long
 def test_one_object_through_the_whole_chain_with_its_options_table(target_run):
     wd, out = target_run
     assert "2024 YR4: JPL SBDB solution 78" in out and "geometric albedo 0.154 (assumed" in out
@@ -200,6 +201,7 @@ def test_one_object_through_the_whole_chain_with_its_options_table(target_run):
     assert not (wd / "results/tours").exists() and not (wd / "results/mass").exists()
 
 
+@pytest.mark.long
 def test_a_hand_written_overlay_of_the_same_objects_finds_every_artifact_up_to_date(target_run, tmp_path):
     """No second code path: the same workflow on a hand-written overlay of the same objects has nothing to do
     in the target's run directory - every rule's parameters, inputs and code are those the target run used,

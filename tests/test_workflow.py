@@ -13,6 +13,9 @@ import yaml
 from conftest import ROOT, catalog_path
 
 from neoflyby.artifacts import get as artifact
+
+# the test DAG and its reruns take 10-15 minutes on 2 cores: CI runs this module in its own step (pytest -m long)
+pytestmark = pytest.mark.long
 from neoflyby.config import load_overlay
 from neoflyby.io import read_meta
 
