@@ -58,9 +58,6 @@ def test_gather_rules_are_generated_from_the_registry():
     assert Path(ROOT / "scripts" / "gather_shards.py").is_file()
 
 
-# modules that find a run's files only through the registry (artifacts.locate / artifacts.path); the
-# diagnostics still spell some paths themselves (issue 35, listed in its note)
-REGISTRY_ONLY = ["cli.py", "target.py", "flyby_catalogue/view.py", "report/stage.py", "report/sections.py"]
 
 
 def _code_strings(src: str) -> list[str]:
@@ -78,10 +75,11 @@ def _code_strings(src: str) -> list[str]:
             if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs]
 
 
-def test_core_modules_locate_artifacts_through_the_registry():
-    """No string in their code names an artifact's file (``targets.parquet``, ``impulsive/cr3bp.parquet``...):
-    the run's files are found with ``artifacts.locate`` by registry name. The check can fail: the pattern
-    catches both a relative path and a bare file name of any registered table."""
+def test_the_package_locates_artifacts_through_the_registry():
+    """No string in the package's code (docstrings aside) names an artifact's file (``targets.parquet``,
+    ``impulsive/cr3bp.parquet``...) outside the registry itself: a run's files are found with
+    ``artifacts.locate`` by registry name. The check can fail: the pattern catches both a relative path and a
+    bare file name of any registered table."""
     import neoflyby
 
     pkg = Path(neoflyby.__file__).parent
@@ -89,10 +87,12 @@ def test_core_modules_locate_artifacts_through_the_registry():
     files |= {a.path.rsplit("/", 1)[-1].format(model=m) for a in A.REGISTRY if "{model}" in a.path
               for m in A.MODELS}
     bad = {}
-    for rel in REGISTRY_ONLY:
-        hits = [s for s in _code_strings((pkg / rel).read_text()) if any(s.endswith(f) for f in files)]
+    for p in sorted(pkg.rglob("*.py")):
+        if p.name == "artifacts.py" and p.parent == pkg:
+            continue
+        hits = [s for s in _code_strings(p.read_text()) if any(s.endswith(f) for f in files)]
         if hits:
-            bad[rel] = hits
+            bad[str(p.relative_to(pkg))] = hits
     assert not bad, bad
     # the pattern itself finds what it must
     assert [s for s in _code_strings('x = root / "ingest/targets.parquet"\n') if s.endswith("targets.parquet")]

@@ -28,6 +28,7 @@ import numpy as np
 from .artifacts import locate
 
 SUN_RADIUS_KM = 695_700.0
+CONFIG_HELP = "configuration file (default: config/config.yaml of this checkout)"
 
 
 class _HelpFormatter(argparse.HelpFormatter):
@@ -713,15 +714,9 @@ def _cmd_show(a) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+def _add_propagate(sub) -> None:
+    """The ``propagate`` command's parser."""
     from .dynamics.nbody import DEFAULT_PERTURBERS
-
-    p = _Parser(prog="neoflyby", description=__doc__.splitlines()[0])
-    p.add_argument("--version", action="version", version=f"neoflyby {__version__}",
-                   help="print the package version and exit")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    cfg_help = "configuration file (default: config/config.yaml of this checkout)"
 
     pr = sub.add_parser("propagate", help="propagate a heliocentric ECLIPJ2000 state in the n-body model (JSON)",
                         description="Propagate a heliocentric ECLIPJ2000 state (km, km/s) in the n-body model "
@@ -750,6 +745,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     pr.set_defaults(func=_cmd_propagate)
 
+def _add_halo(sub) -> None:
+    """The ``halo`` command's parser."""
     ha = sub.add_parser("halo", help="corrected halo orbit about Sun-EMB L1/L2 (JSON)")
     ha.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of the Sun-EMB CR3BP")
     g = ha.add_mutually_exclusive_group()
@@ -758,10 +755,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="x, y, z ranges (km), matched in the least-squares sense (default: halo.extents_km of "
                         "the config)")
     ha.add_argument("--family", choices=["northern", "southern"], default="northern", help="halo family")
-    ha.add_argument("--config", default=None, help=cfg_help)
+    ha.add_argument("--config", default=None, help=CONFIG_HELP)
     ha.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     ha.set_defaults(func=_cmd_halo)
 
+def _add_moid(sub) -> None:
+    """The ``moid`` command's parser."""
     mo = sub.add_parser("moid", help="minimum orbit intersection distance of two orbits (au, JSON)")
     mo.add_argument("--elements", type=_finite, nargs=5, action="append", required=True,
                     metavar=("A_AU", "E", "I_DEG", "NODE_DEG", "PERI_DEG"),
@@ -770,16 +769,20 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     mo.set_defaults(func=_cmd_moid)
 
+def _add_design(sub) -> None:
+    """The ``design`` command's parser."""
     de = sub.add_parser("design", help="impulsive flyby of one asteroid from one departure point (JSON)")
     de.add_argument("--asteroid", type=_name, required=True, help="designation, name or number")
     de.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of departure")
     de.add_argument("--departure", type=_count(0), required=True, help="departure point index (0-based)")
     de.add_argument("--model", choices=["cr3bp", "ephemeris"], default="cr3bp", help="dynamical model of the design")
     de.add_argument("--encounter", default=None, help="UTC date prefix of the Earth encounter (default: the first)")
-    de.add_argument("--config", default=None, help=cfg_help)
+    de.add_argument("--config", default=None, help=CONFIG_HELP)
     de.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     de.set_defaults(func=_cmd_design)
 
+def _add_diff(sub) -> None:
+    """The ``diff`` command's parser."""
     di = sub.add_parser("diff", help="compare the artifacts of two runs table by table (exit 0 same, 1 differ, 2 error)")
     di.add_argument("run_a", help="results directory or summary JSON")
     di.add_argument("run_b", nargs="?", help="results directory or summary JSON")
@@ -792,6 +795,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write RUN_A's summary JSON (schema, provenance, rows or statistics) and exit")
     di.set_defaults(func=_cmd_diff)
 
+def _add_navigate(sub) -> None:
+    """The ``navigate`` command's parser."""
     nv = sub.add_parser("navigate", help="Monte Carlo B-plane statistics of one flyby from a run's artifacts (JSON)")
     nv.add_argument("--asteroid", type=_name, required=True, help="designation, name or number")
     nv.add_argument("--lpoint", choices=["L1", "L2"], required=True, help="libration point of departure")
@@ -803,10 +808,12 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--vlim", type=_vlim, default=None,
                     help="camera limiting magnitude (default: navigation.vlim of the config)")
     nv.add_argument("--results", default="results", help="results directory of a pipeline run")
-    nv.add_argument("--config", default=None, help=cfg_help)
+    nv.add_argument("--config", default=None, help=CONFIG_HELP)
     nv.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     nv.set_defaults(func=_cmd_navigate)
 
+def _add_resume(sub) -> None:
+    """The ``resume`` command's parser."""
     rs = sub.add_parser("resume", help="resume an interrupted or killed run: unlock, clean, rerun incomplete jobs")
     rs.add_argument("--directory", default=".", help="the run's working directory, holding the project's Snakefile")
     rs.add_argument("--snakefile", default=None, help="Snakefile (default: Snakemake's search in --directory)")
@@ -815,10 +822,14 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("snakemake_args", nargs=argparse.REMAINDER, help="passed on to snakemake (after --)")
     rs.set_defaults(func=_cmd_resume)
 
+def _add_config_doc(sub) -> None:
+    """The ``config-doc`` command's parser."""
     cd = sub.add_parser("config-doc", help="the configuration reference (every key, default, bounds, meaning) as Markdown")
     cd.add_argument("--write", default=None, metavar="FILE", help="write it here (e.g. config/README.md) instead of stdout")
     cd.set_defaults(func=_cmd_config_doc)
 
+def _add_flybys(sub) -> None:
+    """The ``flybys`` command's parser."""
     fl = sub.add_parser("flybys", help="feasible flybys of a finished run, filtered (table, --json or --csv)")
     fl.add_argument("--results", default="results", help="results directory of a pipeline run")
     fl.add_argument("--lpoint", choices=["L1", "L2"], default=None, help="only flybys from this libration point")
@@ -839,12 +850,16 @@ def build_parser() -> argparse.ArgumentParser:
     fo.add_argument("--csv", action="store_true", help="CSV rows on stdout")
     fl.set_defaults(func=_cmd_flybys)
 
+def _add_show(sub) -> None:
+    """The ``show`` command's parser."""
     sh = sub.add_parser("show", help="everything a finished run knows about one asteroid")
     sh.add_argument("asteroid", type=_name, help="designation, name or number")
     sh.add_argument("--results", default="results", help="results directory of a pipeline run")
     sh.add_argument("--json", action="store_true", help="JSON with units on stdout instead of text")
     sh.set_defaults(func=_cmd_show)
 
+def _add_target(sub) -> None:
+    """The ``target`` command's parser."""
     tg = sub.add_parser("target", help="a named asteroid (JPL SBDB answer, live or recorded) through the whole flyby "
                                        "chain: designs, refinements, navigation, report, and its options table")
     tg.add_argument("designations", nargs="+", type=_name, metavar="DESIGNATION",
@@ -862,6 +877,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "(e.g. tests/config/config.yaml)")
     tg.set_defaults(func=_cmd_target)
 
+def _add_diagnose(sub) -> None:
+    """The ``diagnose`` command's parser."""
     dg = sub.add_parser("diagnose", help="list the diagnoses of differences from the studies, or run one",
                         description="Without NAME: the diagnoses (neoflyby.diagnostics) with their first line. With "
                                     "NAME: run it with the arguments after NAME ('neoflyby diagnose NAME --help' "
@@ -870,10 +887,34 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("args", nargs=argparse.REMAINDER, help="its arguments")
     dg.set_defaults(func=_cmd_diagnose)
 
+def _add_info(sub) -> None:
+    """The ``info`` command's parser."""
     inf = sub.add_parser("info", help="package versions, ephemeris file and coverage, data sources (JSON)")
-    inf.add_argument("--config", default=None, help=cfg_help)
+    inf.add_argument("--config", default=None, help=CONFIG_HELP)
     inf.add_argument("--json", action="store_true", help="JSON on stdout (the default and only output of this command)")
     inf.set_defaults(func=_cmd_info)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = _Parser(prog="neoflyby", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"neoflyby {__version__}",
+                   help="print the package version and exit")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_propagate(sub)
+    _add_halo(sub)
+    _add_moid(sub)
+    _add_design(sub)
+    _add_diff(sub)
+    _add_navigate(sub)
+    _add_resume(sub)
+    _add_config_doc(sub)
+    _add_flybys(sub)
+    _add_show(sub)
+    _add_target(sub)
+    _add_diagnose(sub)
+    _add_info(sub)
     return p
 
 

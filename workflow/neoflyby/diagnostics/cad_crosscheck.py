@@ -21,6 +21,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..artifacts import locate
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -37,8 +39,8 @@ def main(argv=None) -> int:
 
     cfg = yaml.safe_load(a.config.read_text())
     dmax = float(cfg["close_approaches"]["dist_max_au"])
-    own = read_parquet(a.results / "ingest" / "close_approaches.parquet")
-    catalog = read_parquet(a.results / "ingest" / "catalog.parquet", columns=["designation", "U", "arc_days"])
+    own = read_parquet(locate(a.results, "close_approaches"))
+    catalog = read_parquet(locate(a.results, "catalog"), columns=["designation", "U", "arc_days"])
     if a.live:
         ref, _ = cad.CneosClient(cfg["ingest"]["cache_dir"], cfg["ingest"].get("timeout_s", 60)).close_approaches(
             cfg["window"]["start_utc"], cfg["window"]["end_utc"], dmax)

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..artifacts import locate
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -43,8 +45,8 @@ def main(argv=None) -> int:
 
     cfg = yaml.safe_load(a.config.read_text())
     ctx = model_context({"bodies": cfg["propagator"]["bodies"], "gr": cfg["propagator"]["gr"]})
-    tg = read_parquet(a.results / "ingest" / "targets.parquet")
-    cv = read_parquet(a.results / "ingest" / "covariances.parquet")
+    tg = read_parquet(locate(a.results, "targets"))
+    cv = read_parquet(locate(a.results, "covariances"))
     rows = tg[tg["designation"] == a.designation]
     if rows.empty:
         print(f"{a.designation!r} is not a target of {a.results} (ingest/targets.parquet)", file=sys.stderr)

@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..artifacts import PLAN_KEYS
+from ..artifacts import PLAN_KEYS, locate
 
 BINS = [0.0, 100.0, 130.0, 145.0, 150.0 + 1e-6]
 LABELS = ["<=100 d", "100-130 d", "130-145 d", ">145 d"]
@@ -63,12 +63,12 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
     from ..impulsive import search
     from ..io import read_parquet
 
-    cr = read_parquet(results / "impulsive" / "cr3bp.parquet")
+    cr = read_parquet(locate(results, "impulsive_cr3bp"))
     feas = cr[cr["feasible"]].sort_values(["lpoint", "ca_tdb_jd", "designation", "departure_index"])
     if limit:
         feas = feas.iloc[:limit]
-    dep = read_parquet(results / "cr3bp" / "departures.parquet").set_index(["lpoint", "departure_index"])
-    eph = read_parquet(results / "ingest" / "ephemerides.parquet")
+    dep = read_parquet(locate(results, "departures")).set_index(["lpoint", "departure_index"])
+    eph = read_parquet(locate(results, "ephemerides"))
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     p, pe = cfg["impulsive"], cfg["ephemeris_model"]
     rows = []
@@ -99,12 +99,12 @@ def run_stage(results: Path, cfg: dict, n: int, seed: int, tof_max_days: float) 
     from ..impulsive import stage
     from ..io import read_parquet
 
-    cr = read_parquet(results / "impulsive" / "cr3bp.parquet")
+    cr = read_parquet(locate(results, "impulsive_cr3bp"))
     feas = cr[cr["feasible"] & (cr["tof_days"] <= tof_max_days)].sort_values(stage.KEY).reset_index(drop=True)
     rng = np.random.default_rng(seed)
     pick = feas.iloc[np.sort(rng.choice(len(feas), size=min(n, len(feas)), replace=False))]
-    dep = read_parquet(results / "cr3bp" / "departures.parquet")
-    eph = read_parquet(results / "ingest" / "ephemerides.parquet")
+    dep = read_parquet(locate(results, "departures"))
+    eph = read_parquet(locate(results, "ephemerides"))
     eph = eph[eph["designation"].isin(set(pick["designation"]))]
     out = []
     for mode, k in (("old", 0), ("new", int(cfg["ephemeris_model"].get("encounter_reselect_iters", 4)) or 4)):
@@ -152,12 +152,12 @@ def main(argv=None) -> int:
     ap.add_argument("--full-tof-max", type=float, default=100.0, help="sample --full rows with TOF_CR3BP <= this (d)")
     ap.add_argument("--seed", type=int, default=13)
     a = ap.parse_args(argv)
-    if missing("ephemeris_survival", [a.results / f for f in ("impulsive/cr3bp.parquet", "cr3bp/departures.parquet",
-                                                            "ingest/ephemerides.parquet")], "impulsive_cr3bp"):
+    if missing("ephemeris_survival", [locate(a.results, n) for n in ("impulsive_cr3bp", "departures",
+                                                                      "ephemerides")], "impulsive_cr3bp"):
         return 2
     cfg = yaml.safe_load(a.config.read_text())
     df = run(a.results, cfg, a.limit)
-    se = a.results / "impulsive" / "ephemeris.parquet"
+    se = locate(a.results, "impulsive_ephemeris")
     from ..io import read_parquet
 
     print(summarise(df, read_parquet(se) if se.exists() else None))

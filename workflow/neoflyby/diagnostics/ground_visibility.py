@@ -22,9 +22,10 @@ Times TDB (printed as UTC dates); magnitudes V; days.
 
 from __future__ import annotations
 
-
 import numpy as np
 import yaml
+
+from ..artifacts import locate
 
 
 def main(argv=None) -> int:
@@ -40,14 +41,14 @@ def main(argv=None) -> int:
 
     ap = parser(__doc__)
     a = ap.parse_args(argv)
-    f = a.results / "navigation" / "ground_campaign.parquet"
+    f = locate(a.results, "ground_campaign")
     if missing("ground_visibility", [f], "navigation"):
         return 2
     cfg = yaml.safe_load(a.config.read_text())
     gp = cfg["navigation"]["ground"]
     nv = cfg["navigation"]
     g = read_parquet(f)
-    cat = read_parquet(a.results / "ingest" / "catalog.parquet").drop_duplicates("designation").set_index("designation")
+    cat = read_parquet(locate(a.results, "catalog")).drop_duplicates("designation").set_index("designation")
     ctx = nbody.make_context(bodies=nv["bodies"], gr=nv["gr"])
     print(f"{'asteroid':24s} {'LP':3s} {'departure':10s} {'Earth CA':10s} {'to CA d':>7s} {'obs. before dep.':>16s} "
           f"{'V min before dep.':>17s} {'first V<=lim after epoch':>24s} {'days before CA':>15s}")

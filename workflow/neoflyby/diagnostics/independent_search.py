@@ -46,7 +46,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 from scipy.spatial import cKDTree
 
-from ..artifacts import PLAN_KEYS
+from ..artifacts import PLAN_KEYS, locate
 
 AU_KM = 149597870.7
 STATE = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
@@ -328,7 +328,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="CSV of one row per candidate")
     a = ap.parse_args(argv)
     R = a.results
-    need = [R / "impulsive" / "cr3bp.parquet", R / "cr3bp" / "departures.parquet", R / "ingest" / "ephemerides.parquet"]
+    need = [locate(R, "impulsive_cr3bp"), locate(R, "departures"), locate(R, "ephemerides")]
     if missing("independent_search", need, "impulsive"):
         return 2
     cr = read_parquet(need[0])

@@ -22,6 +22,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..artifacts import locate
+
 
 def table(lt: pd.DataFrame, thrust_n: float, mass_kg: float) -> pd.DataFrame:
     """Per row: impulsive dV and TOF, the thrust-limited reach (m/s), solved flag and low-thrust excess (m/s)."""
@@ -54,7 +56,7 @@ def main(argv=None) -> int:
     sc = yaml.safe_load(a.config.read_text())["spacecraft"]["cubesat"]
     thrust_n = sc["low_thrust"]["thrust_un"] * 1e-6
     for model in ("cr3bp", "ephemeris"):
-        f = a.results / "refine" / f"low_thrust_{model}.parquet"
+        f = locate(a.results, "low_thrust_{model}", model=model)
         if missing("low_thrust_gap", [f], "refine"):
             return 2
         t = table(read_parquet(f), thrust_n, sc["mass_kg"])

@@ -44,6 +44,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..artifacts import locate
+
 
 def _sma3(C, P):
     """3-sigma semi-major axis (km) of the B-plane projection C P C^T."""
@@ -82,8 +84,7 @@ def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
     return P
 
 
-NEEDS = (("navigation", "montecarlo.parquet"), ("navigation", "ground_campaign.parquet"),
-         ("impulsive", "ephemeris.parquet"), ("ingest", "ephemerides.parquet"), ("ingest", "catalog.parquet"))
+NEEDS = ("navigation_baseline", "ground_campaign", "impulsive_ephemeris", "ephemerides", "catalog")   # registry
 
 
 def visible_cases(results, pn: dict, values, only=None):
@@ -95,7 +96,7 @@ def visible_cases(results, pn: dict, values, only=None):
     from ..io import read_parquet
     from ..navigation import stage as ns
 
-    need = [results / a / b for a, b in NEEDS]
+    need = [locate(results, n) for n in NEEDS]
     mcr = read_parquet(need[0])
     vis = mcr[mcr["visible"].astype(bool)]
     if only:
@@ -156,7 +157,7 @@ def main(argv=None) -> int:
     ap = parser(__doc__)
     ap.add_argument("--only", nargs="*", default=None, help="designations to diagnose (default: every visible case)")
     a = ap.parse_args(argv)
-    if missing("navigation_cases", [a.results / x / y for x, y in NEEDS], "navigation"):
+    if missing("navigation_cases", [locate(a.results, n) for n in NEEDS], "navigation"):
         return 2
     pn = yaml.safe_load(a.config.read_text())["navigation"]
     print(f"{'asteroid':22s} {'LP':2s} {'case':6s} {'vis h':>6s} {'budget':>6s} {'ast 3s':>9s} {'sc 3s':>8s} "

@@ -27,6 +27,7 @@ import pandas as pd
 import yaml
 
 from . import missing, parser
+from ..artifacts import locate
 from ..config import validate_config
 from ..impulsive.stage import KEY, SCREENED, departure_reach
 
@@ -36,7 +37,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tail", type=int, default=0, help="further trajectories per departure point (0: skip)")
     a = ap.parse_args(argv)
     R = a.results
-    reach_p, cr_p = R / "impulsive/reach.parquet", R / "impulsive/cr3bp.parquet"
+    reach_p, cr_p = locate(R, "impulsive_reach"), locate(R, "impulsive_cr3bp")
     if missing("reach_screen", (reach_p, cr_p), "impulsive"):
         return 2
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
@@ -89,7 +90,7 @@ def _tail(cfg: dict, R, n: int) -> None:
     grid = np.linspace(0.0, tof_max, int(r["n_t"]))
     ctx = models.make_ctx(params=[mu])
     print(f"tail: {n} further trajectories per departure point (seed stream 'tail')")
-    for _, d in pd.read_parquet(R / "cr3bp/departures.parquet").iterrows():
+    for _, d in pd.read_parquet(locate(R, "departures")).iterrows():
         lp, i = d["lpoint"], int(d["departure_index"])
         s0 = d[ND].to_numpy(dtype=float)
         cl = departure_reach(d, lp, i, p, mu, L, threads=2)

@@ -41,6 +41,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..artifacts import locate
+
 
 def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     """Best converged Solution over the three searches (or None) and the number of corrector calls."""
@@ -108,7 +110,7 @@ def main(argv=None) -> int:
     ap.add_argument("--screened", action="store_true",
                     help="draw the sample from the candidates the reach screen skipped (neoflyby.impulsive.reach)")
     a = ap.parse_args(argv)
-    f = a.results / "impulsive" / "cr3bp.parquet"
+    f = locate(a.results, "impulsive_cr3bp")
     if missing("search_completeness", [f], "impulsive_cr3bp"):
         return 2
     cfg = validate_config(yaml.safe_load(a.config.read_text()))   # derives cr3bp.mu
@@ -127,8 +129,8 @@ def main(argv=None) -> int:
     feas = cr[cr["feasible"]]
     feas = feas.iloc[np.sort(rng.choice(len(feas), size=min(a.feasible, len(feas)), replace=False))] if a.feasible else feas.iloc[:0]
     todo = pd.concat([pick.assign(set="sample"), extra.assign(set="asteroids"), feas.assign(set="feasible")])
-    dep = read_parquet(a.results / "cr3bp" / "departures.parquet").set_index(["lpoint", "departure_index"])
-    eph = read_parquet(a.results / "ingest" / "ephemerides.parquet")
+    dep = read_parquet(locate(a.results, "departures")).set_index(["lpoint", "departure_index"])
+    eph = read_parquet(locate(a.results, "ephemerides"))
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     rows = []
     t0 = time.perf_counter()

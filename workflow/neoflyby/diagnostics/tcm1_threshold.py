@@ -21,6 +21,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..artifacts import locate
+
 
 def counts(rows, acc_km: float, share: float) -> tuple[int, int]:
     """(accurate pairs, accurate and budget-respecting pairs) of visible Monte Carlo rows."""
@@ -41,9 +43,8 @@ def main(argv=None) -> int:
     from ..navigation import stage as ns
 
     r = Path(a.results)
-    files = {k: r / v for k, v in {"mc": "navigation/montecarlo.parquet", "imp": "impulsive/ephemeris.parquet",
-                                   "ground": "navigation/ground_campaign.parquet", "cat": "ingest/catalog.parquet",
-                                   "eph": "ingest/ephemerides.parquet"}.items()}
+    files = {k: locate(r, v) for k, v in {"mc": "navigation_baseline", "imp": "impulsive_ephemeris",
+                                          "ground": "ground_campaign", "cat": "catalog", "eph": "ephemerides"}.items()}
     for k, f in files.items():
         if not f.is_file():
             print(f"tcm1_threshold: {f} missing (a finished run's results/ is needed)", file=sys.stderr)

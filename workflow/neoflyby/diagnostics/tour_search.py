@@ -30,6 +30,8 @@ import time
 import numpy as np
 import yaml
 
+from ..artifacts import locate
+
 
 def main(argv=None) -> int:
     from .. import timescales as ts
@@ -47,7 +49,7 @@ def main(argv=None) -> int:
                     help="this initial orbit instead of the most populated one")
     ap.add_argument("--start", default=None, help="first start date (UTC) instead of the configured one")
     a = ap.parse_args(argv)
-    need = [a.results / "tours" / f for f in ("initial_orbits.parquet", "moid_pairs.parquet", "catalog.parquet")]
+    need = [locate(a.results, n) for n in ("initial_orbits", "moid_pairs", "tours_catalog")]
     if missing("tour_search", need, "tours"):
         return 2
     q = yaml.safe_load(a.config.read_text())["tours"]["sequences"]
