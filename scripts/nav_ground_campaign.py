@@ -14,7 +14,7 @@ with rule_logging(sm.log[0], "ground_campaign") as log:
     cov = read_parquet(sm.input.covariances)
     eph = read_parquet(sm.input.ephemerides)
     eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
-    g, _ = ns.ground_rows(cases, cat, cov, eph, None, p) if len(cases) else (ns.empty_ground(), {})
+    g, _ = ns.ground_rows(cases, cat, cov, eph, None, p)      # no case: the empty table with its columns
     if len(g):
         log.info("observable from the ground before departure: %d of %d; median 3-sigma %.0f -> %.0f km",
                  int(g["observable"].sum()), len(g), g["sigma3_before_km"].median(), g["sigma3_after_km"].median())

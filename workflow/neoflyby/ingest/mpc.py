@@ -434,7 +434,7 @@ def absent_queries(path, queries: list[str]) -> list[str]:
     start-up instead of in the catalogue rule; the rule's :func:`select_asteroids` stays the exact check."""
     wanted = {q: str(q).strip().lower().strip("()") for q in queries}
     with open(path, encoding="ascii", errors="replace") as fh:
-        fields = "\n".join(line[166:194].strip().lower() for line in fh)   # a query holds no newline
+        fields = "\n".join(_col(line, 167, 194).strip().lower() for line in fh)   # a query holds no newline
     return [q for q, k in wanted.items() if not k or k not in fields]
 
 

@@ -74,7 +74,8 @@ def ground_rows(cases: pd.DataFrame, catalog: pd.DataFrame, cov: pd.DataFrame, e
     """One campaign per (asteroid encounter, L-point), before the earliest departure of its cases.
 
     Returns (table, {(designation, ca_tdb_jd, lpoint): post-campaign covariance at each case's encounter epoch
-    function}) - the covariance is mapped to a case's own flyby epoch by the STM."""
+    function}) - the covariance is mapped to a case's own flyby epoch by the STM. No case: the table of
+    :func:`empty_ground`, with every column."""
     ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
     cat = catalog.drop_duplicates("designation").set_index("designation")
     covi = cov.set_index(["designation", "ca_tdb_jd"])
