@@ -153,7 +153,7 @@ low_thrust:
   ipopt_max_iter: 500
   ipopt_tol: 1.0e-9
   collocation_accept_over_guess_ms: 0.1   # retry the collocation when its validated dV exceeds the guess by more
-  n_batches: 8              # shards per model, rows interleaved in key order (ingest.stage.batch_interleaved)
+  n_batches: 8              # shards per model, rows interleaved in key order (neoflyby.sharding.batch_interleaved)
 
 navigation:
   # autonomous navigation and guidance Monte Carlo (02); reference trajectories: impulsive/ephemeris.parquet

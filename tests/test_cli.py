@@ -144,6 +144,8 @@ CONVENTION_CASES = [
      "outside the DE421"),
     (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch-tdb-jd", "2451545", "--to", "2451546",
       "--scale", "utc"], "--epoch-tdb-jd"),
+    (["propagate", "--state", "1e8", "0", "0", "0", "30", "0", "--epoch-tdb-jd", "2029-04-13", "--to",
+      "2451546"], "is not a Julian date"),
     (["show", "  "], "empty name"),
     (["flybys", "--asteroid", ""], "empty name"),
 ]

@@ -57,7 +57,9 @@ def test_identical_runs_pass(pair, capsys, tmp_path):
     # --json: the same report on stdout, instead of the text (as --json means in every command)
     assert _run(a, b, "--json") == 0
     out = capsys.readouterr().out
-    assert "WITHIN TOLERANCE" not in out and json.loads(out)["ok"] is True
+    assert "WITHIN TOLERANCE" not in out and json.loads(out)["ok"] is True and "units" in json.loads(out)
+    # the report file is strict JSON as well (a NaN would be null, named under non_finite)
+    json.loads((tmp_path / "r.json").read_text(), parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
 
 
 def test_change_within_and_beyond_tolerance(pair, tmp_path, capsys):
@@ -211,6 +213,11 @@ def test_environment_is_recorded_and_its_difference_printed_first(pair, tmp_path
 
     a, b, df = pair
     env = read_meta(a / "impulsive/cr3bp.parquet")["environment"]
+    from neoflyby.environment import environment
+
+    mine = environment()
+    mine["packages"]["numpy"] = "edited"            # a caller's copy: the next artifact keeps the real version
+    assert environment()["packages"]["numpy"] == np.__version__
     assert env["packages"]["numpy"] == np.__version__ and env["packages"]["scipy"] == version("scipy")
     assert env["commit"] == "not a git checkout" or len(env["commit"].split("+")[0]) == 40
     assert _run(a, b) == 0

@@ -3,7 +3,7 @@ for the whole DAG: every stage writes its tables with their columns and no rows,
 top why the run is empty, naming the keys to change (issue 35, "empty and unknown inputs").
 
 The stage functions that used to fail on an empty input are tested one by one here (fast); the whole DAG on a
-one-day window with no encounter runs in the slow test (about 90 s on 2 cores).
+one-day window with no encounter runs in the long test (about 90 s on 2 cores; CI's long step).
 """
 import subprocess
 import sys
@@ -86,7 +86,7 @@ def test_catalog_select_unknown_name_is_refused_at_start_up():
     assert r.returncode != 0 and "catalog.select: ['Nosuchrock'] not in the catalogue" in r.stderr + r.stdout
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_whole_dag_on_a_window_without_encounter(tmp_path):
     """The test overlay on a one-day window without an Earth encounter (studies 01/02 only): the run
     succeeds, every design table is empty with its registry columns, the report's top names the cause and

@@ -12,7 +12,8 @@ python3 -m venv "$tmp/venv"
 mkdir "$tmp/src"
 git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$tmp/src"
 echo "\$ pip install . -c constraints.txt   (fresh venv $tmp/venv, not editable, from a copy of the tree)"
-"$tmp/venv/bin/pip" install -q "$tmp/src" -c "$repo/constraints.txt" 2>&1 | grep -v "is ignored" || true
+# (pipefail: a failed install stops here; the filter only drops pip's notes about absent index folders)
+"$tmp/venv/bin/pip" install -q "$tmp/src" -c "$repo/constraints.txt" 2>&1 | { grep -v "is ignored" || true; }
 rm -rf "$tmp/src"
 cd "$tmp"
 echo "\$ cd $tmp"

@@ -68,7 +68,7 @@ def main():
         builds.append(time.perf_counter() - t)
         if s.visible_h <= pn["min_visible_h"]:
             continue
-        budget = (pn["dv_budget_ms"] - r["dv_total_ms"]) * 1e-3
+        budget = ref.tcm_budget_ms(pn["dv_budget_ms"], r["dv_total_ms"]) * 1e-3   # the stage's own definition
         mc.simulate(model, "two_tcm", 50, 0, budget)  # warm-up (block information cache)
         for st in pn["strategies"]:
             t = time.process_time()

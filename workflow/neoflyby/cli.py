@@ -99,11 +99,6 @@ def _count(minimum: int):
     return parse
 
 
-def _epoch(text: str) -> float:
-    """A TDB Julian date inside DE421's coverage (the perturbers are evaluated there; no extrapolation)."""
-    return epoch_tdb_jd(text, "tdb")
-
-
 def epoch_tdb_jd(text: str, scale: str | None) -> float:
     """TDB Julian date of an epoch given as a Julian date (``2462240.4``) or an ISO calendar date
     (``2029-04-13``, ``2029-04-13T21:46``, ``2029-04-13T21:46:30.5``) in the time scale ``scale`` ('utc' or
@@ -184,6 +179,10 @@ def _resolve_epoch(given, scale: str | None, name: str) -> float:
     if opt and opt.endswith("-tdb-jd"):
         if scale == "utc":
             raise ValueError(f"{opt}: a TDB Julian date by its name; with --scale utc use {name} instead")
+        try:
+            float(text)
+        except ValueError:
+            raise ValueError(f"{opt}: {text!r} is not a Julian date; give a calendar date with {name}") from None
         scale = "tdb"
     try:
         return epoch_tdb_jd(text, scale)
@@ -412,14 +411,21 @@ def _cmd_diff(a) -> int:
     except df.DiffError as exc:
         print(f"neoflyby diff: {exc}", file=sys.stderr)
         return 2
+    doc = json.loads(json.dumps(rep, default=str)) | {
+        "units": {"values[].a, values[].b, values[].max_abs_diff, values[].abs": "the column's unit, named in "
+                  "values[].unit", "values[].rel": "dimensionless"}}
     if a.json:
-        dump_json(json.loads(json.dumps(rep, default=str)), sys.stdout)
+        dump_json(doc, sys.stdout)
     else:
         print(df.render(rep))
     if a.report:
+        import io as _io
+
         from .io import write_text_atomic
 
-        write_text_atomic(a.report, json.dumps(rep, indent=1, default=str))
+        buf = _io.StringIO()
+        dump_json(doc, buf)                 # strict JSON in the file too (a NaN is null, named in non_finite)
+        write_text_atomic(a.report, buf.getvalue())
     return 0 if rep["ok"] else 1
 
 

@@ -8,6 +8,7 @@ prints the environment difference of two runs before their artifact differences 
 
 from __future__ import annotations
 
+import copy
 import functools
 import platform
 import subprocess
@@ -39,8 +40,9 @@ def _ipopt_version() -> str | None:
 
 
 def _commit() -> str:
-    """The git commit of the package's source tree (``+dirty`` with uncommitted changes), or "not a git
-    checkout" (an installed wheel, an exported tree)."""
+    """The git commit of the checkout holding the package (``+dirty`` when anything in it differs from the
+    commit: tracked changes or new files git does not ignore), or "not a git checkout" (an installed wheel, an
+    exported tree)."""
     here = Path(__file__).resolve().parent
     try:
         # this very file must be tracked there: a wheel installed into a venv inside some repository is not it
@@ -50,17 +52,23 @@ def _commit() -> str:
                               timeout=10)
         if tracked.returncode != 0 or head.returncode != 0:
             return "not a git checkout"
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no", "--",
-                                str(here)], capture_output=True, text=True, timeout=10)
+        # any change of the checkout counts (scripts, rules, configuration move results too), untracked
+        # non-ignored files included (a new module not yet committed)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain"], capture_output=True, text=True,
+                               timeout=10)
         return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "not a git checkout"
 
 
-@functools.lru_cache(maxsize=1)
 def environment() -> dict:
-    """{"commit", "python", "platform", "packages": {distribution: version or None}} of this process (computed
-    once per process; the commit is that of the package's own source tree)."""
+    """{"neoflyby", "commit", "python", "platform", "packages": {distribution: version or None}} of this process
+    (computed once per process, a fresh copy per call so that a caller's edit stays its own)."""
+    return copy.deepcopy(_environment())
+
+
+@functools.lru_cache(maxsize=1)
+def _environment() -> dict:
     from . import __version__
 
     pk = {}

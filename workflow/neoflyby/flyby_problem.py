@@ -7,7 +7,7 @@ holds it in the model's own units, so the CR3BP / ephemeris-model fork is
 written once, here:
 
 * CR3BP (:meth:`FlybyProblem.cr3bp`): Sun-EMB synodic, non-dimensional
-  (length ``L`` = 1 au, time ``T_s``; :func:`neoflyby.cr3bp.stage.units`);
+  (length ``L`` = 1 au, time ``T_s``; :func:`neoflyby.dynamics.cr3bp.units`);
   departure epoch free; the asteroid track is the ingest ephemeris in the
   DE421 pulsating synodic frame, track time TDB Julian date (days) with
   velocities per day (``time_scale`` = T in days).

@@ -12,7 +12,7 @@ non-dimensional synodic with t in days and V per day).
 * :func:`hermite_many` - many epochs at once (numpy).
 
 Outside the sampled span both extend the first or last cubic (callers that
-must not extrapolate check the span, e.g. :class:`~neoflyby.ingest.ephemerides.HermiteEphemeris`).
+must not extrapolate check the span, e.g. :class:`HermiteEphemeris` below).
 """
 
 from __future__ import annotations

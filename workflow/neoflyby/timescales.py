@@ -38,7 +38,7 @@ def leap_second_expiry() -> tuple[float, str]:
     """(TDB Julian date, UTC calendar date) at which the installed leap-second table (astropy-iers-data)
     expires."""
     t = iers.LeapSeconds.auto_open().expires
-    return float(t.tdb.jd1 + t.tdb.jd2), str(t.utc.iso)[:10]
+    return float(t.tdb.jd1 + t.tdb.jd2), str(t.iso)[:10]      # the date as the table states it
 
 
 def note_leap_second_expiry(tdb_jd) -> None:

@@ -569,7 +569,9 @@ def table(inp: dict, cfg: dict, spec: list[dict] | None = None, empty: str | Non
         except Missing as e:
             ours, status = f"not built ({e})", "not built"
         except (KeyError, ValueError, IndexError, ZeroDivisionError):
-            if not empty:               # a run with flybys: a failing measure is a defect, never hidden
+            # only the flyby studies' rows (01, 02) lose their data with the population; a failing measure in a
+            # run with flybys, or of study 03 (tours, mass: whole-catalogue stages), is a defect, never hidden
+            if not empty or str(r["study"]) not in ("01", "02"):
                 raise
             ours, status = f"no data ({empty})", "no data"
         rows.append({"study": r["study"], "section": r["section"], "item": r["item"], "study_value": r["study_value"],
