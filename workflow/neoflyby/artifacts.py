@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from pathlib import Path
 
 MODELS = ("cr3bp", "ephemeris")
 PLAN_KEYS = ("designation", "ca_tdb_jd", "lpoint", "departure_index")   # one flyby candidate
@@ -357,10 +358,8 @@ def path(name: str, **wc) -> str:
 def locate(results, name: str, **wc):
     """Path of the artifact ``name`` (``model=`` for a per-model one) of the run at ``results``: its run
     directory (holding ``results/``) or its ``results/`` folder itself (a folder that holds no ``results/``
-    subfolder is taken as the latter). The one way the CLI, the flyby-catalogue view and ``neoflyby target``
-    find a run's files."""
-    from pathlib import Path
-
+    subfolder is taken as the latter). The one way the package (CLI, ``neoflyby target``, the flyby-catalogue
+    view, the diagnostics) finds a run's files."""
     root = Path(results)
     rel = path(name, **wc)
     return root / rel if (root / "results").is_dir() else root / rel[len("results/"):]

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import locate
+from .artifacts import locate, units_by_suffix
 
 SUN_RADIUS_KM = 695_700.0
 CONFIG_HELP = "configuration file (default: config/config.yaml of this checkout)"
@@ -607,8 +607,6 @@ def text_table(df, cols=TABLE_COLS) -> str:
 
 def _emit(df, a) -> None:
     if a.json:
-        from .artifacts import units_by_suffix
-
         dump_json({"n": int(len(df)), "units": units_by_suffix(df.columns),
                    "rows": json.loads(df.to_json(orient="records"))}, sys.stdout)
     elif a.csv:
@@ -686,17 +684,14 @@ def _cmd_show(a) -> int:
     gc = read_parquet(gc_path) if gc_path.is_file() else None
     camp = gc[gc["designation"] == des] if gc is not None else None
     if a.json:
-        from .artifacts import units_by_suffix
-
+        enc_cols = ["ca_utc", "ca_tdb_jd", "ca_dist_au", "v_rel_kms", "H", "diameter_m"]
+        camp_cols = ["lpoint", "observable", "sigma3_before_km", "sigma3_after_km", "n_campaign_obs"]
         out = {"designation": des,
-               "encounters": json.loads(known[["ca_utc", "ca_tdb_jd", "ca_dist_au", "v_rel_kms", "H", "diameter_m"]]
-                                        .to_json(orient="records")) if len(known) else [],
+               "encounters": json.loads(known[enc_cols].to_json(orient="records")) if len(known) else [],
                "flybys": json.loads(rows.to_json(orient="records")),
-               "ground_campaign": json.loads(camp[["lpoint", "observable", "sigma3_before_km", "sigma3_after_km",
-                                                   "n_campaign_obs"]].to_json(orient="records")) if camp is not None else []}
-        out["units"] = units_by_suffix({k for part in ("encounters", "flybys", "ground_campaign")
-                                        for row in out[part] for k in row})
-        out["units"] = dict(sorted(out["units"].items()))
+               "ground_campaign": json.loads(camp[camp_cols].to_json(orient="records")) if camp is not None else [],
+               # from the tables' columns, so that a section without rows still names its units
+               "units": dict(sorted(units_by_suffix([*enc_cols, *rows.columns, *camp_cols]).items()))}
         dump_json(out, sys.stdout)
         return 0
     print(des)
@@ -948,8 +943,6 @@ def main(argv: list[str] | None = None) -> int:
               f"traceback)", file=sys.stderr)
         return 2
     if "units" not in out:
-        from .artifacts import units_by_suffix
-
         out["units"] = units_by_suffix(out)
     dump_json(out, sys.stdout)
     return 0

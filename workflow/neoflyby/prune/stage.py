@@ -113,9 +113,10 @@ def prune(targets: pd.DataFrame, ephemerides: pd.DataFrame, manifolds: pd.DataFr
                 "H": tg["H"], "diameter_m": tg["diameter_m"],
             })
         prog.update()
-    allpairs = pd.DataFrame(rows, columns=PAIR_COLS)
-    if allpairs.empty:          # no target encounter (or no manifold): empty tables with every column
-        return allpairs.copy(), allpairs
+    if not rows:                # no target encounter (or no manifold): empty tables with every column
+        empty = pd.DataFrame(columns=PAIR_COLS)
+        return empty.copy(), empty
+    allpairs = pd.DataFrame(rows)
     # one row per (asteroid encounter, L-point, departure point): the closest over the dv family
     best = allpairs.sort_values("min_dist_au").drop_duplicates(["designation", "ca_tdb_jd", "lpoint", "departure_index"])
     keep = (best["min_dist_au"] <= threshold_au) & (best["departure_tdb_jd"] >= window_tdb_jd[0]) & \
