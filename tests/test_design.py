@@ -10,7 +10,7 @@ from neoflyby.cr3bp import stage
 from neoflyby.impulsive import corrector as dc
 from neoflyby.impulsive import reach as rs
 from neoflyby.impulsive import search
-from neoflyby.impulsive.stage import reprop_miss_cr3bp
+from neoflyby.flyby_problem import reprop_miss_cr3bp
 from neoflyby.dynamics import cr3bp, models
 
 MU, L = 3.0404234e-6, 149597870.7
@@ -94,7 +94,8 @@ def test_a_second_impulse_after_the_encounter_is_reported_as_not_flown(departure
     changes nothing before the encounter."""
     from dataclasses import replace
 
-    from neoflyby.impulsive.stage import as_flown, second_impulse_flown
+    from neoflyby.flyby_problem import second_impulse_flown
+    from neoflyby.impulsive.stage import as_flown
 
     st, P = _constructed(departure)
     sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
@@ -207,8 +208,8 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
     t = t_enc + np.arange(-120.0, 120.0 + 1e-9, 0.25)
     X = P + np.outer((t - t_enc) * 86400.0, w)
     eph = pd.DataFrame(np.column_stack([t, X, np.tile(w, (t.size, 1))]), columns=["tdb_jd"] + STATE_COLS)
-    st = FlybyProblem.ephemeris(departure, eph, t_dep, bodies, False).impulsive_setup(80.0, 150.0,
-                                                                              reselect_iters=reselect)
+    st = search.Setup.from_problem(FlybyProblem.ephemeris(departure, eph, t_dep, bodies, False), 80.0, 150.0,
+                                   reselect_iters=reselect)
     return st, P, ctx
 
 
@@ -216,7 +217,7 @@ def _ephemeris_constructed(departure, tof_days, reselect, dv_ms=30.0, off_rad=0.
 def test_fixed_epoch_reselection_finds_short_flybys(departure, tof_days):
     """With the TOF re-selected to the closest simultaneous approach the corrector reaches a constructed
     flyby of any TOF; re-propagated independently it passes the asteroid within 1 km at the same epoch."""
-    from neoflyby.impulsive.stage import reprop_miss_nbody
+    from neoflyby.flyby_problem import reprop_miss_nbody
 
     st, P, ctx = _ephemeris_constructed(departure, tof_days, reselect=4)
     sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
@@ -545,3 +546,77 @@ def test_closest_on_track_caps_equals_a_fresh_flight_to_each_cap(departure):
     assert all(x.tof <= short.tof_max * (1 + 1e-9) for x in b)
     with pytest.raises(ValueError, match="differ only in tof_max"):
         search.grid_one_impulse_caps([st, dataclasses.replace(st, dv_max_ms=20.0)], 10, [5], 1)
+
+
+def _cr3bp_rhs_plain(t, y, mu):
+    """The CR3BP equations written out again (synodic, nd), independent of the package's kernels."""
+    x, yy, z, vx, vy, vz = y
+    r1 = np.sqrt((x + mu) ** 2 + yy ** 2 + z ** 2)
+    r2 = np.sqrt((x - 1 + mu) ** 2 + yy ** 2 + z ** 2)
+    ax = 2 * vy + x - (1 - mu) * (x + mu) / r1 ** 3 - mu * (x - 1 + mu) / r2 ** 3
+    ay = -2 * vx + yy - (1 - mu) * yy / r1 ** 3 - mu * yy / r2 ** 3
+    az = -(1 - mu) * z / r1 ** 3 - mu * z / r2 ** 3
+    return [vx, vy, vz, ax, ay, az]
+
+
+def _two_impulse_problem(departure, t2_days=40.0, tof_days=110.0):
+    from neoflyby.flyby_problem import FlybyProblem
+
+    st, _ = _constructed(departure)
+    pr = FlybyProblem("cr3bp", models.CR3BP, models.make_ctx(params=[MU]), 0.0, st.s0, st.ast_t, st.ast_X, st.ast_V,
+                      U["T_days"], L, U["T_s"], U["V_kms"], st.v_unstable, True, mu=MU)
+    dv1, dv2 = np.array([12.0, -20.0, 5.0]), np.array([-3.0, 4.0, 2.5])     # m/s, synodic axes
+    pr.row = {"designation": "constructed", "lpoint": "L2", "departure_index": 2, "n_impulses": 2,
+              "t_dv2_days": t2_days, "tof_days": tof_days, "encounter_tdb_jd": 2460000.0,
+              **{f"dv1_syn_{c}_ms": v for c, v in zip("xyz", dv1)}, **{f"dv2_syn_{c}_ms": v for c, v in zip("xyz", dv2)}}
+    return pr, dv1 * pr.dv_unit, dv2 * pr.dv_unit
+
+
+def test_fly_matches_an_independent_piecewise_integration(departure):
+    """FlybyProblem.fly of a stored two-impulse row against scipy's DOP853 on the CR3BP equations written out
+    in the test: dv1 at departure, dv2 at t_dv2, samples before and after it."""
+    from scipy.integrate import solve_ivp
+
+    pr, dv1, dv2 = _two_impulse_problem(departure)
+    t2, tf = 40.0 / U["T_days"], 110.0 / U["T_days"]
+    times = np.linspace(0.0, tf, 23)
+    S = pr.fly(times)
+    s = pr.s0.copy()
+    s[3:] += dv1
+    a = solve_ivp(_cr3bp_rhs_plain, (0.0, t2), s, args=(MU,), method="DOP853", rtol=1e-12, atol=1e-14,
+                  dense_output=True)
+    sb = a.y[:, -1].copy()
+    sb[3:] += dv2
+    b = solve_ivp(_cr3bp_rhs_plain, (t2, tf), sb, args=(MU,), method="DOP853", rtol=1e-12, atol=1e-14,
+                  dense_output=True)
+    ref = np.array([a.sol(t) if t < t2 else b.sol(t) for t in times])
+    assert np.max(np.abs(S[:, :3] - ref[:, :3])) * L < 1.0          # km, over 110 days
+    assert np.linalg.norm(pr.final_state()[:3] - ref[-1, :3]) * L < 1.0
+    assert np.linalg.norm(pr.final_state()[:3] - S[-1, :3]) * L < 1e-2
+    assert len(pr.path(50)) == 52          # 51 evenly spaced samples and the epoch of dv2
+
+
+def test_fly_stm_is_the_finite_difference_of_the_flight(departure):
+    """Phi(tf, t0) of fly(..., stm=True) across the second impulse equals central differences of the flown
+    final state in the departure state."""
+    from dataclasses import replace
+
+    pr, _, _ = _two_impulse_problem(departure)
+    tf = 110.0 / U["T_days"]
+    _, Phi = pr.fly(np.array([tf]), stm=True)
+    imp = pr.impulses()
+    h = 1e-7
+    fd = np.empty((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = h
+        hi = replace(pr, s0=pr.s0 + e).fly(np.array([tf]), imp)[0]
+        lo = replace(pr, s0=pr.s0 - e).fly(np.array([tf]), imp)[0]
+        fd[:, j] = (hi - lo) / (2 * h)
+    assert np.allclose(Phi[0], fd, rtol=1e-4, atol=1e-4 * np.abs(fd).max())
+
+
+def test_fly_refuses_a_second_impulse_outside_the_flight(departure):
+    pr, _, _ = _two_impulse_problem(departure, t2_days=130.0, tof_days=110.0)
+    with pytest.raises(ValueError, match="t_dv2_days 130.0 is not inside"):
+        pr.fly(np.array([0.0, 1.0]))

@@ -14,9 +14,9 @@ PKG = Path(neoflyby.__file__).parent
 STAGES = {"ingest", "cr3bp", "prune", "impulsive", "flyby_catalogue", "refine", "navigation", "tours", "mass",
           "report"}
 TOP = {"cli.py", "target.py", "diagnostics", "report"}     # on top of the stages: they may import any
-# flyby_problem builds the solver set-ups of the impulsive search and of the low-thrust transcription; moving
-# those set-ups below it (or building its inputs without them) is the remaining step of issue 35's layering
-KNOWN_UPWARD = {("flyby_problem.py", "impulsive.search"), ("flyby_problem.py", "refine.low_thrust")}
+# none left: the solver set-ups are built in the solvers' modules (impulsive.search.Setup.from_problem,
+# refine.low_thrust.Problem.from_problem), so flyby_problem imports no stage
+KNOWN_UPWARD: set = set()
 
 
 def _imports():
@@ -59,3 +59,53 @@ def test_the_checks_see_a_violation():
     src = "from .impulsive.stage import _finish\n"
     n = next(x for x in ast.walk(ast.parse(src)) if isinstance(x, ast.ImportFrom))
     assert n.level == 1 and n.module.split(".")[0] in STAGES and n.names[0].name.startswith("_")
+
+
+# --------------------------------------------------------------------------- one way to fly a stored design
+ROW_IMPULSE = ("dv2_syn_", "dv2_in_", "dv1_syn_", "dv1_in_")
+PROPAGATORS = {"propagate", "sample", "sample_orbit", "propagate_state", "propagate_grid", "dop_propagate"}
+
+
+def _flies_row_impulses(fn: ast.AST) -> bool:
+    """Whether a function both reads a stored row's impulse columns (a string or f-string naming dv1_syn_/
+    dv2_in_/... ) and calls a propagator (cr3bp.propagate / sample, nbody.sample_orbit / propagate_state,
+    dop853.propagate_grid): a flight of a stored design written outside FlybyProblem."""
+    reads = calls = False
+    for n in ast.walk(fn):
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and n.value.startswith(ROW_IMPULSE):
+            reads = True
+        if isinstance(n, ast.Call):
+            f = n.func
+            name = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            calls |= name in PROPAGATORS
+    return reads and calls
+
+
+def _outer_functions(tree):
+    for n in ast.walk(tree):
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield n
+
+
+def test_only_flyby_problem_flies_a_stored_design():
+    """FlybyProblem.fly / final_state are the one flight of a stored row (issue 35): no other function of the
+    package reads a row's impulses and propagates them itself."""
+    found = []
+    for p in sorted(PKG.rglob("*.py")):
+        if p.name == "flyby_problem.py":
+            continue
+        for fn in _outer_functions(ast.parse(p.read_text(encoding="utf-8"))):
+            if _flies_row_impulses(fn):
+                found.append(f"{p.relative_to(PKG)}:{fn.lineno} {fn.name}")
+    assert not found, found
+
+
+def test_the_flight_check_sees_a_reimplementation():
+    """The scan flags the old browse-page flight (row impulses added by hand, then cr3bp.propagate)."""
+    src = (
+        "def cr3bp_path(r, s, mu):\n"
+        "    s[3:] += np.array([r['dv1_syn_x_ms'], r['dv1_syn_y_ms'], r['dv1_syn_z_ms']])\n"
+        "    return cr3bp.propagate(s, 1.0, mu)\n")
+    fn = next(_outer_functions(ast.parse(src)))
+    assert _flies_row_impulses(fn)
+    assert not _flies_row_impulses(next(_outer_functions(ast.parse("def f(r):\n    return r['dv1_syn_x_ms']\n"))))

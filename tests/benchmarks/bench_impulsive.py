@@ -195,7 +195,7 @@ def main():
     for _, c in cand.iterrows():
         d = dep[(dep.lpoint == c.lpoint) & (dep.departure_index == c.departure_index)].iloc[0]
         e = eph[(eph.designation == c.designation) & (eph.ca_tdb_jd == c.ca_tdb_jd)]
-        st = FlybyProblem.cr3bp(d, e, mu, L).impulsive_setup(imp["dv_max_ms"], imp["tof_max_days"])
+        st = impulsive.Setup.from_problem(FlybyProblem.cr3bp(d, e, mu, L), imp["dv_max_ms"], imp["tof_max_days"])
         seed = candidate_seed(imp["seed"], c)
         t = time.perf_counter()
         sol, info = impulsive.design(st, imp["ga_pop_size"], imp["ga_n_gen"], seed, imp["one_impulse_step_ms"], True,

@@ -624,7 +624,8 @@ def cr3bp_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a, grid: bool
     ceiling, or one ``found=False`` row; the Setup is built exactly as ``stage.design_cr3bp`` builds it."""
     from neoflyby.cr3bp.stage import units
     from neoflyby.flyby_problem import FlybyProblem
-    from neoflyby.impulsive.stage import reprop_miss_cr3bp
+    from neoflyby.flyby_problem import reprop_miss_cr3bp
+    from neoflyby.impulsive import search
     from neoflyby.interpolation import hermite
     from neoflyby.seeds import candidate_seed
 
@@ -636,7 +637,7 @@ def cr3bp_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a, grid: bool
     if key not in groups:
         raise InputError(f"no ephemeris block for {key[0]} at TDB JD {key[1]} in the run's ephemerides")
     pr = FlybyProblem.cr3bp(departure_row(dep, c), groups[key], mu, L)
-    st = pr.impulsive_setup(DV_CEILING_MS, TOF_CEILING_DAYS)
+    st = search.Setup.from_problem(pr, DV_CEILING_MS, TOF_CEILING_DAYS)
     cnt = Counter()
     seed = candidate_seed(a.seed, c)
     tilt = a.tilt_rad if a.tilt_rad is not None else (p.get("polish_tilt_rad") or 0.2)
@@ -870,7 +871,8 @@ def ephemeris_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a) -> lis
     its departure epoch, or one ``found=False`` row; the Setup as ``stage.design_ephemeris`` builds it."""
     from neoflyby.dynamics import nbody
     from neoflyby.flyby_problem import FlybyProblem
-    from neoflyby.impulsive.stage import reprop_miss_nbody
+    from neoflyby.flyby_problem import reprop_miss_nbody
+    from neoflyby.impulsive import search
     from neoflyby.interpolation import hermite
     from neoflyby.seeds import candidate_seed
 
@@ -883,7 +885,8 @@ def ephemeris_candidate(c, dep: pd.DataFrame, groups: dict, cfg: dict, a) -> lis
     dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
     pr = FlybyProblem.ephemeris(departure_row(dep, c), groups[key], t_dep, pe["bodies"], pe["gr"],
                                 dv1_dir_syn=dv1_dir)
-    st = pr.impulsive_setup(DV_CEILING_MS, TOF_CEILING_DAYS, reselect_iters=pe.get("encounter_reselect_iters", 4))
+    st = search.Setup.from_problem(pr, DV_CEILING_MS, TOF_CEILING_DAYS,
+                                   reselect_iters=pe.get("encounter_reselect_iters", 4))
     ctx = nbody.make_context(bodies=pe["bodies"], gr=pe["gr"])
     cnt = Counter()
     tilt = a.tilt_rad if a.tilt_rad is not None else (pe.get("polish_tilt_rad") or p.get("polish_tilt_rad") or 0.2)

@@ -59,8 +59,9 @@ def _run(row: dict):
     cfg = _CTX["cfg"]
     p, mu, L = cfg["impulsive"], cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     d = _CTX["dep"].loc[(row["lpoint"], int(row["departure_index"]))]
-    st = FlybyProblem.cr3bp(pd.Series(d, index=d.index), _CTX["groups"][(row["designation"], row["ca_tdb_jd"])],
-                            mu, L).impulsive_setup(p["dv_max_ms"], p["tof_max_days"])
+    pr = FlybyProblem.cr3bp(pd.Series(d, index=d.index), _CTX["groups"][(row["designation"], row["ca_tdb_jd"])],
+                            mu, L)
+    st = search.Setup.from_problem(pr, p["dv_max_ms"], p["tof_max_days"])
     pop = p["ga_pop_size"]
     orig = search.solve_fixed
     log = []

@@ -52,8 +52,8 @@ def main(argv=None) -> int:
     for name, df in (("infeasible", pick(cr[~cr.feasible], a.infeasible)), ("feasible", pick(cr[cr.feasible], a.feasible))):
         for _, c in df.iterrows():
             d = dep.loc[(c["lpoint"], int(c["departure_index"]))]
-            st = FlybyProblem.cr3bp(pd.Series(d, index=d.index), groups[(c["designation"], c["ca_tdb_jd"])], mu,
-                                    L).impulsive_setup(p["dv_max_ms"], p["tof_max_days"])
+            pr = FlybyProblem.cr3bp(pd.Series(d, index=d.index), groups[(c["designation"], c["ca_tdb_jd"])], mu, L)
+            st = search.Setup.from_problem(pr, p["dv_max_ms"], p["tof_max_days"])
             calls.clear()
             search.ga_search(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c))
             n_ga = len(calls)

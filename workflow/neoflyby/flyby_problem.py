@@ -20,10 +20,18 @@ written once, here:
 A problem built from a stored impulsive row (:meth:`FlybyProblem.from_row`)
 carries that row's solution as the reference (:meth:`reference`: impulses,
 their epochs and the encounter in model units). The solvers get what they
-need from it: :meth:`impulsive_setup` (the STM corrector's
-:class:`~neoflyby.impulsive.search.Setup`), :meth:`low_thrust_problem` (the
-low-thrust :class:`~neoflyby.refine.low_thrust.Problem`) and
-:meth:`thrust_context` (the thrusting right-hand side's context).
+need from it, each built in the solver's own module so that this one
+imports no stage: ``impulsive.search.Setup.from_problem`` (the STM
+corrector's set-up), ``refine.low_thrust.Problem.from_problem`` (the
+low-thrust problem) and :meth:`thrust_context` (the thrusting right-hand
+side's context).
+
+Flying a design is written here once (issue 35): :meth:`FlybyProblem.fly`
+samples the trajectory of a stored row (or of any :class:`Impulses`) with
+the as-flown rule of the second impulse (:func:`second_impulse_flown`), and
+:meth:`FlybyProblem.final_state` flies it leg by leg to the encounter. The
+report's figures, the browse pages, the navigation reference and the
+impulsive stage's re-propagated miss all call them.
 """
 
 from __future__ import annotations
@@ -36,7 +44,7 @@ import pandas as pd
 from . import timescales as ts
 from .constants import DAY_S, GM_EMB, GM_SUN, STATE_COLS
 from .dynamics.cr3bp import ND, units
-from .dynamics import models, nbody, thrust
+from .dynamics import cr3bp, models, nbody, thrust
 from .ephem.de421 import helio_ecl_state
 from .frames import inertial_to_synodic_many, synodic_basis, synodic_to_inertial
 from .interpolation import hermite
@@ -44,8 +52,15 @@ from .interpolation import hermite
 CR3BP, EPHEMERIS = "cr3bp", "ephemeris"
 
 
-def synodic_track(eph: pd.DataFrame):
-    """(t_jd, X nd, V nd/day) of an asteroid ephemeris block in the DE421 pulsating synodic frame."""
+def _no_track():
+    return np.empty(0), np.empty((0, 3)), np.empty((0, 3))
+
+
+def synodic_track(eph: pd.DataFrame | None):
+    """(t_jd, X nd, V nd/day) of an asteroid ephemeris block in the DE421 pulsating synodic frame (empty arrays
+    for ``eph`` None: a problem that flies a design but has no target)."""
+    if eph is None:
+        return _no_track()
     e = eph.sort_values("tdb_jd")
     t = e["tdb_jd"].to_numpy()
     S = e[STATE_COLS].to_numpy()
@@ -56,8 +71,11 @@ def synodic_track(eph: pd.DataFrame):
     return t, np.ascontiguousarray(syn[:, :3]), np.ascontiguousarray(syn[:, 3:] * (omega * DAY_S)[:, None])
 
 
-def inertial_track(eph: pd.DataFrame):
-    """(t s past J2000 TDB, X km, V km/s) of an asteroid ephemeris block, heliocentric ECLIPJ2000."""
+def inertial_track(eph: pd.DataFrame | None):
+    """(t s past J2000 TDB, X km, V km/s) of an asteroid ephemeris block, heliocentric ECLIPJ2000 (empty arrays
+    for ``eph`` None)."""
+    if eph is None:
+        return _no_track()
     e = eph.sort_values("tdb_jd")
     S = e[STATE_COLS].to_numpy()
     return (np.ascontiguousarray(ts.jd_to_et(e["tdb_jd"].to_numpy())), np.ascontiguousarray(S[:, :3]),
@@ -117,19 +135,28 @@ class FlybyProblem:
     def ephemeris(cls, dep: pd.Series, eph: pd.DataFrame, t_dep_tdb_jd: float, bodies, gr: bool,
                   dv1_dir_syn=None, s0: np.ndarray | None = None) -> "FlybyProblem":
         """Fixed departure epoch ``t_dep_tdb_jd`` (TDB JD); ``s0`` (km, km/s) defaults to the halo state mapped
-        to ECLIPJ2000 at that epoch; ``dv1_dir_syn`` (synodic axes) to the departure's unstable direction."""
+        to ECLIPJ2000 at that epoch; ``dv1_dir_syn`` (synodic axes) to the departure's unstable direction. With
+        ``s0`` given, ``dep`` may be None: the problem then flies stored designs but has no start direction
+        for a search (``v_unstable`` NaN)."""
         t, X, V = inertial_track(eph)
+        if dep is None and s0 is None:
+            raise ValueError("FlybyProblem.ephemeris: neither a departure point nor a departure state")
         s0 = departure_inertial(dep, t_dep_tdb_jd) if s0 is None else np.asarray(s0, dtype=float)
-        vdir_syn = _unstable_velocity_dir(dep) if dv1_dir_syn is None else np.asarray(dv1_dir_syn, dtype=float)
+        if dv1_dir_syn is None and dep is None:
+            v_unstable = np.full(3, np.nan)
+        else:
+            vdir_syn = _unstable_velocity_dir(dep) if dv1_dir_syn is None else np.asarray(dv1_dir_syn, dtype=float)
+            v_unstable = synodic_vector_to_inertial(vdir_syn, t_dep_tdb_jd)
         return cls(EPHEMERIS, models.NBODY, nbody.make_context(bodies=bodies, gr=gr), float(ts.jd_to_et(t_dep_tdb_jd)),
-                   s0, t, X, V, 1.0, 1.0, 1.0, 1.0, synodic_vector_to_inertial(vdir_syn, t_dep_tdb_jd), False,
+                   s0, t, X, V, 1.0, 1.0, 1.0, 1.0, v_unstable, False,
                    t_dep_tdb_jd=float(t_dep_tdb_jd), bodies=tuple(bodies), gr=bool(gr))
 
     @classmethod
     def from_row(cls, row, model: str, dep: pd.Series, eph: pd.DataFrame, mu: float, length_unit_km: float,
                  bodies=(), gr: bool = False) -> "FlybyProblem":
         """The problem of a stored impulsive row (its departure point; in the ephemeris model its stored
-        departure epoch and inertial state ``dep_*``), with the row as the reference solution."""
+        departure epoch and inertial state ``dep_*``, ``dep`` then optional), with the row as the reference
+        solution. ``mu`` and ``length_unit_km`` serve the CR3BP only."""
         if model == CR3BP:
             pr = cls.cr3bp(dep, eph, mu, length_unit_km)
         else:
@@ -168,6 +195,8 @@ class FlybyProblem:
 
     def target(self, t_track: float):
         """Asteroid position and velocity (model units, velocity per model time) at track time ``t_track``."""
+        if not self.ast_t.size:
+            raise ValueError("FlybyProblem.target: the problem was built without an asteroid ephemeris block")
         P, V = hermite(self.ast_t, self.ast_X, self.ast_V, float(t_track))
         return P, V * self.time_scale
 
@@ -195,33 +224,137 @@ class FlybyProblem:
             tf = t_enc = self.t0 + r["tof_days"] * DAY_S
         return {"dv1": dv1, "dv2": dv2, "t2": t2, "tf": tf, "t_enc": t_enc}
 
-    # --- what each solver needs -------------------------------------------------------------------------------
-    def impulsive_setup(self, dv_max_ms: float, tof_max_days: float, miss_tol_km: float = 0.1,
-                        reselect_iters: int = 4):
-        """The STM corrector's set-up (:class:`neoflyby.impulsive.search.Setup`)."""
-        from .impulsive.search import Setup
+    # --- flying a design: the one place a stored row becomes a trajectory ------------------------------------
+    def impulses(self, dv1=None) -> "Impulses":
+        """The stored row's impulses as flown (model units; :meth:`reference`'s bound check on t_dv2), with
+        ``dv1`` (model velocity, propagation-frame axes) in place of the row's first impulse if given (e.g.
+        re-targeted)."""
+        ref = self.reference()
+        two = bool(self.row["n_impulses"] == 2 and np.linalg.norm(ref["dv2"]) > 0)
+        return Impulses(ref["dv1"] if dv1 is None else np.asarray(dv1, dtype=float), ref["t2"] if two else None,
+                        ref["dv2"] if two else np.zeros(3), ref["tf"])
 
-        kw = {} if self.is_cr3bp else {"reselect_iters": int(reselect_iters), "track_day": DAY_S}
-        return Setup(model=self.dynamics, ctx=self.ctx, t0=self.t0, s0=self.s0, v_unstable=self.v_unstable,
-                     ast_t=self.ast_t, ast_X=self.ast_X, ast_V=self.ast_V, free_epoch=self.free_epoch,
-                     time_scale=self.time_scale, t_dep_fixed=0.0 if self.is_cr3bp else self.t0,
-                     tof_max=self.days(tof_max_days), dv_unit=self.dv_unit, dv_max_ms=dv_max_ms, rtol=1e-12,
-                     atol=self.atol, tol=miss_tol_km / self.L, **kw)
+    def fly(self, times, imp: "Impulses | None" = None, stm: bool = False):
+        """States at the sorted model ``times`` (all >= t0) of the design ``imp`` (default: the stored row's,
+        :meth:`impulses`) flown from the departure state: dv1 at t0, dv2 at ``imp.t2`` for the samples from
+        ``t2`` on. Returns (n, 6), or ((n, 6), (n, 6, 6) Phi(t, t0)) with ``stm``. Model units: CR3BP
+        non-dimensional synodic; ephemeris model km, km/s, s past J2000 TDB. The propagation: the CR3BP
+        wrappers (:func:`neoflyby.dynamics.cr3bp.sample`) or the n-body sampler
+        (:func:`neoflyby.dynamics.nbody.sample_orbit`) on the problem's own context."""
+        imp = self.impulses() if imp is None else imp
+        times = np.asarray(times, dtype=float)
+        s = np.array(self.s0, dtype=float)
+        s[3:] += imp.dv1
+        t2 = imp.t2
+        if t2 is None or not (self.t0 < t2 < times[-1]):
+            return _split(self._sample(self.t0, s, times, stm), stm)
+        before = times < t2
+        ya = self._sample(self.t0, s, np.array([t2]), stm)[0]
+        sb = ya[:6].copy()
+        sb[3:] += imp.dv2
+        out_s = np.empty((times.size, 6))
+        out_p = np.empty((times.size, 6, 6)) if stm else None
+        if before.any():
+            ya_ = self._sample(self.t0, s, times[before], stm)
+            out_s[before] = ya_[:, :6]
+            if stm:
+                out_p[before] = ya_[:, 6:].reshape(-1, 6, 6)
+        if (~before).any():
+            yb = self._sample(t2, sb, times[~before], stm)
+            out_s[~before] = yb[:, :6]
+            if stm:
+                out_p[~before] = yb[:, 6:].reshape(-1, 6, 6) @ ya[6:].reshape(6, 6)
+        return (out_s, out_p) if stm else out_s
 
+    def path(self, n: int = 200) -> np.ndarray:
+        """(n+1 or n+2, 6) states of the stored design from departure to the encounter, evenly spaced in time with
+        the epoch of the second impulse added (for figures)."""
+        imp = self.impulses()
+        times = np.linspace(self.t0, imp.tf, n + 1)
+        if imp.t2 is not None:
+            times = np.unique(np.append(times, imp.t2))
+        return self.fly(times, imp)
+
+    def final_state(self, imp: "Impulses | None" = None) -> np.ndarray:
+        """The spacecraft state at the encounter ``imp.tf`` (model units) of the design ``imp`` (default: the
+        stored row's), flown leg by leg with the propagation wrappers (:func:`neoflyby.dynamics.cr3bp.propagate`,
+        :func:`neoflyby.dynamics.nbody.propagate_state`), not the corrector's own flight: the impulsive
+        stage's re-propagated miss (01 section 4.1) is measured on it."""
+        return _fly_legs(self._leg, self.t0, self.s0, self.impulses() if imp is None else imp)
+
+    def _sample(self, t_start: float, s, times, stm: bool) -> np.ndarray:
+        if self.is_cr3bp:
+            return cr3bp.sample(s, np.asarray(times) - t_start, self.mu, stm=stm)
+        return nbody.sample_orbit(self.ctx, t_start, s, times, stm=stm)
+
+    def _leg(self, t_start: float, s, t_end: float) -> np.ndarray:
+        if self.is_cr3bp:
+            return cr3bp.propagate(s, t_end - t_start, self.mu)
+        return nbody.propagate_state(self.ctx, t_start, s, t_end)
+
+    # --- what each solver needs (the solvers' own set-ups are built in their modules: impulsive.search.Setup
+    # .from_problem, refine.low_thrust.Problem.from_problem, so that this module imports no stage) -------------
     def thrust_context(self, isp_s: float) -> tuple:
         """Context of the thrusting right-hand side (:mod:`neoflyby.dynamics.thrust`) at Isp ``isp_s`` (s)."""
         if self.is_cr3bp:
             return thrust.cr3bp_ctx(self.mu, self.L, self.T_s, isp_s)
         return thrust.nbody_ctx(list(self.bodies), self.gr, isp_s)
 
-    def low_thrust_problem(self, isp_s: float, m0_kg: float, m_dry_kg: float, thrust_n: float, tof_max_days: float,
-                           miss_tol_km: float, sweep_piece_days: float, stall_iters: int = 0):
-        """The low-thrust problem (:class:`neoflyby.refine.low_thrust.Problem`) around the reference encounter;
-        masses kg, thrust N, TOF limit days, miss tolerance km; ``stall_iters`` the corrector's stall limit
-        (iterations, 0: none)."""
-        from .refine.low_thrust import Problem
 
-        return Problem(self.is_cr3bp, self.thrust_context(isp_s), self.t0, self.s0, m0_kg, m_dry_kg, thrust_n,
-                       self.days(tof_max_days), self.ast_t, self.ast_X, self.ast_V, self.reference()["t_enc"],
-                       self.time_scale, self.day, miss_tol_km / self.L, sweep_piece_days=sweep_piece_days,
-                       stall_iters=stall_iters)
+@dataclass(frozen=True)
+class Impulses:
+    """An impulsive design in a problem's model units: ``dv1`` at the departure, ``dv2`` at ``t2`` (model time;
+    None: one impulse), the encounter at ``tf`` (model time). Velocities in the propagation frame's axes (CR3BP
+    synodic, ephemeris model ECLIPJ2000)."""
+
+    dv1: np.ndarray
+    t2: float | None
+    dv2: np.ndarray
+    tf: float
+
+    def second_flown(self, t0: float) -> bool:
+        """Whether dv2 is executed before the encounter (:func:`second_impulse_flown`; ``t0`` the departure,
+        model time)."""
+        return self.t2 is not None and bool(np.linalg.norm(self.dv2) > 0 and t0 < self.t2 < self.tf)
+
+
+def second_impulse_flown(t0: float, t2: float, tof: float, mag2_ms: float) -> bool:
+    """The as-flown rule of the second impulse (01 section 4.1, Eq. 3-4): an impulse of ``mag2_ms`` (any
+    velocity unit) at ``t2`` is executed before the encounter at ``t0 + tof`` (``t0``, ``t2``, ``tof`` in one
+    time unit: CR3BP model time, or ephemeris seconds TDB) when mag2 > 0 and t0 < t2 < t0 + tof. The corrector's
+    flight, the re-propagations and :meth:`FlybyProblem.fly` apply dv2 in that interval only."""
+    return bool(mag2_ms > 0 and t0 < t2 < t0 + tof)
+
+
+def _fly_legs(leg, t0: float, s0, imp: Impulses) -> np.ndarray:
+    """The state at ``imp.tf`` flown from ``s0`` at ``t0`` leg by leg (``leg(t_start, state, t_end)``), dv2
+    applied by the as-flown rule."""
+    s = np.array(s0, dtype=float)
+    s[3:] += imp.dv1
+    if imp.second_flown(t0):
+        s = leg(t0, s, imp.t2)
+        s[3:] += imp.dv2
+        return leg(imp.t2, s, imp.tf)
+    return leg(t0, s, imp.tf)
+
+
+def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu: float, P):
+    """(state at the encounter, miss) of an impulsive CR3BP solution re-propagated with the plain wrappers (not
+    the corrector's flight): departure state ``s0`` at model time 0, impulses in model velocity, ``t2_nd`` and
+    ``tof_nd`` model time, ``P`` the asteroid position (nd); the miss in nd length units."""
+    sf = _fly_legs(lambda a, s, b: cr3bp.propagate(s, b - a, mu), 0.0, s0,
+                   Impulses(np.asarray(dv1_nd, dtype=float), t2_nd, np.asarray(dv2_nd, dtype=float), tof_nd))
+    return sf, float(np.linalg.norm(sf[:3] - P))
+
+
+def reprop_miss_nbody(ctx, t0: float, s0, dv1, t2: float, dv2, tof: float, P):
+    """(state at the encounter, miss km) of an ephemeris-model solution re-propagated with
+    :func:`neoflyby.dynamics.nbody.propagate_state` on ``ctx``: departure ``t0`` (s past J2000 TDB), state km,
+    km/s, impulses km/s (ECLIPJ2000), ``t2`` absolute and ``tof`` relative seconds, ``P`` km."""
+    sf = _fly_legs(lambda a, s, b: nbody.propagate_state(ctx, a, s, b), t0, s0,
+                   Impulses(np.asarray(dv1, dtype=float), t2, np.asarray(dv2, dtype=float), t0 + tof))
+    return sf, float(np.linalg.norm(sf[:3] - P))
+
+
+def _split(Y: np.ndarray, stm: bool):
+    return (Y[:, :6], Y[:, 6:].reshape(-1, 6, 6)) if stm else Y

@@ -82,9 +82,9 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
                "departure_index": int(c["departure_index"]),
                "tof_cr3bp_days": float(c["tof_days"]), "dv_cr3bp_ms": float(c["dv_total_ms"])}
         for mode, k in (("old", 0), ("new", int(pe.get("encounter_reselect_iters", 4)) or 4)):
-            st = FlybyProblem.ephemeris(d, e, float(c["departure_tdb_jd"]), pe["bodies"], pe["gr"],
-                                        dv1_dir_syn=dv1_dir).impulsive_setup(p["dv_max_ms"], p["tof_max_days"],
-                                                                             reselect_iters=k)
+            pr = FlybyProblem.ephemeris(d, e, float(c["departure_tdb_jd"]), pe["bodies"], pe["gr"],
+                                        dv1_dir_syn=dv1_dir)
+            st = search.Setup.from_problem(pr, p["dv_max_ms"], p["tof_max_days"], reselect_iters=k)
             sol = search.solve_fixed(st, float(c["dv1_ms"]), two, t2, float(c["dv2_ms"]) if two else 0.0)
             rec[f"{mode}_outcome"] = _classify(sol, st)
             rec[f"{mode}_tof_days"] = sol.tof / 86400.0 if sol.ok else np.nan

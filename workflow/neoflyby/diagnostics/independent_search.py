@@ -265,11 +265,11 @@ def eph_blocks(eph: pd.DataFrame, key) -> pd.DataFrame:
 
 def stage_model_miss(dep_row: pd.Series, r: dict, u: Units, block: pd.DataFrame, mu: float) -> float:
     """The bridge back to the stage: the independent solution flown by the stage's own re-propagation
-    (``impulsive.stage.reprop_miss_cr3bp``) against the stage's own synodic track and interpolation
+    (``flyby_problem.reprop_miss_cr3bp``) against the stage's own synodic track and interpolation
     (``FlybyProblem.cr3bp(...).target``): its miss (km). Small means the trajectory exists in the stage's model,
     so a stage verdict of 'infeasible' on it is a miss of the stage's search, not a difference of models."""
     from ..flyby_problem import FlybyProblem
-    from ..impulsive.stage import reprop_miss_cr3bp
+    from ..flyby_problem import reprop_miss_cr3bp
 
     pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
     dv = np.array([r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]) * pr.dv_unit

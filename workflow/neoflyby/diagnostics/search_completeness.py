@@ -82,7 +82,7 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
 
 
 def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
-    from ..impulsive.stage import reprop_miss_cr3bp
+    from ..flyby_problem import reprop_miss_cr3bp
     from ..interpolation import hermite
 
     P, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
@@ -93,6 +93,7 @@ def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
 def main(argv=None) -> int:
     from ..dynamics.cr3bp import units
     from ..flyby_problem import FlybyProblem
+    from ..impulsive import search
     from ..seeds import candidate_seed
     from ..io import read_parquet
 
@@ -136,8 +137,8 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     for k, (_, c) in enumerate(todo.iterrows()):
         d = dep.loc[(c["lpoint"], int(c["departure_index"]))]
-        st = FlybyProblem.cr3bp(d, groups[(c["designation"], c["ca_tdb_jd"])], mu, L).impulsive_setup(
-            p["dv_max_ms"], p["tof_max_days"])
+        st = search.Setup.from_problem(FlybyProblem.cr3bp(d, groups[(c["designation"], c["ca_tdb_jd"])], mu, L),
+                                       p["dv_max_ms"], p["tof_max_days"])
         t1 = time.perf_counter()
         sol, calls, found = wide_search(st, p, a.budget, candidate_seed(p["seed"] + 7919 + a.seed, c), a.tilt_rad)
         ok = sol is not None and verify(st, sol, mu, L, p["miss_max_km"], p["tof_max_days"], T_days)

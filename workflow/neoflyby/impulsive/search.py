@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..constants import DAY_S
 from ..dynamics import models
 from . import corrector as dc
 from ..interpolation import hermite
@@ -69,6 +70,18 @@ class Setup:
     max_iter: int = 40
     reselect_iters: int = 4
     track_day: float = 1.0    # track-time units per day (CR3BP: TDB JD, 1; ephemeris model: s, 86400)
+
+    @classmethod
+    def from_problem(cls, pr, dv_max_ms: float, tof_max_days: float, miss_tol_km: float = 0.1,
+                     reselect_iters: int = 4) -> "Setup":
+        """The set-up of the flyby problem ``pr`` (:class:`neoflyby.flyby_problem.FlybyProblem`): dV budget
+        ``dv_max_ms`` (m/s), TOF limit ``tof_max_days`` (days), corrector tolerance on the miss ``miss_tol_km``
+        (km), ``reselect_iters`` the ephemeris-model iterations that reset the TOF to the closest approach."""
+        kw = {} if pr.is_cr3bp else {"reselect_iters": int(reselect_iters), "track_day": DAY_S}
+        return cls(model=pr.dynamics, ctx=pr.ctx, t0=pr.t0, s0=pr.s0, v_unstable=pr.v_unstable, ast_t=pr.ast_t,
+                   ast_X=pr.ast_X, ast_V=pr.ast_V, free_epoch=pr.free_epoch, time_scale=pr.time_scale,
+                   t_dep_fixed=0.0 if pr.is_cr3bp else pr.t0, tof_max=pr.days(tof_max_days), dv_unit=pr.dv_unit,
+                   dv_max_ms=dv_max_ms, rtol=1e-12, atol=pr.atol, tol=miss_tol_km / pr.L, **kw)
 
     def dynamics(self, atol=None) -> dc.Dynamics:
         """The compiled corrector's flight argument (model, context, departure, tolerances)."""

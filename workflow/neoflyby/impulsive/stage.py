@@ -26,13 +26,12 @@ import pandas as pd
 
 from .. import timescales as ts
 from ..dynamics.cr3bp import ND as ND_STATE, units
-from ..dynamics import cr3bp, nbody
 from ..sharding import batch_interleaved
 from ..runlog import Progress
 from ..interpolation import hermite
 from . import reach, search
 from ..constants import STATE_COLS
-from ..flyby_problem import FlybyProblem, synodic_track, synodic_vector_to_inertial
+from ..flyby_problem import FlybyProblem, Impulses, second_impulse_flown, synodic_track, synodic_vector_to_inertial
 from ..seeds import candidate_seed
 from ..rowmemo import RowMemo, row_part
 from ..design_rows import COLUMNS, KEY, finish_rows  # noqa: F401  (KEY, COLUMNS: part of this stage's interface)
@@ -48,14 +47,6 @@ def _blank(row, reason):
 
 def _vec_cols(prefix, v):
     return {f"{prefix}_{c}_ms": float(x) for c, x in zip("xyz", v)}
-
-
-def second_impulse_flown(t0: float, t2: float, tof: float, mag2_ms: float) -> bool:
-    """Whether a second impulse of ``mag2_ms`` (m/s) at ``t2`` is executed before the encounter at
-    ``t0 + tof`` (``t0``, ``t2``, ``tof`` in one time unit: CR3BP model time, or ephemeris seconds TDB):
-    mag2 > 0 and t0 < t2 < t0 + tof, the interval in which the corrector's ``fly`` and the
-    re-propagations apply dv2."""
-    return bool(mag2_ms > 0 and t0 < t2 < t0 + tof)
 
 
 def as_flown(best: "search.Solution", t0: float) -> "search.Solution":
@@ -76,31 +67,6 @@ def as_flown(best: "search.Solution", t0: float) -> "search.Solution":
              "of the model), is not flown; the row is the one-impulse trajectory", best.mag2_ms, best.t2 - t0,
              best.tof)
     return replace(best, two=False, mag2_ms=0.0, t2=t0, dv2=np.zeros(3))
-
-
-def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu, P):
-    """Independent re-propagation in the CR3BP (plain wrappers, not the corrector's fly)."""
-    s = np.array(s0, dtype=float)
-    s[3:] += dv1_nd
-    if second_impulse_flown(0.0, t2_nd, tof_nd, float(np.linalg.norm(dv2_nd))):
-        s = cr3bp.propagate(s, t2_nd, mu)
-        s[3:] += dv2_nd
-        s = cr3bp.propagate(s, tof_nd - t2_nd, mu)
-    else:
-        s = cr3bp.propagate(s, tof_nd, mu)
-    return s, float(np.linalg.norm(s[:3] - P))
-
-
-def reprop_miss_nbody(ctx, t0, s0, dv1, t2, dv2, tof, P):
-    s = np.array(s0, dtype=float)
-    s[3:] += dv1
-    if second_impulse_flown(t0, t2, tof, float(np.linalg.norm(dv2))):
-        s = nbody.propagate_state(ctx, t0, s, t2)
-        s[3:] += dv2
-        s = nbody.propagate_state(ctx, t2, s, t0 + tof)
-    else:
-        s = nbody.propagate_state(ctx, t0, s, t0 + tof)
-    return s, float(np.linalg.norm(s[:3] - P))
 
 
 def _eph_block(eph_groups, row):
@@ -203,26 +169,26 @@ def tof_levels(p: dict) -> list:
     return sorted({float(x) for x in p.get("tof_levels_days", []) if float(x) < ceil}) + [ceil]
 
 
-def _cr3bp_record(c, st, best, info, p: dict, mu: float, length_unit_km: float, window_tdb_jd, level_days: float,
+def _cr3bp_record(c, prob: FlybyProblem, best, info, p: dict, window_tdb_jd, level_days: float,
                   extra: dict) -> dict:
-    """The search row of candidate ``c`` at TOF level ``level_days`` (days) from its cheapest design ``best``
-    (None: nothing converged). ``feasible`` here is the verdict at the search ceiling: re-propagated miss below
-    ``miss_max_km`` and departure inside the window; the budget and the TOF limit are applied later
-    (:func:`select_designs`)."""
-    u = units(length_unit_km)
+    """The search row of candidate ``c`` (its CR3BP problem ``prob``) at TOF level ``level_days`` (days) from its
+    cheapest design ``best`` (None: nothing converged). ``feasible`` here is the verdict at the search ceiling:
+    re-propagated miss (:meth:`FlybyProblem.final_state`) below ``miss_max_km`` and departure inside the window;
+    the budget and the TOF limit are applied later (:func:`select_designs`)."""
+    u = units(prob.L)
     if best is None:
         rec = _blank(c, NOT_CONVERGED)
         rec.update({k: info.get(k) for k in ("n_eval", "solve_wall_s")}, **extra, tof_level_days=level_days)
         return rec
-    best = as_flown(best, st.t0)
-    P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
-    sf, miss_nd = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, mu, P)
-    miss_km = miss_nd * length_unit_km
+    best = as_flown(best, prob.t0)
+    P, Va = hermite(prob.ast_t, prob.ast_X, prob.ast_V, best.t_enc)
+    sf = prob.final_state(Impulses(best.dv1, best.t2, best.dv2, prob.t0 + best.tof))
+    miss_km = float(np.linalg.norm(sf[:3] - P)) * prob.L
     tof_days = best.tof * u["T_days"]
     t_dep = best.t_enc - tof_days
     vrel = (sf[3:] - Va * u["T_days"]) * u["V_kms"]
-    dv1_ms = best.dv1 / st.dv_unit
-    dv2_ms = best.dv2 / st.dv_unit
+    dv1_ms = best.dv1 / prob.dv_unit
+    dv2_ms = best.dv2 / prob.dv_unit
     reason = ""
     if miss_km >= p["miss_max_km"]:
         reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"
@@ -234,13 +200,13 @@ def _cr3bp_record(c, st, best, info, p: dict, mu: float, length_unit_km: float, 
     rec.update({
         "feasible": reason == "", "reason": reason, "dv_total_ms": best.total_ms, "dv1_ms": best.mag1_ms,
         "dv2_ms": best.mag2_ms, "n_impulses": 2 if best.mag2_ms > 0 else 1,
-        "t_dv2_days": (best.t2 - st.t0) * u["T_days"] if best.mag2_ms > 0 else np.nan,
+        "t_dv2_days": (best.t2 - prob.t0) * u["T_days"] if best.mag2_ms > 0 else np.nan,
         "tof_days": tof_days, "departure_tdb_jd": t_dep, "encounter_tdb_jd": best.t_enc, "miss_km": miss_km,
         "v_flyby_kms": float(np.linalg.norm(vrel)), "dc_iterations": best.iterations, "source": best.source,
         **_vec_cols("dv1_syn", dv1_ms), **_vec_cols("dv2_syn", dv2_ms),
         **_vec_cols("dv1_in", synodic_vector_to_inertial(dv1_ms, t_dep)),
         **_vec_cols("dv2_in", synodic_vector_to_inertial(
-            dv2_ms, t_dep + (best.t2 - st.t0) * u["T_days"])),
+            dv2_ms, t_dep + (best.t2 - prob.t0) * u["T_days"])),
         "ga_total_ms": info["ga_total_ms"], "one_impulse_ms": info["one_impulse_ms"],
         "polish_gain_ms": info["polish_gain_ms"], "n_eval": info["n_eval"], "solve_wall_s": info["solve_wall_s"],
         **extra, "tof_level_days": level_days,
@@ -276,13 +242,13 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
 
         def compute(c=c, d=d, e=e, extra=extra):
             prob = FlybyProblem.cr3bp(d, e, mu, length_unit_km)
-            st = prob.impulsive_setup(p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
+            st = search.Setup.from_problem(prob, p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
             found = search.design_levels(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
                                          p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
                                          tilt_rad=p["polish_tilt_rad"],
                                          tof_levels=[prob.days(lv) for lv in levels[:-1]],
                                          grid=(p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]))
-            return [_cr3bp_record(c, st, best, info, p, mu, length_unit_km, window_tdb_jd, lv, extra)
+            return [_cr3bp_record(c, prob, best, info, p, window_tdb_jd, lv, extra)
                     for lv, (best, info) in zip(levels, found)]
 
         rows += memo.get((c, d, e), compute)
@@ -431,7 +397,6 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
     gate = "ceiling_feasible" if "ceiling_feasible" in cr.columns else "feasible"
     feas = cr[cr[gate].astype(bool)]
     prog = Progress(log, len(feas), "ephemeris-model candidates designed")
-    ctx = nbody.make_context(bodies=pe["bodies"], gr=pe["gr"])
     ceil_of = {} if ceiling_rows is None else {tuple(r[k] for k in KEY): r for _, r in ceiling_rows.iterrows()}
     n_up = 0
     for _, c in feas.iterrows():
@@ -443,7 +408,7 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         if r is not None and bool(r["ceiling_feasible"]) and level < float(r["tof_level_days"]) - 1e-9 \
                 and _same_design(c, r):
             up = memo.get((row_part(r, exclude=("ceiling_feasible",)), d, e),
-                          lambda r=r, d=d, e=e: _ephemeris_record(r, d, e, p, pe, ctx))
+                          lambda r=r, d=d, e=e: _ephemeris_record(r, d, e, p, pe))
             if bool(up["feasible"]) and float(up["tof_days"]) <= level + 1e-6:
                 rows.append(up)
                 n_up += 1
@@ -452,21 +417,22 @@ def design_ephemeris(cr: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFra
         # the TOF level stays in the key: it bounds this search (a CR3BP design of 118 d can continue to 126 d
         # in the n-body model, which a 120-d limit would then refuse)
         part = row_part(c, exclude=("ceiling_feasible",))
-        rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe, ctx)))
+        rows.append(memo.get((part, d, e), lambda c=c, d=d, e=e: _ephemeris_record(c, d, e, p, pe)))
         prog.update()
     out = finish_rows(rows)
     out.attrs["counts"] = {"from_ceiling_level": n_up}
     return out
 
 
-def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
+def _ephemeris_record(c, d, e, p: dict, pe: dict) -> dict:
     """The ephemeris-model search row of the CR3BP row ``c`` (departure point ``d``, ephemeris block ``e``): dV
     to the ceiling, TOF bounded by the CR3BP row's TOF level (``tof_level_days``; the ceiling without one)."""
     t_dep = float(c["departure_tdb_jd"])
     tof_bound = float(c.get("tof_level_days", p["search_tof_ceiling_days"]))
     dv1_dir = np.array([c["dv1_syn_x_ms"], c["dv1_syn_y_ms"], c["dv1_syn_z_ms"]])
-    st = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir).impulsive_setup(
-        p["search_dv_ceiling_ms"], tof_bound, reselect_iters=pe.get("encounter_reselect_iters", 4))
+    prob = FlybyProblem.ephemeris(d, e, t_dep, pe["bodies"], pe["gr"], dv1_dir_syn=dv1_dir)
+    st = search.Setup.from_problem(prob, p["search_dv_ceiling_ms"], tof_bound,
+                                   reselect_iters=pe.get("encounter_reselect_iters", 4))
     t2_guess = (c["t_dv2_days"] if np.isfinite(c["t_dv2_days"]) else 0.5 * c["tof_days"]) * 86400.0
     seeds = [[t2_guess, c["dv1_ms"], c["dv2_ms"]]]
     best = None
@@ -483,7 +449,8 @@ def _ephemeris_record(c, d, e, p: dict, pe: dict, ctx) -> dict:
         return rec
     best = as_flown(best, st.t0)
     P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
-    sf, miss_km = reprop_miss_nbody(ctx, st.t0, st.s0, best.dv1, best.t2, best.dv2, best.tof, P)
+    sf = prob.final_state(Impulses(best.dv1, best.t2, best.dv2, st.t0 + best.tof))
+    miss_km = float(np.linalg.norm(sf[:3] - P))
     reason = ""
     if miss_km >= p["miss_max_km"]:
         reason = f"re-propagated miss {miss_km:.3g} km >= {p['miss_max_km']} km"

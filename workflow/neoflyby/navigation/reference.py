@@ -22,13 +22,12 @@ Units: km, km/s, s past J2000 TDB.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..dynamics.nbody import sample_orbit
-from ..interpolation import hermite
-from ..dynamics import nbody
+from ..flyby_problem import EPHEMERIS, FlybyProblem
 
 
 @dataclass
@@ -53,58 +52,25 @@ class Reference:
         return float(budget_ms) - float(dv_nominal_ms) - float(self.retarget_dv_ms)
 
 
-def _fly(ctx, t0, s0, dv1, t2, dv2, times):
-    """States and Phi(t, t0) at sorted ``times`` (all >= t0) with impulses dv1 at t0 and dv2 at t2."""
-    s = np.array(s0, float)
-    s[3:] += dv1
-    if t2 is None or not (t0 < t2 < times[-1]):
-        Y = sample_orbit(ctx, t0, s, times, stm=True)
-        return Y[:, :6], Y[:, 6:].reshape(-1, 6, 6)
-    a = times < t2
-    ya = sample_orbit(ctx, t0, s, np.array([t2]), stm=True)[0]
-    sb = ya[:6].copy()
-    sb[3:] += dv2
-    Phi_a = ya[6:].reshape(6, 6)
-    out_s = np.empty((times.size, 6))
-    out_p = np.empty((times.size, 6, 6))
-    if a.any():
-        Ya = sample_orbit(ctx, t0, s, times[a], stm=True)
-        out_s[a], out_p[a] = Ya[:, :6], Ya[:, 6:].reshape(-1, 6, 6)
-    if (~a).any():
-        Yb = sample_orbit(ctx, t2, sb, times[~a], stm=True)
-        out_s[~a] = Yb[:, :6]
-        out_p[~a] = Yb[:, 6:].reshape(-1, 6, 6) @ Phi_a
-    return out_s, out_p
-
-
 def build(row, eph_block, times_s, bodies, gr: bool, retarget: bool = True) -> Reference:
     """Reference trajectories for one ephemeris-model impulsive row (see the module docstring)."""
-    from .. import timescales as ts
-
-    ctx = nbody.make_context(bodies=bodies, gr=gr)
-    t0 = float(ts.jd_to_et(row["departure_tdb_jd"]))
-    tf = t0 + float(row["tof_days"]) * 86400.0
-    s0 = np.array([row[c] for c in ("dep_x_km", "dep_y_km", "dep_z_km", "dep_vx_kms", "dep_vy_kms", "dep_vz_kms")])
-    dv1 = np.array([row[f"dv1_in_{c}_ms"] for c in "xyz"]) * 1e-3
-    dv2 = np.array([row[f"dv2_in_{c}_ms"] for c in "xyz"]) * 1e-3
-    t2 = t0 + float(row["t_dv2_days"]) * 86400.0 if row["n_impulses"] == 2 and np.linalg.norm(dv2) > 0 else None
-    e = eph_block.sort_values("tdb_jd")
-    tt = ts.jd_to_et(e["tdb_jd"].to_numpy())
-    S = e[["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]].to_numpy()
-    Pf, Vf = hermite(tt, np.ascontiguousarray(S[:, :3]), np.ascontiguousarray(S[:, 3:]), tf)
+    pr = FlybyProblem.from_row(row, EPHEMERIS, None, eph_block, np.nan, np.nan, bodies, gr)
+    imp = pr.impulses()
+    t0, tf, t2 = pr.t0, imp.tf, imp.t2
+    Pf, Vf = pr.target(tf)
     ast_f = np.concatenate([Pf, Vf])
-    dv1_design = dv1.copy()
+    dv1 = imp.dv1.copy()
     if retarget:
         for _ in range(8):
-            sf, Pp = _fly(ctx, t0, s0, dv1, t2, dv2, np.array([tf]))
+            sf, Pp = pr.fly(np.array([tf]), replace(imp, dv1=dv1), stm=True)
             F = sf[0, :3] - Pf
             if np.linalg.norm(F) < 1e-3:
                 break
             dv1 = dv1 - np.linalg.solve(Pp[0][:3, 3:], F)
     times = np.unique(np.concatenate([np.asarray(times_s, float), [t0, tf]]))
     times = times[(times >= t0) & (times <= tf)]
-    sc, phi_sc = _fly(ctx, t0, s0, dv1, t2, dv2, times)
-    Ya = sample_orbit(ctx, tf, ast_f, times, stm=True)
+    sc, phi_sc = pr.fly(times, replace(imp, dv1=dv1), stm=True)
+    Ya = sample_orbit(pr.ctx, tf, ast_f, times, stm=True)
     miss = float(np.linalg.norm(sc[-1, :3] - Ya[-1, :3]))
-    return Reference(t0, tf, t2, dv1, dv2 if t2 is not None else np.zeros(3), times, sc, Ya[:, :6], phi_sc,
-                     Ya[:, 6:].reshape(-1, 6, 6), float(np.linalg.norm(dv1 - dv1_design) * 1e3), miss)
+    return Reference(t0, tf, t2, dv1, imp.dv2, times, sc, Ya[:, :6], phi_sc,
+                     Ya[:, 6:].reshape(-1, 6, 6), float(np.linalg.norm(dv1 - imp.dv1) * 1e3), miss)

@@ -21,7 +21,6 @@ barycentre (x from the Sun through the EMB), the inertial one in au (heliocentri
 from __future__ import annotations
 
 import html
-import json
 import re
 from pathlib import Path
 
@@ -29,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from ..constants import AU_KM
+from ..flyby_problem import CR3BP, EPHEMERIS, FlybyProblem, synodic_track
 from .page import CSS
 
 CAT_COLS = [("designation", "asteroid", "text"), ("encounter_utc", "encounter (UTC)", "text"),
@@ -179,48 +179,14 @@ def _dv_figure(rows: pd.DataFrame):
 
 
 def cr3bp_path(r, dep: pd.Series, mu: float, u: dict, n: int = 200) -> np.ndarray:
-    """Synodic (nd) positions of a CR3BP impulsive design from its departure state and impulses, n+1 samples."""
-    from ..dynamics.cr3bp import ND
-    from ..dynamics import cr3bp
-
-    s = dep[ND].to_numpy(dtype=float)
-    s[3:] += np.array([r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]) * 1e-3 / u["V_kms"]
-    tof = float(r["tof_days"]) / u["T_days"]
-    t2 = float(r["t_dv2_days"]) / u["T_days"] if int(r["n_impulses"]) == 2 and np.isfinite(r["t_dv2_days"]) else None
-    ts_ = np.linspace(0.0, tof, n + 1)
-    if t2 is not None:
-        ts_ = np.unique(np.append(ts_, t2))
-    out, t_now = [s[:3].copy()], 0.0
-    for t in ts_[1:]:
-        s = cr3bp.propagate(s, t - t_now, mu)
-        t_now = t
-        if t2 is not None and abs(t - t2) < 1e-12:
-            s[3:] += np.array([r["dv2_syn_x_ms"], r["dv2_syn_y_ms"], r["dv2_syn_z_ms"]]) * 1e-3 / u["V_kms"]
-        out.append(s[:3].copy())
-    return np.array(out)
+    """Synodic (nd) positions of a stored CR3BP impulsive design flown by :meth:`FlybyProblem.fly`."""
+    return FlybyProblem.from_row(r, CR3BP, dep, None, mu, u["L_km"]).path(n)[:, :3]
 
 
-def ephemeris_path(r, ctx, n: int = 80) -> np.ndarray:
-    """Heliocentric ECLIPJ2000 positions (km) of an ephemeris-model design re-propagated in the n-body model."""
-    from .. import timescales as ts
-    from ..dynamics import nbody
-
-    t0 = float(ts.jd_to_et(r["departure_tdb_jd"]))
-    s = np.array([r[f"dep_{c}"] for c in ("x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms")], dtype=float)
-    s[3:] += np.array([r["dv1_in_x_ms"], r["dv1_in_y_ms"], r["dv1_in_z_ms"]]) * 1e-3
-    t1 = t0 + float(r["tof_days"]) * 86400.0
-    t2 = t0 + float(r["t_dv2_days"]) * 86400.0 if int(r["n_impulses"]) == 2 else None
-    grid = np.linspace(t0, t1, n + 1)
-    if t2 is not None:
-        grid = np.unique(np.append(grid, t2))
-    out, t_now = [s[:3].copy()], t0
-    for t in grid[1:]:
-        s = nbody.propagate_state(ctx, t_now, s, t)
-        t_now = t
-        if t2 is not None and abs(t - t2) < 1e-6:
-            s[3:] += np.array([r["dv2_in_x_ms"], r["dv2_in_y_ms"], r["dv2_in_z_ms"]]) * 1e-3
-        out.append(np.asarray(s)[:3].copy())
-    return np.array(out)
+def ephemeris_path(r, bodies, gr: bool, n: int = 80) -> np.ndarray:
+    """Heliocentric ECLIPJ2000 positions (km) of a stored ephemeris-model design flown by
+    :meth:`FlybyProblem.fly` in the n-body model of ``bodies`` (names) and ``gr``."""
+    return FlybyProblem.from_row(r, EPHEMERIS, None, None, np.nan, np.nan, bodies, gr).path(n)[:, :3]
 
 
 def _ellipse(a: float, b: float, ang_deg: float, n: int = 120):
@@ -252,11 +218,7 @@ class Context:
         self.mu = cr.get("mu")
         self.u = units(cr["length_unit_km"]) if cr.get("length_unit_km") else None
         em = cfg.get("ephemeris_model", {})
-        self.ctx = None
-        if em.get("bodies") is not None:
-            from ..dynamics import nbody
-
-            self.ctx = nbody.make_context(bodies=em["bodies"], gr=em.get("gr", True))
+        self.bodies, self.gr = em.get("bodies"), bool(em.get("gr", True))
 
 
 def _cheapest(rows: pd.DataFrame, table: pd.DataFrame | None, lp: str, model: str):
@@ -284,8 +246,6 @@ def _encounter_eph(cx: "Context", des: str, ca_tdb_jd: float) -> pd.DataFrame:
 
 def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
     import plotly.graph_objects as go
-
-    from ..flyby_problem import synodic_track
 
     if cx.cr is None or cx.dep is None or cx.mu is None:
         return None
@@ -335,7 +295,7 @@ def _inertial_figure(des: str, rows: pd.DataFrame, cx: Context):
     from .. import timescales as ts
     from ..ephem.de421 import helio_ecl_state
 
-    if cx.ep is None or cx.ctx is None:
+    if cx.ep is None or cx.bodies is None:
         return None
     fig = go.Figure()
     tmin, tmax = np.inf, -np.inf
@@ -344,7 +304,7 @@ def _inertial_figure(des: str, rows: pd.DataFrame, cx: Context):
         if hit is None:
             continue
         best, r = hit
-        P = ephemeris_path(r, cx.ctx) / AU_KM
+        P = ephemeris_path(r, cx.bodies, cx.gr) / AU_KM
         tmin, tmax = min(tmin, r["departure_tdb_jd"]), max(tmax, r["encounter_tdb_jd"])
         fig.add_trace(go.Scatter(x=P[:, 0], y=P[:, 1], mode="lines",
                                  name=f"{lp} dep. {int(best['departure_index'])}: {best['dv_ms']:.1f} m/s (ephemeris)"))

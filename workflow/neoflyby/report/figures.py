@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ..constants import AU_KM
+from ..flyby_problem import CR3BP, FlybyProblem
 
 
 def plt():
@@ -51,33 +52,15 @@ def selected_flyby(imp: pd.DataFrame, dep: pd.DataFrame, halo_samples: pd.DataFr
     """Plot the cheapest feasible CR3BP flyby in the synodic frame (EMB-centred, au); returns its row as a dict."""
     plt_ = plt()
 
-    from ..dynamics.cr3bp import ND, units
-    from ..flyby_problem import synodic_track
-    from ..dynamics import cr3bp
-
     f = imp[imp["feasible"]]
     if not len(f):
         return None
     r = f.sort_values("dv_total_ms").iloc[0]
-    u = units(length_unit_km)
     d = dep[(dep["lpoint"] == r["lpoint"]) & (dep["departure_index"] == r["departure_index"])].iloc[0]
-    s = d[ND].to_numpy(dtype=float).copy()
-    unit = 1e-3 / u["V_kms"]
-    dv1 = np.array([r[f"dv1_syn_{c}_ms"] for c in "xyz"]) * unit
-    dv2 = np.array([r[f"dv2_syn_{c}_ms"] for c in "xyz"]) * unit
-    tof = r["tof_days"] / u["T_days"]
-    s[3:] += dv1
-    if r["n_impulses"] == 2 and 0 < r["t_dv2_days"] < r["tof_days"]:
-        t2 = r["t_dv2_days"] / u["T_days"]
-        A = cr3bp.sample(s, np.linspace(0, t2, 200), mu)
-        s2 = A[-1].copy()
-        s2[3:] += dv2
-        B = cr3bp.sample(s2, np.linspace(0, tof - t2, 400), mu)
-        traj = np.vstack([A, B])
-    else:
-        traj = cr3bp.sample(s, np.linspace(0, tof, 600), mu)
     e = eph[(eph["designation"] == r["designation"]) & (eph["ca_tdb_jd"] == r["ca_tdb_jd"])]
-    tt, X, _ = synodic_track(e)
+    pr = FlybyProblem.from_row(r, CR3BP, d, e, mu, length_unit_km)
+    traj = pr.path(600)
+    tt, X = pr.ast_t, pr.ast_X
     win = (tt >= r["encounter_tdb_jd"] - 40) & (tt <= r["encounter_tdb_jd"] + 10)
     hs = halo_samples[(halo_samples["lpoint"] == r["lpoint"])]
     hs = hs[hs["family"] == hs["family"].iloc[0]]
