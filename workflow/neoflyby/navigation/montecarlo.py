@@ -212,84 +212,135 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
     bit-identical; ``share_covariance=False`` keeps the copies, the reference ``tests/test_navigation.py``
     compares with). From the first executed TCM on, the covariances are per run. The two-TCM heuristic's TCM1
     decision (predicted latest TCM2 now and at the next candidate) is evaluated for the runs that have not yet
-    executed TCM1 only; the others' values were computed and discarded before."""
+    executed TCM1 only; the others' values were computed and discarded before.
+
+    The phases: the initial truth and a priori (:meth:`_Campaign.start`), the event plan (:class:`_Plan`: the
+    nominal dv2, the TCM candidates of the strategy, the flyby), then at each event the filter's advance and
+    the event's manoeuvre (:meth:`_Campaign.nominal_dv2`, :meth:`_Campaign.tcm1`, :meth:`_Campaign.no_relnav`,
+    :meth:`_Campaign.tcm2`); the random draws are taken in that order, so a seed gives one result."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy '{strategy}' (expected one of {STRATEGIES})")
-    ref, s, p = model.ref, model.s, model.p
-    rng = np.random.default_rng(seed)
-    N = runs
-    step = ref.times_s[1] - ref.times_s[0]
-    # initial truth (after the nominal first manoeuvre's execution error) and a priori
-    sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
-    dirs = rng.standard_normal((N, 2, 3))
-    dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
-    x_t = np.zeros((N, 12))
-    x_t[:, :3] = dirs[:, 0] * (sr * rng.standard_normal(N))[:, None]
-    x_t[:, 3:6] = dirs[:, 1] * (sv * rng.standard_normal(N))[:, None]
-    # square root by eigen-decomposition: the covariance spans ~20 orders of magnitude (km^2 to km^2/s^2), where
-    # Cholesky can fail on round-off-level negative eigenvalues
-    w_a, V_a = np.linalg.eigh(0.5 * (model.P_ast_tf + model.P_ast_tf.T))
-    Lf = V_a * np.sqrt(np.clip(w_a, 0.0, None))
-    x_ast_tf = rng.standard_normal((N, 6)) @ Lf.T
-    phi_0f = ref.phi_ast[0]                       # Phi_ast(t0, tf)
-    x_t[:, 6:] = x_ast_tf @ phi_0f.T
-    P0 = np.zeros((12, 12))
-    P0[:3, :3] = np.eye(3) * sr**2 / 3.0
-    P0[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
-    Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
-    P0[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
-    dv1_nom = np.tile(ref.dv1, (N, 1))
-    x_t[:, 3:6] += model.executed(dv1_nom, rng) - dv1_nom
-    n_cov = 1 if share_covariance else N           # covariances held: one shared, or one per run
-    P = np.broadcast_to(P0, (n_cov, 12, 12)).copy() + model.q_man(dv1_nom[:n_cov])
-    x_e = np.zeros((N, 12))
-    # events: nominal dv2, TCM candidates, flyby
-    # the second nominal manoeuvre's execution error enters at the nearest grid epoch (<= 15 min away)
-    k2_nom = int(np.argmin(np.abs(ref.times_s - ref.t2))) if ref.t2 is not None else None
-    use_tcm1 = strategy in ("two_tcm", "tcm1_threshold", "tcm1_prescheduled")
-    use_tcm2 = strategy in ("two_tcm", "one_tcm", "tcm1_threshold", "tcm1_prescheduled")
-    relnav = strategy != "no_relnav"
-    tcm1_c = list(s.tcm1_idx) if use_tcm1 else []
-    tcm2_c = list(s.tcm2_idx) if use_tcm2 else []
-    nor = [s.end1_idx] if strategy == "no_relnav" and s.end1_idx > 0 else []
-    events = sorted(set(tcm1_c + tcm2_c + nor + ([k2_nom] if k2_nom is not None else []) + [model.kf]))
-    lag = int(round(p["nav_cutoff_before_tcm_min"] * 60 / step))
-    excluded = () if relnav else ("asteroid",)
-    done1 = np.zeros(N, bool)
-    done2 = np.zeros(N, bool)
-    tcm1_dv = np.zeros((N, 3))
-    tcm2_dv = np.zeros((N, 3))
-    t1 = np.full(N, np.nan)
-    t2 = np.full(N, np.nan)
-    rel_err = np.full((N, 2), np.nan)
-    k_prev, cut_prev = 0, 0
-    budget = np.full(N, budget_kms)
+    plan = _Plan.of(model, strategy)
+    c = _Campaign(model, plan, np.random.default_rng(seed), runs, budget_kms, share_covariance)
+    for k in plan.events:
+        is_tcm2 = k in plan.tcm2
+        c.advance(k, max(k - plan.lag if is_tcm2 else k, c.cut_prev))
+        if k == plan.k2_nom:
+            c.nominal_dv2()
+        if k in plan.tcm1:
+            c.tcm1(k)
+        if k in plan.no_relnav_burn:
+            c.no_relnav(k)
+        if is_tcm2:
+            c.tcm2(k)
+    return c.outcome()
 
-    def advance(k_to, cutoff):
-        nonlocal P, x_e, x_t, k_prev, cut_prev
-        F = model.phi12(k_to, k_prev)
-        x_t = x_t @ F.T
-        x_e = x_e @ F.T
-        P = F @ P @ F.T
-        J, L, _ = model.block(cut_prev, k_to, cutoff, excluded)
-        P, x_e = _update(P, x_e, x_t, J, L, rng)
-        k_prev, cut_prev = k_to, cutoff
 
-    def burn(mask, dv):
-        nonlocal P
+@dataclass
+class _Plan:
+    """The events of one strategy on the case's grid (indices of ``Reference.times_s``): TCM1 and TCM2
+    candidates, the no-relnav manoeuvre, the nominal dv2's nearest epoch, the flyby; the navigation cut-off
+    ``lag`` (grid steps) before a TCM2; observation kinds excluded (no relative navigation: the asteroid's)."""
+
+    strategy: str
+    tcm1: list
+    tcm2: list
+    no_relnav_burn: list
+    k2_nom: int | None
+    events: list
+    lag: int
+    excluded: tuple
+    step_s: float
+
+    @classmethod
+    def of(cls, model: Model, strategy: str) -> "_Plan":
+        ref, s, p = model.ref, model.s, model.p
+        step = ref.times_s[1] - ref.times_s[0]
+        # the second nominal manoeuvre's execution error enters at the nearest grid epoch (<= 15 min away)
+        k2_nom = int(np.argmin(np.abs(ref.times_s - ref.t2))) if ref.t2 is not None else None
+        use_tcm1 = strategy in ("two_tcm", "tcm1_threshold", "tcm1_prescheduled")
+        use_tcm2 = strategy in ("two_tcm", "one_tcm", "tcm1_threshold", "tcm1_prescheduled")
+        tcm1_c = list(s.tcm1_idx) if use_tcm1 else []
+        tcm2_c = list(s.tcm2_idx) if use_tcm2 else []
+        nor = [s.end1_idx] if strategy == "no_relnav" and s.end1_idx > 0 else []
+        events = sorted(set(tcm1_c + tcm2_c + nor + ([k2_nom] if k2_nom is not None else []) + [model.kf]))
+        lag = int(round(p["nav_cutoff_before_tcm_min"] * 60 / step))
+        return cls(strategy, tcm1_c, tcm2_c, nor, k2_nom, events, lag,
+                   () if strategy != "no_relnav" else ("asteroid",), step)
+
+
+class _Campaign:
+    """The state of every run of one strategy (deviations from the reference: 12 = spacecraft 6 + asteroid 6,
+    km and km/s; ``x_t`` truth, ``x_e`` estimate, ``P`` covariance, shared (1, 12, 12) until a run's own
+    manoeuvre) and its phases."""
+
+    def __init__(self, model: Model, plan: _Plan, rng, runs: int, budget_kms: float, share_covariance: bool):
+        self.model, self.plan, self.rng, self.N, self.budget_kms = model, plan, rng, runs, budget_kms
+        self.start(share_covariance)
+        N = runs
+        self.done1, self.done2 = np.zeros(N, bool), np.zeros(N, bool)
+        self.tcm1_dv, self.tcm2_dv = np.zeros((N, 3)), np.zeros((N, 3))
+        self.t1, self.t2 = np.full(N, np.nan), np.full(N, np.nan)
+        self.rel_err = np.full((N, 2), np.nan)
+        self.k_prev, self.cut_prev = 0, 0
+        self.budget = np.full(N, budget_kms)
+
+    def start(self, share_covariance: bool) -> None:
+        """Initial truth (after the nominal first manoeuvre's execution error) and a priori."""
+        model, rng, N, p = self.model, self.rng, self.N, self.model.p
+        ref = model.ref
+        sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
+        dirs = rng.standard_normal((N, 2, 3))
+        dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
+        x_t = np.zeros((N, 12))
+        x_t[:, :3] = dirs[:, 0] * (sr * rng.standard_normal(N))[:, None]
+        x_t[:, 3:6] = dirs[:, 1] * (sv * rng.standard_normal(N))[:, None]
+        # square root by eigen-decomposition: the covariance spans ~20 orders of magnitude (km^2 to km^2/s^2),
+        # where Cholesky can fail on round-off-level negative eigenvalues
+        w_a, V_a = np.linalg.eigh(0.5 * (model.P_ast_tf + model.P_ast_tf.T))
+        Lf = V_a * np.sqrt(np.clip(w_a, 0.0, None))
+        x_ast_tf = rng.standard_normal((N, 6)) @ Lf.T
+        phi_0f = ref.phi_ast[0]                       # Phi_ast(t0, tf)
+        x_t[:, 6:] = x_ast_tf @ phi_0f.T
+        P0 = np.zeros((12, 12))
+        P0[:3, :3] = np.eye(3) * sr**2 / 3.0
+        P0[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
+        Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
+        P0[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
+        dv1_nom = np.tile(ref.dv1, (N, 1))
+        x_t[:, 3:6] += model.executed(dv1_nom, rng) - dv1_nom
+        n_cov = 1 if share_covariance else N           # covariances held: one shared, or one per run
+        self.P = np.broadcast_to(P0, (n_cov, 12, 12)).copy() + model.q_man(dv1_nom[:n_cov])
+        self.x_t, self.x_e = x_t, np.zeros((N, 12))
+
+    # -- the filter ----------------------------------------------------------------------------------------------
+    def advance(self, k_to: int, cutoff: int) -> None:
+        """Propagate truth, estimate and covariance to grid epoch ``k_to`` and take in the observations up to
+        ``cutoff``."""
+        F = self.model.phi12(k_to, self.k_prev)
+        self.x_t = self.x_t @ F.T
+        self.x_e = self.x_e @ F.T
+        self.P = F @ self.P @ F.T
+        J, L, _ = self.model.block(self.cut_prev, k_to, cutoff, self.plan.excluded)
+        self.P, self.x_e = _update(self.P, self.x_e, self.x_t, J, L, self.rng)
+        self.k_prev, self.cut_prev = k_to, cutoff
+
+    def burn(self, mask, dv) -> None:
+        """Execute the manoeuvres ``dv`` (N, 3) km/s of the runs in ``mask``."""
         if not mask.any():
             return
-        if P.shape[0] != N:                       # the first run's own manoeuvre: covariances become per run
-            P = np.broadcast_to(P, (N, 12, 12)).copy()
-        ex = model.executed(dv[mask], rng)
-        x_t[mask, 3:6] += ex
-        x_e[mask, 3:6] += dv[mask]
-        P[mask] = P[mask] + model.q_man(dv[mask])
-        budget[mask] -= np.linalg.norm(dv[mask], axis=1)
+        if self.P.shape[0] != self.N:              # the first run's own manoeuvre: covariances become per run
+            self.P = np.broadcast_to(self.P, (self.N, 12, 12)).copy()
+        ex = self.model.executed(dv[mask], self.rng)
+        self.x_t[mask, 3:6] += ex
+        self.x_e[mask, 3:6] += dv[mask]
+        self.P[mask] = self.P[mask] + self.model.q_man(dv[mask])
+        self.budget[mask] -= np.linalg.norm(dv[mask], axis=1)
 
-    def latest_tcm2(k, P_k, x_k, budget_k):
+    def latest_tcm2(self, k, P_k, x_k, budget_k):
         """Steps 1-4 at candidate epoch k for the runs of x_k (n, 12) with covariances P_k (n or 1, 12, 12) and
         dV left budget_k (n,): (|dv1| km/s, latest feasible TCM2 index or -1, smallest total dV)."""
+        model = self.model
         n = x_k.shape[0]
         dv1 = model.tcm_dv(k, x_k)
         Pq = P_k + model.q_man(dv1)
@@ -297,7 +348,7 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         w, V = np.linalg.eigh(CB)
         a3 = 3.0 * np.sqrt(np.clip(w[:, 1], 0, None))
         emaj = V[:, :, 1]
-        c2 = [j for j in s.tcm2_idx if j > k]
+        c2 = [j for j in model.s.tcm2_idx if j > k]
         if not c2:
             return np.linalg.norm(dv1, axis=1), np.full(n, -1), np.linalg.norm(dv1, axis=1)
         gains = np.linalg.norm(np.einsum("jab,nb->nja", model.Gpinv[c2], emaj), axis=2)  # (N, J)
@@ -306,80 +357,93 @@ def simulate(model: Model, strategy: str, runs: int, seed: int, budget_kms: floa
         idx = np.where(feas.any(axis=1), len(c2) - 1 - np.argmax(feas[:, ::-1], axis=1), -1)
         return np.linalg.norm(dv1, axis=1), idx, total.min(axis=1)
 
-    for k in events:
-        is_tcm2 = k in tcm2_c
-        cutoff = k - lag if is_tcm2 else k
-        advance(k, max(cutoff, cut_prev))
-        if k == k2_nom:
-            dv2n = np.tile(ref.dv2, (N, 1))
-            x_t[:, 3:6] += model.executed(dv2n, rng) - dv2n
-            P = P + model.q_man(dv2n[:P.shape[0]])
-        if k in tcm1_c:
-            todo = ~done1
-            if todo.any():
-                i = tcm1_c.index(k)
-                last = i == len(tcm1_c) - 1
-                if strategy == "two_tcm":
-                    if last:
-                        fire = todo
-                    else:
-                        # the decision, for the runs still waiting only (the others' values would be unused)
-                        w = np.nonzero(todo)[0]
-                        P_w = P if P.shape[0] == 1 else P[w]
-                        _, L_now, tot_now = latest_tcm2(k, P_w, x_e[w], budget[w])
-                        kn = tcm1_c[i + 1]
-                        F = model.phi12(kn, k)
-                        J, L, _ = model.block(k, kn, kn, excluded)
-                        Pp = F @ P_w @ F.T
-                        if L.shape[1]:
-                            Pp, _ = cov_update(Pp, L)
-                        _, L_next, tot_next = latest_tcm2(kn, Pp, x_e[w] @ F.T, budget[w])
-                        # waiting no longer lets TCM2 be later; while no TCM2 fits the budget at all, waiting
-                        # no longer lowers the smallest total dV
-                        fire = np.zeros(N, bool)
-                        fire[w] = (((L_now >= 0) & (L_next <= L_now))
-                                   | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
-                elif strategy == "tcm1_threshold":
-                    dv = model.tcm_dv(k, x_e)
-                    CB = np.einsum("ij,njk,lk->nil", model.C[k], P + model.q_man(dv), model.C[k])
-                    a3 = 3.0 * np.sqrt(np.clip(np.linalg.eigvalsh(CB)[:, 1], 0, None))
-                    fire = todo & ((a3 < p["tcm1_threshold_km"]) | last)
-                else:  # prescheduled
-                    target = s.det_idx - int(round(p["tcm1_prescheduled_days"] * 86400 / step))
-                    best = int(np.argmin([abs(c - target) for c in tcm1_c]))
-                    fire = todo & (i == best)
-                dv = model.tcm_dv(k, x_e)
-                tcm1_dv[fire] = dv[fire]
-                t1[fire] = ref.tf - ref.times_s[k]
-                burn(fire, dv)
-                done1 |= fire
-        if k in nor:
-            dv = model.tcm_dv(k, x_e)
-            tcm2_dv[:] = dv
-            t2[:] = ref.tf - ref.times_s[k]
-            burn(np.ones(N, bool), dv)
-            done2[:] = True
-        if is_tcm2:
-            todo = ~done2
-            if todo.any():
-                j = tcm2_c.index(k)
-                B_est = np.einsum("ij,nj->ni", model.C[k], x_e)
-                dv = -np.einsum("ij,nj->ni", model.Gpinv[k], B_est)
-                if j == len(tcm2_c) - 1:
-                    fire = todo
-                else:
-                    kn = tcm2_c[j + 1]
-                    dvn = np.linalg.norm(np.einsum("ij,nj->ni", model.Gpinv[kn], B_est), axis=1)
-                    fire = todo & (dvn > budget)
-                rel_err[fire] = (np.einsum("ij,nj->ni", model.C[k], x_e - x_t))[fire]
-                tcm2_dv[fire] = dv[fire]
-                t2[fire] = ref.tf - ref.times_s[k]
-                burn(fire, dv)
-                done2 |= fire
-    # the loop ends at the flyby epoch: B-plane deviation of the truth
-    B = np.einsum("ij,nj->ni", model.C[model.kf], x_t)
-    return Outcome(B, np.linalg.norm(tcm1_dv, axis=1), np.linalg.norm(tcm2_dv, axis=1), t1, t2, rel_err, budget_kms,
-                   x_e - x_t, (P if P.shape[0] == N else np.broadcast_to(P, (N, 12, 12)).copy()).mean(axis=0))
+    # -- the events ----------------------------------------------------------------------------------------------
+    def nominal_dv2(self) -> None:
+        """The second nominal manoeuvre's execution error (every run)."""
+        dv2n = np.tile(self.model.ref.dv2, (self.N, 1))
+        self.x_t[:, 3:6] += self.model.executed(dv2n, self.rng) - dv2n
+        self.P = self.P + self.model.q_man(dv2n[:self.P.shape[0]])
+
+    def _two_tcm_fires(self, k: int, i: int, todo) -> np.ndarray:
+        """The two-TCM heuristic's TCM1 decision at candidate ``i`` (epoch ``k``) for the runs still waiting:
+        waiting no longer lets TCM2 be later; while no TCM2 fits the budget at all, waiting no longer lowers the
+        smallest total dV."""
+        model, tcm1_c = self.model, self.plan.tcm1
+        w = np.nonzero(todo)[0]
+        P_w = self.P if self.P.shape[0] == 1 else self.P[w]
+        _, L_now, tot_now = self.latest_tcm2(k, P_w, self.x_e[w], self.budget[w])
+        kn = tcm1_c[i + 1]
+        F = model.phi12(kn, k)
+        J, L, _ = model.block(k, kn, kn, self.plan.excluded)
+        Pp = F @ P_w @ F.T
+        if L.shape[1]:
+            Pp, _ = cov_update(Pp, L)
+        _, L_next, tot_next = self.latest_tcm2(kn, Pp, self.x_e[w] @ F.T, self.budget[w])
+        fire = np.zeros(self.N, bool)
+        fire[w] = (((L_now >= 0) & (L_next <= L_now)) | ((L_now < 0) & (L_next < 0) & (tot_next >= tot_now)))
+        return fire
+
+    def tcm1(self, k: int) -> None:
+        """A TCM1 candidate epoch: the strategy's decision, then the burns of the runs that fire."""
+        todo = ~self.done1
+        if not todo.any():
+            return
+        model, p, plan, tcm1_c = self.model, self.model.p, self.plan, self.plan.tcm1
+        i = tcm1_c.index(k)
+        last = i == len(tcm1_c) - 1
+        if plan.strategy == "two_tcm":
+            fire = todo if last else self._two_tcm_fires(k, i, todo)
+        elif plan.strategy == "tcm1_threshold":
+            dv = model.tcm_dv(k, self.x_e)
+            CB = np.einsum("ij,njk,lk->nil", model.C[k], self.P + model.q_man(dv), model.C[k])
+            a3 = 3.0 * np.sqrt(np.clip(np.linalg.eigvalsh(CB)[:, 1], 0, None))
+            fire = todo & ((a3 < p["tcm1_threshold_km"]) | last)
+        else:  # prescheduled
+            target = model.s.det_idx - int(round(p["tcm1_prescheduled_days"] * 86400 / plan.step_s))
+            best = int(np.argmin([abs(c - target) for c in tcm1_c]))
+            fire = todo & (i == best)
+        dv = model.tcm_dv(k, self.x_e)
+        self.tcm1_dv[fire] = dv[fire]
+        self.t1[fire] = model.ref.tf - model.ref.times_s[k]
+        self.burn(fire, dv)
+        self.done1 |= fire
+
+    def no_relnav(self, k: int) -> None:
+        """The no-relative-navigation strategy's one manoeuvre (every run, at the end of the first phase)."""
+        dv = self.model.tcm_dv(k, self.x_e)
+        self.tcm2_dv[:] = dv
+        self.t2[:] = self.model.ref.tf - self.model.ref.times_s[k]
+        self.burn(np.ones(self.N, bool), dv)
+        self.done2[:] = True
+
+    def tcm2(self, k: int) -> None:
+        """A TCM2 candidate epoch: fire at the last candidate, or where the next one would exceed the budget."""
+        todo = ~self.done2
+        if not todo.any():
+            return
+        model, tcm2_c = self.model, self.plan.tcm2
+        j = tcm2_c.index(k)
+        B_est = np.einsum("ij,nj->ni", model.C[k], self.x_e)
+        dv = -np.einsum("ij,nj->ni", model.Gpinv[k], B_est)
+        if j == len(tcm2_c) - 1:
+            fire = todo
+        else:
+            kn = tcm2_c[j + 1]
+            dvn = np.linalg.norm(np.einsum("ij,nj->ni", model.Gpinv[kn], B_est), axis=1)
+            fire = todo & (dvn > self.budget)
+        self.rel_err[fire] = (np.einsum("ij,nj->ni", model.C[k], self.x_e - self.x_t))[fire]
+        self.tcm2_dv[fire] = dv[fire]
+        self.t2[fire] = model.ref.tf - model.ref.times_s[k]
+        self.burn(fire, dv)
+        self.done2 |= fire
+
+    def outcome(self) -> Outcome:
+        """At the flyby epoch (the last event): the truth's B-plane deviation and the runs' records."""
+        N, P = self.N, self.P
+        B = np.einsum("ij,nj->ni", self.model.C[self.model.kf], self.x_t)
+        return Outcome(B, np.linalg.norm(self.tcm1_dv, axis=1), np.linalg.norm(self.tcm2_dv, axis=1), self.t1,
+                       self.t2, self.rel_err, self.budget_kms, self.x_e - self.x_t,
+                       (P if P.shape[0] == N else np.broadcast_to(P, (N, 12, 12)).copy()).mean(axis=0))
 
 
 SUMMARY_COLS = ("runs", "bplane_sma_3sigma_km", "bplane_smi_3sigma_km", "bplane_angle_deg", "miss_p997_km",

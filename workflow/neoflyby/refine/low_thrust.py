@@ -111,13 +111,14 @@ class Problem:
 
     @classmethod
     def from_problem(cls, pr, isp_s: float, m0_kg: float, m_dry_kg: float, thrust_n: float, tof_max_days: float,
-                     miss_tol_km: float, sweep_piece_days: float, stall_iters: int = 0) -> "Problem":
+                     miss_tol_km: float, **solver) -> "Problem":
         """The low-thrust problem of the flyby problem ``pr`` (:class:`neoflyby.flyby_problem.FlybyProblem`,
         built from a stored impulsive row) around its reference encounter; Isp s, masses kg, thrust N, TOF
-        limit days, miss tolerance km; ``stall_iters`` the corrector's stall limit (iterations, 0: none)."""
+        limit days, miss tolerance km; ``solver`` the solver's own fields as given (``sweep_piece_days``,
+        ``stall_iters``: the corrector's stall limit in iterations, 0 none; ``max_iter``; ``rtol``)."""
         return cls(pr.is_cr3bp, pr.thrust_context(isp_s), pr.t0, pr.s0, m0_kg, m_dry_kg, thrust_n,
                    pr.days(tof_max_days), pr.ast_t, pr.ast_X, pr.ast_V, pr.reference()["t_enc"], pr.time_scale,
-                   pr.day, miss_tol_km / pr.L, sweep_piece_days=sweep_piece_days, stall_iters=stall_iters)
+                   pr.day, miss_tol_km / pr.L, **solver)
 
     def target(self, t_enc):
         """Asteroid position and velocity (per model time) at track time ``t_enc``."""

@@ -112,8 +112,8 @@ def build_problem(row, model: str, dep, eph_block, mu: float, L: float, pe: dict
     d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
     fp = FlybyProblem.from_row(row, model, pd.Series(d, index=d.index), eph_block, mu, L, pe["bodies"], pe["gr"])
     pr = lt.Problem.from_problem(fp, p["isp_s"], p["mass_kg"], m_dry_kg(p), p["thrust_max_un"] * 1e-6,
-                                 p["tof_max_days"], p["miss_max_km"] * 0.1, p["sweep_piece_days"],
-                                 p["corrector_stall_iters"])
+                                 p["tof_max_days"], p["miss_max_km"] * 0.1, sweep_piece_days=p["sweep_piece_days"],
+                                 stall_iters=p["corrector_stall_iters"])
     ax = "syn" if fp.is_cr3bp else "in"
     dirs = [np.array([row[f"dv{k}_{ax}_{c}_ms"] for c in "xyz"]) for k in (1, 2)]
     ref = dict(L=fp.L, time_unit_s=fp.T_s, V_kms=fp.V_kms, tof0=fp.days(row["tof_days"]), t_enc0=pr.t_enc0)
