@@ -1,6 +1,6 @@
 """Rule `halo`: corrected halo orbits about the configured L-points, with dense samples."""
 from neoflyby.cr3bp import stage
-from neoflyby.io import provenance, write_parquet
+from neoflyby.io import write_artifact
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
@@ -13,8 +13,7 @@ with rule_logging(sm.log[0], "halo") as log:
                  "closure %.1e, Jacobi drift %.1e", h.lpoint, h.family, h.period_days, h.extent_x_km,
                  h.extent_y_km, h.extent_z_km, h.jacobi, h.stability_index, h.closure_err, h.jacobi_drift)
     cfg = {k: getattr(p, k) for k in ("mu", "length_unit_km", "lpoints", "family", "extents_km", "n_samples")}
-    write_parquet(halos, sm.output.halo, provenance("halo", cfg, {"model": "Sun-EMB CR3BP"},
-                                                    counts={"orbits": len(halos)}))
-    write_parquet(samples, sm.output.samples, provenance("halo_samples", cfg, {"model": "Sun-EMB CR3BP"},
-                                                         counts={"samples": len(samples)}))
+    write_artifact(sm.output.halo, "halo", halos, cfg, model="Sun-EMB CR3BP", counts={"orbits": len(halos)})
+    write_artifact(sm.output.samples, "halo_samples", samples, cfg, model="Sun-EMB CR3BP",
+                   counts={"samples": len(samples)})
     log.info("wrote %s and %s", sm.output.halo, sm.output.samples)

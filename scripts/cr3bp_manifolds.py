@@ -1,6 +1,6 @@
 """Rule `manifolds`: approximated unstable manifolds from every departure point, and the x-y plot."""
 from neoflyby.cr3bp import stage
-from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.io import read_parquet, write_artifact
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
@@ -14,10 +14,7 @@ with rule_logging(sm.log[0], "manifolds") as log:
     log.info("%d manifold trajectories, %d samples; %d end farther from the EMB than they start",
              g.ngroups, len(man), away)
     cfg = {k: getattr(p, k) for k in ("mu", "length_unit_km", "dv_ms", "duration_days", "sample_days")}
-    cfg["upstream"] = read_meta(sm.input.departures).get("config")
-    write_parquet(man, sm.output.manifolds, provenance(
-        "manifolds", cfg, {"departures": sm.input.departures},
-        counts={"trajectories": g.ngroups, "samples": len(man), "away_from_earth": away}))
-    hs = read_parquet(sm.input.halo_samples)
-    stage.plot_synodic_xy(hs, dep, man, p.mu, p.length_unit_km, sm.output.plot)
+    write_artifact(sm.output.manifolds, "manifolds", man, cfg, {"departures": sm.input.departures},
+                   counts={"trajectories": g.ngroups, "samples": len(man), "away_from_earth": away})
+    stage.plot_synodic_xy(read_parquet(sm.input.halo_samples), dep, man, p.mu, p.length_unit_km, sm.output.plot)
     log.info("wrote %s and %s", sm.output.manifolds, sm.output.plot)

@@ -1,7 +1,7 @@
-"""Gather per-batch shards into one artifact; counts are summed, provenance kept."""
+"""Gather per-batch shards into one artifact; counts are summed, provenance kept (io.merged_shard_meta)."""
 import pandas as pd
 
-from neoflyby.io import read_meta, write_parquet
+from neoflyby.io import merged_shard_meta, read_meta, write_parquet
 from neoflyby.runlog import rule_logging
 
 sm = snakemake  # noqa: F821
@@ -13,18 +13,6 @@ with rule_logging(sm.log[0], f"gather {sm.params.artifact}") as log:
         log.info("read %s: %d rows", path, len(frames[-1]))
     frames = [f for f in frames if len(f)] or frames[:1]
     df = pd.concat(frames, ignore_index=True).sort_values(list(sm.params.sort_by)).reset_index(drop=True)
-    meta = dict(metas[0])
-    meta.pop("batch", None)
-    counts: dict = {}
-    for m in metas:
-        for k, v in m.get("counts", {}).items():
-            counts[k] = counts.get(k, 0) + v
-    meta["counts"] = counts
-    lists = {}
-    for key in ("failed", "skipped"):
-        items = [x for m in metas for x in m.get(key, [])]
-        if items or key in meta:
-            lists[key] = items
-    meta.update(lists)
+    meta = merged_shard_meta(metas)
     write_parquet(df, sm.output[0], meta)
-    log.info("wrote %s: %d rows from %d shards; counts %s", sm.output[0], len(df), len(sm.input), counts)
+    log.info("wrote %s: %d rows from %d shards; counts %s", sm.output[0], len(df), len(sm.input), meta["counts"])

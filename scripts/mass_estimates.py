@@ -1,5 +1,5 @@
 """Rule `mass_estimates`: grid-search mass fits of simulated dual flybys (study 03 §5.3.2, Eqs. 15-16), per model side."""
-from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.io import read_meta, read_parquet, write_artifact
 from neoflyby.mass import stage
 from neoflyby.runlog import rule_logging
 from neoflyby.tours import members
@@ -12,11 +12,8 @@ with rule_logging(sm.log[0], "mass_estimates"):
     geo = members.geometry(tour, read_parquet(sm.input.catalog))
     est, summ = stage.estimate_tables(geo, read_parquet(sm.input.isr), read_parquet(sm.input.sensitivity), fl, p.seed,
                                       sm.threads)
-    up = read_meta(sm.input.sequences)
-    cfg = {"flyby": dict(fl), "seed": p.seed, "upstream": up.get("config")}
-    write_parquet(est, sm.output.estimates, provenance("mass_estimates", cfg, up.get("inputs", {}),
-                                                       counts={"fits": len(est)}))
-    write_parquet(summ, sm.output.summary, provenance("mass_summary", cfg, up.get("inputs", {}),
-                                                      criterion=f"measurable: RMS relative error over "
-                                                                f"{fl['n_noise_runs']} noise runs <= "
-                                                                f"{fl['measurable_rel_err']}"))
+    cfg, inputs = {"flyby": dict(fl), "seed": p.seed}, dict(sm.input.items())
+    write_artifact(sm.output.estimates, "mass_estimates", est, cfg, inputs, counts={"fits": len(est)})
+    write_artifact(sm.output.summary, "mass_summary", summ, cfg, inputs,
+                   criterion=f"measurable: RMS relative error over {fl['n_noise_runs']} noise runs <= "
+                             f"{fl['measurable_rel_err']}")

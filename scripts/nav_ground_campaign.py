@@ -1,5 +1,5 @@
 """Rule `ground_campaign`: pre-departure astrometric campaign of every analysed asteroid (02 section 3.4)."""
-from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.io import read_parquet, write_artifact
 from neoflyby.navigation import stage as ns
 from neoflyby.runlog import rule_logging
 
@@ -10,17 +10,12 @@ with rule_logging(sm.log[0], "ground_campaign") as log:
     cases = ns.analysed_cases(imp, p) if len(imp) else imp
     log.info("read %s: %d analysed cases (dV <= %s m/s) of %d asteroids", sm.input.impulsive, len(cases),
              p["dv_max_analysed_ms"], cases["designation"].nunique() if len(cases) else 0)
-    cat = read_parquet(sm.input.catalog)
-    cov = read_parquet(sm.input.covariances)
     eph = read_parquet(sm.input.ephemerides)
     eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
-    g, _ = ns.ground_rows(cases, cat, cov, eph, None, p)      # no case: the empty table with its columns
+    g, _ = ns.ground_rows(cases, read_parquet(sm.input.catalog), read_parquet(sm.input.covariances), eph, None, p)
     if len(g):
         log.info("observable from the ground before departure: %d of %d; median 3-sigma %.0f -> %.0f km",
                  int(g["observable"].sum()), len(g), g["sigma3_before_km"].median(), g["sigma3_after_km"].median())
-    write_parquet(g, sm.output[0], provenance("ground_campaign", {k: p[k] for k in ("ground", "dv_max_analysed_ms",
-                                                                                     "bodies", "gr")},
-                                              {"impulsive_ephemeris": read_meta(sm.input.impulsive).get("config_sha256"),
-                                               **read_meta(sm.input.catalog).get("inputs", {})},
-                                              counts={"rows": len(g)}))
+    cfg = {k: p[k] for k in ("ground", "dv_max_analysed_ms", "bodies", "gr")}
+    write_artifact(sm.output[0], "ground_campaign", g, cfg, dict(sm.input.items()), counts={"rows": len(g)})
     log.info("wrote %s", sm.output[0])

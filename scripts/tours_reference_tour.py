@@ -1,5 +1,5 @@
 """Rule `reference_tour`: low-thrust optimisation of the chosen tour, Earth departure included (study 03 §3)."""
-from neoflyby.io import provenance, read_meta, read_parquet, write_parquet
+from neoflyby.io import read_parquet, write_artifact
 from neoflyby.runlog import rule_logging
 from neoflyby.tours.reference_stage import reference_tour
 
@@ -8,8 +8,4 @@ q = sm.params.settings
 with rule_logging(sm.log[0], "reference_tour"):
     df, facts = reference_tour(read_parquet(sm.input.sequences), read_parquet(sm.input.catalog),
                                read_parquet(sm.input.orbits), q)
-    up = read_meta(sm.input.sequences)
-    write_parquet(df, sm.output[0], provenance("reference_tour", {"settings": dict(q),
-                                                                  "upstream": up.get("config")},
-                                               up.get("inputs", {}),
-                                               facts=facts))
+    write_artifact(sm.output[0], "reference_tour", df, {"settings": dict(q)}, dict(sm.input.items()), facts=facts)

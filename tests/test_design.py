@@ -138,7 +138,8 @@ def test_quasi_impulsive_refuses_an_impulse_after_the_encounter():
 
     imps = qi.Impulses(np.array([0.0, 2.5]), np.zeros((2, 3)), np.array([1, 2]))
     with pytest.raises(ValueError, match=r"not inside \[t0 0, tf 2\)"):
-        qi.quasi_impulsive(True, None, 0.0, np.zeros(6), imps, 2.0, np.zeros(3), 14.0, 1e-3, 0.01, 1e-9)
+        qi.quasi_impulsive(qi.Flight(models.CR3BP, None, 0.0, np.zeros(6), 2.0, np.zeros(3)), imps, 14.0, 1e-3, 0.01,
+                           1e-9)
 
 
 @pytest.mark.parametrize("two", [False, True])
@@ -146,6 +147,7 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
     """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact
     impulsive reference: 1.5 m/s cap and 40-min spacing held, same encounter point within 0.1 km when
     re-propagated independently, and a dV no more than 5 % above the reference's."""
+    from neoflyby.flyby_problem import Impulses as FlybyImpulses
     from neoflyby.refine import quasi_impulsive as qi
 
     s0 = departure[stage.ND].to_numpy(dtype=float)
@@ -160,11 +162,12 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
                       np.array([dv1, dv2]) if two else np.array([dv1]), np.array([1, 2]) if two else np.array([1]))
     ctx = models.make_ctx(params=[MU])
     atol = np.full(42, 1e-14)
-    P = qi.fly_impulses(models.CR3BP, ctx, 0.0, s0, ref, tf, 1e-12, atol, False)[0][:3]
+    P = qi.fly_impulses(qi.Flight(models.CR3BP, ctx, 0.0, s0, tf, None, 1e-12, atol), ref, want_stm=False)[0][:3]
     cap, spacing = 1.5 * unit, 2400.0 / U["T_s"]
-    for solve in (lambda *a: qi.shadowing(*a), lambda *a: qi.intermediate(*a, time_unit_s=U["T_s"])):
-        ok, imps, miss, _ = solve(models.CR3BP, ctx, 0.0, s0, t2, dv1, dv2, tf, P, cap, spacing, 1e-12, atol,
-                                  0.1 / L)
+    fl = qi.Flight(models.CR3BP, ctx, 0.0, s0, tf, P, 1e-12, atol)
+    design = FlybyImpulses(dv1, t2, dv2, tf)
+    for solve in (qi.shadowing, qi.intermediate):
+        ok, imps, miss, _ = solve(fl, design, qi.Split(cap, spacing, 0.1 / L, time_unit_s=U["T_s"]))
         assert ok
         mags = np.linalg.norm(imps.dv, axis=1)
         assert mags.max() <= cap * (1 + 1e-6)
@@ -269,14 +272,14 @@ def test_nearest_pair_is_the_plain_double_loop(case):
 @pytest.fixture(scope="module")
 def cloud(departure):
     s0 = departure[stage.ND].to_numpy(dtype=float)
-    return rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 400, 150, 151, 11, 12)
+    return rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], rs.Cloud(400, 150, 151, 11, 12))
 
 
 def test_reach_gap_bounds_independent_reachable_points(departure, cloud):
     """Points of W drawn independently of both clouds (a third seed) lie within the gap of the cloud, and the
     gap is far smaller than the region the cloud spans (else the screen would be empty)."""
     s0 = departure[stage.ND].to_numpy(dtype=float)
-    third = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 100, 10, 151, 99, 98)
+    third = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], rs.Cloud(100, 10, 151, 99, 98))
     d = cloud.tree.query(third.points, k=1)[0]
     assert np.quantile(d, 0.999) <= cloud.gap
     span = np.linalg.norm(cloud.points.max(axis=0) - cloud.points.min(axis=0))
@@ -383,8 +386,8 @@ def test_screened_candidates_get_an_infeasible_row_without_a_search():
 
 def test_reach_cloud_does_not_depend_on_the_thread_count(departure):
     s0 = departure[stage.ND].to_numpy(dtype=float)
-    a = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=1)
-    b = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], 41, 13, 51, 5, 6, threads=2)
+    a = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], rs.Cloud(41, 13, 51, 5, 6), threads=1)
+    b = rs.Reach(s0, MU, 80e-3 / U["V_kms"], 150.0 / U["T_days"], rs.Cloud(41, 13, 51, 5, 6), threads=2)
     assert np.array_equal(a.points, b.points) and a.gap == b.gap
 
 
@@ -395,8 +398,9 @@ def test_tof_levels_each_hold_a_flown_design_within_the_level(departure):
     at 30 m/s; its straight track can be met earlier at another epoch, for more dV."""
     st, P = _constructed(departure)
     levels = [100.0 / U["T_days"], 105.0 / U["T_days"]]
-    out = search.design_levels(st, 8, 3, 7, 2.0, True, polish_basins=2, tof_levels=levels)
-    best, _ = search.design(st, 8, 3, 7, 2.0, True, polish_basins=2)
+    effort = search.Effort(8, 3, 2.0, True, polish_basins=2)
+    out = search.design_levels(st, effort, 7, tof_levels=levels)
+    best, _ = search.design(st, effort, 7)
     assert len(out) == 3 and out[-1][0].total_ms == best.total_ms and out[-1][0].tof == best.tof
     costs = []
     for (sol, info), lv in zip(out, levels + [st.tof_max]):
@@ -410,8 +414,7 @@ def test_tof_levels_each_hold_a_flown_design_within_the_level(departure):
     assert out[-1][0].tof * U["T_days"] > 105.0   # both levels bind: their designs are other ones
     assert costs[0] > costs[1] + 0.01 and costs[1] > costs[2] + 0.01
     # levels the ceiling's design already fits reuse it with its record, so their rows share a row-memo key
-    loose = search.design_levels(st, 8, 3, 7, 2.0, True, polish_basins=2,
-                                 tof_levels=[140.0 / U["T_days"], 145.0 / U["T_days"]])
+    loose = search.design_levels(st, effort, 7, tof_levels=[140.0 / U["T_days"], 145.0 / U["T_days"]])
     assert all(sol is loose[-1][0] and info is loose[-1][1] for sol, info in loose)
 
 

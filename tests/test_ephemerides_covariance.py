@@ -86,7 +86,7 @@ def test_covariance_shrinks_with_longer_arc(ctx, catalog):
     et_ca = r["et_s"][0]
     sig = []
     for arc in (30.0, 300.0, 1700.0):
-        P, _ = covariance.modelled_covariance(ctx, et0, s0, et_ca, arc, 60, 0.4, et0)
+        P, _ = covariance.modelled_covariance(ctx, et0, s0, et_ca, covariance.Record(arc, 60, 0.4, et0))
         assert np.all(np.linalg.eigvalsh(P) > 0)
         sig.append(covariance.sigma3_position_km(P))
     assert sig[0] > sig[1] > sig[2]

@@ -21,3 +21,40 @@ def test_failed_write_leaves_nothing(tmp_path):
     with pytest.raises(Exception):
         io.write_parquet(bad, p, {})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_write_artifact_records_inputs_and_carries_the_sources_down(tmp_path):
+    """The one artifact writer (issue 35): an upstream artifact is named by artifact, file and config hash; a
+    recorded answer file by its sha256; external identities stay as given; every external source reaches the
+    downstream artifact's ``sources``; the registry's units, the environment and the extras are there."""
+    import hashlib
+
+    cat_ident = {"file": "NEA.txt", "sha256": "f" * 64}
+    up = tmp_path / "catalog.parquet"
+    io.write_artifact(up, "scratch_up", pd.DataFrame({"designation": ["a"], "a_au": [1.2]}), {"stride": 1},
+                      {"catalog": cat_ident}, counts={"kept": 1})
+    answer = tmp_path / "answer.json"
+    answer.write_text('{"object": "a"}')
+    down = tmp_path / "down.parquet"
+    m = io.write_artifact(down, "scratch_table", pd.DataFrame({"x_km": [1.0]}), {"k": 2},
+                          {"catalog": str(up), "answers": [str(answer)], "de421": {"sha256": "d" * 64}},
+                          units={"x_km": "km"}, batch=3)
+    assert m == io.read_meta(down)
+    assert m["inputs"]["catalog"] == {"artifact": "scratch_up", "file": str(up),
+                                      "config_sha256": io.config_hash({"stride": 1})}
+    sha = hashlib.sha256(answer.read_bytes()).hexdigest()
+    assert m["inputs"]["answers"] == [{"file": str(answer), "sha256": sha}]
+    assert m["sources"] == {"catalog": cat_ident, "answer.json": {"file": str(answer), "sha256": sha},
+                            "de421": {"sha256": "d" * 64}}
+    assert m["config"] == {"k": 2} and m["config_sha256"] == io.config_hash({"k": 2}) and m["batch"] == 3
+    assert m["units"] == {"x_km": "km"} and m["environment"]["packages"]["numpy"]
+    with pytest.raises(io.ArtifactError, match="catalog.*lacks required column"):       # the contract check
+        io.write_artifact(tmp_path / "c.parquet", "catalog", pd.DataFrame({"designation": ["a"]}), {})
+
+
+def test_merged_shard_meta_sums_counts_and_concatenates_lists():
+    a = {"artifact": "t", "batch": 0, "counts": {"n": 2, "bad": 1}, "failed": ["x"]}
+    b = {"artifact": "t", "batch": 1, "counts": {"n": 3, "bad": 0}, "failed": ["y", "z"]}
+    m = io.merged_shard_meta([a, b])
+    assert "batch" not in m and m["counts"] == {"n": 5, "bad": 1} and m["failed"] == ["x", "y", "z"]
+    assert "skipped" not in m and a["batch"] == 0          # the shards' own documents are not changed

@@ -203,7 +203,7 @@ def test_mass_fit_recovers_the_mass_from_noise_free_ranges():
     v = np.array([1.0, 29.0, 4.0])
     win = dfm.Window(cadence_s=1800.0)
     grid = dfm.FitGrid(n_coarse=13, n_fine=11, n_refine=3)
-    est, signal = dfm.estimate(r, v, 8.0, 1.0, 3e10, 1e-9, win, grid, np.random.default_rng(0), 1)
+    est, signal = dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e10), 1e-9, win, grid, np.random.default_rng(0), 1)
     assert est[0] == pytest.approx(3e10, rel=0.02)
     assert signal > 1.0                       # mm
 
@@ -249,7 +249,7 @@ def test_interpolated_model_ranges_give_the_estimates_of_propagated_ones(monkeyp
     for n in (5, 0):
         info = {}
         grid = dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2, n_nodes=n)
-        runs[n] = dfm.estimate(r, v, 8.0, 1.0, 3e9, 0.5, win, grid, tuple(np.random.default_rng(k) for k in range(2)),
+        runs[n] = dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e9), 0.5, win, grid, tuple(np.random.default_rng(k) for k in range(2)),
                                3, sides, info)[0], info
     for s in sides:
         assert np.array_equal(runs[5][0][s], runs[0][0][s])
@@ -257,7 +257,7 @@ def test_interpolated_model_ranges_give_the_estimates_of_propagated_ones(monkeyp
     assert not runs[0][1]["interpolated"] and runs[0][1]["n_propagations"] > 13 and runs[0][1]["model_dev_km"] == 0.0
     monkeypatch.setattr(dfm, "INTERPOLANT_TOL_KM", 0.0)          # no interpolant passes: propagate everything
     info = {}
-    est = dfm.estimate(r, v, 8.0, 1.0, 3e9, 0.5, win, dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2),
+    est = dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e9), 0.5, win, dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2),
                        tuple(np.random.default_rng(k) for k in range(2)), 3, sides, info)[0]
     assert not info["interpolated"] and 0.0 < info["model_dev_km"] < 1e-11
     for s in sides:
@@ -272,9 +272,9 @@ def test_shared_model_ranges_change_no_estimate_and_save_propagations():
     win = dfm.Window(cadence_s=3600.0)
     grid = dfm.FitGrid(n_coarse=13, n_fine=7, n_refine=2)
     sides = ("eq16", "noise_free")
-    alone = {s: dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid, np.random.default_rng(k), 3, s)[0]
+    alone = {s: dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e10), 0.5, win, grid, np.random.default_rng(k), 3, s)[0]
              for k, s in enumerate(sides)}
-    shared, _ = dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid,
+    shared, _ = dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e10), 0.5, win, grid,
                              tuple(np.random.default_rng(k) for k in range(2)), 3, sides)
     for s in sides:
         assert np.array_equal(alone[s], shared[s])
@@ -287,7 +287,7 @@ def test_shared_model_ranges_change_no_estimate_and_save_propagations():
     assert model.n_calls == 3 * (13 + 2 * 7) + 1 and model.n_propagations < model.n_calls / 2
     assert np.array_equal(model(1e9), dfm.ranges_km(y0, -win.before_s, t, dfm.G_KM3_KG_S2 * 1e9))
     with pytest.raises(ValueError, match="one generator per model side"):
-        dfm.estimate(r, v, 8.0, 1.0, 3e10, 0.5, win, grid, (np.random.default_rng(0),), 3, sides)
+        dfm.estimate(dfm.Flyby(r, v, 8.0, 1.0, 3e10), 0.5, win, grid, (np.random.default_rng(0),), 3, sides)
 
 
 def test_periapsis_tends_to_the_impact_parameter():
@@ -385,7 +385,7 @@ def test_reference_tour_collocation_coasts_when_the_points_are_on_one_orbit():
     earth = S[0, [0, 1, 3, 4]]
     io = S[1, [0, 1, 3, 4]]
     pts = [S[k, :2] for k in range(4)]
-    res = rt.optimise(t, pts, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    res = rt.optimise(rt.Tour(t, pts, io), earth, rt.Engine(3e-3, 3000.0, 24.0), 6.0, 500, 1e-8)
     assert res.status == "Solve_Succeeded"
     assert res.dv_kms < 1e-3                                  # no thrust needed: < 1 m/s
     assert res.misses_km.max() < 2000.0                       # discretisation error of 6-day intervals
@@ -393,7 +393,7 @@ def test_reference_tour_collocation_coasts_when_the_points_are_on_one_orbit():
     pts2 = [p.copy() for p in pts]
     pts2[2] = pts2[2] + 0.01 * AU_KM
     pts2[3] = pts2[3] - 0.005 * AU_KM
-    res2 = rt.optimise(t, pts2, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    res2 = rt.optimise(rt.Tour(t, pts2, io), earth, rt.Engine(3e-3, 3000.0, 24.0), 6.0, 500, 1e-8)
     assert res2.status == "Solve_Succeeded" and res2.dv_kms > 0.1
     assert np.all(np.hypot(res2.u[:, 0], res2.u[:, 1]) <= 1 + 1e-6)
     assert res2.misses_km.max() < 2000.0
@@ -426,7 +426,7 @@ def test_eq16_model_side_noise_doubles_the_expected_cost_at_the_true_mass():
     assert abs(np.sum(c_free) / (n * sigma**2) - 1.0) < 0.03
     assert abs(np.sum(c_eq16) / (n * sigma**2) - 2.0) < 0.06
     with pytest.raises(ValueError, match="model_side"):
-        dfm.estimate(r, va, vs, 1.0, mass, 1.0, win, dfm.FitGrid(), rng, 1, "both")
+        dfm.estimate(dfm.Flyby(r, va, vs, 1.0, mass), 1.0, win, dfm.FitGrid(), rng, 1, "both")
 
 
 def test_reference_tour_controls_close_on_the_flown_trajectory_within_10_m():
@@ -442,10 +442,10 @@ def test_reference_tour_controls_close_on_the_flown_trajectory_within_10_m():
     pts = [S[k, :2] for k in range(4)]
     pts[2] = pts[2] + 0.01 * AU_KM
     pts[3] = pts[3] - 0.005 * AU_KM
-    res = rt.optimise(t, pts, earth, io, 3e-3, 3000.0, 24.0, 6.0, 500, 1e-8)
+    res = rt.optimise(rt.Tour(t, pts, io), earth, rt.Engine(3e-3, 3000.0, 24.0), 6.0, 500, 1e-8)
     assert res.misses_cum_km.max() > 10.0                        # the open-loop discretisation error
-    closed, cl = rt.closed(res, t, pts, io, 3e-3, 3000.0, 24.0)
-    again = rt.validate(closed.t_jd, closed.state[0], closed.u, 3e-3, 3000.0, t, pts, io)
+    closed, cl = rt.closed(res, rt.Tour(t, pts, io), rt.Engine(3e-3, 3000.0, 24.0))
+    again = rt.validate(closed.t_jd, closed.state[0], closed.u, rt.Engine(3e-3, 3000.0, 24.0), rt.Tour(t, pts, io))
     assert again.max() < 0.02 and cl.misses_km.max() < 0.01, (again, cl.misses_km)
     assert cl.io_dv_miss_kms < 1e-6                              # 1 mm/s at the junction
     assert np.all(np.hypot(closed.u[:, 0], closed.u[:, 1]) <= 1 + 1e-6)     # IPOPT's own feasibility tolerance
@@ -469,9 +469,9 @@ def test_flyby_distance_read_100_s_before_equals_the_propagation_to_the_flyby():
     va, vs = np.array([0.0, 29.5, 1.0]), np.array([3.0, 33.9, 2.0])
     win = dfm.Window()
     for mass in (1e9, 1e16, 1e20):
-        a = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4)
-        b = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=0.0)
+        a = dfm.flyby_distances(dfm.Flyby(r, va, vs, 1.0, mass), 5.0, 1e-4, win, np.random.default_rng(3), 4)
+        b = dfm.flyby_distances(dfm.Flyby(r, va, vs, 1.0, mass), 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=0.0)
         assert np.max(np.abs(a - b)) < 1e-6 and np.all(b > 0.5), (mass, a - b)
         # read far out (20,000 s) the Sun's tide does show: the reading time is the one asked for
-        c = dfm.flyby_distances(r, va, vs, 1.0, mass, 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=2e4)
+        c = dfm.flyby_distances(dfm.Flyby(r, va, vs, 1.0, mass), 5.0, 1e-4, win, np.random.default_rng(3), 4, eval_before_s=2e4)
         assert np.max(np.abs(c - b)) > 1e-5

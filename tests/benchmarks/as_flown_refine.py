@@ -9,6 +9,7 @@ config/config.yaml.
 import sys
 import numpy as np, pandas as pd
 from neoflyby.config import load_config
+from neoflyby.flyby_problem import DesignModel
 from neoflyby.refine import stage as rs
 
 if len(sys.argv) < 3:
@@ -26,8 +27,9 @@ dep = pd.read_parquet(f'{new}/results/cr3bp/departures.parquet')
 eph = pd.read_parquet(f'{new}/results/ingest/ephemerides.parquet')
 eph = eph[eph['designation'].isin(set(imp['designation']))]
 mu, L = cfg['cr3bp']['mu'], cfg['cr3bp']['length_unit_km']
-multi = rs.multi_impulse(imp, 'cr3bp', dep, eph, mu, L, dict(cfg['refine']), dict(cfg['ephemeris_model']))
-quasi = rs.quasi_impulsive_rows(multi, imp, 'cr3bp', dep, eph, mu, L, dict(cfg['refine']), dict(cfg['ephemeris_model']))
+dm = DesignModel.of('cr3bp', mu, L, dict(cfg['ephemeris_model']))
+multi = rs.multi_impulse(imp, dm, dep, eph, dict(cfg['refine']))
+quasi = rs.quasi_impulsive_rows(multi, imp, dm, dep, eph, dict(cfg['refine']))
 for name, df in (('multi_impulse', multi), ('quasi_impulsive', quasi)):
     ref = pd.read_parquet(f'{old}/results/refine/{name}_cr3bp.parquet').merge(changed, on=K)
     j = ref.merge(df, on=K, suffixes=('_old', '_new'))

@@ -198,9 +198,7 @@ def main():
         st = impulsive.Setup.from_problem(FlybyProblem.cr3bp(d, e, mu, L), imp["dv_max_ms"], imp["tof_max_days"])
         seed = candidate_seed(imp["seed"], c)
         t = time.perf_counter()
-        sol, info = impulsive.design(st, imp["ga_pop_size"], imp["ga_n_gen"], seed, imp["one_impulse_step_ms"], True,
-                                     polish_basins=imp["polish_basins"], tilt_rad=imp["polish_tilt_rad"],
-                                     grid=(imp["grid_directions"], imp["grid_magnitudes_ms"], imp["grid_best"]))
+        sol, info = impulsive.design(st, impulsive.Effort.of(imp), seed)
         t_ours = time.perf_counter() - t
         t = time.perf_counter()
         ga_only, _ = impulsive.ga_search(st, imp["ga_pop_size"], imp["ga_n_gen"], seed)

@@ -59,14 +59,15 @@ def main():
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
     from neoflyby.io import write_parquet
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine import low_thrust_stage as lts
 
     cfg, feas, dep, eph = stage_inputs(a.results, a.config, a.model)
     part = feas.iloc[:: a.stride].reset_index(drop=True)
     eph = eph[eph["designation"].isin(set(part["designation"]))]
     p = dict(cfg["low_thrust"])
-    args = (a.model, dep, eph, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], p, dict(cfg["ephemeris_model"]),
-            p["seed"])
+    args = (DesignModel.of(a.model, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], dict(cfg["ephemeris_model"])),
+            dep, eph, p, p["seed"])
     lts.low_thrust_rows(part.iloc[:1], *args)                     # compile
     t0, c0 = time.perf_counter(), time.process_time()
     out = lts.low_thrust_rows(part, *args)

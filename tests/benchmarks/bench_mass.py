@@ -68,7 +68,7 @@ def main():
     R = a.results
     geo = reference_geometry(R)
     g = geo.iloc[0]
-    dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, 1.0, 1e9, 1.0, dfm.Window(3600.0, 3600.0, 600.0),
+    dfm.estimate(dfm.Flyby(g.r_km, g.v_ast_kms, g.v_sc_kms, 1.0, 1e9), 1.0, dfm.Window(3600.0, 3600.0, 600.0),
                  dfm.FitGrid(n_coarse=5, n_fine=3, n_refine=1), np.random.default_rng(0), 1)   # compile
     out = a.out / "mass" if a.out else None
     if out:

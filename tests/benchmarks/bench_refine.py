@@ -72,6 +72,7 @@ def from_artifacts(res: Path, logs: Path):
 
 
 def per_candidate(res: Path, n: int):
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine import low_thrust_stage as lts
     from neoflyby.refine import stage as rst
     from neoflyby.io import read_parquet
@@ -88,22 +89,23 @@ def per_candidate(res: Path, n: int):
         rows = feas.iloc[np.linspace(0, len(feas) - 1, min(n, len(feas))).astype(int)]
         e = eph[eph["designation"].isin(set(rows["designation"]))]
         # warm-up: compiled kernels and the cached IPOPT instance
-        lts._one(rows.iloc[0], model, depi, e[(e.designation == rows.iloc[0].designation)
-                                                & (e.ca_tdb_jd == rows.iloc[0].ca_tdb_jd)], mu, L,
-                 cfg["low_thrust"], cfg["ephemeris_model"], cfg["low_thrust"]["seed"])
+        dm = DesignModel.of(model, mu, L, cfg["ephemeris_model"])
+        lts._one(rows.iloc[0], dm, depi, e[(e.designation == rows.iloc[0].designation)
+                                           & (e.ca_tdb_jd == rows.iloc[0].ca_tdb_jd)],
+                 cfg["low_thrust"], cfg["low_thrust"]["seed"])
         t_multi, t_quasi, t_lt = [], [], []
         for _, r in rows.iterrows():
             one = pd.DataFrame([r])
             blk = e[(e.designation == r.designation) & (e.ca_tdb_jd == r.ca_tdb_jd)]
             t = time.perf_counter()
-            mi = rst.multi_impulse(one, model, dep, blk, mu, L, cfg["refine"], cfg["ephemeris_model"])
+            mi = rst.multi_impulse(one, dm, dep, blk, cfg["refine"])
             t_multi.append(time.perf_counter() - t)
             t = time.perf_counter()
             if len(mi) and mi["feasible"].any():
-                rst.quasi_impulsive_rows(mi, one, model, dep, blk, mu, L, cfg["refine"], cfg["ephemeris_model"])
+                rst.quasi_impulsive_rows(mi, one, dm, dep, blk, cfg["refine"])
                 t_quasi.append(time.perf_counter() - t)
             t = time.perf_counter()
-            lts._one(r, model, depi, blk, mu, L, cfg["low_thrust"], cfg["ephemeris_model"], cfg["low_thrust"]["seed"])
+            lts._one(r, dm, depi, blk, cfg["low_thrust"], cfg["low_thrust"]["seed"])
             t_lt.append(time.perf_counter() - t)
         print(f"{model}: multi_impulse [s] {_pct(t_multi)}")
         print(f"{model}: quasi_impulsive [s] {_pct(t_quasi)}")
@@ -128,7 +130,9 @@ for k, v in zip(["designation", "ca_tdb_jd", "lpoint", "departure_index"], [r.de
 dep = read_parquet(f"{res}/cr3bp/departures.parquet").set_index(["lpoint", "departure_index"])
 eph = read_parquet(f"{res}/ingest/ephemerides.parquet")
 blk = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)]
-pr, ref = lts.build_problem(ir, model, dep, blk, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], cfg["ephemeris_model"], p)
+from neoflyby.flyby_problem import DesignModel
+dm = DesignModel.of(model, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], cfg["ephemeris_model"])
+pr, ref = lts.build_problem(ir, dm, dep, blk, p)
 seg = lts.segments_from_row(r, "sub", pr, ref["time_unit_s"])
 tf = pr.t0 + r.tof_days * 86400.0 / ref["time_unit_s"]
 t_enc = r.encounter_tdb_jd if model == "cr3bp" else tf

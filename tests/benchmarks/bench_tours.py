@@ -83,9 +83,10 @@ def main():
     start = float(ts.utc_to_tdb_jd("2023-01-01"))
     dates = start + 15.0 * np.arange(a.dates)
     st = search.Settings()
-    ss.run(row, cat, des, dates[:1], np.arange(0.0, 360.0, 30.0), st, 0.01, 50.0, 150.0, 1, 20)   # compile
+    members = ss.Members(0.01, 50.0, 150.0, 1, 20)
+    ss.run(row, cat, des, dates[:1], np.arange(0.0, 360.0, 30.0), st, members)   # compile
     t0 = time.perf_counter()
-    df, stats, _ = ss.run(row, cat, des, dates, np.arange(0.0, 360.0, 1.0), st, 0.01, 50.0, 150.0, 1, 20)
+    df, stats, _ = ss.run(row, cat, des, dates, np.arange(0.0, 360.0, 1.0), st, members)
     dt = time.perf_counter() - t0
     print(f"tree search IO 4 ({len(des)} asteroids with MOID < 0.01 au): {a.dates} dates x 360 M0 in {dt:.1f} s "
           f"({dt / a.dates:.1f} s per date, one core); roots {stats['roots']}, Lambert edges {stats['lambert_edges']}, "
@@ -98,16 +99,16 @@ def main():
     v = np.array([2.0, 28.0, 5.0])
     win = dfm.Window()
     rng = np.random.default_rng(0)
-    dfm.flyby_distances(r, v, 9.0, 1.0, 1e10, 5.0, 1e-4, win, rng, 3)
+    dfm.flyby_distances(dfm.Flyby(r, v, 9.0, 1.0, 1e10), 5.0, 1e-4, win, rng, 3)
     t0 = time.perf_counter()
     n = 200
-    dfm.flyby_distances(r, v, 9.0, 1.0, 1e10, 5.0, 1e-4, win, rng, n)
+    dfm.flyby_distances(dfm.Flyby(r, v, 9.0, 1.0, 1e10), 5.0, 1e-4, win, rng, n)
     dt = time.perf_counter() - t0
     print(f"flyby-distance Monte Carlo: {n / dt:.0f} runs/s per core "
           f"(13 masses x 1000 runs x 4 asteroids on 2 cores: {13 * 1000 * 4 / (n / dt) / 2 / 60:.1f} min)")
     grid = dfm.FitGrid(n_refine=3)
     t0 = time.perf_counter()
-    est, _ = dfm.estimate(r, v, 9.0, 1.0, 1e10, 0.8, win, grid, rng, 2)
+    est, _ = dfm.estimate(dfm.Flyby(r, v, 9.0, 1.0, 1e10), 0.8, win, grid, rng, 2)
     dt = (time.perf_counter() - t0) / 2
     print(f"mass fit (60 s cadence, 6 days, {grid.n_coarse} + {grid.n_refine} x {grid.n_fine} propagations): "
           f"{dt:.2f} s per fit per core; rel. errors {np.round((est - 1e10) / 1e10, 4)}")

@@ -540,11 +540,7 @@ def cr3bp_search(st, p: dict, budget: int, seed: int, tilt: float, tof_caps, n_b
             pool.append((sol, source))
 
     cnt.phase("stage")
-    best, info = search.design(st, p["ga_pop_size"], p["ga_n_gen"], stage_seed, p["one_impulse_step_ms"],
-                               p.get("polish", True), polish_basins=p.get("polish_basins", 1),
-                               tilt_rad=p.get("polish_tilt_rad", 0.0),
-                               grid=(p.get("grid_directions", 0), p.get("grid_magnitudes_ms", [1.0]),
-                                     p.get("grid_best", 1)))
+    best, info = search.design(st, search.Effort.of(p), stage_seed)
     cnt.calls += int(info.get("n_eval") or 0)
     cnt.polish += int(info.get("polish_starts") or 0)
     keep(best, "stage search")
@@ -1129,6 +1125,7 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     designs on the (dV, TOF) Pareto front, or one ``found=False`` row."""
     from neoflyby import timescales as ts
     from neoflyby.refine import low_thrust as lt
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine.low_thrust_stage import build_problem
     from neoflyby.seeds import row_seed
 
@@ -1137,7 +1134,7 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     if key not in groups:
         raise InputError(f"no ephemeris block for {key[0]} at TDB JD {key[1]} in the run's ephemerides")
     # full effort: the corrector of the guess runs all its iterations (no stall limit), whatever the run's setting
-    pr, ref = build_problem(r, model, dep, groups[key], mu, L, pe, {**p, "corrector_stall_iters": 0})
+    pr, ref = build_problem(r, DesignModel.of(model, mu, L, pe), dep, groups[key], {**p, "corrector_stall_iters": 0})
     cnt = Counter()
     cnt.phase("suboptimal")
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])

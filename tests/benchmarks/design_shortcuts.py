@@ -103,6 +103,7 @@ def main(argv=None) -> int:
     from neoflyby.impulsive import search, stage
     from neoflyby.io import read_parquet
     from neoflyby.refine import low_thrust as lt
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine import low_thrust_stage as lts
 
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
@@ -134,9 +135,8 @@ def main(argv=None) -> int:
             return r
         lts._one = one_row
         p = dict(cfg["low_thrust"])
-        out = lts.low_thrust_rows(rows, "ephemeris", dep, eph[eph["designation"].isin(set(rows["designation"]))],
-                                  cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], p, dict(cfg["ephemeris_model"]),
-                                  p["seed"])
+        dm = DesignModel.of("ephemeris", cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], dict(cfg["ephemeris_model"]))
+        out = lts.low_thrust_rows(rows, dm, dep, eph[eph["designation"].isin(set(rows["designation"]))], p, p["seed"])
     cpu = time.process_time() - c0
     m = ref.merge(out, on=KEY, suffixes=("_run", "_new"))
     fr, fn = m["feasible_run"].astype(bool), m["feasible_new"].astype(bool)

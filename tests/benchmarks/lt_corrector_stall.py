@@ -63,6 +63,7 @@ def main():
 
     from bench_low_thrust import stage_inputs
     from neoflyby.refine import low_thrust as lt
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine import low_thrust_stage as lts
 
     cfg, feas, dep, eph = stage_inputs(a.results, a.config, a.model)
@@ -98,8 +99,8 @@ def main():
 
     lt.fly, lt.correct_arcs, lt.Problem.target = fly_rec, correct_rec, target_rec
     try:
-        lts.low_thrust_rows(part, a.model, dep, eph, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], p,
-                            dict(cfg["ephemeris_model"]), p["seed"])
+        dm = DesignModel.of(a.model, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], dict(cfg["ephemeris_model"]))
+        lts.low_thrust_rows(part, dm, dep, eph, p, p["seed"])
     finally:
         lt.fly, lt.correct_arcs, lt.Problem.target = fly, correct, target
     miss = [h for h in miss if h]

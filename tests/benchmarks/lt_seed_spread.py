@@ -38,6 +38,7 @@ def main():
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
     from bench_low_thrust import stage_inputs
+    from neoflyby.flyby_problem import DesignModel
     from neoflyby.refine import low_thrust_stage as lts
 
     cfg, imp, dep, eph = stage_inputs(a.results, a.config, a.model)
@@ -55,8 +56,8 @@ def main():
         for k in range(a.seeds):
             p = {**cfg["low_thrust"]}
             p["seed"] = p["seed"] + k
-            o = lts.low_thrust_rows(r, a.model, dep, eph[eph["designation"] == des], cfg["cr3bp"]["mu"],
-                                    cfg["cr3bp"]["length_unit_km"], p, dict(cfg["ephemeris_model"]), p["seed"])
+            dm = DesignModel.of(a.model, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], dict(cfg["ephemeris_model"]))
+            o = lts.low_thrust_rows(r, dm, dep, eph[eph["designation"] == des], p, p["seed"])
             got.append(float(o["dv_total_ms"].iloc[0]) if bool(o["feasible"].iloc[0]) else None)
         n = sum(g is not None for g in got)
         print(f"  {des} {lp} {di}: " + " ".join("-" if g is None else f"{g:.2f}" for g in got)

@@ -168,10 +168,18 @@ def load_dir(root: Path) -> dict:
     return out
 
 
+def _identity_key(v):
+    """What identifies an input across runs: a file's sha256, an upstream artifact's config hash (its path is
+    the run's own), a list of those, or the identity as recorded."""
+    if isinstance(v, list):
+        return [_identity_key(x) for x in v]
+    if isinstance(v, dict):
+        return v.get("sha256") or v.get("config_sha256") or v
+    return v
+
+
 def _prov(meta: dict) -> dict:
-    inputs = {}
-    for k, v in (meta.get("inputs") or {}).items():
-        inputs[k] = v.get("sha256", v) if isinstance(v, dict) else v
+    inputs = {k: _identity_key(v) for k, v in (meta.get("inputs") or {}).items()}
     return {"package_version": meta.get("package_version"), "config_sha256": meta.get("config_sha256"),
             "inputs": inputs}
 

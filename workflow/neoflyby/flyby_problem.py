@@ -302,6 +302,30 @@ class FlybyProblem:
 
 
 @dataclass(frozen=True)
+class DesignModel:
+    """The dynamical model a stored design is flown in, with its constants: ``name`` "cr3bp" | "ephemeris", the
+    CR3BP mass parameter ``mu`` and length unit ``length_unit_km`` (km), the ephemeris model's ``bodies``
+    (names, Earth and Moon separate) and its 1PN switch ``gr``. Built once per rule (:meth:`of`); the
+    refinement stages take it instead of the five values."""
+
+    name: str
+    mu: float
+    length_unit_km: float
+    bodies: tuple = ()
+    gr: bool = False
+
+    @classmethod
+    def of(cls, name: str, mu: float, length_unit_km: float, ephemeris_model: dict) -> "DesignModel":
+        """From the model name, the ``cr3bp`` constants and the ``ephemeris_model`` section."""
+        return cls(name, float(mu), float(length_unit_km), tuple(ephemeris_model["bodies"]),
+                   bool(ephemeris_model["gr"]))
+
+    def problem(self, row, dep: pd.Series | None, eph: pd.DataFrame | None) -> "FlybyProblem":
+        """The :class:`FlybyProblem` of the stored row ``row`` (:meth:`FlybyProblem.from_row`)."""
+        return FlybyProblem.from_row(row, self.name, dep, eph, self.mu, self.length_unit_km, self.bodies, self.gr)
+
+
+@dataclass(frozen=True)
 class Impulses:
     """An impulsive design in a problem's model units: ``dv1`` at the departure, ``dv2`` at ``t2`` (model time;
     None: one impulse), the encounter at ``tf`` (model time). Velocities in the propagation frame's axes (CR3BP

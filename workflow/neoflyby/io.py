@@ -61,6 +61,66 @@ def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units:
     }
 
 
+def input_identity(value: Any) -> tuple[Any, dict]:
+    """(identity, external sources) of one input of an artifact: an upstream artifact's file (a path) is named by
+    its artifact name, file and config hash, and brings its own external sources; another file (a recorded
+    answer) by its sha256, and is a source; a dict is an external
+    source's identity (a file's sha256, or a service's query and retrieval time) and is its own source; a list
+    of files (shards) gives a list of identities."""
+    if isinstance(value, (list, tuple)):
+        ids, src = [], {}
+        for v in value:
+            i, s_ = input_identity(v)
+            ids.append(i)
+            src.update(s_)
+        return ids, src
+    if isinstance(value, (str, os.PathLike)):
+        if not str(value).endswith(".parquet"):     # a file outside the pipeline (a recorded answer): its hash
+            ident = {"file": str(value), "sha256": file_sha256(value)}
+            return ident, {Path(value).name: ident}
+        m = read_meta(value)
+        ident = {"artifact": m.get("artifact"), "file": str(value), "config_sha256": m.get("config_sha256")}
+        return ident, dict(m.get("sources") or {})
+    return value, {}
+
+
+def write_artifact(path: str | Path, name: str, table: pd.DataFrame, config: Any,
+                   inputs: dict[str, Any] | None = None, units: dict[str, str] | None = None, **extra: Any) -> dict:
+    """Write ``table`` as the registered artifact ``name`` to ``path`` (atomically, after the registry's contract
+    check), its provenance assembled one way for every rule (issue 35): the rule's own config subset and its
+    sha256; ``inputs`` by role, each an upstream artifact's file (recorded as artifact name, file and config
+    hash: :func:`input_identity`) or an external source's identity (dict); ``sources``, every external source
+    the artifact derives from (its own external inputs and its upstream artifacts' sources: the catalogue file,
+    DE421, a service's answers); the column units from the registry (``units`` adds to them); the
+    environment; ``extra`` (counts, batch, facts...) as given. Returns the metadata written."""
+    ins, sources = {}, {}
+    for role, v in (inputs or {}).items():
+        ins[role], src = input_identity(v)
+        sources.update(src)
+        if not isinstance(v, (list, tuple, str, os.PathLike)) and v is not None:
+            sources[role] = v
+    meta = provenance(name, config, ins, units, sources=sources, **extra)
+    write_parquet(table, path, meta)
+    return meta
+
+
+def merged_shard_meta(metas: list[dict]) -> dict:
+    """The metadata of an artifact gathered from its shards: the first shard's document without its batch
+    number, the shards' counts summed and their ``failed`` / ``skipped`` lists concatenated."""
+    meta = dict(metas[0])
+    meta.pop("batch", None)
+    counts: dict = {}
+    for m in metas:
+        for k, v in m.get("counts", {}).items():
+            counts[k] = counts.get(k, 0) + v
+    meta["counts"] = counts
+    for key in ("failed", "skipped"):
+        items = [x for m in metas for x in m.get(key, [])]
+        if items or key in meta:
+            meta[key] = items
+    return meta
+
+
 def _atomic_target(path: Path):
     """A temporary file next to ``path`` (same filesystem, so the final rename is atomic), with the mode a
     plain ``open`` would give (mkstemp's 0600 would make artifacts unreadable to the rest of a group)."""

@@ -48,7 +48,7 @@ def main(argv=None) -> int:
             errs = []
             for k, m in enumerate(a.masses):
                 rng = np.random.default_rng([a.seed, k, int(sigma * 1000), side == "eq16"])
-                est, _ = dfm.estimate(r, va, vs, 1.0, m, sigma, win, grid, rng, a.runs, side)
+                est, _ = dfm.estimate(dfm.Flyby(r, va, vs, 1.0, m), sigma, win, grid, rng, a.runs, side)
                 errs.append(float(np.sqrt(np.mean(((est - m) / m) ** 2))))
             ok = [m for m, e in zip(a.masses, errs) if e <= 0.1]
             print(f"{sigma:8.3f} {side:>10} " + " ".join(f"{100 * e:7.1f}%" for e in errs)

@@ -67,8 +67,8 @@ def main(argv=None) -> int:
     runs = int(a.runs or p["runs"])
     for thr in sorted(set([float(p["tcm1_threshold_km"])] + list(a.thresholds_km))):
         q = {**p, "tcm1_threshold_km": thr}
-        rows = ns.montecarlo_rows(cases, post, eph, cat, q, ["tcm1_threshold"], runs, q["vlim"], q["dv_budget_ms"],
-                                  q["seed"])
+        sc = ns.Scenario(("tcm1_threshold",), runs, q["vlim"], q["dv_budget_ms"], q["seed"])
+        rows = ns.montecarlo_rows(cases, post, eph, cat, q, sc)
         n_a, n_b = counts(rows, acc, share)
         vis = rows[rows["visible"].astype(bool)]
         print(f"threshold {thr:g} km: {n_a} ({n_b}) accurate pairs of {vis[['designation', 'lpoint']].drop_duplicates().shape[0]} "

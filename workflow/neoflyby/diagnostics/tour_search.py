@@ -68,10 +68,7 @@ def main(argv=None) -> int:
     desig = pairs.loc[pairs.initial_orbit_id == row.initial_orbit_id, "designation"].tolist()
     dates = float(ts.utc_to_tdb_jd(a.start or q["start_utc"])) + q["date_step_days"] * np.arange(a.dates)
     m0 = np.arange(0.0, 360.0, a.m0_step or q["m0_step_deg"])
-    base = search.Settings(dv_max_kms=q["dv_max_kms"], vflyby_max_kms=q["vflyby_max_kms"],
-                           leg_min_days=q["leg_min_days"], leg_max_days=q["leg_max_days"],
-                           first_leg_days=q["first_leg_days"], max_revs=q["max_revs"], beam_width=q["beam_width"],
-                           tour_max_days=q["tour_max_days"])
+    base = search.Settings.of(q)
     unfiltered = {"diameter_min_m": 0.0, "n_large_min": 0}
     seven = 7 * 365.25
     variants = [("configured", {}), ("beam x10", {"beam_width": 10 * base.beam_width}),
@@ -91,8 +88,8 @@ def main(argv=None) -> int:
         filt = {k: change.get(k, q[k]) for k in ("diameter_min_m", "n_large_min")}
         st = dataclasses.replace(base, **{k: v for k, v in change.items() if k not in filt})
         t0 = time.perf_counter()
-        df, stats, _ = ss.run(row, cat, desig, dates, m0, st, q["phasing_max_au"], filt["diameter_min_m"],
-                              q["large_min_m"], filt["n_large_min"], 10**9)
+        members = ss.Members(q["phasing_max_au"], filt["diameter_min_m"], q["large_min_m"], filt["n_large_min"], 10**9)
+        df, stats, _ = ss.run(row, cat, desig, dates, m0, st, members)
         dt = time.perf_counter() - t0
         by = df["n_asteroids"].value_counts().sort_index().to_dict() if len(df) else {}
         longest = int(df["n_asteroids"].max()) if len(df) else 0

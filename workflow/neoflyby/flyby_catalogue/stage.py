@@ -26,6 +26,8 @@ corrected family, dT/d beta, by central differences.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, fields
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -34,6 +36,81 @@ from .. import timescales as ts
 from ..artifacts import PLAN_KEYS
 
 COST_PER_DBETA_MS = 700.0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The catalogue's settings: the window (UTC strings), departure points per halo, the halo family, the CR3BP
+    mass parameter and length unit (km), the dV budget (m/s) and the TOF limit (days) of the curves' axes."""
+
+    start_utc: str
+    end_utc: str
+    n_points: int
+    family: str
+    mu: float
+    length_unit_km: float
+    dv_max_ms: float
+    tof_max_days: float
+
+    @classmethod
+    def of(cls, params) -> "Settings":
+        """From a rule's params (one attribute per field)."""
+        return cls(*(getattr(params, f.name) for f in fields(cls)))
+
+    def config(self) -> dict:
+        """The provenance's config subset (the fields that change a table)."""
+        return {k: getattr(self, k) for k in ("start_utc", "end_utc", "n_points", "family", "dv_max_ms",
+                                              "tof_max_days")}
+
+
+def tables(cr: pd.DataFrame, ep: pd.DataFrame, targets: pd.DataFrame, halos: pd.DataFrame, s: Settings) -> dict:
+    """Every table of the catalogue from both impulsive tables (feasible = reachable), the targets and the halo
+    orbits: ``per_asteroid``, ``per_year``, ``cumulative`` (1 m/s and 1 d steps up to the budget and the limit),
+    ``likelihood`` (section 7.2), ``agreement`` (a dict) and ``phasing`` (section 7.1)."""
+    from ..ingest.rulectx import window_tdb_jd
+
+    halos = halos[halos["family"] == s.family]
+    start, _ = window_tdb_jd(s.start_utc, s.end_utc)
+    years = list(range(int(s.start_utc[:4]), int(s.end_utc[:4]) + 1))
+    both = (("cr3bp", cr), ("ephemeris", ep))
+    dv_grid = np.arange(0, s.dv_max_ms + 1e-9, 1.0)
+    tof_grid = np.arange(0, s.tof_max_days + 1e-9, 1.0)
+    periods = dict(zip(halos["lpoint"], halos["period_days"]))
+    return {
+        "per_asteroid": pd.concat([per_asteroid(df, targets, m) for m, df in both], ignore_index=True),
+        "per_year": pd.concat([per_year(df, m, years) for m, df in both], ignore_index=True),
+        "cumulative": pd.concat([cumulative(df, m, dv_grid, tof_grid) for m, df in both], ignore_index=True),
+        "likelihood": pd.concat([likelihood(df, m, s.n_points, periods, start, years) for m, df in both],
+                                ignore_index=True),
+        "agreement": agreement(cr, ep),
+        "phasing": pd.DataFrame([phasing_capability(r, s.mu, s.length_unit_km, s.dv_max_ms)
+                                 for _, r in halos.iterrows()]),
+    }
+
+
+def log_tables(t: dict, log) -> None:
+    """The catalogue's headline numbers to the rule's log."""
+    for (model, lp), g in t["per_asteroid"].groupby(["model", "lpoint"]):
+        log.info("%s %s: %d reachable asteroids (%d encounters)", model, lp, g["designation"].nunique(), len(g))
+    lk = t["likelihood"]
+    for _, r in lk[lk["start_year"] == -1].iterrows():
+        log.info("likelihood %s %s over %d year(s): %.3f", r["model"], r["lpoint"], r["window_years"], r["likelihood"])
+    log.info("agreement: %s", t["agreement"])
+    log.info("phasing: %s", t["phasing"].to_dict("records"))
+
+
+def polar_maps(cr: pd.DataFrame, ep: pd.DataFrame, n_points: int, folder) -> int:
+    """One polar map (dV against the departure phase) per feasible (asteroid, encounter, L-point) and model,
+    under ``folder``; returns how many."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    n = 0
+    for model, df in (("cr3bp", cr), ("ephemeris", ep)):
+        for (des, ca, lp), _ in df[df["feasible"]].groupby(["designation", "ca_tdb_jd", "lpoint"]):
+            polar_map(df[(df.designation == des) & (df.ca_tdb_jd == ca) & (df.lpoint == lp)], n_points,
+                      f"{des} from {lp} ({model})", str(folder / f"{lp}_{slug(des)}_{int(ca)}_{model}.png"))
+            n += 1
+    return n
 
 
 def _year(jd):

@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import hashlib
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -128,15 +129,29 @@ def cloud_positions(model, ctx, s0, dv1, t2, dv2, grid, rtol, atol):
     return out
 
 
+@dataclass(frozen=True)
+class Cloud:
+    """The size of a reach cloud: ``n_traj`` sampled trajectories, ``n_check`` more for the gap, ``n_t`` epochs
+    per trajectory, the seeds of the two draws, the propagation's ``rtol``."""
+
+    n_traj: int
+    n_check: int
+    n_t: int
+    seed_cloud: int
+    seed_check: int
+    rtol: float = 1e-10
+
+
 class Reach:
     """The sampled reachable region of one departure point (CR3BP, model units) and its gap.
 
     ``s0``: departure state (synodic, non-dimensional); ``mu``: CR3BP mass parameter; ``dv_max``: impulse
-    budget (model velocity units); ``tof_max``: TOF limit (model time units).
+    budget (model velocity units); ``tof_max``: TOF limit (model time units); ``cloud``: its sizes and seeds
+    (:class:`Cloud`); ``threads``: propagation threads (the points do not depend on them).
     """
 
-    def __init__(self, s0, mu: float, dv_max: float, tof_max: float, n_traj: int, n_check: int, n_t: int,
-                 seed_cloud: int, seed_check: int, rtol: float = 1e-10, threads: int = 1):
+    def __init__(self, s0, mu: float, dv_max: float, tof_max: float, cloud: Cloud, threads: int = 1):
+        n_traj, n_check, n_t, rtol = cloud.n_traj, cloud.n_check, cloud.n_t, cloud.rtol
         ctx = models.make_ctx(params=[mu])
         grid = np.linspace(0.0, tof_max, int(n_t))
         atol = np.full(6, 1e-12)
@@ -155,11 +170,11 @@ class Reach:
             P = np.vstack(parts)
             return P[np.all(np.isfinite(P), axis=1)]
 
-        self.points = sample(n_traj, seed_cloud)
+        self.points = sample(n_traj, cloud.seed_cloud)
         if len(self.points) == 0:
             raise ValueError("reach screen: no trajectory of the cloud could be propagated")
         self.tree = cKDTree(self.points)
-        check = sample(n_check, seed_check)
+        check = sample(n_check, cloud.seed_check)
         self.gap = float(self.tree.query(check, k=1, workers=self.threads)[0].max()) if len(check) else np.inf
 
     def distance(self, ast_t, ast_X, ast_V, spacing: float) -> float:

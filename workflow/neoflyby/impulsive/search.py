@@ -409,9 +409,36 @@ def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tu
     return out, n
 
 
-def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float, do_polish: bool = True,
-           seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0, grid=None):
-    """Full per-candidate search. Returns (best Solution or None, info dict).
+@dataclass(frozen=True)
+class Effort:
+    """How hard the per-candidate search looks (01 section 4.1): the GA's ``pop_size`` and ``n_gen``, the
+    one-impulse scan's magnitude step ``one_impulse_step_ms`` (m/s), whether to ``polish`` (SLSQP) and from how
+    many ``polish_basins``, the tilted one-impulse starts' angle ``tilt_rad`` (rad; 0: none) and the ``grid``
+    starts (directions, magnitudes m/s, best per TOF cap; None: none). Built once per rule from the config
+    (:meth:`of`)."""
+
+    pop_size: int
+    n_gen: int
+    one_impulse_step_ms: float
+    polish: bool = True
+    polish_basins: int = 1
+    tilt_rad: float = 0.0
+    grid: tuple | None = None
+
+    @classmethod
+    def of(cls, p: dict, model: dict | None = None, grid: bool = True) -> "Effort":
+        """From the ``impulsive`` settings ``p``; with the ``ephemeris_model`` section ``model``, its GA size and
+        tilt (the ephemeris-model search); ``grid`` False: no grid starts."""
+        m = model if model is not None else p
+        g = (p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]) if grid and "grid_directions" in p \
+            else None
+        return cls(m["ga_pop_size"], m["ga_n_gen"], p["one_impulse_step_ms"], p.get("polish", True),
+                   p.get("polish_basins", 1), m.get("polish_tilt_rad", 0.0), g)
+
+
+def design(st: Setup, effort: Effort, seed: int, seeds=None):
+    """Full per-candidate search with the ``effort`` of :class:`Effort`. Returns (best Solution or None, info
+    dict).
 
     The polish starts from the one-impulse minimum and from the cheapest converged GA individual of each of
     the ``polish_basins`` cheapest basins (:func:`basins`; 1 = the GA's best only). On the 2019 catalogue
@@ -426,8 +453,7 @@ def design(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms:
 
     ``grid`` = (directions, magnitudes m/s, best): the grid starts of :func:`grid_one_impulse`, for every
     candidate, their solutions polish starts too; None or 0 directions: off."""
-    (best, info), = design_levels(st, pop_size, n_gen, seed, one_impulse_step_ms, do_polish, seeds, polish_basins,
-                                  tilt_rad, grid=grid)
+    (best, info), = design_levels(st, effort, seed, seeds)
     return best, info
 
 
@@ -455,9 +481,7 @@ def _polished(st: Setup, starts: list, best: Solution | None, info: dict) -> Sol
     return best
 
 
-def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_step_ms: float,
-                  do_polish: bool = True, seeds=None, polish_basins: int = 1, tilt_rad: float = 0.0,
-                  tof_levels=(), grid=None) -> list:
+def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=()) -> list:
     """The search of :func:`design` once, to the ceiling of ``st`` (its ``dv_max_ms`` and ``tof_max``), and
     the cheapest design under each TOF level: a list of (best Solution or None, info dict), one per level of
     ``tof_levels`` (model time units, each <= ``st.tof_max``) and last the ceiling's own.
@@ -474,7 +498,9 @@ def design_levels(st: Setup, pop_size: int, n_gen: int, seed: int, one_impulse_s
     the limit. Every returned design is within its level. ``grid``: the grid starts of :func:`design` (at the
     ceiling; their solutions join the pool the levels draw from)."""
     t0 = _time.perf_counter()
-    ga, n_eval, converged = ga_search(st, pop_size, n_gen, seed, seeds)
+    one_impulse_step_ms, do_polish, polish_basins = effort.one_impulse_step_ms, effort.polish, effort.polish_basins
+    tilt_rad, grid = effort.tilt_rad, effort.grid
+    ga, n_eval, converged = ga_search(st, effort.pop_size, effort.n_gen, seed, seeds)
     one = one_impulse_min(st, one_impulse_step_ms)
     starts = basins(st, converged)[:max(1, int(polish_basins))] if converged else []
     cands = [s for s in (ga, one) if s is not None] + [s for s in starts if s is not ga]

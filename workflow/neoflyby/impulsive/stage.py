@@ -87,10 +87,11 @@ def departure_reach(dep: pd.Series, lpoint: str, departure_index: int, p: dict, 
     the ``reach`` sizes, seeds from ``p['seed']`` and the departure key."""
     u, r = units(length_unit_km), p["reach"]
     s0 = dep[list(ND_STATE)].to_numpy(dtype=float)
+    cloud = reach.Cloud(r["n_traj"], r["n_check"], r["n_t"],
+                        reach.departure_seed(p["seed"], lpoint, departure_index, "cloud"),
+                        reach.departure_seed(p["seed"], lpoint, departure_index, "check"))
     return reach.Reach(s0, mu, p["search_dv_ceiling_ms"] * 1e-3 / u["V_kms"], p["search_tof_ceiling_days"] / u["T_days"],
-                       r["n_traj"],
-                       r["n_check"], r["n_t"], reach.departure_seed(p["seed"], lpoint, departure_index, "cloud"),
-                       reach.departure_seed(p["seed"], lpoint, departure_index, "check"), threads=threads)
+                       cloud, threads=threads)
 
 
 def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame, p: dict, mu: float,
@@ -243,11 +244,8 @@ def design_cr3bp(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFram
         def compute(c=c, d=d, e=e, extra=extra):
             prob = FlybyProblem.cr3bp(d, e, mu, length_unit_km)
             st = search.Setup.from_problem(prob, p["search_dv_ceiling_ms"], p["search_tof_ceiling_days"])
-            found = search.design_levels(st, p["ga_pop_size"], p["ga_n_gen"], candidate_seed(p["seed"], c),
-                                         p["one_impulse_step_ms"], p["polish"], polish_basins=p["polish_basins"],
-                                         tilt_rad=p["polish_tilt_rad"],
-                                         tof_levels=[prob.days(lv) for lv in levels[:-1]],
-                                         grid=(p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]))
+            found = search.design_levels(st, search.Effort.of(p), candidate_seed(p["seed"], c),
+                                         tof_levels=[prob.days(lv) for lv in levels[:-1]])
             return [_cr3bp_record(c, prob, best, info, p, window_tdb_jd, lv, extra)
                     for lv, (best, info) in zip(levels, found)]
 
@@ -439,9 +437,7 @@ def _ephemeris_record(c, d, e, p: dict, pe: dict) -> dict:
     if pe.get("warm_start", False):
         best, info = warm_design(st, c, p)
     if best is None:
-        best, info = search.design(st, pe["ga_pop_size"], pe["ga_n_gen"], candidate_seed(p["seed"] + 1, c),
-                                   p["one_impulse_step_ms"], p["polish"], seeds=seeds,
-                                   polish_basins=p["polish_basins"], tilt_rad=pe["polish_tilt_rad"])
+        best, info = search.design(st, search.Effort.of(p, pe, grid=False), candidate_seed(p["seed"] + 1, c), seeds)
     if best is None:
         rec = _blank(c, "no converged ephemeris-model trajectory below the search ceiling")
         rec.update({"departure_tdb_jd": t_dep, "n_eval": info.get("n_eval"), "solve_wall_s": info.get("solve_wall_s"),

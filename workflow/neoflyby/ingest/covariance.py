@@ -33,6 +33,8 @@ in sigma for well-observed objects: recorded, not hidden.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..constants import AU_KM, DAY_S
@@ -41,12 +43,38 @@ from ..astrometry import ARCSEC, angle_partials, sigma3_position_km  # noqa: F40
 from ..dynamics.nbody import sample_orbit
 
 METHOD = "modelled:astrometric-information-v1"
-def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, arc_days: float, n_obs: int | None,
-                        rms_arcsec: float | None, last_obs_et_s: float | None, *, n_sim: int = 120,
-                        min_elongation_deg: float = 60.0, default_rms_arcsec: float = 0.5,
-                        prior_sigma_pos_km: float = 0.1 * AU_KM, prior_sigma_vel_kms: float = 1.0,
-                        et_min_s: float = -3.1e9):
-    """Covariance (6, 6) at et_ca and a diagnostics dict. See the module docstring."""
+@dataclass(frozen=True)
+class Record:
+    """An orbit's observation record as the catalogue gives it: arc length (days), number of observations and
+    RMS residual (arcsec; None: unknown), epoch of the last observation (s past J2000 TDB; None: the orbit's
+    epoch)."""
+
+    arc_days: float
+    n_obs: int | None = None
+    rms_arcsec: float | None = None
+    last_obs_et_s: float | None = None
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """How the record is simulated: ``n_sim`` observations at solar elongation >= ``min_elongation_deg`` (deg),
+    ``default_rms_arcsec`` where the record has none, the prior's sigmas (km, km/s) and the earliest epoch the
+    ephemeris covers (s past J2000 TDB)."""
+
+    n_sim: int = 120
+    min_elongation_deg: float = 60.0
+    default_rms_arcsec: float = 0.5
+    prior_sigma_pos_km: float = 0.1 * AU_KM
+    prior_sigma_vel_kms: float = 1.0
+    et_min_s: float = -3.1e9
+
+
+def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, record: Record, sim: Simulation = Simulation()):
+    """Covariance (6, 6) at et_ca and a diagnostics dict. See the module docstring. ``ctx``: the n-body context;
+    ``et0_s``, ``state0``: the orbit's epoch (s past J2000 TDB) and state (heliocentric ECLIPJ2000 km, km/s)."""
+    arc_days, n_obs, rms_arcsec, last_obs_et_s = record.arc_days, record.n_obs, record.rms_arcsec, record.last_obs_et_s
+    n_sim, min_elongation_deg, default_rms_arcsec = sim.n_sim, sim.min_elongation_deg, sim.default_rms_arcsec
+    prior_sigma_pos_km, prior_sigma_vel_kms, et_min_s = sim.prior_sigma_pos_km, sim.prior_sigma_vel_kms, sim.et_min_s
     t_end = float(last_obs_et_s) if last_obs_et_s is not None and np.isfinite(last_obs_et_s) else float(et0_s)
     t_start = max(t_end - max(float(arc_days), 1.0) * DAY_S, et_min_s)
     n_cand = 4 * n_sim

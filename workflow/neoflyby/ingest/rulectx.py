@@ -1,12 +1,40 @@
-"""Helpers shared by the ingest rule scripts: the propagation context of ``propagator`` settings, the
-analysis window in TDB (checked against DE421's coverage), the catalogue file a rule reads (live or the
-configured file) with its provenance identity, and the identity of the DE421 kernel."""
+"""Helpers shared by the ingest rule scripts: the live-service settings (:class:`Services`), the propagation
+context of ``propagator`` settings, the analysis window in TDB (checked against DE421's coverage), the
+catalogue file a rule reads (live or the configured file) with its provenance identity, and the identity of the
+DE421 kernel."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from .. import timescales as ts
 from ..dynamics import nbody
 from ..ephem import de421
+
+
+@dataclass(frozen=True)
+class Services:
+    """How a rule reaches the outside world: ``source`` "snapshot" (the offline files) or "live" (CNEOS, SBDB,
+    Horizons, NEODyS, MPC); ``cache_dir`` the raw-answer cache; ``timeout_s`` per request (s); ``retries``
+    further attempts after a failure; ``answer_files`` recorded SBDB answers read instead of the service
+    (``catalog.sbdb_answer_files``). Built once from a rule's params (:meth:`of`)."""
+
+    source: str
+    cache_dir: str
+    timeout_s: float
+    retries: int
+    answer_files: tuple = ()
+
+    @classmethod
+    def of(cls, params) -> "Services":
+        """From a rule's params (attributes ``source``, ``cache_dir``, ``timeout_s``, ``retries`` and, where the
+        rule has them, ``sbdb_answer_files``)."""
+        return cls(params.source, params.cache_dir, params.timeout_s, params.retries,
+                   tuple(getattr(params, "sbdb_answer_files", ()) or ()))
+
+    @property
+    def live(self) -> bool:
+        return self.source == "live"
 
 
 def model_context(propagator: dict):

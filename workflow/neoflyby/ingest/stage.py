@@ -146,15 +146,14 @@ def covariances(targets: pd.DataFrame, catalog: pd.DataFrame, ctx, n_sim_obs: in
     et0, S = epoch_states(sub)
     rows = []
     prog = Progress(log, len(targets), "covariances")
-    et_min = load_tables().et_min_s + 86400.0
+    sim = cov.Simulation(n_sim_obs, min_elongation_deg, default_rms_arcsec, prior_sigma_pos_au * AU_KM,
+                         prior_sigma_vel_kms, load_tables().et_min_s + 86400.0)
     for k, (_, row) in enumerate(targets.iterrows()):
         c = sub.iloc[k]
         et_ca = float(ts.jd_to_et(row["ca_tdb_jd"]))
-        P, diag = cov.modelled_covariance(
-            ctx, float(et0[k]), S[k], et_ca, float(c["arc_days"]), None if pd.isna(c["n_obs"]) else int(c["n_obs"]),
-            None if pd.isna(c["rms_arcsec"]) else float(c["rms_arcsec"]), _last_obs_et(c["last_obs"]),
-            n_sim=n_sim_obs, min_elongation_deg=min_elongation_deg, default_rms_arcsec=default_rms_arcsec,
-            prior_sigma_pos_km=prior_sigma_pos_au * AU_KM, prior_sigma_vel_kms=prior_sigma_vel_kms, et_min_s=et_min)
+        record = cov.Record(float(c["arc_days"]), None if pd.isna(c["n_obs"]) else int(c["n_obs"]),
+                            None if pd.isna(c["rms_arcsec"]) else float(c["rms_arcsec"]), _last_obs_et(c["last_obs"]))
+        P, diag = cov.modelled_covariance(ctx, float(et0[k]), S[k], et_ca, record, sim)
         rec = {"designation": row["designation"], "ca_tdb_jd": row["ca_tdb_jd"], "epoch_tdb_jd": row["ca_tdb_jd"]}
         rec.update({k: v for k, v in zip(COV_COLS, P.ravel())})
         rec["sigma3_pos_km"] = cov.sigma3_position_km(P)

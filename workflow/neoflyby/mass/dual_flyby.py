@@ -163,6 +163,20 @@ def separations_km(y0, t0_s: float, t_grid_s, gm_ast: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class Flyby:
+    """One dual flyby's geometry (03 section 5.3): the asteroid's heliocentric position at the node
+    ``r_node_km`` (3,) and velocity ``v_ast_kms`` (3,) (km, km/s, ecliptic J2000), the spacecraft's relative
+    speed (km/s) or heliocentric velocity (3,) ``v_sc`` (:func:`state_at_flyby`), the pair's flyby distance
+    ``flyby_km`` (km) and the asteroid's mass ``mass_kg`` (kg)."""
+
+    r_node_km: np.ndarray
+    v_ast_kms: np.ndarray
+    v_sc: object
+    flyby_km: float
+    mass_kg: float
+
+
+@dataclass(frozen=True)
 class Window:
     before_s: float = 86400.0        # T_c1
     after_s: float = 5 * 86400.0     # T_c2
@@ -303,9 +317,9 @@ def fit_mass(y0, t0, t_grid, measured, grid: FitGrid, model_sigma_km: float = 0.
     return float(z[int(np.argmin(e))])
 
 
-def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: Window, grid: FitGrid,
-             rng, n_runs: int, model_side="eq16", info: dict | None = None):
-    """n_runs noise realisations of one flyby. Returns (estimates kg (n_runs,), signal mm).
+def estimate(fb: Flyby, sigma_isr_mm: float, win: Window, grid: FitGrid, rng, n_runs: int, model_side="eq16",
+             info: dict | None = None):
+    """n_runs noise realisations of the flyby ``fb`` (:class:`Flyby`). Returns (estimates kg (n_runs,), signal mm).
 
     The model side comes from one :class:`ModelRanges` of this flyby, interpolated in GM with
     ``grid.n_nodes`` nodes and checked against the truth propagation at ``mass_kg``; when they differ by more
@@ -325,7 +339,8 @@ def estimate(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_isr_mm, win: W
             raise ValueError(f"model_side must be one of {MODEL_SIDES}, got {side!r}")
     if len(rngs) != len(sides):
         raise ValueError(f"one generator per model side: {len(sides)} sides, {len(rngs)} generators")
-    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
+    mass_kg = fb.mass_kg
+    yT0 = state_at_flyby(fb.r_node_km, fb.v_ast_kms, fb.v_sc, fb.flyby_km)
     gm = G_KM3_KG_S2 * mass_kg
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
     t = win.grid()
@@ -376,14 +391,13 @@ def periapsis_km(rel_r, rel_v, gm_ast: float) -> float:
 PERIAPSIS_EVAL_S = 100.0
 
 
-def flyby_distances(r_node_km, v_ast_kms, v_sc, flyby_km, mass_kg, sigma_pos_km, sigma_vel_kms,
-                    win: Window, rng: np.random.Generator, n_runs: int, eval_before_s: float = PERIAPSIS_EVAL_S
-                    ) -> np.ndarray:
-    """True closest-approach distance (km, mean of the pair) for n_runs identical IC errors at -T_c1: the
-    periapsis of each spacecraft's two-body hyperbola about the asteroid, read ``eval_before_s`` before the
-    flyby (:data:`PERIAPSIS_EVAL_S`; 0 propagates to T0)."""
-    gm = G_KM3_KG_S2 * mass_kg
-    yT0 = state_at_flyby(r_node_km, v_ast_kms, v_sc, flyby_km)
+def flyby_distances(fb: Flyby, sigma_pos_km: float, sigma_vel_kms: float, win: Window, rng: np.random.Generator,
+                    n_runs: int, eval_before_s: float = PERIAPSIS_EVAL_S) -> np.ndarray:
+    """True closest-approach distance (km, mean of the pair) of the flyby ``fb`` for n_runs identical IC errors
+    (1-sigma km, km/s) at -T_c1: the periapsis of each spacecraft's two-body hyperbola about the asteroid, read
+    ``eval_before_s`` before the flyby (:data:`PERIAPSIS_EVAL_S`; 0 propagates to T0)."""
+    gm = G_KM3_KG_S2 * fb.mass_kg
+    yT0 = state_at_flyby(fb.r_node_km, fb.v_ast_kms, fb.v_sc, fb.flyby_km)
     y0 = propagate(yT0, 0.0, -win.before_s, gm)
     out = np.empty(n_runs)
     for k in range(n_runs):

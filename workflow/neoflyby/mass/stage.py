@@ -108,7 +108,7 @@ def sensitivity_tables(geo: pd.DataFrame, fl: dict, se: dict, seed: int, threads
         km, kk, mass = args
         g = geo.iloc[km]
         rng = generator(seed, 10, km, kk)
-        return dfm.flyby_distances(g.r_km, g.v_ast_kms, g.v_sc_kms, fl["flyby_km"], mass, se["sigma_pos_km"],
+        return dfm.flyby_distances(dfm.Flyby(g.r_km, g.v_ast_kms, g.v_sc_kms, fl["flyby_km"], mass), se["sigma_pos_km"],
                                    se["sigma_vel_kms"], win, rng, se["n_runs"])
 
     jobs = [(km, kk, float(m)) for km in range(len(geo)) for kk, m in enumerate(se["masses_kg"])]
@@ -171,7 +171,7 @@ def estimate_tables(geo: pd.DataFrame, isr: pd.DataFrame, sens: pd.DataFrame, fl
         rngs = tuple(generator(seed, 20, km, kk, 0 if case == "nominal" else 1,
                                *(() if side == "noise_free" else (1,))) for side in sides)
         info = {}
-        out = dfm.estimate(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass, sigma_mm, win, grid, rngs,
+        out = dfm.estimate(dfm.Flyby(g.r_km, g.v_ast_kms, g.v_sc_kms, dist, mass), sigma_mm, win, grid, rngs,
                            fl["n_noise_runs"], sides, info)
         return out, info
 

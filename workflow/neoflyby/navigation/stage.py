@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import time as _time
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -188,17 +189,55 @@ def memo_settings(pn: dict) -> dict:
     return {k: v for k, v in pn.items() if k not in MEMO_FREE_KEYS}
 
 
-def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs: int, vlim: float, budget_ms: float,
-                    seed: int, doppler_days=None, label: str = "baseline", cache: dict | None = None,
+@dataclass(frozen=True)
+class Scenario:
+    """One Monte Carlo set-up of the analysed cases (02 sections 4-5): the guidance ``strategies``, ``runs`` per
+    strategy, the visibility limit ``vlim`` (V magnitude), the mission dV budget ``budget_ms`` (m/s; the TCMs get
+    what the nominal flyby leaves, :meth:`Reference.tcm_budget_ms`), the ``seed`` the runs' seeds derive from,
+    ``doppler_days`` (Doppler-only navigation for that many days; None: none) and the ``label`` (the seeds'
+    derivation and the memo's key)."""
+
+    strategies: tuple
+    runs: int
+    vlim: float
+    budget_ms: float
+    seed: int
+    doppler_days: float | None = None
+    label: str = "baseline"
+
+    @classmethod
+    def baseline(cls, pn: dict) -> "Scenario":
+        """The baseline run of the navigation settings ``pn``: every configured strategy."""
+        return cls(tuple(pn["strategies"]), pn["runs"], pn["vlim"], pn["dv_budget_ms"], pn["seed"])
+
+    @classmethod
+    def sensitivity(cls, pn: dict) -> list["Scenario"]:
+        """The sensitivity scenarios of 02 (``navigation.scenarios``): each V_lim, each dV budget and the Doppler
+        case, two TCMs, at the scenarios' run count."""
+        sc = pn["scenarios"]
+        one = {"strategies": ("two_tcm",), "runs": sc["runs"], "seed": pn["seed"]}     # as configured (the rows
+        # carry vlim and the budget with the config's types)
+        out = [cls(vlim=v, budget_ms=pn["dv_budget_ms"], label=f"vlim{v:g}", **one) for v in sc["vlim"]]
+        out += [cls(vlim=pn["vlim"], budget_ms=b, label=f"dv{b:g}", **one) for b in sc["dv_budget_ms"]]
+        return out + [cls(vlim=pn["vlim"], budget_ms=pn["dv_budget_ms"], doppler_days=sc["doppler_days"],
+                          label="doppler", **one)]
+
+    def key(self) -> list:
+        """The scenario's part of a case's memo key."""
+        return [list(self.strategies), int(self.runs), float(self.vlim), float(self.budget_ms), int(self.seed),
+                self.doppler_days, self.label]
+
+
+def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, sc: Scenario, cache: dict | None = None,
                     memo: RowMemo | None = None):
-    """Per (case, strategy) statistics rows plus per-case facts; ``cache``: see :func:`case_model`. ``memo``
-    (settings :func:`memo_settings`) serves a case whose design row, asteroid track, post-campaign covariance,
-    strategies, run count, V_lim, budget, seed, Doppler and label it has seen."""
+    """Per (case, strategy) statistics rows plus per-case facts of the scenario ``sc``; ``cache``: see
+    :func:`case_model`. ``memo`` (settings :func:`memo_settings`) serves a case whose design row, asteroid
+    track, post-campaign covariance and scenario (:meth:`Scenario.key`) it has seen."""
     cat = catalog.drop_duplicates("designation").set_index("designation")
     groups = dict(tuple(eph.groupby(["designation", "ca_tdb_jd"], sort=False)))
     memo = memo or RowMemo(None, "navigation", {})
     out = []
-    prog = Progress(log, len(cases), f"{label} Monte Carlo cases")
+    prog = Progress(log, len(cases), f"{sc.label} Monte Carlo cases")
     for _, r in cases.iterrows():
         r = dict(r)
         k = cat.loc[r["designation"]]
@@ -206,10 +245,8 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
         block = groups[(r["designation"], r["ca_tdb_jd"])]
         post = ground_post[(r["designation"], r["ca_tdb_jd"], r["lpoint"])]
         parts = (row_part(pd.Series(r), exclude=("ceiling_feasible", "tof_level_days")), block,
-                 [post[0], np.asarray(post[1]), np.asarray(post[2])],
-                 [list(strategies), int(runs), float(vlim), float(budget_ms), int(seed), doppler_days, label])
-        out += memo.get(parts, lambda r=r, block=block, post=post: _case_rows(
-            r, block, post, pn, strategies, runs, vlim, budget_ms, seed, doppler_days, label, cache))
+                 [post[0], np.asarray(post[1]), np.asarray(post[2])], sc.key())
+        out += memo.get(parts, lambda r=r, block=block, post=post: _case_rows(r, block, post, pn, sc, cache))
         prog.update()
     df = pd.DataFrame(out)
     if len(df):      # cases none of which is visible have no statistics: the columns are there, empty (NaN)
@@ -219,28 +256,55 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, strategies, runs
     return df
 
 
-def _case_rows(r: dict, block, post, pn: dict, strategies, runs, vlim, budget_ms, seed, doppler_days, label,
-               cache) -> list:
+def _case_rows(r: dict, block, post, pn: dict, sc: Scenario, cache) -> list:
     """The rows of one case (:func:`montecarlo_rows`): one per strategy, or one 'not visible' row."""
     t_start = _time.perf_counter()
     base = {c: r[c] for c in CASE_KEY} | {"departure_index": int(r["departure_index"]),
-                                          "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": vlim,
-                                          "dv_budget_ms": budget_ms}
-    ref, s, model = case_model(pd.Series(r), block, post, pn, vlim, doppler_days, cache)
+                                          "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": sc.vlim,
+                                          "dv_budget_ms": sc.budget_ms}
+    ref, s, model = case_model(pd.Series(r), block, post, pn, sc.vlim, sc.doppler_days, cache)
     base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
              "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),
              "n_tcm2_candidates": int(s.tcm2_idx.size)}
     if s.visible_h <= pn["min_visible_h"]:
         return [base | {"strategy": "", "visible": False}]
-    budget_kms = ref.tcm_budget_ms(budget_ms, r["dv_total_ms"]) * 1e-3
+    budget_kms = ref.tcm_budget_ms(sc.budget_ms, r["dv_total_ms"]) * 1e-3
     out = []
-    for st in strategies:
+    for st in sc.strategies:
         t1 = _time.perf_counter()
-        o = mc.simulate(model, st, runs, derive(seed, label, *[r[c] for c in CASE_KEY], st), budget_kms)
+        o = mc.simulate(model, st, sc.runs, derive(sc.seed, sc.label, *[r[c] for c in CASE_KEY], st), budget_kms)
         out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
                            "sim_wall_s": _time.perf_counter() - t1})
     out[-1]["case_wall_s"] = _time.perf_counter() - t_start
     return out
+
+
+def batch_table(mode: str, cases, ground: pd.DataFrame, eph, catalog, pn: dict, memo: RowMemo) -> pd.DataFrame:
+    """The navigation table of one batch of cases (02 sections 4-5): ``mode`` "baseline" (every strategy, the
+    baseline settings: :func:`montecarlo_rows` rows) or "scenarios" (the sensitivity scenarios of
+    :meth:`Scenario.sensitivity`, each case's reference built once over them: per-scenario :func:`outcome`
+    rows); an empty batch gives the table's columns without rows."""
+    if not len(cases):
+        return pd.DataFrame(columns=BASELINE_EMPTY_COLS if mode == "baseline" else SCENARIO_EMPTY_COLS)
+    post = post_from_table(ground)
+    if mode == "baseline":
+        return montecarlo_rows(cases, post, eph, catalog, pn, Scenario.baseline(pn), memo=memo)
+    frames, references = [], {}     # each case's reference and flyby covariance, built once over the scenarios
+    for sc in Scenario.sensitivity(pn):
+        rows = montecarlo_rows(cases, post, eph, catalog, pn, sc, cache=references, memo=memo)
+        oc = outcome(rows, ground, pn["accurate_km"], pn["large_apriori_km"], pn["max_over_budget_share"])
+        oc.insert(0, "scenario", sc.label)
+        frames.append(oc)
+        log.info("%s: outcomes %s", sc.label, oc["outcome"].value_counts().to_dict())
+    return pd.concat(frames, ignore_index=True)
+
+
+def log_baseline(out: pd.DataFrame) -> None:
+    """The baseline's median B-plane 3-sigma semi-major axis per strategy, to the rule's log."""
+    if len(out):
+        for (st,), g in out[out["visible"].astype(bool)].groupby(["strategy"]):
+            log.info("%s: median B-plane 3-sigma semi-major %.0f km over %d cases", st,
+                     g["bplane_sma_3sigma_km"].median(), len(g))
 
 
 def outcome(mc_rows: pd.DataFrame, ground: pd.DataFrame, accurate_km: float, large_apriori_km: float,

@@ -149,3 +149,15 @@ def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) ->
     el_a = np.column_stack([catalog_rows["a_au"], catalog_rows["e"], np.radians(catalog_rows["i_deg"]),
                             np.radians(catalog_rows["node_deg"]), np.radians(catalog_rows["peri_deg"])])
     return moid_many(np.ascontiguousarray(el_a, dtype=float), np.ascontiguousarray(el_e, dtype=float), n_grid)
+
+
+def with_earth_moids(tables, targets: pd.DataFrame, catalog: pd.DataFrame, n_grid: int) -> np.ndarray:
+    """Add ``moid_earth_au`` and ``moid_flag`` (:func:`earth_moid` of each target's catalogue orbit) to each
+    table of ``tables`` (in place, by designation); returns the flags of the targets' orbits."""
+    uniq = catalog[catalog["designation"].isin(targets["designation"].unique())].reset_index(drop=True)
+    moid, flag = earth_moid(uniq, n_grid)
+    mo, fl = dict(zip(uniq["designation"], moid)), dict(zip(uniq["designation"], flag))
+    for df in tables:
+        df["moid_earth_au"] = df["designation"].map(mo)
+        df["moid_flag"] = df["designation"].map(fl).astype("int64")
+    return flag

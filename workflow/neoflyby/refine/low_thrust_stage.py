@@ -47,7 +47,7 @@ import pandas as pd
 
 from .. import timescales as ts
 from ..dynamics import thrust
-from ..flyby_problem import FlybyProblem
+from ..flyby_problem import DesignModel
 from ..seeds import row_seed
 from ..rowmemo import RowMemo
 from ..runlog import Progress
@@ -106,11 +106,11 @@ def apply_budget(df: pd.DataFrame, p: dict) -> pd.DataFrame:
     return out
 
 
-def build_problem(row, model: str, dep, eph_block, mu: float, L: float, pe: dict, p: dict):
-    """(low-thrust Problem, reference dict) for one impulsive row, from its
-    :class:`~neoflyby.flyby_problem.FlybyProblem`."""
+def build_problem(row, dm: DesignModel, dep, eph_block, p: dict):
+    """(low-thrust Problem, reference dict) for one impulsive row of the model ``dm``, from its
+    :class:`~neoflyby.flyby_problem.FlybyProblem`; ``p`` the ``low_thrust`` settings."""
     d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
-    fp = FlybyProblem.from_row(row, model, pd.Series(d, index=d.index), eph_block, mu, L, pe["bodies"], pe["gr"])
+    fp = dm.problem(row, pd.Series(d, index=d.index), eph_block)
     pr = lt.Problem.from_problem(fp, p["isp_s"], p["mass_kg"], m_dry_kg(p), p["thrust_max_un"] * 1e-6,
                                  p["tof_max_days"], p["miss_max_km"] * 0.1, sweep_piece_days=p["sweep_piece_days"],
                                  stall_iters=p["corrector_stall_iters"])
@@ -165,20 +165,20 @@ RESULT_COLS = ("subopt_dv_ms", "subopt_m_final_kg", "subopt_thrust_on_days", "su
                "thrust_on_days", "n_arcs", "peak_thrust_un", *_SEG)
 
 
-def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
-                    p: dict, pe: dict, seed: int, memo: RowMemo | None = None) -> pd.DataFrame:
-    """Low-thrust rows for the feasible impulsive rows of one model. ``memo`` (:class:`neoflyby.rowmemo.RowMemo`)
+def low_thrust_rows(imp: pd.DataFrame, dm: DesignModel, departures: pd.DataFrame, eph: pd.DataFrame, p: dict,
+                    seed: int, memo: RowMemo | None = None) -> pd.DataFrame:
+    """Low-thrust rows for the feasible impulsive rows of the model ``dm``. ``memo`` (:class:`neoflyby.rowmemo.RowMemo`)
     serves a row whose impulsive design (not its filter verdict), departure point and asteroid track it has
     seen with the same settings and code."""
     feas, groups, dep = feasible_with_context(imp, eph, departures)
-    memo = memo or RowMemo(None, f"low_thrust_{model}", {})
+    memo = memo or RowMemo(None, f"low_thrust_{dm.name}", {})
     rows = []
-    prog = Progress(log, len(feas), f"{model} low thrust")
+    prog = Progress(log, len(feas), f"{dm.name} low thrust")
     for _, r in feas.iterrows():
         block = groups[(r["designation"], r["ca_tdb_jd"])]
         d = dep.loc[(r["lpoint"], int(r["departure_index"]))]
         rows.append(memo.get((design_part(r), pd.Series(d, index=d.index), block),
-                             lambda r=r, block=block: _one(r, model, dep, block, mu, L, p, pe, seed)))
+                             lambda r=r, block=block: _one(r, dm, dep, block, p, seed)))
         prog.update()
     df = pd.DataFrame(rows)
     if df.empty:
@@ -192,8 +192,9 @@ def low_thrust_rows(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph
     return apply_budget(finish_rows(df.to_dict("records")), p)
 
 
-def _one(r, model, dep, eph_block, mu, L, p, pe, seed):
-    pr, ref = build_problem(r, model, dep, eph_block, mu, L, pe, p)
+def _one(r, dm: DesignModel, dep, eph_block, p, seed):
+    """The low-thrust row of one impulsive row ``r`` (01 section 5): suboptimal guess, collocation, validation."""
+    pr, ref = build_problem(r, dm, dep, eph_block, p)
     base = {k: r[k] for k in KEY}
     base.update({"dv_impulsive_ms": float(r["dv_total_ms"]), "tof_impulsive_days": float(r["tof_days"]),
                  "departure_tdb_jd": float(r["departure_tdb_jd"]), "m_dry_kg": pr.m_dry_kg})

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics import dop853, models
+from ..flyby_problem import Impulses as Reference
 from ..impulsive import corrector as dc
 
 
@@ -57,12 +58,52 @@ class Impulses:
     group: np.ndarray    # (n,) 1 or 2: which reference manoeuvre
 
 
+@dataclass(frozen=True)
+class Flight:
+    """The flight of one refinement problem, model units: right-hand side ``model`` (``models.CR3BP`` /
+    ``models.NBODY``; for the thrust arcs the thrusting context ``ctx`` of :mod:`neoflyby.dynamics.thrust`),
+    departure time ``t0`` and state ``s0`` (before any impulse), encounter epoch ``tf`` and point ``P`` (the
+    asteroid at the reference encounter), integration tolerances."""
+
+    model: int
+    ctx: tuple
+    t0: float
+    s0: np.ndarray
+    tf: float
+    P: np.ndarray
+    rtol: float = 1e-12
+    atol: np.ndarray | None = None
+
+    @property
+    def cr3bp(self) -> bool:
+        return self.model == models.CR3BP
+
+
+@dataclass(frozen=True)
+class Split:
+    """The intermediate model's settings (model units): impulse ``cap`` (velocity), ``spacing`` (time), miss
+    ``tol`` (length); ``max_extra`` impulses appended at most; the ``continuation`` spacings (s; section 4.2)
+    with ``time_unit_s`` seconds per model time; the shadowing corrector's Gauss-Newton and Newton iterations."""
+
+    cap: float
+    spacing: float
+    tol: float
+    max_extra: int = 4
+    continuation: tuple = (300.0, 600.0, 1200.0)
+    time_unit_s: float = 1.0
+    gn_iter: int = 8
+    max_iter: int = 30
+
+
 def _stm_model(model):
     return models.CR3BP_STM if model == models.CR3BP else models.NBODY_STM
 
 
-def fly_impulses(model, ctx, t0, s0, imp: Impulses, tf, rtol, atol, want_stm=True):
-    """Propagate with impulses; returns (final state, list of Phi_r/v(tf, t_i) (3x3))."""
+def fly_impulses(fl: Flight, imp: Impulses, tf: float | None = None, want_stm: bool = True):
+    """Propagate ``fl`` with the impulses ``imp`` to ``tf`` (model time; default the encounter ``fl.tf``);
+    returns (final state, list of Phi_r/v(tf, t_i) (3x3))."""
+    model, ctx, t0, s0, rtol, atol = fl.model, fl.ctx, fl.t0, fl.s0, fl.rtol, fl.atol
+    tf = fl.tf if tf is None else tf
     order = np.argsort(imp.t)
     ts_ = imp.t[order]
     dvs = imp.dv[order]
@@ -120,7 +161,7 @@ def split_reference(t0, t2, dv1, dv2, cap, spacing):
     return Impulses(np.array(ts_), np.array(dvs).reshape(-1, 3), np.array(grp))
 
 
-def min_energy(model, ctx, t0, s0, imp: Impulses, tf, P, cap, rtol, atol, tol, max_iter=30):
+def min_energy(fl: Flight, imp: Impulses, cap: float, tol: float, max_iter: int = 30):
     """Appendix 2 iteration with cap re-weighting. Returns (ok, Impulses, miss, iterations).
 
     Each iteration solves the minimum of sum k_i |v_i|^2 over the *total*
@@ -133,8 +174,8 @@ def min_energy(model, ctx, t0, s0, imp: Impulses, tf, P, cap, rtol, atol, tol, m
     dv = imp.dv.copy()
     miss = np.inf
     for it in range(max_iter):
-        sf, Phis = fly_impulses(model, ctx, t0, s0, Impulses(imp.t, dv, imp.group), tf, rtol, atol)
-        dr = sf[:3] - P
+        sf, Phis = fly_impulses(fl, Impulses(imp.t, dv, imp.group))
+        dr = sf[:3] - fl.P
         miss = float(np.linalg.norm(dr))
         mags = np.linalg.norm(dv, axis=1)
         over = mags > cap * (1 + 1e-6)
@@ -154,15 +195,22 @@ def min_energy(model, ctx, t0, s0, imp: Impulses, tf, P, cap, rtol, atol, tol, m
     return False, Impulses(imp.t, dv, imp.group), miss, max_iter
 
 
-def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol, tol, max_extra=4,
-                 continuation=(300.0, 600.0, 1200.0), time_unit_s=1.0):
-    """Intermediate-model solution. Returns (ok, Impulses, miss, info)."""
+def _reference(fl: Flight, ref: Reference):
+    """(t2, dv1, dv2) of the reference design (t2 = t0 for one impulse)."""
+    return (fl.t0 if ref.t2 is None else ref.t2), np.asarray(ref.dv1, dtype=float), np.asarray(ref.dv2, dtype=float)
+
+
+def intermediate(fl: Flight, ref: Reference, st: Split):
+    """Intermediate-model solution of the reference design ``ref`` (:class:`neoflyby.flyby_problem.Impulses`,
+    model units). Returns (ok, Impulses, miss, info)."""
     info = {"continuation": False, "extra_impulses": 0}
+    t0, (t2, dv1, dv2) = fl.t0, _reference(fl, ref)
+    cap, spacing, tol, max_extra = st.cap, st.spacing, st.tol, st.max_extra
 
     def attempt(sp, guess=None):
         imp = split_reference(t0, t2, dv1, dv2, cap, sp) if guess is None else guess
         for extra in range(max_extra + 1):
-            ok, sol, miss, it = min_energy(model, ctx, t0, s0, imp, tf, P, cap, rtol, atol, tol)
+            ok, sol, miss, it = min_energy(fl, imp, cap, tol)
             if ok:
                 return ok, sol, miss, extra
             # append one impulse after the last of the group holding the largest impulse
@@ -174,10 +222,10 @@ def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, at
         return False, sol, miss, max_extra
 
     ok, sol, miss, extra = attempt(spacing)
-    if not ok and continuation:
+    if not ok and st.continuation:
         info["continuation"] = True
         guess = None
-        for sp in tuple(s / time_unit_s for s in continuation) + (spacing,):
+        for sp in tuple(s / st.time_unit_s for s in st.continuation) + (spacing,):
             if guess is not None:
                 # stretch the previous solution's timing to the new spacing, keep the impulses
                 tt = guess.t.copy()
@@ -196,8 +244,7 @@ def intermediate(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, at
     return ok, sol, miss, info
 
 
-def shadowing(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol, tol, max_extra=4, gn_iter=8,
-              max_iter=30):
+def shadowing(fl: Flight, ref: Reference, st: Split):
     """Approach (a) of section 4.2: a differential corrector on each impulse, in time order.
 
     Interpretation (the study gives one sentence): every impulse but the
@@ -214,21 +261,22 @@ def shadowing(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol,
     impulse is appended ``spacing`` later, at most ``max_extra`` times.
     Returns (ok, Impulses, miss, info).
     """
+    t0, tf, P, (t2, dv1, dv2) = fl.t0, fl.tf, fl.P, _reference(fl, ref)
+    cap, spacing, tol, max_extra, gn_iter, max_iter = st.cap, st.spacing, st.tol, st.max_extra, st.gn_iter, st.max_iter
     imp = split_reference(t0, t2, dv1, dv2, cap, spacing)
     order = np.argsort(imp.t)
     t_all, dv, grp = imp.t[order].copy(), imp.dv[order].copy(), imp.group[order].copy()
     two = bool((grp == 2).any()) and bool((grp == 1).any())
     shadow_t = t_all[grp == 2].min() if two else tf
     if two:
-        ref = Impulses(np.array([t0]), np.array([dv1]), np.array([1]))
-        shadow_r, _ = fly_impulses(model, ctx, t0, s0, ref, shadow_t, rtol, atol, False)
+        shadow_r, _ = fly_impulses(fl, Impulses(np.array([t0]), np.array([dv1]), np.array([1])), shadow_t, False)
         shadow_r = shadow_r[:3]
     info = {"extra_impulses": 0}
 
     def miss_to(k_target_t, target):
         m = t_all <= k_target_t if k_target_t < tf else np.ones(t_all.size, bool)
         cur = Impulses(t_all[m], dv[m], grp[m])
-        sf, Phis = fly_impulses(model, ctx, t0, s0, cur, k_target_t, rtol, atol)
+        sf, Phis = fly_impulses(fl, cur, k_target_t)
         return sf[:3] - target, Phis, np.nonzero(m)[0]
 
     k = 0
@@ -282,13 +330,15 @@ def shadowing(model, ctx, t0, s0, t2, dv1, dv2, tf, P, cap, spacing, rtol, atol,
     return False, Impulses(t_all, dv, grp), np.inf, info
 
 
-def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P, mass0_kg, thrust_max_n, arc_model,
-                    tol, rtol=1e-12, max_iter=30):
+def quasi_impulsive(fl: Flight, imp: Impulses, mass0_kg: float, thrust_max_n: float, arc_model: float, tol: float,
+                    max_iter: int = 30):
     """20-minute constant-thrust arcs at the impulse epochs; directions by the augmented-STM corrector.
 
-    arc_model: arc duration in model time units. Returns (ok, arcs dict, miss, iterations). Raises ValueError
-    when an impulse epoch is outside [t0, tf): its arc would have a negative duration.
+    ``fl``: the flight with the thrusting context (:mod:`neoflyby.dynamics.thrust`) as ``ctx``; arc_model: arc
+    duration in model time units. Returns (ok, arcs dict, miss, iterations). Raises ValueError when an impulse
+    epoch is outside [t0, tf): its arc would have a negative duration.
     """
+    ctx_thrust, t0, tf = fl.ctx, fl.t0, fl.tf
     order = np.argsort(imp.t)
     ts_ = imp.t[order]
     dvs = imp.dv[order]
@@ -312,7 +362,7 @@ def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P,
         ang[i] = dc.angles_of(dvs[i])
     miss = np.inf
     for it in range(max_iter):
-        F, J, mf, st = arcs_residual(cr3bp_model, ctx_thrust, t0, s0, ts_, mags, ang, tf, P, mass0_kg, arc_model, rtol)
+        F, J, mf, st = arcs_residual(fl, ts_, mags, ang, mass0_kg, arc_model)
         miss = float(np.linalg.norm(F))
         if st != 0 or not np.isfinite(miss) or mf <= 0:
             return False, {}, miss, it
@@ -336,9 +386,10 @@ def quasi_impulsive(cr3bp_model: bool, ctx_thrust, t0, s0, imp: Impulses, tf, P,
     return False, {}, miss, max_iter
 
 
-def arcs_residual(cr3bp_model, ctx_thrust, t0, s0, ts_, mags, ang, tf, P, mass0_kg, arc_model, rtol=1e-12):
+def arcs_residual(fl: Flight, ts_, mags, ang, mass0_kg: float, arc_model: float):
     """Final-position residual of the arc sequence and its Jacobian (3 x 3n): per arc d/d elevation,
-    d/d azimuth (rad) and d/d thrust magnitude (N)."""
+    d/d azimuth (rad) and d/d thrust magnitude (N); ``fl.ctx`` the thrusting context."""
+    cr3bp_model, ctx_thrust, t0, s0, tf, P, rtol = fl.cr3bp, fl.ctx, fl.t0, fl.s0, fl.tf, fl.P, fl.rtol
     n = ts_.size
     stm_id = models.CR3BP_THRUST_STM if cr3bp_model else models.NBODY_THRUST_STM
     atol = _atol(cr3bp_model, 110)

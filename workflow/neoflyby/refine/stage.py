@@ -17,6 +17,7 @@ impulsive artifacts (CR3BP: the departures artifact; ephemeris: ``dep_*``).
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -24,24 +25,26 @@ import pandas as pd
 from ..dynamics import models, thrust
 from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
-from ..flyby_problem import FlybyProblem
+from ..flyby_problem import DesignModel, Impulses
 from . import quasi_impulsive as qi
 from ..design_rows import KEY, finish_rows
 
 log = logging.getLogger("neoflyby")
 
 
-def _setup_rows(row, model, dep, eph_block, mu, L, pe, p):
+def _setup_rows(row, dm: DesignModel, dep, eph_block, p):
     """The refinement context of one impulsive row: its :class:`~neoflyby.flyby_problem.FlybyProblem` in model
     units (time origin, departure state, reference impulses, encounter target, scales) as the dict the
     duty-cycled correctors take."""
     d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
-    pr = FlybyProblem.from_row(row, model, pd.Series(d, index=d.index), eph_block, mu, L, pe["bodies"], pe["gr"])
+    pr = dm.problem(row, pd.Series(d, index=d.index), eph_block)
     ref = pr.reference()
     P, Va = pr.target(ref["t_enc"])
-    return dict(model=pr.dynamics, ctx=pr.ctx, t0=pr.t0, s0=pr.s0, dv1=ref["dv1"], dv2=ref["dv2"], t2=ref["t2"],
-                tf=ref["tf"], P=P, Va_model=Va, dv_unit=pr.dv_unit, time_unit_s=pr.T_s, L=pr.L, V_kms=pr.V_kms,
-                atol=pr.atol, ctx_thrust=pr.thrust_context(p["isp_s"]), cr3bp=pr.is_cr3bp)
+    flight = qi.Flight(pr.dynamics, pr.ctx, pr.t0, pr.s0, ref["tf"], P, 1e-12, pr.atol)
+    return dict(flight=flight, flight_thrust=replace(flight, ctx=pr.thrust_context(p["isp_s"])),
+                reference=Impulses(ref["dv1"], ref["t2"], ref["dv2"], ref["tf"]), t0=pr.t0, s0=pr.s0, tf=ref["tf"],
+                P=P, Va_model=Va, dv_unit=pr.dv_unit, time_unit_s=pr.T_s, L=pr.L, V_kms=pr.V_kms,
+                ctx_thrust=pr.thrust_context(p["isp_s"]), cr3bp=pr.is_cr3bp)
 
 
 def design_part(row: pd.Series) -> dict:
@@ -58,41 +61,36 @@ def feasible_with_context(rows: pd.DataFrame, eph: pd.DataFrame, departures: pd.
     return rows[rows["feasible"]], groups, departures.set_index(["lpoint", "departure_index"])
 
 
-def multi_impulse(imp: pd.DataFrame, model: str, departures: pd.DataFrame, eph: pd.DataFrame, mu: float, L: float,
-                  p: dict, pe: dict, memo: RowMemo | None = None) -> pd.DataFrame:
-    """Intermediate-model rows for the feasible impulsive rows of one model; ``memo`` serves rows whose
+def multi_impulse(imp: pd.DataFrame, dm: DesignModel, departures: pd.DataFrame, eph: pd.DataFrame, p: dict,
+                  memo: RowMemo | None = None) -> pd.DataFrame:
+    """Intermediate-model rows for the feasible impulsive rows of the model ``dm``; ``memo`` serves rows whose
     impulsive design, departure point and asteroid track it has seen (:func:`design_part`)."""
     feas, groups, dep = feasible_with_context(imp, eph, departures)
-    memo = memo or RowMemo(None, f"multi_impulse_{model}", {})
+    memo = memo or RowMemo(None, f"multi_impulse_{dm.name}", {})
     mrows = []
-    prog = Progress(log, len(feas), f"{model} refinements")
+    prog = Progress(log, len(feas), f"{dm.name} refinements")
     for _, r in feas.iterrows():
         block = groups[(r["designation"], r["ca_tdb_jd"])]
         d = dep.loc[(r["lpoint"], int(r["departure_index"]))]
         mrows.append(memo.get((design_part(r), pd.Series(d, index=d.index), block),
-                              lambda r=r, block=block: _multi_row(r, model, dep, block, mu, L, p, pe)))
+                              lambda r=r, block=block: _multi_row(r, dm, dep, block, p)))
         prog.update()
     return _refine_finish(mrows)
 
 
-def _multi_row(r, model, dep, block, mu, L, p, pe) -> dict:
+def _multi_row(r, dm: DesignModel, dep, block, p) -> dict:
     """The intermediate-model row of one impulsive row (both approaches, the cheaper converged one kept)."""
-    S = _setup_rows(r, model, dep, block, mu, L, pe, p)
-    cap = p["impulse_cap_ms"] * S["dv_unit"]
-    spacing = p["spacing_min"] * 60.0 / S["time_unit_s"]
-    tol = 0.1 / S["L"]
+    S = _setup_rows(r, dm, dep, block, p)
+    split = qi.Split(p["impulse_cap_ms"] * S["dv_unit"], p["spacing_min"] * 60.0 / S["time_unit_s"], 0.1 / S["L"],
+                     time_unit_s=S["time_unit_s"])
     base = {k: r[k] for k in KEY}
     base.update({"departure_tdb_jd": r["departure_tdb_jd"], "encounter_tdb_jd": r["encounter_tdb_jd"],
                  "tof_days": r["tof_days"], "dv_impulsive_ms": r["dv_total_ms"]})
-    args = (S["model"], S["ctx"], S["t0"], S["s0"], S["t2"], S["dv1"], S["dv2"], S["tf"], S["P"], cap, spacing,
-            1e-12, S["atol"], tol)
     cands = {}
     for name in ("b_min_energy", "a_shadowing"):
         try:
-            if name == "b_min_energy":
-                ok_, imps_, miss_, info_ = qi.intermediate(*args, time_unit_s=S["time_unit_s"])
-            else:
-                ok_, imps_, miss_, info_ = qi.shadowing(*args)
+            solve = qi.intermediate if name == "b_min_energy" else qi.shadowing
+            ok_, imps_, miss_, info_ = solve(S["flight"], S["reference"], split)
         except (RuntimeError, np.linalg.LinAlgError):
             ok_ = False
         if ok_:
@@ -104,7 +102,7 @@ def _multi_row(r, model, dep, block, mu, L, p, pe) -> dict:
     approach = min(cands, key=lambda n: cands[n][2])
     imps, info, _ = cands[approach]
     mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
-    sf, _ = qi.fly_impulses(S["model"], S["ctx"], S["t0"], S["s0"], imps, S["tf"], 1e-12, S["atol"], False)
+    sf, _ = qi.fly_impulses(S["flight"], imps, want_stm=False)
     miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
     t_rel_days = (imps.t - S["t0"]) * S["time_unit_s"] / 86400.0
     mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
@@ -119,16 +117,15 @@ def _multi_row(r, model, dep, block, mu, L, p, pe) -> dict:
     return mrow
 
 
-def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, departures: pd.DataFrame,
-                         eph: pd.DataFrame, mu: float, L: float, p: dict, pe: dict,
-                         memo: RowMemo | None = None) -> pd.DataFrame:
+def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, dm: DesignModel, departures: pd.DataFrame,
+                         eph: pd.DataFrame, p: dict, memo: RowMemo | None = None) -> pd.DataFrame:
     """Quasi-impulsive rows from the feasible intermediate-model rows (stored impulses); ``memo`` serves rows
     whose intermediate and impulsive designs, departure point and asteroid track it has seen."""
     feas, groups, dep = feasible_with_context(multi, eph, departures)
     ref = imp.set_index(KEY)
-    memo = memo or RowMemo(None, f"quasi_impulsive_{model}", {})
+    memo = memo or RowMemo(None, f"quasi_impulsive_{dm.name}", {})
     qrows = []
-    prog = Progress(log, len(feas), f"{model} quasi-impulsive")
+    prog = Progress(log, len(feas), f"{dm.name} quasi-impulsive")
     for _, m in feas.iterrows():
         r = ref.loc[tuple(m[k] for k in KEY)]
         r = pd.Series(r, index=r.index)
@@ -137,14 +134,14 @@ def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, model: str, dep
         block = groups[(m["designation"], m["ca_tdb_jd"])]
         d = dep.loc[(m["lpoint"], int(m["departure_index"]))]
         qrows.append(memo.get((design_part(m), design_part(r), pd.Series(d, index=d.index), block),
-                              lambda m=m, r=r, block=block: _quasi_row(m, r, model, dep, block, mu, L, p, pe)))
+                              lambda m=m, r=r, block=block: _quasi_row(m, r, dm, dep, block, p)))
         prog.update()
     return _refine_finish(qrows)
 
 
-def _quasi_row(m, r, model, dep, block, mu, L, p, pe) -> dict:
+def _quasi_row(m, r, dm: DesignModel, dep, block, p) -> dict:
     """The quasi-impulsive row of one intermediate-model row ``m`` (its impulsive row ``r``)."""
-    S = _setup_rows(r, model, dep, block, mu, L, pe, p)
+    S = _setup_rows(r, dm, dep, block, p)
     tol = 0.1 / S["L"]
     base = {k: m[k] for k in KEY}
     base.update({"departure_tdb_jd": m["departure_tdb_jd"], "encounter_tdb_jd": m["encounter_tdb_jd"],
@@ -153,8 +150,7 @@ def _quasi_row(m, r, model, dep, block, mu, L, p, pe) -> dict:
     dv_model = np.column_stack([np.asarray(m[f"imp_dv_{c}_ms"], dtype=float) for c in "xyz"]) * S["dv_unit"]
     imps = qi.Impulses(t_model, dv_model, np.asarray(m["imp_group"], dtype=int))
     mags = np.linalg.norm(dv_model, axis=1) / S["dv_unit"]
-    okq, arcs, missq, itq = qi.quasi_impulsive(S["cr3bp"], S["ctx_thrust"], S["t0"], S["s0"], imps, S["tf"], S["P"],
-                                               p["mass_kg"], p["thrust_max_mn"] * 1e-3,
+    okq, arcs, missq, itq = qi.quasi_impulsive(S["flight_thrust"], imps, p["mass_kg"], p["thrust_max_mn"] * 1e-3,
                                                p["arc_min"] * 60.0 / S["time_unit_s"], tol)
     if not okq:
         return {**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "

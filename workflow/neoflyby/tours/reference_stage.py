@@ -74,6 +74,7 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
              "screen (Lambert proxy > %.2f x T/m x duration)", len(cands), n_skipped, q["proxy_max_share"])
     best = None
     tried = []
+    engine = rt.Engine(q["thrust_1au_mn"] * 1e-3, q["isp_s"], q["mass_kg"])
     # the search stops at the first validated tour: the count is of candidates tried, the ETA that of trying all
     prog = Progress(log, len(cands), "reference-tour candidates tried (of at most)")
     for *_, k, days, proxy, E, io_s in prog.counted(cands):
@@ -85,8 +86,8 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
         t_ev = np.array([t0 - days, t0, *geo.flyby_tdb_jd])
         r_ev = [earth[:2], io_planar[:2], *[r[:2] for r in geo.r_km]]
         try:
-            res = rt.optimise(t_ev, r_ev, earth, io_planar, q["thrust_1au_mn"] * 1e-3, q["isp_s"], q["mass_kg"],
-                              q["interval_days"], q["ipopt_max_iter"], q["ipopt_tol"])
+            tour = rt.Tour(t_ev, r_ev, io_planar)
+            res = rt.optimise(tour, earth, engine, q["interval_days"], q["ipopt_max_iter"], q["ipopt_tol"])
         except RuntimeError as exc:
             log.warning("sequence %d, transfer of %.0f days: %s", k, days, exc)
             tried.append({"rank": int(k), "transfer_days": days, "status": str(exc)})
@@ -100,8 +101,7 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
                  "lambert_proxy_kms": float(proxy), "collocation_max_miss_km": float(res.misses_cum_km.max())}
         if converged:
             try:
-                closed, cl = rt.closed(res, t_ev, r_ev, io_planar, q["thrust_1au_mn"] * 1e-3, q["isp_s"],
-                                       q["mass_kg"], q["close_km"])
+                closed, cl = rt.closed(res, tour, engine, q["close_km"])
             except RuntimeError as exc:
                 log.warning("sequence %d, transfer of %.0f days: closure failed: %s", k, days, exc)
                 tried.append(entry | {"status": f"closure failed: {exc}"})

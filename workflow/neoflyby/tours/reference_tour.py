@@ -63,6 +63,27 @@ from .search import cheapest, lambert_options
 G0 = 9.80665
 
 
+@dataclass(frozen=True)
+class Tour:
+    """The events a tour's transfer passes: epochs [t_L, t0, t_flyby...] (TDB JD), their planar positions (n, 2)
+    km (the Earth at t_L, the initial orbit at t0, the asteroids), the initial orbit's planar state (4,) at t0
+    (km, km/s)."""
+
+    t_jd: np.ndarray
+    r_km: list
+    io_state: np.ndarray
+
+
+@dataclass(frozen=True)
+class Engine:
+    """The spacecraft's electric propulsion: thrust at 1 au ``thrust_1au_n`` (N; T_max(r) = T_1au (1 au / r)^2),
+    ``isp_s`` (s), the initial mass ``mass_kg`` (kg)."""
+
+    thrust_1au_n: float
+    isp_s: float
+    mass_kg: float
+
+
 @dataclass
 class Closure:
     u: np.ndarray             # (n, 2) corrected controls at the nodes
@@ -144,9 +165,12 @@ def intervals(events_t_jd, interval_days: float, n_min: int = 4) -> tuple:
     return tuple(max(n_min, int(np.ceil(d / interval_days))) for d in np.diff(np.asarray(events_t_jd)))
 
 
-def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: float, isp_s: float, mass_kg: float,
-             interval_days: float, max_iter: int, tol: float) -> Result:
-    """events: [t_L, t0, t_flyby...] (TDB JD) and planar positions (n, 2) km; earth/io states planar (4,)."""
+def optimise(tour: Tour, earth_state, engine: Engine, interval_days: float, max_iter: int, tol: float) -> Result:
+    """The low-thrust transfer through the events of ``tour`` (:class:`Tour`) with ``engine``; the Earth's planar
+    state (4,) at t_L; about one collocation interval per ``interval_days``; IPOPT's iteration limit and
+    tolerance."""
+    events_t_jd, events_r_km, io_state = tour.t_jd, tour.r_km, tour.io_state
+    thrust_1au_n, isp_s, mass_kg = engine.thrust_1au_n, engine.isp_s, engine.mass_kg
     n_phase = len(events_t_jd) - 1
     n_ints = intervals(events_t_jd, interval_days)
     S, nc, n_dyn, n_ctrl = _solver(n_ints, max_iter, tol)
@@ -204,38 +228,37 @@ def optimise(events_t_jd, events_r_km, earth_state, io_state, thrust_1au_n: floa
     phase = np.concatenate([np.repeat(np.arange(n_phase), n_ints), [n_phase - 1]])
     state = np.column_stack([Xn[:, :2] * L, Xn[:, 2:4] * V, Xn[:, 4] * mass_kg])
     mf = state[-1, 4]
-    misses = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts, state)
-    cum = validate(t_nodes, state[0], Uc, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state)
+    misses = validate(t_nodes, state[0], Uc, engine, tour, starts, state)
+    cum = validate(t_nodes, state[0], Uc, engine, tour)
     return Result(t_nodes, state, Uc, G, phase, st["return_status"], int(st["iter_count"]),
                   float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), float(mass_kg - mf), misses, cum, starts)
 
 
-def closed(res: "Result", events_t_jd, events_r_km, io_state, thrust_1au_n, isp_s, mass_kg,
-           close_km: float = 0.01) -> tuple["Result", Closure]:
+def closed(res: "Result", tour: Tour, engine: Engine, close_km: float = 0.01) -> tuple["Result", Closure]:
     """The optimised tour with its controls closed on the flown trajectory (:func:`close_controls`): node
     states, controls, throttle, dV and propellant of the closed flight; ``misses_km`` and ``misses_cum_km``
     both the closed flight's (it is one flight from the Earth)."""
     from dataclasses import replace
 
-    cl = close_controls(res.t_jd, res.u, res.state[0], events_t_jd, events_r_km, io_state, res.starts,
-                        thrust_1au_n, isp_s, close_km)
+    cl = close_controls(res, tour, engine, close_km)
     mf = cl.state[-1, 4]
+    isp_s, mass_kg = engine.isp_s, engine.mass_kg
     return replace(res, state=cl.state, u=cl.u, throttle=np.hypot(cl.u[:, 0], cl.u[:, 1]),
                    dv_kms=float(isp_s * G0 * np.log(mass_kg / mf) / 1000.0), propellant_kg=float(mass_kg - mf),
                    misses_km=cl.misses_km, misses_cum_km=cl.misses_km), cl
 
 
-def validate(t_nodes_jd, x0, U, thrust_1au_n, isp_s, events_t_jd, events_r_km, io_state, starts=None,
-             node_states=None) -> np.ndarray:
+def validate(t_nodes_jd, x0, U, engine: Engine, tour: Tour, starts=None, node_states=None) -> np.ndarray:
     """Fly the linearly interpolated controls (scipy DOP853); position misses (km) at the phase ends.
 
     With ``starts`` (node index of each event) and ``node_states`` every phase starts again from the NLP's
     state at its first event (the per-leg discretisation error, what a re-targeting TCM sees); without, one
     flight from the Earth (errors of the early legs carried into the later ones).
     """
+    thrust_1au_n, isp_s = engine.thrust_1au_n, engine.isp_s
     ts_all = (t_nodes_jd - t_nodes_jd[0]) * DAY_S
-    t_ev = (np.asarray(events_t_jd) - t_nodes_jd[0]) * DAY_S
-    targets = [io_state[:2]] + [np.asarray(r) for r in events_r_km[2:]]
+    t_ev = (np.asarray(tour.t_jd) - t_nodes_jd[0]) * DAY_S
+    targets = [tour.io_state[:2]] + [np.asarray(r) for r in tour.r_km[2:]]
     out = np.empty(len(targets))
     y = np.asarray(x0, dtype=float)
     for k in range(len(targets)):
@@ -277,11 +300,16 @@ def _fly(ts_all, U, y0, t0_s, t1_s, thrust_1au_n, isp_s):
     return cuts[1:], out
 
 
-def close_controls(t_nodes_jd, U, x0, events_t_jd, events_r_km, io_state, starts, thrust_1au_n, isp_s,
-                   close_km: float = 0.01, max_iter: int = 10, n_basis: int = 4) -> Closure:
-    """Correct the controls so the flown trajectory passes every event within ``close_km`` (see the module
-    docstring). Times TDB JD, planar ecliptic km, km/s, kg; U as fractions of T_max(r)."""
+def close_controls(res: "Result", tour: Tour, engine: Engine, close_km: float = 0.01, max_iter: int = 10,
+                   n_basis: int = 4) -> Closure:
+    """Correct the controls of the optimised ``res`` so the flown trajectory passes every event of ``tour``
+    within ``close_km`` (see the module docstring). Times TDB JD, planar ecliptic km, km/s, kg; U as fractions
+    of T_max(r)."""
     from numpy.polynomial import legendre
+
+    t_nodes_jd, U, x0, starts = res.t_jd, res.u, res.state[0], res.starts
+    events_t_jd, events_r_km, io_state = tour.t_jd, tour.r_km, tour.io_state
+    thrust_1au_n, isp_s = engine.thrust_1au_n, engine.isp_s
 
     ts_all = (np.asarray(t_nodes_jd) - t_nodes_jd[0]) * DAY_S
     U = np.array(U, dtype=float)

@@ -49,6 +49,13 @@ class Settings:
     beam_width: int = 100
     tour_max_days: float = 1095.0
 
+    @classmethod
+    def of(cls, q: dict) -> "Settings":
+        """From the ``tours.sequences`` settings (dV km/s, flyby speed km/s, leg and tour days)."""
+        return cls(dv_max_kms=q["dv_max_kms"], vflyby_max_kms=q["vflyby_max_kms"], leg_min_days=q["leg_min_days"],
+                   leg_max_days=q["leg_max_days"], first_leg_days=q["first_leg_days"], max_revs=q["max_revs"],
+                   beam_width=q["beam_width"], tour_max_days=q["tour_max_days"])
+
 
 @dataclass
 class Leg:

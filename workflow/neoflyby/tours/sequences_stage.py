@@ -7,6 +7,8 @@ catalogue); the output is one row per distinct sequence kept. See
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
@@ -32,18 +34,36 @@ def validate_legs(legs_r1, legs_v1, legs_r2, legs_t1_jd, legs_t2_jd, ctx) -> np.
     return err
 
 
-def run(io_row, cat: pd.DataFrame, pair_desig: list[str], start_dates_jd: np.ndarray, m0_deg: np.ndarray,
-        st: search.Settings, phasing_max_au: float, diameter_min_m: float, large_min_m: float,
-        n_large_min: int, keep_per_n: int, progress=None):
-    """Sequences of one initial orbit ``io_row`` over the start dates ``start_dates_jd`` (TDB JD) and IO
-    phases ``m0_deg`` (mean anomaly at the start, deg), among the asteroids ``pair_desig`` of ``cat`` larger
-    than ``diameter_min_m`` (m) with a node within ``phasing_max_au`` (au) of the IO's radius range.
+@dataclass(frozen=True)
+class Members:
+    """Which asteroids a sequence takes and how many are kept (03 sections 3.2-3.3): nodes within
+    ``phasing_max_au`` (au) of the IO's radius range, diameters above ``diameter_min_m`` (m), at least
+    ``n_large_min`` members above ``large_min_m`` (m), the best ``keep_per_n`` per start date and length."""
 
-    Returns ``(sequences, stats, events)``: one row per distinct member sequence (its cheapest IO phase),
-    at least ``n_large_min`` members above ``large_min_m`` (m), the best ``keep_per_n`` per start date and
-    length (dV km/s, flyby speeds km/s, epochs TDB JD; ``_legs`` keeps the legs for
+    phasing_max_au: float
+    diameter_min_m: float
+    large_min_m: float
+    n_large_min: int
+    keep_per_n: int
+
+    @classmethod
+    def of(cls, q: dict) -> "Members":
+        """From the ``tours.sequences`` settings."""
+        return cls(q["phasing_max_au"], q["diameter_min_m"], q["large_min_m"], q["n_large_min"], q["keep_per_n"])
+
+
+def run(io_row, cat: pd.DataFrame, pair_desig: list[str], start_dates_jd: np.ndarray, m0_deg: np.ndarray,
+        st: search.Settings, members: Members, progress=None):
+    """Sequences of one initial orbit ``io_row`` over the start dates ``start_dates_jd`` (TDB JD) and IO
+    phases ``m0_deg`` (mean anomaly at the start, deg), among the asteroids ``pair_desig`` of ``cat`` that
+    ``members`` admits (:class:`Members`).
+
+    Returns ``(sequences, stats, events)``: one row per distinct member sequence (its cheapest IO phase), the
+    best per start date and length (dV km/s, flyby speeds km/s, epochs TDB JD; ``_legs`` keeps the legs for
     :func:`leg_geometry`); counts (asteroids, node events, search roots, Lambert solves); the node events.
     ``progress`` is called once per start date."""
+    phasing_max_au, diameter_min_m, large_min_m = members.phasing_max_au, members.diameter_min_m, members.large_min_m
+    n_large_min, keep_per_n = members.n_large_min, members.keep_per_n
     sub = cat[cat["designation"].isin(set(pair_desig))]
     sub = sub[sub["diameter_m"] > diameter_min_m].reset_index(drop=True)
     el = sub[["a_au", "e", "i_deg", "node_deg", "peri_deg", "M_deg"]].to_numpy()
