@@ -83,6 +83,6 @@ def test_targeting_recovers_a_known_single_impulse_flyby(u):
     vel = np.array([0.3, -1.0, 0.2]) / np.linalg.norm([0.3, -1.0, 0.2]) * (5.0 / u.V) * (86400 / u.T_s)
     X = hit[None, :] + (t - t_enc)[:, None] * vel[None, :]
     tr = I.Track(t, X, np.repeat(vel[None, :], len(t), axis=0))
-    r = I.solve_candidate(s0, tr, u, I.fibonacci_sphere(200), [5, 10, 20, 30, 40], 150.0, 100.0, 12, 1.0)
+    r = I.solve_candidate(s0, tr, u, I.Search(I.fibonacci_sphere(200), [5, 10, 20, 30, 40], 150.0, 100.0, 12, 1.0))
     assert r["feasible"] and r["miss_km"] < 1.0
     assert r["dv_ms"] <= 20.0 + 1e-6, r

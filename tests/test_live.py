@@ -253,14 +253,14 @@ def test_a_neocc_covariance_reaches_the_encounter_row_naming_its_solution(tmp_pa
     The linear map is checked against two propagated neighbours of the nominal state (1-sigma offsets)."""
     from neoflyby import timescales as ts
     from neoflyby.dynamics.nbody import propagate_state
-    from neoflyby.ingest.rulectx import model_context
+    from neoflyby.ingest.rulectx import Services, model_context
 
     ctx = model_context({"bodies": ["mercury", "venus", "earth", "moon", "mars", "jupiter", "saturn", "uranus",
                                     "neptune"], "gr": True})
     ca = 2462240.4071873766
     text = (FIX / "oef" / "neocc" / "99942.ke1").read_text()
     targets = pd.DataFrame({"designation": ["(99942) Apophis"], "ca_tdb_jd": [ca]})
-    cov, ident = live.service_covariances("neocc", targets, ctx, tmp_path, session=Replay(text))
+    cov, ident = live.service_covariances("neocc", targets, ctx, Services("live", tmp_path, 60.0, 2), session=Replay(text))
     r = cov.iloc[0]
     assert r["source"] == "neocc" and r["solution_id"].startswith("99942.ke1")
     assert r["solution_epoch_tdb_jd"] == pytest.approx(2461000.5, abs=1e-6) and ident["queries"] == 1

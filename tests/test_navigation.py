@@ -225,19 +225,19 @@ def test_ground_campaign_searches_back_to_the_last_catalogued_observation(catalo
     t_dep = float(ts.jd_to_et(2460260.0))                       # 2023-11-11 TDB
     P = np.diag([1e10, 1e10, 1e10, 1e-4, 1e-4, 1e-4])          # km^2, km^2/s^2: 1e5 km, 10 m/s (1 sigma)
     p = {"search_days": 400, "v_max": 22, "min_elongation_deg": 50, "n_obs": 10, "sigma_3sigma_arcsec": 0.388}
-    short = ground.campaign(ctx, s0, et0, t_dep, P, row["H"], row["G"], row["arc_days"], last, p)
-    long = ground.campaign(ctx, s0, et0, t_dep, P, row["H"], row["G"], row["arc_days"], last, p | {"search_days": 4400},
+    known = ground.Known(row["H"], row["G"], row["arc_days"], last)
+    short = ground.campaign(ctx, s0, et0, t_dep, P, known, p)
+    long = ground.campaign(ctx, s0, et0, t_dep, P, known, p | {"search_days": 4400},
                            not_before_tdb_jd=float(row["epoch_tdb_jd"]))
     assert not short["observable"]
     assert long["observable"] and long["n_campaign_obs"] >= 1
     assert long["window_start_tdb_jd"] > max(last, float(row["epoch_tdb_jd"]))
     assert long["sigma3_after_km"] < 0.95 * long["sigma3_before_km"]
-    early = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(last)), P, row["H"], row["G"], row["arc_days"], last,
-                            p | {"search_days": 4400})
+    early = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(last)), P, known, p | {"search_days": 4400})
     assert not early["observable"] and early["sigma3_after_km"] == early["sigma3_before_km"]
     # nothing before the catalogue's date either: a campaign that must end before it has no night at all
-    past = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(2459300.0)), P, row["H"], row["G"], row["arc_days"],
-                           last, p | {"search_days": 4400}, not_before_tdb_jd=2459400.0)
+    past = ground.campaign(ctx, s0, et0, float(ts.jd_to_et(2459300.0)), P, known, p | {"search_days": 4400},
+                           not_before_tdb_jd=2459400.0)
     assert not past["observable"]
 
 

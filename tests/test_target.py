@@ -113,7 +113,7 @@ def test_an_answer_without_covariance_falls_back_to_the_modelled_one(tmp_path):
     """covariances.fallback_modelled: the service's covariance where the answer has one, the modelled one
     (from the answer's count, arc and RMS) where it has none, and an error without the fallback."""
     from neoflyby.ingest import live, stage
-    from neoflyby.ingest.rulectx import model_context
+    from neoflyby.ingest.rulectx import Services, model_context
 
     d = json.loads(YR4.read_text())
     d["orbit"].pop("covariance")
@@ -123,13 +123,13 @@ def test_an_answer_without_covariance_falls_back_to_the_modelled_one(tmp_path):
     tg = pd.DataFrame({"designation": ["2024 YR4"], "ca_tdb_jd": [2462123.0]})
     ctx = model_context({"bodies": ["earth", "moon", "jupiter"], "gr": False})
     with pytest.raises(sbdb.NoCovarianceError):
-        live.service_covariances("sbdb", tg, ctx, tmp_path, answer_files=[str(f)])
+        live.service_covariances("sbdb", tg, ctx, Services("live", tmp_path, 60.0, 2, (str(f),)))
     cov, ident = live.service_covariances(
-        "sbdb", tg, ctx, tmp_path, answer_files=[str(f)],
+        "sbdb", tg, ctx, Services("live", tmp_path, 60.0, 2, (str(f),)),
         fallback=lambda rows: stage.covariances(rows, cat, ctx, 30, 60.0, 0.5, 0.1, 1.0))
     assert ident["fallback_modelled"] == ["2024 YR4"] and cov["source"].iloc[0].startswith("modelled")
     assert cov["sigma3_pos_km"].iloc[0] > 0
-    with_cov, _ = live.service_covariances("sbdb", tg, ctx, tmp_path, answer_files=[str(YR4)])
+    with_cov, _ = live.service_covariances("sbdb", tg, ctx, Services("live", tmp_path, 60.0, 2, (str(YR4),)))
     assert with_cov["source"].iloc[0] == "sbdb" and with_cov["solution_id"].iloc[0] == "JPL 78"
 
 

@@ -49,8 +49,8 @@ def test_mass_flow_and_rocket_equation_over_a_duty_cycle_arc():
     s = helio_ecl_state(3, t0)
     s[:3] += np.array([1.5e6, 0.0, 0.0])
     T = np.array([5e-3, 0.0, 0.0])
-    s1, m1 = thrust.arc(False, False, ctx, t0, s, 4.0, T, t0 + 1200.0)
-    s0, m0 = thrust.arc(False, False, ctx, t0, s, 4.0, np.zeros(3), t0 + 1200.0)
+    s1, m1 = thrust.arc(False, ctx, t0, s, 4.0, T, t0 + 1200.0)
+    s0, m0 = thrust.arc(False, ctx, t0, s, 4.0, np.zeros(3), t0 + 1200.0)
     assert abs(m1 - (4.0 - 5e-3 * 1200.0 / (70.0 * thrust.G0))) < 1e-12
     assert m0 == 4.0
     dv_ms = np.linalg.norm(s1[3:] - s0[3:]) * 1e3

@@ -55,8 +55,8 @@ def test_annulus_bound_is_a_lower_bound_and_census_is_exact():
     el_rad = np.ascontiguousarray(np.column_stack([el[:, :2], np.deg2rad(el[:, 2:])]))
     pairs = np.unique(np.column_stack([rp, ra]), axis=0)
     lb = iog.annulus_lower_bound(el_rad, np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1]), 4096)
-    D_full, n_full = iog.census(rp, ra, w, a, e, el, 0.05, 96, use_bound=False)
-    D_b, n_b = iog.census(rp, ra, w, a, e, el, 0.05, 96, use_bound=True)
+    D_full, n_full = iog.census(iog.IOGrid(rp, ra, w, a, e), el, 0.05, 96, use_bound=False)
+    D_b, n_b = iog.census(iog.IOGrid(rp, ra, w, a, e), el, 0.05, 96, use_bound=True)
     assert n_b < n_full
     # the bound never exceeds the MOID of any IO of its (rp, ra) pair
     for k, (p_rp, p_ra) in enumerate(pairs):
@@ -78,13 +78,13 @@ def test_orbit_bound_is_a_lower_bound_and_keeps_every_pair_below(threshold):
     m = rp.size
     el_io = np.ascontiguousarray(np.column_stack([a, e, np.zeros(m), np.zeros(m), np.deg2rad(w)]))
     el_rad = np.ascontiguousarray(np.column_stack([el[:, :2], np.deg2rad(el[:, 2:])]))
-    D_full, _ = iog.census(rp, ra, w, a, e, el, threshold, 96, use_bound=False)
+    D_full, _ = iog.census(iog.IOGrid(rp, ra, w, a, e), el, threshold, 96, use_bound=False)
     lb = iog.orbit_lower_bound(el_io, el_rad, np.ones((m, len(el)), dtype=np.bool_), threshold, 4096)
     above = lb > threshold
     assert above.sum() > 0.3 * above.size             # it excludes most pairs ...
     assert np.all(lb[above] <= D_full[above] + 1e-12)  # ... each with a true lower bound of its MOID
     assert not np.any(above & (D_full < threshold))    # and never a pair below the threshold
-    D_b, n_b = iog.census(rp, ra, w, a, e, el, threshold, 96, use_bound=True)
+    D_b, n_b = iog.census(iog.IOGrid(rp, ra, w, a, e), el, threshold, 96, use_bound=True)
     assert n_b < (~above).sum() + 1
     assert np.array_equal(np.nan_to_num(D_b, nan=1.0) < threshold, D_full < threshold)
     assert np.array_equal(D_b[~np.isnan(D_b)], D_full[~np.isnan(D_b)])

@@ -191,11 +191,11 @@ def test_refined_trajectories_respect_duty_cycle_bounds_and_reach_the_asteroid(r
             m, t = rc["mass_kg"], t0
             for ta, da, Tx, Ty, Tz in zip(r.arc_t_days, r.arc_dur_min, r.arc_T_x_mN, r.arc_T_y_mN, r.arc_T_z_mN):
                 ta = t0 + ta * 86400.0 / scale
-                s, m = thrust.arc(False, cr3, ctx, t, s, m, np.zeros(3), ta)
-                s, m = thrust.arc(False, cr3, ctx, ta, s, m, np.array([Tx, Ty, Tz]) * 1e-3, ta + da * 60.0 / scale)
+                s, m = thrust.arc(cr3, ctx, t, s, m, np.zeros(3), ta)
+                s, m = thrust.arc(cr3, ctx, ta, s, m, np.array([Tx, Ty, Tz]) * 1e-3, ta + da * 60.0 / scale)
                 t = ta + da * 60.0 / scale
             tf = t0 + r.tof_days * 86400.0 / scale
-            s, m = thrust.arc(False, cr3, ctx, t, s, m, np.zeros(3), tf)
+            s, m = thrust.arc(cr3, ctx, t, s, m, np.zeros(3), tf)
             e = eph[(eph.designation == r.designation) & (eph.ca_tdb_jd == r.ca_tdb_jd)]
             if cr3:
                 tt, X, V = synodic_track(e)

@@ -37,12 +37,12 @@ def main():
     cat = read_parquet(a.results / "tours" / "catalog.parquet")
     el = cat[["a_au", "e", "i_deg", "node_deg", "peri_deg"]].to_numpy()[:: a.stride]
     rp, ra, w, aa, e = iog.grid(g["r_min_au"], g["r_max_au"], g["r_step_au"], g["argp_step_deg"])
-    iog.census(rp[:5], ra[:5], w[:5], aa[:5], e[:5], el[:20], g["moid_max_au"], g["moid_grid"])  # compile
+    iog.census(iog.IOGrid(rp[:5], ra[:5], w[:5], aa[:5], e[:5]), el[:20], g["moid_max_au"], g["moid_grid"])  # compile
     print(f"{len(rp)} initial orbits x {len(el)} asteroids (stride {a.stride}), {numba.get_num_threads()} threads")
     counts = {}
     for name, orbit in (("annulus bound", False), ("annulus + per-orbit bound", True)):
         t0 = time.perf_counter()
-        D, n = iog.census(rp, ra, w, aa, e, el, g["moid_max_au"], g["moid_grid"], orbit_bound=orbit)
+        D, n = iog.census(iog.IOGrid(rp, ra, w, aa, e), el, g["moid_max_au"], g["moid_grid"], orbit_bound=orbit)
         dt = time.perf_counter() - t0
         below = np.nan_to_num(D, nan=np.inf) < g["moid_max_au"]
         counts[name] = below.sum(axis=1)

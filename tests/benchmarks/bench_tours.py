@@ -51,10 +51,10 @@ def main():
     # 1. MOID census
     rp, ra, w, aa, e = iog.grid(0.8, 1.2, 0.05, 5.0)
     el = cat[["a_au", "e", "i_deg", "node_deg", "peri_deg"]].to_numpy()
-    iog.census(rp[:5], ra[:5], w[:5], aa[:5], e[:5], el[:20], 0.01, 96)      # compile
+    iog.census(iog.IOGrid(rp[:5], ra[:5], w[:5], aa[:5], e[:5]), el[:20], 0.01, 96)      # compile
     sub = el[np.linspace(0, len(el) - 1, a.asteroids).astype(int)]
     t0 = time.perf_counter()
-    D, n_comp = iog.census(rp, ra, w, aa, e, sub, 0.01, 96)
+    D, n_comp = iog.census(iog.IOGrid(rp, ra, w, aa, e), sub, 0.01, 96)
     dt = time.perf_counter() - t0
     pairs = D.size
     print(f"MOID census, bound on : {pairs} pairs ({n_comp} computed) in {dt:.1f} s = {pairs / dt:,.0f} pairs/s; "
@@ -62,7 +62,7 @@ def main():
           f"3,000 x 20,000: {dt * 3000 * 20000 / pairs / 60:.1f} min")
     m = max(200, a.asteroids // 5)
     t0 = time.perf_counter()
-    D2, _ = iog.census(rp, ra, w, aa, e, sub[:m], 0.01, 96, use_bound=False)
+    D2, _ = iog.census(iog.IOGrid(rp, ra, w, aa, e), sub[:m], 0.01, 96, use_bound=False)
     dt2 = time.perf_counter() - t0
     print(f"MOID census, bound off: {D2.size} pairs in {dt2:.1f} s = {D2.size / dt2:,.0f} pairs/s "
           f"({dt2 / D2.size * 1e6 * numba.get_num_threads():.1f} us per pair per thread)")
@@ -77,7 +77,7 @@ def main():
 
     # 2. tree search on the study's IO 4
     row = type("IO", (), dict(rp_au=1.0, ra_au=1.1, argp_deg=95.0, a_au=1.05, e=0.1 / 2.1))()
-    D4, _ = iog.census(np.array([1.0]), np.array([1.1]), np.array([95.0]), np.array([1.05]), np.array([0.1 / 2.1]),
+    D4, _ = iog.census(iog.IOGrid(np.array([1.0]), np.array([1.1]), np.array([95.0]), np.array([1.05]), np.array([0.1 / 2.1])),
                        el, 0.01, 96)
     des = cat.designation[np.nan_to_num(D4[0], nan=1.0) < 0.01].tolist()
     start = float(ts.utc_to_tdb_jd("2023-01-01"))

@@ -1138,7 +1138,7 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     cnt = Counter()
     cnt.phase("suboptimal")
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-    sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"],
+    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
                               max(1, p["ga_gen"] * a.budget), row_seed(a.seed, r), allow_linear=p["linear_direction"])
     cnt.calls += info["evaluations_fixed"] + info["evaluations_linear"]
     day_s = ref["time_unit_s"] / 86400.0

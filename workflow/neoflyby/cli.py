@@ -652,12 +652,13 @@ def _cmd_target(a) -> int:
 
     from .config import ConfigError
     from .report.browse import slug
-    from .target import TargetError, run
+    from .target import Request, TargetError, run
 
     results = Path(a.results) if a.results else Path("targets") / slug("-".join(a.designations))
+    req = Request(tuple(a.designations), tuple(a.sbdb_file), tuple(a.window) if a.window else None, tuple(a.lpoints),
+                  tuple(a.overlay))
     try:
-        return run(list(a.designations), list(a.sbdb_file), tuple(a.window) if a.window else None, list(a.lpoints),
-                   results, a.cores, list(a.overlay), ["neoflyby", *sys.argv[1:]] if sys.argv else ["neoflyby"])
+        return run(req, results, a.cores, ["neoflyby", *sys.argv[1:]] if sys.argv else ["neoflyby"])
     except (TargetError, ConfigError) as exc:
         print(f"neoflyby target: {exc}", file=sys.stderr)
         return 2

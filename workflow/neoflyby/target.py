@@ -39,6 +39,7 @@ import math
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -288,11 +289,27 @@ def describe_objects(results: Path) -> list[str]:
     return out
 
 
-def run(designations: list[str], answer_files: list[str], window: tuple[str, str] | None, lpoints: list[str],
-        results: Path, cores: int, overlays: list[str], argv: list[str], out=sys.stdout) -> int:
-    """The whole target run; returns the exit code (0 options found, 3 no approach / candidate / design)."""
+@dataclass(frozen=True)
+class Request:
+    """What ``neoflyby target`` was asked for: the objects' designations, their recorded JPL SBDB answers
+    (files; empty: the service), the window (UTC date strings; None: :func:`default_window`), the L-points and
+    the configuration overlays (files)."""
+
+    designations: tuple
+    answer_files: tuple = ()
+    window: tuple | None = None
+    lpoints: tuple = ("L1", "L2")
+    overlays: tuple = ()
+
+
+def run(req: Request, results: Path, cores: int, argv: list[str], out=sys.stdout) -> int:
+    """The whole target run of ``req`` (:class:`Request`) in the folder ``results`` on ``cores`` cores (``argv``:
+    the command, for the provenance); returns the exit code (0 options found, 3 no approach / candidate /
+    design)."""
     from .config import load_config
 
+    designations, answer_files, lpoints, overlays = req.designations, req.answer_files, req.lpoints, req.overlays
+    window = req.window
     t0 = time.perf_counter()
     results = Path(results).resolve()
     window = window or default_window()

@@ -23,12 +23,23 @@ parameters or bounds).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 _SOLVERS: dict = {}
 
 
-def hermite_simpson_solver(key: tuple, name: str, n_state: int, n_ctrl: int, n_int: int, n_param: int, rhs,
-                           interval, max_iter: int, tol: float, extra_opts: dict | None = None):
-    """The cached IPOPT solver of the transcription, and its sizes.
+class Sizes(NamedTuple):
+    """The NLP's sizes: state and control dimensions, collocation intervals, parameter-vector entries."""
+
+    n_state: int
+    n_ctrl: int
+    n_int: int
+    n_param: int
+
+
+def hermite_simpson_solver(key: tuple, name: str, sizes: Sizes, rhs, interval, max_iter: int, tol: float,
+                           extra_opts: dict | None = None):
+    """The cached IPOPT solver of the transcription of ``sizes`` (:class:`Sizes`), and its sizes.
 
     ``rhs(x, u, g, j, p)``: state derivative at collocation point j (CasADi expressions; ``p`` the parameter
     vector of ``n_param`` entries); ``interval(k, p)``: the length of interval k. Returns ``(solver, nc,
@@ -38,6 +49,7 @@ def hermite_simpson_solver(key: tuple, name: str, n_state: int, n_ctrl: int, n_i
     full = (name, key, max_iter, tol)
     if full in _SOLVERS:
         return _SOLVERS[full]
+    n_state, n_ctrl, n_int, n_param = sizes
     import casadi as ca
 
     nc = 2 * n_int + 1

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -146,10 +147,11 @@ def propagate_to(mu: float, s0: np.ndarray, dv: np.ndarray, tau: np.ndarray, rto
     return r.y[:, -1].reshape(-1, 6)
 
 
-def coarse(mu: float, s0: np.ndarray, track: Track, u: Units, dirs: np.ndarray, mags_ms, tof_max_d: float,
+def coarse(s0: np.ndarray, track: Track, u: Units, dirs: np.ndarray, mags_ms, tof_max_d: float,
            step_d: float = 0.5, rtol: float = 1e-9) -> pd.DataFrame:
     """The grid of departure impulses flown ``tof_max_d`` days: per trajectory the closest approach to the
     track (non-dimensional distance) with its flight time (days) and track epoch (TDB JD)."""
+    mu = u.mu
     dv = np.concatenate([d * (m * 1e-3 / u.V) for m in mags_ms for d in [dirs]], axis=0)
     y0 = np.repeat(s0[None, :], len(dv), axis=0)
     y0[:, 3:] += dv
@@ -184,10 +186,32 @@ def _constraint(mu: float, s0: np.ndarray, track: Track, x: np.ndarray, rtol: fl
     return c, J
 
 
-def local_solve(mu: float, s0: np.ndarray, track: Track, u: Units, starts: pd.DataFrame, tof_max_d: float,
-                iters: int = 60, newton: int = 6, rtol: float = 1e-11, fd: float = 1e-7):
+class Sqp(NamedTuple):
+    """The local solver's effort: SQP iterations, Newton steps of the feasibility restoration, the propagation's
+    rtol and the finite-difference step of the constraint Jacobian (non-dimensional)."""
+
+    iters: int = 60
+    newton: int = 6
+    rtol: float = 1e-11
+    fd: float = 1e-7
+
+
+class Search(NamedTuple):
+    """One candidate's independent search: the coarse grid's unit directions (n, 3) and impulse magnitudes (m/s),
+    the TOF limit (days), the dV ceiling (m/s), the local starts per candidate and the feasibility miss (km)."""
+
+    dirs: np.ndarray
+    mags_ms: list
+    tof_max_d: float
+    ceiling_ms: float
+    n_starts: int
+    miss_max_km: float
+
+
+def local_solve(s0: np.ndarray, track: Track, u: Units, starts: pd.DataFrame, tof_max_d: float, sqp: Sqp = Sqp()):
     """The SQP of the module docstring from every start at once. Returns a DataFrame of the final iterates
     (dv nd, tau days, t_enc JD, miss km, |dv| m/s)."""
+    mu, (iters, newton, rtol, fd) = u.mu, sqp
     x = np.column_stack([starts[["dvx", "dvy", "dvz"]].to_numpy(), starts["tau_d"].to_numpy() / u.T_d,
                          starts["t_enc_jd"].to_numpy()])
     n = len(x)
@@ -237,14 +261,14 @@ def local_solve(mu: float, s0: np.ndarray, track: Track, u: Units, starts: pd.Da
                          "dv1_syn_z_ms": dv[:, 2] * u.V * 1e3})
 
 
-def solve_candidate(s0: np.ndarray, track: Track, u: Units, dirs: np.ndarray, mags_ms, tof_max_d: float,
-                    ceiling_ms: float, n_starts: int, miss_max_km: float) -> dict:
+def solve_candidate(s0: np.ndarray, track: Track, u: Units, search: Search) -> dict:
     """The cheapest feasible single-impulse flyby of one candidate (or the closest miss when none)."""
-    g = coarse(u.mu, s0, track, u, dirs, mags_ms, tof_max_d)
+    tof_max_d, ceiling_ms, n_starts, miss_max_km = search.tof_max_d, search.ceiling_ms, search.n_starts, search.miss_max_km
+    g = coarse(s0, track, u, search.dirs, search.mags_ms, tof_max_d)
     # starts: the closest approaches overall and the closest per impulse magnitude (diversity)
     best = pd.concat([g.nsmallest(n_starts, "dist_nd"),
                       g.loc[g.groupby(g["dv_ms"].round(3))["dist_nd"].idxmin()]]).drop_duplicates()
-    sol = local_solve(u.mu, s0, track, u, best, tof_max_d)
+    sol = local_solve(s0, track, u, best, tof_max_d)
     ok = sol[(sol["miss_km"] < miss_max_km) & (sol["dv_ms"] <= ceiling_ms) & (sol["tof_days"] <= tof_max_d + 1e-9)]
     out = {"coarse_min_dist_km": float(g["dist_nd"].min() * u.L), "n_starts": len(best),
            "n_converged": int((sol["miss_km"] < miss_max_km).sum())}
@@ -353,8 +377,8 @@ def main(argv=None) -> int:
                 tracks[key] = Track(b["tdb_jd"].to_numpy(), X, Xd * 86400.0)
             s0 = dep.loc[(c["lpoint"], int(c["departure_index"])), DEP].to_numpy(dtype=float)
             t0 = time.perf_counter()
-            r = solve_candidate(s0, tracks[key], u, dirs, a.magnitudes, a.tof_max_days, a.ceiling_ms, a.starts,
-                                a.miss_max_km)
+            r = solve_candidate(s0, tracks[key], u, Search(dirs, a.magnitudes, a.tof_max_days, a.ceiling_ms, a.starts,
+                                                           a.miss_max_km))
             if r["feasible"]:
                 r["stage_model_miss_km"] = stage_model_miss(dep.loc[(c["lpoint"], int(c["departure_index"]))], r, u,
                                                             eph_blocks(eph, key), mu_stage)

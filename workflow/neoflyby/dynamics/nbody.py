@@ -75,9 +75,14 @@ def default_atol(n: int = 6) -> np.ndarray:
     return atol
 
 
-def propagate_state(ctx, t0_s: float, state0, t1_s: float, rtol: float = DEFAULT_RTOL,
-                    atol=None, stm: bool = False, hmax_s: float = 30 * 86400.0, max_steps: int = 10_000_000):
-    """Propagate one heliocentric ECLIPJ2000 state (km, km/s) from t0 to t1 (s past J2000 TDB).
+HMAX_S = 30 * 86400.0          # the integrator's largest step (s)
+MAX_STEPS = 10_000_000
+
+
+def propagate_state(ctx, t0_s: float, state0, t1_s: float, rtol: float = DEFAULT_RTOL, atol=None,
+                    stm: bool = False):
+    """Propagate one heliocentric ECLIPJ2000 state (km, km/s) from t0 to t1 (s past J2000 TDB), steps at most
+    :data:`HMAX_S`, at most :data:`MAX_STEPS` of them.
 
     Returns the final state (6,), or (state, Phi[6, 6]) when ``stm``.
     Raises RuntimeError when the integrator fails.
@@ -93,7 +98,7 @@ def propagate_state(ctx, t0_s: float, state0, t1_s: float, rtol: float = DEFAULT
     if atol is None:
         atol = default_atol(y0.size)
     y1, nsteps, status = dop853.propagate(f, ctx, float(t0_s), y0, float(t1_s), float(rtol),
-                                          np.asarray(atol, dtype=np.float64), float(hmax_s), int(max_steps))
+                                          np.asarray(atol, dtype=np.float64), HMAX_S, MAX_STEPS)
     if status != dop853.OK:
         raise RuntimeError(f"n-body propagation failed (status {status}) after {nsteps} steps")
     if stm:

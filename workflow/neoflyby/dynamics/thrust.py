@@ -28,8 +28,13 @@ def nbody_ctx(bodies, gr: bool, isp_s: float):
     return base[:6] + (params,)
 
 
-def arc(model_stm: bool, cr3bp: bool, ctx, t0, state6, mass_kg, thrust_n, t1, rtol=1e-12, atol=None):
-    """Propagate one constant-thrust arc. Returns (state6, mass) or (state6, mass, Phi 10x10)."""
+ARC_RTOL = 1e-12
+
+
+def arc(cr3bp: bool, ctx, t0, state6, mass_kg, thrust_n, t1, stm: bool = False):
+    """Propagate one constant-thrust arc (``thrust_n`` N in the propagation frame's axes, model time t0 to t1,
+    relative tolerance :data:`ARC_RTOL`). Returns (state6, mass) or, with ``stm``, (state6, mass, Phi 10x10)."""
+    model_stm, rtol, atol = stm, ARC_RTOL, None
     y = np.concatenate([np.asarray(state6, float), [mass_kg], np.asarray(thrust_n, float)])
     if model_stm:
         y = np.concatenate([y, np.eye(10).ravel()])

@@ -32,6 +32,7 @@ from .covariance import sigma3_position_km
 from .horizons import HorizonsClient
 from .oef import NeoccClient, NeodysClient
 from .raw_cache import SNAPSHOT_HINT, LiveSourceError, RawCache
+from .rulectx import Services
 from .sbdb import SbdbClient
 
 __all__ = ["CneosClient", "HorizonsClient", "LiveSourceError", "MpcClient", "NeoccClient", "NeodysClient",
@@ -114,11 +115,11 @@ def map_to_encounter(ctx, sol: dict, ca_tdb_jd: float) -> np.ndarray:
     return 0.5 * (P + P.T)
 
 
-def service_covariances(source: str, targets: pd.DataFrame, ctx, cache_dir, timeout_s: float = 60.0,
-                        session=None, log=None, retries: int = 2, answer_files=(),
+def service_covariances(source: str, targets: pd.DataFrame, ctx, srv: Services, session=None, log=None,
                         fallback=None) -> tuple[pd.DataFrame, dict]:
-    """The covariance of every target at each of its encounters from ``source`` (see the module docstring).
-    ``answer_files``: recorded SBDB answers (``source`` sbdb) read instead of the service. ``fallback``: a
+    """The covariance of every target at each of its encounters from ``source`` (see the module docstring),
+    asked as ``srv`` says (:class:`neoflyby.ingest.rulectx.Services`: answer cache, timeout, retries;
+    ``srv.answer_files``: recorded SBDB answers, for ``source`` sbdb, read instead of the service). ``fallback``: a
     function (target rows) -> covariance rows, called for the targets whose answer has no covariance
     (:class:`.sbdb.NoCovarianceError`; a short-arc or two-body solution): without it such a target is an
     error. Returns the covariance rows (the artifact's columns, the fallback's rows with their own
@@ -126,8 +127,9 @@ def service_covariances(source: str, targets: pd.DataFrame, ctx, cache_dir, time
     from .sbdb import NoCovarianceError
     from .stage import COV_COLS
 
-    client = (SbdbClient(cache_dir, timeout_s, session, retries, answer_files=answer_files) if source == "sbdb"
-              else covariance_client(source, cache_dir, timeout_s, session, retries))
+    cache_dir, timeout_s, retries = srv.cache_dir, srv.timeout_s, srv.retries
+    client = (SbdbClient(cache_dir, timeout_s, session, retries, answer_files=list(srv.answer_files))
+              if source == "sbdb" else covariance_client(source, cache_dir, timeout_s, session, retries))
     rows, idents, sols, no_cov = [], [], {}, []
     prog = Progress(log, len(targets), f"{source} covariances") if log is not None else None
     for _, row in targets.iterrows():

@@ -51,7 +51,7 @@ def astroquery_module(name: str):
     try:
         return importlib.import_module(f"astroquery.{name}")
     except ImportError:
-        raise LiveSourceError(f"astroquery is not installed: live mode and neoflyby target read JPL SBDB/Horizons "
+        raise LiveSourceError("astroquery is not installed: live mode and neoflyby target read JPL SBDB/Horizons "
                               f"through it; install the live extra: pip install -e '.[live]' -c constraints.txt "
                               f"(or pip install 'neoflyby[live]')") from None
 

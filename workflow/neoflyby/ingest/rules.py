@@ -113,7 +113,6 @@ def covariance_batch(part: pd.DataFrame, cat: pd.DataFrame, srv: Services, s: di
 
     if s["source"] == "modelled":
         return modelled(part), {"de421": de421_identity()}
-    cov, ident = live.service_covariances(s["source"], part, ctx, srv.cache_dir, srv.timeout_s, retries=srv.retries,
-                                          log=log, answer_files=list(srv.answer_files),
+    cov, ident = live.service_covariances(s["source"], part, ctx, srv, log=log,
                                           fallback=modelled if s["fallback_modelled"] else None)
     return cov, {s["source"]: ident}

@@ -28,6 +28,8 @@ observable). 3-sigma: the largest semi-axis of the position block.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import timescales as ts
@@ -38,10 +40,22 @@ from ..ephem.de421 import helio_ecl_state
 from . import photometry as ph
 
 
-def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, H: float, G: float,
-             arc_days: float, last_obs_tdb_jd: float | None, p: dict, not_before_tdb_jd: float | None = None) -> dict:
+@dataclass(frozen=True)
+class Known:
+    """What the catalogue knows of an asteroid for its campaign: absolute magnitude ``H`` and slope ``G``, the
+    observed arc (days) and the last observation (TDB JD; None: unknown)."""
+
+    H: float
+    G: float
+    arc_days: float
+    last_obs_tdb_jd: float | None = None
+
+
+def campaign(ctx, state_enc, t_enc_s: float, t_dep_s: float, P_enc: np.ndarray, known: Known, p: dict,
+             not_before_tdb_jd: float | None = None) -> dict:
     """Campaign of one case (times: seconds past J2000 TDB; P_enc km, km/s; ``not_before_tdb_jd``: the
     catalogue's date - no new observation can be made before it). Returns the module docstring's columns."""
+    H, G, arc_days, last_obs_tdb_jd = known.H, known.G, known.arc_days, known.last_obs_tdb_jd
     t_lo = t_dep_s - p["search_days"] * 86400.0
     for jd in (last_obs_tdb_jd, not_before_tdb_jd):
         if jd is not None and np.isfinite(jd):

@@ -91,8 +91,8 @@ def ground_rows(cases: pd.DataFrame, catalog: pd.DataFrame, cov: pd.DataFrame, e
         t_dep = float(ts.jd_to_et(g["departure_tdb_jd"].min()))
         k = cat.loc[des]
         G = float(k["G"]) if np.isfinite(k["G"]) else 0.15
-        res = gr.campaign(ctx, state_c, t_cov, t_dep, P_c, float(k["H"]), G, float(k["arc_days"]),
-                          _last_obs_jd(k["last_obs"]), pn["ground"], not_before_tdb_jd=float(k["epoch_tdb_jd"]))
+        known = gr.Known(float(k["H"]), G, float(k["arc_days"]), _last_obs_jd(k["last_obs"]))
+        res = gr.campaign(ctx, state_c, t_cov, t_dep, P_c, known, pn["ground"], not_before_tdb_jd=float(k["epoch_tdb_jd"]))
         post[(des, ca, lp)] = (t_cov, state_c, res["P_after"])
         extra = {"post_epoch_tdb_jd": float(c["epoch_tdb_jd"]),
                  **{f"post_state_{i}": float(state_c[i]) for i in range(6)},

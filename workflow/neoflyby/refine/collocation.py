@@ -68,7 +68,8 @@ class Result:
     mass_final_kg: float = np.nan       # NLP value
 
 
-def _rhs_cr3bp(ca, x, u, g, mu, acc, mdot):
+def _rhs_cr3bp(x, u, g, mu, acc, mdot):
+    ca = _ca()
     X, Y, Z, vx, vy, vz, m = (x[i] for i in range(7))
     d1 = ((X + mu) ** 2 + Y ** 2 + Z ** 2) ** 1.5
     d2 = ((X - 1 + mu) ** 2 + Y ** 2 + Z ** 2) ** 1.5
@@ -78,7 +79,8 @@ def _rhs_cr3bp(ca, x, u, g, mu, acc, mdot):
     return ca.vertcat(vx, vy, vz, ax, ay, az, -mdot * g)
 
 
-def _rhs_nbody(ca, x, u, g, gm_c, gms, B, acc, mdot):
+def _rhs_nbody(x, u, g, gm_c, gms, B, acc, mdot):
+    ca = _ca()
     r = x[0:3]
     v = x[3:6]
     m = x[6]
@@ -96,20 +98,20 @@ def _solver(cr3bp: bool, n_int: int, nb: int, max_iter: int, tol: float):
 
     Parameters: acc, mdot, mu (or GM_c / GM_sun), spare, the interval lengths; in the ephemeris model also
     the bodies' GMs and their positions at every collocation point."""
-    from ..transcription import hermite_simpson_solver
+    from ..transcription import Sizes, hermite_simpson_solver
 
     n_fix = 4 + n_int
 
     def rhs(x, u, g, j, prm):
         if cr3bp:
-            return _rhs_cr3bp(_ca(), x, u, g, prm[2], prm[0], prm[1])
+            return _rhs_cr3bp(x, u, g, prm[2], prm[0], prm[1])
         gms = [prm[n_fix + b] for b in range(nb)]
         off = n_fix + nb + 3 * nb * j
-        return _rhs_nbody(_ca(), x, u, g, prm[2], gms, prm[off:off + 3 * nb], prm[0], prm[1])
+        return _rhs_nbody(x, u, g, prm[2], gms, prm[off:off + 3 * nb], prm[0], prm[1])
 
     nc = 2 * n_int + 1
     S, nc, n_def, _ = hermite_simpson_solver(
-        (cr3bp, n_int, nb), "lt_collocation", 7, 3, n_int, n_fix + (0 if cr3bp else nb + 3 * nb * nc), rhs,
+        (cr3bp, n_int, nb), "lt_collocation", Sizes(7, 3, n_int, n_fix + (0 if cr3bp else nb + 3 * nb * nc)), rhs,
         lambda k, prm: prm[4 + k], max_iter, tol, {"ipopt.hessian_approximation": "exact"})
     return S, nc, n_def
 

@@ -325,8 +325,19 @@ def _guess_angles(arcs, dirs, linear):
     return np.array(ang)
 
 
-def ga_search(pr: Problem, dirs, tof0, t_enc0, seeds_days, pop_size: int, n_gen: int, seed: int, linear: bool):
-    """NSGA-II over (dt1, dt2, t2) in days; returns (best ArcSolution or None, evaluations)."""
+@dataclass(frozen=True)
+class Start:
+    """The impulsive design a low-thrust search starts from (01 section 5): its impulse directions (list of (3,),
+    model frame), its TOF (model time) and its encounter (track time: CR3BP TDB JD, ephemeris s past J2000)."""
+
+    dirs: list
+    tof0: float
+    t_enc0: float
+
+
+def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, seed: int, linear: bool):
+    """NSGA-II over (dt1, dt2, t2) in days from ``start``; returns (best ArcSolution or None, evaluations)."""
+    dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.population import Population
     from pymoo.core.problem import ElementwiseProblem
@@ -392,16 +403,17 @@ def seeds_from_impulsive(pr: Problem, dv1_ms, dv2_ms, t_dv2_days, factors=(1.0, 
     return np.array(out)
 
 
-def suboptimal(pr: Problem, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed, allow_linear=True):
-    """Fixed-direction GA, then (if it finds nothing and ``allow_linear``) the linear-direction GA.
+def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, allow_linear=True):
+    """Fixed-direction GA, then (if it finds nothing and ``allow_linear``) the linear-direction GA, from the
+    impulsive design ``start`` (:class:`Start`).
 
     Returns (ArcSolution or None, info dict with evaluations, variant, seconds).
     """
     t_start = _time.perf_counter()
-    sol, n_fixed = ga_search(pr, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed, linear=False)
+    sol, n_fixed = ga_search(pr, start, seeds_days, pop_size, n_gen, seed, linear=False)
     info = {"evaluations_fixed": n_fixed, "evaluations_linear": 0, "variant": "fixed" if sol is not None else ""}
     if sol is None and allow_linear:
-        sol, n_lin = ga_search(pr, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed + 1, linear=True)
+        sol, n_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True)
         info["evaluations_linear"] = n_lin
         info["variant"] = "linear" if sol is not None else ""
     info["seconds"] = _time.perf_counter() - t_start

@@ -201,7 +201,7 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     day_s = ref["time_unit_s"] / 86400.0
     ga_seed = row_seed(seed, r)
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-    sol, info = lt.suboptimal(pr, ref["dirs"], ref["tof0"], ref["t_enc0"], seeds, p["ga_pop"], p["ga_gen"], ga_seed,
+    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"], p["ga_gen"], ga_seed,
                               allow_linear=p["linear_direction"])
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
                  info["evaluations_linear"], "subopt_wall_s": info["seconds"]})

@@ -140,7 +140,7 @@ def reachable_low(tctx, ctx, et_f: float, state_f, n_days: float, thrust_1au_n: 
         y, m, t = s0.copy(), mass_kg, et0
         for _ in range(n_piece):
             r_au = np.linalg.norm(y[:3]) / AU_KM
-            y, m = thrust.arc(False, False, tctx, t, y, m, thrust_1au_n / r_au**2 * u, t + h)
+            y, m = thrust.arc(False, tctx, t, y, m, thrust_1au_n / r_au**2 * u, t + h)
             t += h
         dev[k] = y[:3] - state_f[:3]
     return _fit_map(dirs, dev), dev

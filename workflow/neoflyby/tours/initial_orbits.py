@@ -45,6 +45,8 @@ Inputs: elements in au and degrees, ecliptic J2000. Outputs in au.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
@@ -53,8 +55,19 @@ from ..moid import moid_pair
 N_BOUND_GRID = 4096
 
 
-def grid(r_min_au: float, r_max_au: float, r_step_au: float, argp_step_deg: float):
-    """IO grid: arrays rp_au, ra_au, argp_deg, a_au, e (circular orbits once, argp 0)."""
+class IOGrid(NamedTuple):
+    """The initial orbits of the census (03 section 3.1), one entry per orbit: perihelion and aphelion radii
+    (au), argument of perihelion (deg; i = node = 0, ecliptic J2000), semi-major axis (au), eccentricity."""
+
+    rp_au: np.ndarray
+    ra_au: np.ndarray
+    argp_deg: np.ndarray
+    a_au: np.ndarray
+    e: np.ndarray
+
+
+def grid(r_min_au: float, r_max_au: float, r_step_au: float, argp_step_deg: float) -> IOGrid:
+    """IO grid (:class:`IOGrid`): arrays rp_au, ra_au, argp_deg, a_au, e (circular orbits once, argp 0)."""
     n = int(round((r_max_au - r_min_au) / r_step_au)) + 1
     if n < 1 or abs(r_min_au + (n - 1) * r_step_au - r_max_au) > 1e-9:
         raise ValueError(f"tours.initial_orbits: ({r_min_au}, {r_max_au}) is not a whole number of {r_step_au} au steps")
@@ -70,7 +83,7 @@ def grid(r_min_au: float, r_max_au: float, r_step_au: float, argp_step_deg: floa
                 rows.append((rp, ra, w))
     g = np.array(rows, dtype=float)
     rp, ra, w = g[:, 0], g[:, 1], g[:, 2]
-    return rp, ra, w, 0.5 * (rp + ra), (ra - rp) / (ra + rp)
+    return IOGrid(rp, ra, w, 0.5 * (rp + ra), (ra - rp) / (ra + rp))
 
 
 @njit(cache=True)
@@ -208,9 +221,9 @@ def moid_where(el_io, el_ast, need, n_grid):
     return out
 
 
-def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: float, n_grid: int,
-           use_bound: bool = True, progress=None, n_chunks: int = 20, orbit_bound: bool = True):
-    """MOID census of the IO grid against asteroids.
+def census(io: IOGrid, ast_el_deg: np.ndarray, threshold_au: float, n_grid: int, use_bound: bool = True,
+           progress=None, n_chunks: int = 20, orbit_bound: bool = True):
+    """MOID census of the IO grid ``io`` (:class:`IOGrid`) against asteroids.
 
     ast_el_deg: (n, 5) a_au, e, i_deg, node_deg, peri_deg (ecliptic J2000). The asteroids are processed in
     ``n_chunks`` chunks; ``progress(k)`` is called after each with the number of asteroids done (results do
@@ -218,6 +231,7 @@ def census(rp, ra, argp_deg, a_au, e, ast_el_deg: np.ndarray, threshold_au: floa
     annulus bound alone (for benchmarks).
     Returns (moid_au (m, n) with NaN for pairs the bounds excluded, n_computed).
     """
+    rp, ra, argp_deg, a_au, e = io
     m = rp.size
     el_io = np.ascontiguousarray(np.column_stack([a_au, e, np.zeros(m), np.zeros(m), np.deg2rad(argp_deg)]))
     el_ast = np.ascontiguousarray(np.column_stack([ast_el_deg[:, :2], np.deg2rad(ast_el_deg[:, 2:5])]))

@@ -115,7 +115,7 @@ def _solver(n_ints: tuple, max_iter: int, tol: float):
     acceleration at 1 au / m0 and the mdot coefficient (non-dimensional), then each phase's interval h."""
     import casadi as ca
 
-    from ..transcription import hermite_simpson_solver
+    from ..transcription import Sizes, hermite_simpson_solver
 
     phase_of = np.repeat(np.arange(len(n_ints)), n_ints)
 
@@ -127,8 +127,8 @@ def _solver(n_ints: tuple, max_iter: int, tol: float):
         ay = -x[1] / (r2 * r) + P[0] * scale * u[1] / x[4]
         return ca.vertcat(x[2], x[3], ax, ay, -P[1] * scale * g)
 
-    return hermite_simpson_solver(tuple(n_ints), "tour_collocation", 5, 2, int(sum(n_ints)), 2 + len(n_ints), rhs,
-                                  lambda k, P: P[2 + int(phase_of[k])], max_iter, tol)
+    return hermite_simpson_solver(tuple(n_ints), "tour_collocation", Sizes(5, 2, int(sum(n_ints)), 2 + len(n_ints)),
+                                  rhs, lambda k, P: P[2 + int(phase_of[k])], max_iter, tol)
 
 
 def _kepler_samples(r1, v1, t_s: np.ndarray) -> np.ndarray:

@@ -61,12 +61,13 @@ def population(srv: Services, catalog_path: str, max_bad_fraction: float, stride
 def moid_census(cat: pd.DataFrame, g: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """(initial orbits, pairs below the MOID threshold, counts) of the census of the IO grid ``g``
     (``tours.initial_orbits``) against the population ``cat`` (03 section 3.1)."""
-    rp, ra, w, a, e = iog.grid(g["r_min_au"], g["r_max_au"], g["r_step_au"], g["argp_step_deg"])
+    io_grid = iog.grid(g["r_min_au"], g["r_max_au"], g["r_step_au"], g["argp_step_deg"])
+    rp, ra, w, a, e = io_grid
     log.info("%d initial orbits x %d asteroids", len(rp), len(cat))
     el = cat[["a_au", "e", "i_deg", "node_deg", "peri_deg"]].to_numpy()
     t0 = time.perf_counter()
     prog = Progress(log, len(el), "MOID census (asteroids)")
-    D, n_computed = iog.census(rp, ra, w, a, e, el, g["moid_max_au"], g["moid_grid"], progress=prog.update)
+    D, n_computed = iog.census(io_grid, el, g["moid_max_au"], g["moid_grid"], progress=prog.update)
     dt = time.perf_counter() - t0
     below = np.nan_to_num(D, nan=np.inf) < g["moid_max_au"]
     log.info("MOID census: %d of %d pairs computed (the rest bounded above %.3f au) in %.1f s",
