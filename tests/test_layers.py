@@ -55,3 +55,20 @@ def test_the_flight_check_sees_a_reimplementation():
         "    return cr3bp.propagate(s, 1.0, mu)\n")
     assert shape.flies_row_impulses(ast.parse(src).body[0])
     assert not shape.flies_row_impulses(ast.parse("def f(r):\n    return r['dv1_syn_x_ms']\n").body[0])
+
+
+# package imports that stay inside functions, with the reason: the command line imports a command's stage when
+# the command runs (``neoflyby --help`` stays at 0.2 s); config.py and ingest/mpc.py are read by the Snakefile
+# at start-up, and DE421 (numba) and the time scales (astropy) cost 0.8 s there; rulectx reaches the live
+# clients only in the optional live mode (and live.py imports rulectx's Services); the row memo reads DE421's hash
+# only for a stage's code
+DEFERRED = {"cli.py": None, "config.py": {".ephem.de421", ".timescales"}, "ingest/mpc.py": {"..timescales"},
+            "ingest/rulectx.py": {"."}, "rowmemo.py": {".ephem.de421"}}   # rulectx: "from . import live"
+
+
+def test_package_imports_sit_at_the_top_of_their_module():
+    """Every package import is at its module's top (issue 35: so that a real import cycle shows at import time),
+    but for the deferred ones of :data:`DEFERRED`."""
+    bad = [f"{f}:{line} imports {mod} inside a function" for f, line, mod in shape.local_package_imports(PKG)
+           if f not in DEFERRED or (DEFERRED[f] is not None and mod not in DEFERRED[f])]
+    assert not bad, bad

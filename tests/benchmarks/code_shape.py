@@ -111,6 +111,19 @@ def flight_reimplementations(pkg: Path) -> list[str]:
             if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and flies_row_impulses(n)]
 
 
+def local_package_imports(pkg: Path) -> list[tuple[str, int, str]]:
+    """(module file, line, imported package module) of every import of the package inside a function."""
+    out = []
+    for p in sorted(pkg.rglob("*.py")):
+        rel = p.relative_to(pkg)
+        for fn in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for st in ast.walk(fn):
+                    if isinstance(st, ast.ImportFrom) and st.level:
+                        out.append((str(rel), st.lineno, "." * st.level + (st.module or "")))
+    return sorted(set(out))
+
+
 def n_params(fn) -> int:
     a = fn.args
     names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs]
@@ -155,6 +168,12 @@ def issue35(root: Path, fns) -> None:
     for x in fl:
         print(f"    {x}")
     print(f"  strings naming an artifact file outside the registry: {artifact_file_strings(pkg)}")
+    loc = local_package_imports(pkg)
+    by_file: dict = {}
+    for f, _, _ in loc:
+        by_file[f] = by_file.get(f, 0) + 1
+    print(f"  package imports inside functions: {len(loc)} in {len(by_file)} modules "
+          f"({', '.join(f'{f} {n}' for f, n in sorted(by_file.items(), key=lambda x: -x[1])[:6])})")
     print(f"  rule scripts over 30 lines: {len(long_scripts)} of {len(scripts)}")
     for ln, name in long_scripts:
         print(f"    {ln:4d}  scripts/{name}")

@@ -34,6 +34,7 @@ import jsonschema
 import yaml
 
 from . import data
+from .constants import GM_EMB, GM_SUN
 
 SCHEMA_PATH = data.path("config.schema.json")
 # the default configuration: in a checkout data/config.yaml links to config/config.yaml (resolved here, so
@@ -135,6 +136,8 @@ DATE_KEYS = ("window.start_utc", "window.end_utc", "tours.sequences.start_utc")
 
 
 def _dates(cfg: dict) -> tuple[dict, list[str]]:
+    # local on purpose: DE421 (numba) and the time scales (astropy) cost 0.8 s, and this module is read by
+    # the Snakefile and the command line at start-up
     from .ephem.de421 import coverage_tdb_jd
     from .timescales import utc_to_tdb_jd
 
@@ -222,8 +225,6 @@ def _cross(cfg: dict, jd: dict) -> list[str]:
 
 
 def _mu(cfg: dict) -> float:
-    from .constants import GM_EMB, GM_SUN
-
     return GM_EMB / (GM_SUN + GM_EMB)
 
 

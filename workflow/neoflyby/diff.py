@@ -42,10 +42,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .artifacts import REGISTRY, by_relpath
+from .environment import difference
+from .io import read_meta
+
 def _fallback_keys() -> list[list[str]]:
     """Row keys of unregistered tables: every registered key set, longest first."""
-    from .artifacts import REGISTRY
-
     ks = {tuple(a.keys) for a in REGISTRY if a.keys and a.is_table}
     return [list(k) for k in sorted(ks, key=lambda k: (-len(k), k))]
 
@@ -145,8 +147,6 @@ def _stats(s: pd.Series) -> dict:
 
 def load_dir(root: Path) -> dict:
     """{relpath: {"schema", "frame", "provenance"}} for every Parquet file under a results directory."""
-    from .io import read_meta
-
     if not root.is_dir():
         raise DiffError(f"{root}: not a results directory or summary JSON")
     out = {}
@@ -255,8 +255,6 @@ def _close(a, b, atol, rtol):
 def _key_of(fa: pd.DataFrame, fb: pd.DataFrame, rel: str = ""):
     """Row key of an artifact: its registry keys (``None`` = rows in stored order when the registry gives
     none); for a table the registry does not know, the first registered key set both sides hold uniquely."""
-    from .artifacts import by_relpath
-
     a = by_relpath(rel) if rel else None
     if a is not None:
         k = list(a.keys)
@@ -501,8 +499,6 @@ def side_environment(side: dict) -> tuple[dict | None, int]:
 
 
 def compare(side_a: dict, side_b: dict, tol: Tolerances, strict_provenance: bool = False) -> dict:
-    from .environment import difference
-
     names = sorted(set(side_a) | set(side_b))
     (env_a, n_a), (env_b, n_b) = side_environment(side_a), side_environment(side_b)
     report = {"environment": {k: list(v) for k, v in difference(env_a, env_b).items()},

@@ -16,6 +16,8 @@ import sys
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from . import __version__
+
 # the distributions whose versions can move a number of the pipeline (PyPI names)
 STACK = ("numpy", "scipy", "numba", "llvmlite", "casadi", "pymoo", "lamberthub", "astropy", "astropy-iers-data",
          "pandas", "pyarrow", "skyfield-data", "spiceypy", "snakemake")
@@ -69,8 +71,6 @@ def environment() -> dict:
 
 @functools.lru_cache(maxsize=1)
 def _environment() -> dict:
-    from . import __version__
-
     pk = {}
     for name in STACK:
         try:

@@ -23,6 +23,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from . import __version__
+from .artifacts import UnknownArtifact, get, units as registry_units
+from .environment import environment
+
 META_KEY = b"neoflyby"
 
 
@@ -44,10 +48,6 @@ def provenance(artifact: str, config_subset: Any, inputs: dict[str, Any], units:
     """The metadata document of an artifact; its column units come from the registry
     (:mod:`neoflyby.artifacts`), ``units`` adds to or overrides them; ``environment`` is the numerical stack's
     versions and the commit (:func:`neoflyby.environment.environment`)."""
-    from . import __version__
-    from .artifacts import units as registry_units
-    from .environment import environment
-
     units = {**registry_units(artifact), **(units or {})}
     return {
         "artifact": artifact,
@@ -140,8 +140,6 @@ class ArtifactError(ValueError):
 def check_contract(df: pd.DataFrame, artifact: str, path: str | Path) -> None:
     """Raise :class:`ArtifactError` when ``df`` (empty or not) lacks a column the registry requires of
     ``artifact`` or repeats a row key; unregistered artifact names pass (ad-hoc tables of diagnostics)."""
-    from .artifacts import UnknownArtifact, get
-
     try:
         a = get(artifact)
     except UnknownArtifact:

@@ -47,6 +47,15 @@ import yaml
 from . import artifacts
 from .artifacts import locate
 from .config import DEFAULT_CONFIG, ConfigError, merge, validate_config
+from . import timescales as ts
+from .cli import TABLE_COLS, clear_stale_run_state, live_snakemake, text_table
+from .config import load_config
+from .constants import AU_KM
+from .ephem import de421
+from .flyby_catalogue import view
+from .ingest import named, sbdb
+from .ingest.raw_cache import LiveSourceError
+from .report.browse import slug
 
 ROOT = Path(__file__).resolve().parents[2]    # the checkout holding the Snakefile (workflow/neoflyby/target.py)
 
@@ -67,9 +76,6 @@ def default_window(today: _dt.date | None = None, years: int = 10) -> tuple[str,
 
 def check_window(start: str, end: str) -> None:
     """Both dates parse, start < end, and both lie inside DE421 (TargetError naming the coverage)."""
-    from . import timescales as ts
-    from .ephem import de421
-
     try:
         a, b = (float(x) for x in ts.utc_to_tdb_jd([start, end]))
     except Exception as exc:  # noqa: BLE001 - astropy's parse errors vary
@@ -88,9 +94,6 @@ def resolve_answers(designations: list[str], answer_files: list[str], cache_dir:
     """Check, before any rule runs, that every object has an answer: each answer file names one of the
     objects and each object without a file is known to the service (fetched into the run's cache, so the
     rules read it offline). Returns per object {requested, designation, file or None, solution_id}."""
-    from .ingest import named, sbdb
-    from .ingest.raw_cache import LiveSourceError
-
     by_file = {}
     for f in answer_files:
         try:
@@ -174,8 +177,6 @@ def snakemake(results: Path, cfg_file: Path, cores: int, targets: list[str], log
     An interrupted target run resumes with the same command: a stale lock and unfinished temporary files
     are cleared first (as ``neoflyby resume`` does) and jobs Snakemake recorded as incomplete rerun; a
     Snakemake process still working in the directory is an error."""
-    from .cli import live_snakemake, clear_stale_run_state
-
     base = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory", str(results),
             "--configfile", str(cfg_file)]
     live = live_snakemake(results)
@@ -219,8 +220,6 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
     departure point) against the threshold."""
     import pandas as pd
 
-    from .constants import AU_KM
-    from . import timescales as ts
 
     cand = pd.read_parquet(locate(results, "candidates"))
     if len(cand):
@@ -243,9 +242,6 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
 
 def options_table(results: Path, designations: list[str]) -> tuple[str, list[str], int]:
     """(the options table, notes, feasible rows) of the named objects in a finished target run."""
-    from .cli import TABLE_COLS, text_table
-    from .flyby_catalogue import view
-
     notes: list[str] = []
     df = view.flyby_rows(results, notes=notes)
     df = df[df["designation"].isin(designations)].reset_index(drop=True)
@@ -306,8 +302,6 @@ def run(req: Request, results: Path, cores: int, argv: list[str], out=sys.stdout
     """The whole target run of ``req`` (:class:`Request`) in the folder ``results`` on ``cores`` cores (``argv``:
     the command, for the provenance); returns the exit code (0 options found, 3 no approach / candidate /
     design)."""
-    from .config import load_config
-
     designations, answer_files, lpoints, overlays = req.designations, req.answer_files, req.lpoints, req.overlays
     window = req.window
     t0 = time.perf_counter()
@@ -353,7 +347,6 @@ def run(req: Request, results: Path, cores: int, argv: list[str], out=sys.stdout
         print(no_design_message(results, cfg), file=out)
     for nt in notes:
         print(f"note: {nt}", file=out)
-    from .report.browse import slug
 
     for o in objs:
         page = locate(results, "report") / "asteroids" / f"{slug(o['designation'])}.html"

@@ -22,6 +22,8 @@ import pandas as pd
 import yaml
 
 from ..artifacts import locate
+from ..ingest import cad
+from ..io import read_parquet
 
 
 def main(argv=None) -> int:
@@ -34,8 +36,6 @@ def main(argv=None) -> int:
     ap.add_argument("--window-days", type=float, default=1.0)
     a = ap.parse_args(argv)
 
-    from ..ingest import cad
-    from ..io import read_parquet
 
     cfg = yaml.safe_load(a.config.read_text())
     dmax = float(cfg["close_approaches"]["dist_max_au"])

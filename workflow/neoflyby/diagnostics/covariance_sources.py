@@ -24,6 +24,15 @@ import numpy as np
 import yaml
 
 from ..artifacts import locate
+from ..astrometry import sigma3_position_km
+from ..constants import GM_SUN
+from ..element_covariance import covariance_to_cartesian
+from ..ingest import live, oef, sbdb
+from ..ingest.rulectx import model_context
+from ..ingest.stage import COV_COLS
+from ..io import read_parquet
+from ..dynamics.nbody import propagate_state
+from .. import timescales as ts
 
 
 def main(argv=None) -> int:
@@ -35,13 +44,6 @@ def main(argv=None) -> int:
     ap.add_argument("--sbdb", type=Path, action="append", default=[], help="SBDB API answer (JSON) with cov=mat")
     a = ap.parse_args(argv)
 
-    from ..constants import GM_SUN
-    from ..element_covariance import covariance_to_cartesian
-    from ..ingest import live, oef, sbdb
-    from ..astrometry import sigma3_position_km
-    from ..ingest.rulectx import model_context
-    from ..ingest.stage import COV_COLS
-    from ..io import read_parquet
 
     cfg = yaml.safe_load(a.config.read_text())
     ctx = model_context({"bodies": cfg["propagator"]["bodies"], "gr": cfg["propagator"]["gr"]})
@@ -74,9 +76,6 @@ def main(argv=None) -> int:
         sols.append(("sbdb", f"JPL {d['solution_id']} ({len(d['labels'])}x{len(d['labels'])})", d))
     for svc, name, sol in sols:
         P = live.map_to_encounter(ctx, sol, ca)
-        from ..dynamics.nbody import propagate_state
-        from .. import timescales as ts
-
         x_ca, _ = propagate_state(ctx, float(ts.jd_to_et(sol["epoch_tdb_jd"])), np.asarray(sol["state"], float),
                                   float(ts.jd_to_et(ca)), stm=True)
         dr = float(np.linalg.norm(np.asarray(x_ca)[:3] - r_run))

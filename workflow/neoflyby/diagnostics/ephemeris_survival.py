@@ -40,6 +40,10 @@ import pandas as pd
 import yaml
 
 from ..artifacts import PLAN_KEYS, locate
+from . import missing, parser
+from ..flyby_problem import FlybyProblem
+from ..impulsive import search, stage
+from ..io import read_parquet
 
 BINS = [0.0, 100.0, 130.0, 145.0, 150.0 + 1e-6]
 LABELS = ["<=100 d", "100-130 d", "130-145 d", ">145 d"]
@@ -59,10 +63,6 @@ def _classify(sol, st) -> str:
 
 
 def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
-    from ..flyby_problem import FlybyProblem
-    from ..impulsive import search
-    from ..io import read_parquet
-
     cr = read_parquet(locate(results, "impulsive_cr3bp"))
     feas = cr[cr["feasible"]].sort_values(["lpoint", "ca_tdb_jd", "designation", "departure_index"])
     if limit:
@@ -96,9 +96,6 @@ def run(results: Path, cfg: dict, limit: int | None = None) -> pd.DataFrame:
 def run_stage(results: Path, cfg: dict, n: int, seed: int, tof_max_days: float) -> pd.DataFrame:
     """The stage's own design (GA + one-impulse scan + polish) on a seeded sample of CR3BP-feasible rows with
     TOF_CR3BP <= ``tof_max_days``, once per start mode. Returns one row per (candidate, mode)."""
-    from ..impulsive import stage
-    from ..io import read_parquet
-
     cr = read_parquet(locate(results, "impulsive_cr3bp"))
     feas = cr[cr["feasible"] & (cr["tof_days"] <= tof_max_days)].sort_values(stage.KEY).reset_index(drop=True)
     rng = np.random.default_rng(seed)
@@ -142,8 +139,6 @@ def summarise(df: pd.DataFrame, stage_eph: pd.DataFrame | None) -> str:
 
 
 def main(argv=None) -> int:
-    from . import missing, parser
-
     ap = parser(__doc__)
     ap.add_argument("--limit", type=int, default=None, help="first N CR3BP-feasible rows only")
     ap.add_argument("--csv", type=Path, default=None, help="write the per-row outcomes here")
@@ -158,7 +153,6 @@ def main(argv=None) -> int:
     cfg = yaml.safe_load(a.config.read_text())
     df = run(a.results, cfg, a.limit)
     se = locate(a.results, "impulsive_ephemeris")
-    from ..io import read_parquet
 
     print(summarise(df, read_parquet(se) if se.exists() else None))
     if a.csv:

@@ -26,19 +26,17 @@ import numpy as np
 import yaml
 
 from ..artifacts import locate
+from . import missing, parser
+from .. import timescales as ts
+from ..constants import AU_KM
+from ..dynamics import nbody
+from ..dynamics.nbody import sample_orbit
+from ..ephem.de421 import helio_ecl_state
+from ..io import read_parquet
+from ..navigation import photometry as ph
 
 
 def main(argv=None) -> int:
-    from .. import timescales as ts
-    from ..dynamics.nbody import sample_orbit
-    from ..constants import AU_KM
-    from ..dynamics import nbody
-    from ..ephem.de421 import helio_ecl_state
-    from ..io import read_parquet
-    from ..navigation import photometry as ph
-
-    from . import missing, parser
-
     ap = parser(__doc__)
     a = ap.parse_args(argv)
     f = locate(a.results, "ground_campaign")

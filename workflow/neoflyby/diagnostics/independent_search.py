@@ -48,6 +48,13 @@ from scipy.interpolate import CubicHermiteSpline
 from scipy.spatial import cKDTree
 
 from ..artifacts import PLAN_KEYS, locate
+from . import missing, parser
+from .. import timescales as ts
+from ..config import load_config
+from ..constants import GM_EMB, GM_SUN
+from ..ephem.de421 import helio_ecl_state
+from ..flyby_problem import FlybyProblem, reprop_miss_cr3bp
+from ..io import read_parquet
 
 AU_KM = 149597870.7
 STATE = ["x_km", "y_km", "z_km", "vx_kms", "vy_kms", "vz_kms"]
@@ -292,9 +299,6 @@ def stage_model_miss(dep_row: pd.Series, r: dict, u: Units, block: pd.DataFrame,
     (``flyby_problem.reprop_miss_cr3bp``) against the stage's own synodic track and interpolation
     (``FlybyProblem.cr3bp(...).target``): its miss (km). Small means the trajectory exists in the stage's model,
     so a stage verdict of 'infeasible' on it is a miss of the stage's search, not a difference of models."""
-    from ..flyby_problem import FlybyProblem
-    from ..flyby_problem import reprop_miss_cr3bp
-
     pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
     dv = np.array([r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]) * pr.dv_unit
     P, _ = pr.target(r["t_enc_jd"])
@@ -327,12 +331,6 @@ def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, se
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-    from ..constants import GM_EMB, GM_SUN
-    from ..ephem.de421 import helio_ecl_state
-    from ..io import read_parquet
-    from .. import timescales as ts
-    from ..config import load_config
-    from . import missing, parser
 
     ap = parser(__doc__)
     ap.add_argument("--pairs", nargs="*", default=["2010 XC15:L1", "1999 AN10:L1", "2005 WD:L2", "2015 BK509:L2",

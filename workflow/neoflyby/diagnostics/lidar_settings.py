@@ -31,20 +31,18 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..mass import lidar as L
+
 C_MS = 299792458.0
 
 
 def isr_sigma_mm(lid, energy_uj: float, range_km: float, n: int, seed: int) -> tuple[float, float]:
-    from ..mass import lidar as L
-
     rng = np.random.default_rng(seed)
     err = np.array([L.simulate_isr(lid, energy_uj * 1e-6, range_km, rng)[1] for _ in range(n)]) * 1e3
     return float(err.std(ddof=1)), float(err.mean())
 
 
 def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: float, n: int, seed: int) -> float:
-    from ..mass import lidar as L
-
     rng = np.random.default_rng(seed)
     amps = np.array([L.simulate_ranging(lid, energy_uj * 1e-6, range_km, diameter_m, rng)[0] for _ in range(n)])
     return float(np.mean(amps > thr))
@@ -53,7 +51,6 @@ def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: flo
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-    from ..mass import lidar as L
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))

@@ -23,6 +23,8 @@ import pandas as pd
 import yaml
 
 from ..artifacts import locate
+from . import missing, parser
+from ..io import read_parquet
 
 
 def table(lt: pd.DataFrame, thrust_n: float, mass_kg: float) -> pd.DataFrame:
@@ -47,10 +49,6 @@ def _bins(t: pd.DataFrame, col: str, edges) -> None:
 
 
 def main(argv=None) -> int:
-    from ..io import read_parquet
-
-    from . import missing, parser
-
     ap = parser(__doc__)
     a = ap.parse_args(argv)
     sc = yaml.safe_load(a.config.read_text())["spacecraft"]["cubesat"]

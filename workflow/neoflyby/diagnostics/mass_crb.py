@@ -38,6 +38,9 @@ import dataclasses
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .. import artifacts
+from ..io import read_meta
+
 GM_SUN = 1.32712440041e11   # km^3/s^2 (DE421's value to 11 digits: the bound needs no more)
 G_KM = 6.67430e-20          # km^3 kg^-1 s^-2 (CODATA 2018)
 
@@ -331,10 +334,6 @@ def main(argv=None) -> int:
         import pandas as pd
 
         from pathlib import Path
-
-        from .. import artifacts
-
-        from ..io import read_meta
 
         run = Path(a.results).resolve().parent if Path(a.results).name == "results" else Path(a.results)
         f = run / artifacts.path("mass_summary")

@@ -53,6 +53,11 @@ import numpy as np
 import pandas as pd
 
 from . import mass_crb as mc
+from .. import artifacts
+from ..constants import AU_KM
+from ..io import read_meta
+from ..mass import dual_flyby as dfm
+from ..mass.stage import mass_floor
 
 STUDY_SPEEDS_KMS = mc.STUDY_SPEEDS_KMS
 STUDY_MOST_LIKELY_KM = 9.8
@@ -80,9 +85,6 @@ def fit_runs(v_kms: float, b_km: float, mass_kg: float, sigma_mm: float, t: np.n
     """``runs`` noisy measurement sets of one study-geometry flyby sampled at ``t`` (s from T0), each fitted with
     the stage's estimator for every model side. Returns {side: DataFrame(run, est_kg, eps_low, eps_true)} with
     the Eq. 15 cost at the fit grid's lowest test mass and at the true mass (same model side)."""
-    from ..constants import AU_KM
-    from ..mass import dual_flyby as dfm
-
     grid = dfm.FitGrid(4.0, 16.0, 25, 11, 3)
     r = np.array([AU_KM, 0.0, 0.0])
     va = np.array([0.0, np.sqrt(mc.GM_SUN / AU_KM), 0.0])
@@ -113,8 +115,6 @@ def fit_runs(v_kms: float, b_km: float, mass_kg: float, sigma_mm: float, t: np.n
 def floor(masses, passes) -> float:
     """Lowest grid mass from which every larger grid mass passes (nan if the largest fails): the mass stage's
     own rule (:func:`neoflyby.mass.stage.mass_floor`)."""
-    from ..mass.stage import mass_floor
-
     return mass_floor(masses, passes)
 
 
@@ -158,9 +158,6 @@ def floors(fine: pd.DataFrame) -> pd.DataFrame:
 
 def run_rows(results: Path) -> pd.DataFrame:
     """Part 1: the run's mass Monte Carlo with the bound per row (:func:`mass_crb.against_pipeline`)."""
-    from .. import artifacts
-    from ..io import read_meta
-
     f = results / Path(artifacts.path("mass_summary")).relative_to("results")
     fl = (read_meta(f).get("config") or {}).get("flyby", {})
     est = pd.read_parquet(results / Path(artifacts.path("mass_estimates")).relative_to("results"))

@@ -23,11 +23,11 @@ import argparse
 
 import numpy as np
 
+from ..constants import AU_KM
+from ..mass import dual_flyby as dfm
+
 
 def main(argv=None) -> int:
-    from ..constants import AU_KM
-    from ..mass import dual_flyby as dfm
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sigma-mm", type=float, nargs="+", default=[0.816, 1.13])
     ap.add_argument("--masses", type=float, nargs="+", default=[3e7, 1e8, 3e8, 1e9, 3e9])

@@ -40,6 +40,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from . import missing, parser
+from ..config import load_config
+from ..navigation import montecarlo as mc, stage as ns
+from ..seeds import derive
+from .navigation_cases import NEEDS, covariance_at, visible_cases
+
 
 def _major(C, P):
     """3-sigma semi-major axis (km) and its unit direction of the B-plane covariance C P C^T."""
@@ -51,8 +57,6 @@ def _major(C, P):
 def knowledge_at(model, k_to: int) -> np.ndarray:
     """Estimator covariance (12 x 12) at grid index ``k_to`` with every scheduled observation up to it processed
     (:func:`neoflyby.diagnostics.navigation_cases.covariance_at`); no TCM."""
-    from .navigation_cases import covariance_at
-
     return covariance_at(model, k_to, True)
 
 
@@ -70,13 +74,6 @@ def tcm2_bound(model, accurate_km: float) -> dict:
 
 
 def main(argv=None) -> int:
-    from ..config import load_config
-    from ..navigation import montecarlo as mc
-    from ..navigation import stage as ns
-    from ..seeds import derive
-    from . import missing, parser
-    from .navigation_cases import NEEDS, visible_cases
-
     ap = parser(__doc__)
     ap.add_argument("--readings", action="store_true", help="also simulate one and two TCMs with the first TCM2 "
                                                             "candidate at detection")

@@ -45,6 +45,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..artifacts import locate
+from . import missing, parser
+from ..io import read_parquet
+from ..navigation import stage as ns
+from ..navigation.montecarlo import cov_update
 
 
 def _sma3(C, P):
@@ -58,8 +62,6 @@ def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
     :class:`neoflyby.navigation.montecarlo.Model` at grid index ``k_to``, from the Monte Carlo's own a priori
     (initial errors, asteroid a priori, the nominal manoeuvres' execution errors), with every scheduled
     observation up to ``k_to`` processed (``observe``) or none; no TCM."""
-    from ..navigation.montecarlo import cov_update
-
     ref, p = model.ref, model.p
     sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
     P = np.zeros((12, 12))
@@ -93,9 +95,6 @@ def visible_cases(results, pn: dict, values, only=None):
     ``values`` pivoted by strategy, ``c`` its analysed-case row with the asteroid's H and G, ``block`` its
     ephemeris block and ``post`` its post-campaign entry - the inputs of ``navigation.stage.case_model``.
     ``only``: designations to keep (None: all)."""
-    from ..io import read_parquet
-    from ..navigation import stage as ns
-
     need = [locate(results, n) for n in NEEDS]
     mcr = read_parquet(need[0])
     vis = mcr[mcr["visible"].astype(bool)]
@@ -151,8 +150,6 @@ def main(argv=None) -> int:
     import pandas as pd
     import yaml
 
-    from ..navigation import stage as ns
-    from . import missing, parser
 
     ap = parser(__doc__)
     ap.add_argument("--only", nargs="*", default=None, help="designations to diagnose (default: every visible case)")

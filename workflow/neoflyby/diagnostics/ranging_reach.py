@@ -41,6 +41,9 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..mass import lidar as L
+from ..mass.stage import max_range as rule
+
 STATED_ENERGY_UJ = 125.0
 STATED_RANGE_KM = 20.0
 STATED_P_DET = 0.98
@@ -51,15 +54,11 @@ ENERGIES_UJ = (125.0, 250.0, 500.0, 1000.0, 1500.0)
 def threshold(lid, range_km: float, diameter_m: float, k_sigma: float, n_dark: int, seed: int) -> float:
     """Detection threshold at ``range_km``: mean + k sigma of the largest fitted amplitude of dark gates
     (``mass.lidar.dark_threshold``)."""
-    from ..mass import lidar as L
-
     return L.dark_threshold(lid, n_dark, k_sigma, np.random.default_rng(seed), range_km, diameter_m)[0]
 
 
 def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: float, n: int, seed: int) -> float:
     """Share of ``n`` simulated gates at ``energy_uj`` uJ and ``range_km`` km whose fitted amplitude exceeds ``thr``."""
-    from ..mass import lidar as L
-
     rng = np.random.default_rng(seed)
     amps = np.array([L.simulate_ranging(lid, energy_uj * 1e-6, range_km, diameter_m, rng)[0] for _ in range(n)])
     return float(np.mean(amps > thr))
@@ -67,8 +66,6 @@ def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: flo
 
 def max_range(ranges, p, level: float) -> float:
     """The mass stage's reach rule (:func:`neoflyby.mass.stage.max_range`)."""
-    from ..mass.stage import max_range as rule
-
     return rule(ranges, p, level)
 
 
@@ -90,7 +87,6 @@ def reach_table(lid, diameter_m: float, k_sigma: float, n_pulses: int, n_dark: i
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-    from ..mass import lidar as L
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"), help="main configuration (mass.*)")

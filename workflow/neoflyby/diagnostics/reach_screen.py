@@ -30,6 +30,9 @@ from . import missing, parser
 from ..artifacts import locate
 from ..config import validate_config
 from ..impulsive.stage import KEY, SCREENED, departure_reach
+from ..dynamics import models
+from ..dynamics.cr3bp import ND, units
+from ..impulsive import reach as rs
 
 
 def main(argv=None) -> int:
@@ -80,9 +83,6 @@ def _tail(cfg: dict, R, n: int) -> None:
     """Largest distance of ``n`` further trajectories per departure point from the run's cloud, in gaps."""
     import numpy as np
 
-    from ..dynamics.cr3bp import ND, units
-    from ..dynamics import models
-    from ..impulsive import reach as rs
 
     p, mu, L = cfg["impulsive"], cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     r, u = p["reach"], units(L)

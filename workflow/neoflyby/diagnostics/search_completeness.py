@@ -42,13 +42,19 @@ import pandas as pd
 import yaml
 
 from ..artifacts import locate
+from . import missing, parser
+from ..config import validate_config
+from ..dynamics.cr3bp import units
+from ..flyby_problem import FlybyProblem, reprop_miss_cr3bp
+from ..impulsive import corrector as dc, search
+from ..interpolation import hermite
+from ..io import read_parquet
+from ..seeds import candidate_seed
+from ..impulsive.stage import SCREENED
 
 
 def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
     """Best converged Solution over the three searches (or None) and the number of corrector calls."""
-    from ..impulsive import corrector as dc
-    from ..impulsive import search
-
     best, calls, found = None, 0, {}
 
     def keep(sol, how):
@@ -82,24 +88,12 @@ def wide_search(st, p: dict, budget: int, seed: int, tilt: float):
 
 
 def verify(st, sol, mu, L, miss_max_km, tof_max_days, T_days) -> bool:
-    from ..flyby_problem import reprop_miss_cr3bp
-    from ..interpolation import hermite
-
     P, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
     _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, mu, P)
     return miss * L < miss_max_km and sol.tof * T_days <= tof_max_days + 1e-6 and sol.total_ms <= st.dv_max_ms + 1e-9
 
 
 def main(argv=None) -> int:
-    from ..dynamics.cr3bp import units
-    from ..flyby_problem import FlybyProblem
-    from ..impulsive import search
-    from ..seeds import candidate_seed
-    from ..io import read_parquet
-
-    from ..config import validate_config
-    from . import missing, parser
-
     ap = parser(__doc__)
     ap.add_argument("--sample", type=int, default=100, help="infeasible candidates drawn at random (seeded)")
     ap.add_argument("--seed", type=int, default=13, help="seed of the sample and of the wide GA")
@@ -120,8 +114,6 @@ def main(argv=None) -> int:
     cr = read_parquet(f)
     inf = cr[~cr["feasible"]]
     if a.screened:
-        from ..impulsive.stage import SCREENED
-
         inf = inf[inf["reason"] == SCREENED]
         print(f"sample drawn from the {len(inf)} candidates the reach screen skipped")
     rng = np.random.default_rng(a.seed)

@@ -22,6 +22,9 @@ import sys
 from pathlib import Path
 
 from ..artifacts import locate
+from ..config import load_config
+from ..io import read_meta, read_parquet
+from ..navigation import stage as ns
 
 
 def counts(rows, acc_km: float, share: float) -> tuple[int, int]:
@@ -39,8 +42,6 @@ def main(argv=None) -> int:
     ap.add_argument("--thresholds-km", type=float, nargs="+", default=[1060.0])
     ap.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per case (default: the run's)")
     a = ap.parse_args(argv)
-    from ..io import read_meta, read_parquet
-    from ..navigation import stage as ns
 
     r = Path(a.results)
     files = {k: locate(r, v) for k, v in {"mc": "navigation_baseline", "imp": "impulsive_ephemeris",
@@ -49,7 +50,6 @@ def main(argv=None) -> int:
         if not f.is_file():
             print(f"tcm1_threshold: {f} missing (a finished run's results/ is needed)", file=sys.stderr)
             return 2
-    from ..config import load_config
 
     # the run's navigation settings; keys added to the configuration since the run take today's defaults
     # (each new key's default keeps the behaviour the run had)

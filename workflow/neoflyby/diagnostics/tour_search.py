@@ -31,16 +31,13 @@ import numpy as np
 import yaml
 
 from ..artifacts import locate
+from . import missing, parser
+from .. import timescales as ts
+from ..io import read_parquet
+from ..tours import search, sequences_stage as ss
 
 
 def main(argv=None) -> int:
-    from .. import timescales as ts
-    from ..io import read_parquet
-    from ..tours import search
-    from ..tours import sequences_stage as ss
-
-    from . import missing, parser
-
     ap = parser(__doc__)
     ap.add_argument("--dates", type=int, default=3, help="first N start dates of the configured grid")
     ap.add_argument("--m0-step", type=float, default=None, help="M0 grid step (deg); default the configured one")

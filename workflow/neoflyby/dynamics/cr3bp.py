@@ -19,6 +19,7 @@ import numpy as np
 from ..constants import DAY_S, GM_EMB, GM_SUN
 from . import models
 from .cr3bp_kernels import jacobian, rhs, rhs_stm  # noqa: F401
+from . import dop853
 
 
 ND = ["x", "y", "z", "vx", "vy", "vz"]    # the non-dimensional synodic state columns of every table
@@ -76,8 +77,6 @@ def _initial(state, stm):
 
 def propagate(state, t, mu, stm=False, rtol=RTOL):
     """Propagate a synodic state by non-dimensional time t. Returns state or (state, Phi)."""
-    from . import dop853
-
     ctx = _ctx(mu)
     y0, f = _initial(state, stm)
     y1, n, st = dop853.propagate(f, ctx, 0.0, y0, float(t), rtol, ATOL[: y0.size], 1.0, 10_000_000)
@@ -88,8 +87,6 @@ def propagate(state, t, mu, stm=False, rtol=RTOL):
 
 def sample(state, times, mu, stm=False, rtol=RTOL):
     """States at monotone non-dimensional times (all >= 0 or all <= 0). (m, 6) or (m, 42)."""
-    from . import dop853
-
     ctx = _ctx(mu)
     y0, f = _initial(state, stm)
     Y, n, st = dop853.propagate_grid(f, ctx, 0.0, y0, np.asarray(times, dtype=np.float64), rtol,
@@ -101,8 +98,6 @@ def sample(state, times, mu, stm=False, rtol=RTOL):
 
 def next_crossing(state, mu, t_min=0.1, t_max=10.0, stm=False, rtol=RTOL):
     """First y = 0 crossing after t_min: returns (t, state[, Phi]) at the crossing."""
-    from . import dop853
-
     ctx = _ctx(mu)
     y0, f = _initial(state, stm)
     atol = ATOL[: y0.size]

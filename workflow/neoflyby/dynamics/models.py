@@ -22,6 +22,8 @@ from . import cr3bp_kernels as ck
 from . import flyby_kernels as fk
 from . import nbody_kernels as nk
 from . import thrust_kernels as tk
+from ..ephem.de421 import load_tables
+from ..frames import ECL_FROM_EQ
 
 NBODY, NBODY_STM, CR3BP, CR3BP_STM = 0, 1, 2, 3
 NBODY_THRUST, NBODY_THRUST_STM, CR3BP_THRUST, CR3BP_THRUST_STM = 4, 5, 6, 7
@@ -67,9 +69,6 @@ def event(ev, t, y, ctx):
 
 def make_ctx(codes=None, gms=None, params=()):
     """Context tuple with the DE421 tables and the given perturbers/parameters."""
-    from ..ephem.de421 import load_tables
-    from ..frames import ECL_FROM_EQ
-
     tab = load_tables()
     codes = np.zeros(0, dtype=np.int64) if codes is None else np.asarray(codes, dtype=np.int64)
     gms = np.zeros(0) if gms is None else np.asarray(gms, dtype=np.float64)

@@ -34,6 +34,9 @@ import pandas as pd
 
 from .. import timescales as ts
 from ..artifacts import PLAN_KEYS
+from ..cr3bp import halo as halo_mod
+from ..dynamics import cr3bp
+from ..ingest.rulectx import window_tdb_jd
 
 COST_PER_DBETA_MS = 700.0
 
@@ -67,8 +70,6 @@ def tables(cr: pd.DataFrame, ep: pd.DataFrame, targets: pd.DataFrame, halos: pd.
     """Every table of the catalogue from both impulsive tables (feasible = reachable), the targets and the halo
     orbits: ``per_asteroid``, ``per_year``, ``cumulative`` (1 m/s and 1 d steps up to the budget and the limit),
     ``likelihood`` (section 7.2), ``agreement`` (a dict) and ``phasing`` (section 7.1)."""
-    from ..ingest.rulectx import window_tdb_jd
-
     halos = halos[halos["family"] == s.family]
     start, _ = window_tdb_jd(s.start_utc, s.end_utc)
     years = list(range(int(s.start_utc[:4]), int(s.end_utc[:4]) + 1))
@@ -241,9 +242,6 @@ def likelihood(df: pd.DataFrame, model: str, n_points: int, period_days: dict, t
 
 def phasing_capability(halo_row, mu: float, length_unit_km: float, dv_budget_ms: float) -> dict:
     """Phase drift per year reachable through a secondary halo with the dV budget (section 7.1)."""
-    from ..cr3bp import halo as halo_mod
-    from ..dynamics import cr3bp
-
     _, gamma = cr3bp.collinear_point(halo_row["lpoint"], mu)
     z_range_km = halo_row["extent_z_km"]
     res = {}

@@ -24,6 +24,8 @@ import numpy as np
 import pandas as pd
 
 from ..artifacts import PLAN_KEYS, locate, path
+from ..impulsive import stage
+from ..io import read_meta, read_parquet
 
 KEY = list(PLAN_KEYS)               # one flyby candidate (the registry's key)
 MODELS = ("cr3bp", "ephemeris")
@@ -39,8 +41,6 @@ class RunIncomplete(Exception):
 
 def _read(root: Path, name: str, columns=None, **wc) -> pd.DataFrame | None:
     """The artifact ``name`` (registry name) of the run at ``root``, or None when it is not there."""
-    from ..io import read_parquet
-
     p = locate(root, name, **wc)
     return read_parquet(p, columns) if p.is_file() else None
 
@@ -89,9 +89,6 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
     (``impulsive/{cr3bp,ephemeris}_search.parquet``, issue 32 point 2) - with no rerun. The ephemeris-model
     search covers the CR3BP designs of the run's TOF level only, so another level is answered in the CR3BP
     alone (a note says which rerun gives the rest)."""
-    from ..impulsive import stage
-    from ..io import read_meta
-
     cr_path = locate(root, "impulsive_cr3bp")
     cfg = read_meta(cr_path).get("config", {}) if cr_path.is_file() else {}
     run_dv, run_tof = cfg.get("dv_max_ms"), cfg.get("tof_max_days")
@@ -139,8 +136,6 @@ def flyby_rows(results: str | Path, dv_max: float | None = None, tof_max: float 
     departure point, model; under another budget ``dv_max`` (m/s, up to the search ceiling) or TOF limit
     ``tof_max`` (days) from the search artifacts (:func:`impulsive_tables`; what that leaves out is appended
     to ``notes``). Raises RunIncomplete naming what is missing."""
-    from ..io import read_meta
-
     root = Path(results)
     check_run(root)
     tables, why = impulsive_tables(root, dv_max, tof_max)

@@ -12,6 +12,7 @@ import pandas as pd
 from ..ingest.rulectx import window_tdb_jd
 from ..rowmemo import RowMemo
 from . import stage
+from ..sharding import batch_interleaved
 
 log = logging.getLogger("neoflyby")
 
@@ -50,8 +51,6 @@ def ephemeris_batch(search: pd.DataFrame, settings: dict, tof_max_days: float, n
     """(the batch's CR3BP rows feasible at the ceiling at the TOF level ``tof_max_days``, the same candidates'
     rows at the TOF ceiling): the ephemeris search of a level continues the ceiling level's design where its
     CR3BP design and TOF fit (:func:`neoflyby.impulsive.stage.design_ephemeris`)."""
-    from ..sharding import batch_interleaved
-
     ceiling = settings["search_dv_ceiling_ms"]
     level = stage.select_designs(search, ceiling, tof_max_days)
     feas = level[level["ceiling_feasible"]].sort_values(stage.KEY).reset_index(drop=True)

@@ -41,6 +41,7 @@ from ..constants import AU_KM, DAY_S
 from ..ephem.de421 import helio_ecl_state
 from ..astrometry import ARCSEC, angle_partials, sigma3_position_km  # noqa: F401
 from ..dynamics.nbody import sample_orbit
+from ..dynamics.nbody import propagate_state
 
 METHOD = "modelled:astrometric-information-v1"
 @dataclass(frozen=True)
@@ -103,7 +104,6 @@ def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, record: Recor
     Ps = np.linalg.inv(Js + prior)
     Ps = 0.5 * (Ps + Ps.T)
     P0 = S @ Ps @ S
-    from ..dynamics.nbody import propagate_state
 
     _, Phi_ca = propagate_state(ctx, et0_s, state0, et_ca_s, stm=True)
     P = Phi_ca @ P0 @ Phi_ca.T

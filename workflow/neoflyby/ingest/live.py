@@ -34,6 +34,11 @@ from .oef import NeoccClient, NeodysClient
 from .raw_cache import SNAPSHOT_HINT, LiveSourceError, RawCache
 from .rulectx import Services
 from .sbdb import SbdbClient
+from ..constants import GM_SUN, STATE_COLS
+from ..dynamics.nbody import propagate_state
+from ..element_covariance import covariance_to_cartesian
+from .sbdb import NoCovarianceError
+from .stage import COV_COLS, diameter_m
 
 __all__ = ["CneosClient", "HorizonsClient", "LiveSourceError", "MpcClient", "NeoccClient", "NeodysClient",
            "RawCache", "SNAPSHOT_HINT", "SbdbClient", "attach_catalog_columns", "service_covariances"]
@@ -63,9 +68,6 @@ class MpcClient:
 def attach_catalog_columns(ca: pd.DataFrame, catalog: pd.DataFrame, albedo_default: float) -> pd.DataFrame:
     """Join CAD rows to catalogue rows (designation, packed, H) in the close-approach artifact's column order;
     CAD gives no state vectors (NaN)."""
-    from ..constants import STATE_COLS
-    from .stage import diameter_m
-
     cat = catalog.assign(match_key=catalog["designation"].map(match_key))
     m = ca.merge(cat[["match_key", "designation", "packed", "H"]], on="match_key", how="inner")
     m["ca_utc"] = ts.tdb_jd_to_utc_iso(m["ca_tdb_jd"].to_numpy()) if len(m) else pd.Series(dtype=str)
@@ -89,9 +91,6 @@ def covariance_client(source: str, cache_dir, timeout_s: float = 60.0, session=N
 
 def service_solution(client, designation: str) -> tuple[dict, dict]:
     """{state (6,) km km/s, P (6, 6), epoch_tdb_jd, solution_id, source} of one object from a client."""
-    from ..constants import GM_SUN
-    from ..element_covariance import covariance_to_cartesian
-
     sol, ident = client.orbit(designation)
     if client.SERVICE == "sbdb":
         return {"state": sol["state"], "P": sol["P"], "epoch_tdb_jd": sol["epoch_tdb_jd"],
@@ -107,8 +106,6 @@ def service_solution(client, designation: str) -> tuple[dict, dict]:
 
 def map_to_encounter(ctx, sol: dict, ca_tdb_jd: float) -> np.ndarray:
     """P at the encounter: Phi P0 Phi^T with the n-body STM from the solution's epoch and state."""
-    from ..dynamics.nbody import propagate_state
-
     _, Phi = propagate_state(ctx, float(ts.jd_to_et(sol["epoch_tdb_jd"])), np.asarray(sol["state"], float),
                              float(ts.jd_to_et(ca_tdb_jd)), stm=True)
     P = Phi @ sol["P"] @ Phi.T
@@ -124,9 +121,6 @@ def service_covariances(source: str, targets: pd.DataFrame, ctx, srv: Services, 
     (:class:`.sbdb.NoCovarianceError`; a short-arc or two-body solution): without it such a target is an
     error. Returns the covariance rows (the artifact's columns, the fallback's rows with their own
     ``source``) and the identity of the answers (``fallback`` lists the designations it served)."""
-    from .sbdb import NoCovarianceError
-    from .stage import COV_COLS
-
     cache_dir, timeout_s, retries = srv.cache_dir, srv.timeout_s, srv.retries
     client = (SbdbClient(cache_dir, timeout_s, session, retries, answer_files=list(srv.answer_files))
               if source == "sbdb" else covariance_client(source, cache_dir, timeout_s, session, retries))
@@ -178,8 +172,6 @@ def published_sizes(targets: pd.DataFrame, cache_dir, timeout_s: float = 60.0, s
     the diameter follows from H and that albedo (``default`` / ``H``). One SBDB answer per asteroid, the same
     query (and cache entry) as the ``sbdb`` covariance source; with ``answer_files`` (recorded SBDB answers of
     named targets) those files. Returns the table and counts."""
-    from .stage import diameter_m
-
     client = SbdbClient(cache_dir, timeout_s, session, retries, answer_files=answer_files)
     t = targets.copy()
     t["diameter_source"] = "H"

@@ -327,7 +327,7 @@ def parse_catalog(path: str | Path, max_bad_fraction: float = 0.01, info: dict |
     path does not exist. ``info``, when given, receives ``header_lines``,
     ``blank_lines`` and ``reasons`` (skips by reason code).
     """
-    from ..timescales import tt_jd_to_tdb_jd
+    from ..timescales import tt_jd_to_tdb_jd   # local on purpose: astropy (0.5 s) off the Snakefile's start-up
 
     if not isinstance(max_bad_fraction, (int, float)) or not (0.0 <= float(max_bad_fraction) <= 1.0):
         raise ValueError(f"catalog.max_bad_fraction = {max_bad_fraction!r}: expected a number in [0, 1]")

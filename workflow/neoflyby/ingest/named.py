@@ -24,6 +24,7 @@ from .mpc import GAUSS_K_DEG_DAY      # the MPC parser's Kepler check uses the s
 from .packed import PackedFormatError, pack_number, pack_provisional
 from .raw_cache import LiveSourceError
 from .sbdb import SbdbClient, _value, answer_names
+from .. import timescales as ts
 
 
 def designation_parts(obj: dict) -> dict:
@@ -53,8 +54,6 @@ def designation_parts(obj: dict) -> dict:
 def catalog_record(d: dict, requested: str) -> dict:
     """One catalogue row (the MPC catalogue artifact's columns) of a parsed SBDB answer ``d`` for the object
     ``requested``; :class:`LiveSourceError` naming the object when the answer cannot give one."""
-    from .. import timescales as ts
-
     orb = d["orbit"]
     el = orb.get("elements") or {}
     try:

@@ -52,8 +52,8 @@ def astroquery_module(name: str):
         return importlib.import_module(f"astroquery.{name}")
     except ImportError:
         raise LiveSourceError("astroquery is not installed: live mode and neoflyby target read JPL SBDB/Horizons "
-                              f"through it; install the live extra: pip install -e '.[live]' -c constraints.txt "
-                              f"(or pip install 'neoflyby[live]')") from None
+                              "through it; install the live extra: pip install -e '.[live]' -c constraints.txt "
+                              "(or pip install 'neoflyby[live]')") from None
 
 
 def _sha(text: str) -> str:

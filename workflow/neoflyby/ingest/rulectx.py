@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from .. import timescales as ts
 from ..dynamics import nbody
 from ..ephem import de421
+from ..io import file_sha256
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,6 @@ def window_tdb_jd(start_utc: str, end_utc: str) -> tuple[float, float]:
 
 def catalog_file(source: str, catalog_path, cache_dir, timeout_s, retries: int = 2) -> tuple:
     """(path, identity) of the MPC orbit file a rule reads: the live NEA.txt (cached) or the configured file."""
-    from ..io import file_sha256
-
     if source == "live":
         from . import live
 

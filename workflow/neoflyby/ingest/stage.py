@@ -21,6 +21,7 @@ from . import covariance as cov
 from .encounters import find_encounters
 from ..dynamics.nbody import sample_orbit
 from .ephemerides import encounter_grid
+from ..ephem.de421 import load_tables
 
 log = logging.getLogger("neoflyby")
 
@@ -140,8 +141,6 @@ def _last_obs_et(last_obs) -> float:
 def covariances(targets: pd.DataFrame, catalog: pd.DataFrame, ctx, n_sim_obs: int, min_elongation_deg: float,
                 default_rms_arcsec: float, prior_sigma_pos_au: float, prior_sigma_vel_kms: float) -> pd.DataFrame:
     """Modelled a priori covariance of every target at each close-approach epoch."""
-    from ..ephem.de421 import load_tables
-
     sub = _catalog_rows(catalog, targets)
     et0, S = epoch_states(sub)
     rows = []

@@ -29,6 +29,7 @@ from . import reference
 from . import schedule as sch
 
 from ..seeds import derive
+from ..dynamics.nbody import sample_orbit
 
 # the columns of a Monte Carlo table without any case (no feasible ephemeris-model flyby in the run)
 BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "strategy", "visible", *mc.SUMMARY_COLS]
@@ -168,7 +169,6 @@ def _reference_and_covariance(row, eph_block, post_entry, pn: dict):
     ref = reference.build(row, eph_block, grid, pn["bodies"], pn["gr"])
     t_cov, state_c, P_after = post_entry
     # covariance at this case's flyby epoch (the campaign's is at the catalogue encounter epoch)
-    from ..dynamics.nbody import sample_orbit
 
     ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
     Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]

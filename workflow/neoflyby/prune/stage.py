@@ -39,6 +39,8 @@ from ..frames import inertial_to_synodic_many
 from ..interpolation import hermite_many
 from ..runlog import Progress
 from .closest import closest_pair
+from ..elements import cartesian_to_kepler
+from ..moid import moid_many
 
 log = logging.getLogger("neoflyby")
 
@@ -136,9 +138,6 @@ def earth_moid(catalog_rows: pd.DataFrame, n_grid: int = 96, code: int = 399) ->
     differs by up to 4.6e-4 au (``tests/test_moid.py``). Returns (MOID au,
     flag) as :func:`neoflyby.moid.moid_many`.
     """
-    from ..elements import cartesian_to_kepler
-    from ..moid import moid_many
-
     if not len(catalog_rows):               # no target (no Earth approach in the window): nothing to measure
         return np.zeros(0), np.zeros(0, dtype=np.int64)
     ets = ts.jd_to_et(catalog_rows["epoch_tdb_jd"].to_numpy())

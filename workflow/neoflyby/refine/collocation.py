@@ -54,6 +54,8 @@ import numpy as np
 
 from ..constants import AU_KM, GM_SUN
 from . import low_thrust as lt
+from ..transcription import Sizes, hermite_simpson_solver
+from ..dynamics import nbody_kernels as nk
 
 @dataclass
 class Result:
@@ -98,8 +100,6 @@ def _solver(cr3bp: bool, n_int: int, nb: int, max_iter: int, tol: float):
 
     Parameters: acc, mdot, mu (or GM_c / GM_sun), spare, the interval lengths; in the ephemeris model also
     the bodies' GMs and their positions at every collocation point."""
-    from ..transcription import Sizes, hermite_simpson_solver
-
     n_fix = 4 + n_int
 
     def rhs(x, u, g, j, prm):
@@ -176,8 +176,6 @@ def optimise(pr: lt.Problem, guess: lt.Segments, tf: float, P, n_intervals: int 
     if pr.cr3bp:
         prm = np.concatenate([[acc, mdot, pr.ctx[6][0], 0.0], hs])
     else:
-        from ..dynamics import nbody_kernels as nk
-
         Bpos = np.empty((nc, nb, 3))
         for j, t in enumerate(times):
             nk.perturber_positions(pr.ctx, float(t), Bpos[j])

@@ -17,6 +17,7 @@ import pandas as pd
 from ..design_rows import KEY
 from ..rowmemo import RowMemo
 from ..sharding import batch_interleaved
+from . import summary as rs
 
 log = logging.getLogger("neoflyby")
 
@@ -77,8 +78,6 @@ def low_thrust_counts(out: pd.DataFrame) -> dict:
 def summary_tables(tables_of) -> tuple[pd.DataFrame, list, pd.DataFrame]:
     """(comparisons, low-thrust facts, per-departure table) of both models; ``tables_of(model)`` gives that
     model's {"impulsive", "multi", "quasi", "lt"} tables."""
-    from . import summary as rs
-
     comp, facts, per = [], [], []
     for model in ("cr3bp", "ephemeris"):
         t = tables_of(model)
@@ -104,7 +103,6 @@ def asteroid_figures(per: pd.DataFrame, fig_dir) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import summary as rs
 
     fig_dir = Path(fig_dir)
     tmp = fig_dir.with_name(fig_dir.name + ".tmp")

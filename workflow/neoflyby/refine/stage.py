@@ -28,6 +28,7 @@ from ..runlog import Progress
 from ..flyby_problem import DesignModel, Impulses
 from . import quasi_impulsive as qi
 from ..design_rows import KEY, finish_rows
+from ..dynamics import dop853
 
 log = logging.getLogger("neoflyby")
 
@@ -159,7 +160,6 @@ def _quasi_row(m, r, dm: DesignModel, dep, block, p) -> dict:
     y = np.concatenate([S["s0"], [p["mass_kg"]], np.zeros(3)])
     t = S["t0"]
     coast = models.CR3BP_THRUST if S["cr3bp"] else models.NBODY_THRUST
-    from ..dynamics import dop853
 
     atol10 = qi._atol(S["cr3bp"], 10)
     for ts_i, dur, T in zip(arcs["t_start"], arcs["duration"], arcs["thrust_n"]):

@@ -30,6 +30,12 @@ import pandas as pd
 from ..constants import AU_KM
 from ..flyby_problem import CR3BP, EPHEMERIS, FlybyProblem, synodic_track
 from .page import CSS
+from .. import timescales as ts
+from ..dynamics.cr3bp import units
+from ..ephem.de421 import helio_ecl_state
+from ..flyby_catalogue import view
+from ..flyby_catalogue.view import KEY
+from ..io import read_parquet
 
 CAT_COLS = [("designation", "asteroid", "text"), ("encounter_utc", "encounter (UTC)", "text"),
             ("lpoint", "L-point", "text"), ("departure_index", "departure", "num"), ("model", "model", "text"),
@@ -200,9 +206,6 @@ class Context:
     """What the per-asteroid pages share: the run's tables and models (read once)."""
 
     def __init__(self, results: Path, inp: dict, cfg: dict):
-        from ..dynamics.cr3bp import units
-        from ..io import read_parquet
-
         def rd(name):
             return read_parquet(inp[name]) if name in inp and Path(inp[name]).is_file() else None
 
@@ -224,8 +227,6 @@ class Context:
 def _cheapest(rows: pd.DataFrame, table: pd.DataFrame | None, lp: str, model: str):
     """(catalogue row, design row of ``table``) of the cheapest ``model`` design from L-point ``lp``, the design
     found by the full key (asteroid, encounter, L-point, departure point); None when there is none."""
-    from ..flyby_catalogue.view import KEY
-
     g = rows[(rows["lpoint"] == lp) & (rows["model"] == model)]
     if table is None or not len(g):
         return None
@@ -292,8 +293,6 @@ def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
 def _inertial_figure(des: str, rows: pd.DataFrame, cx: Context):
     import plotly.graph_objects as go
 
-    from .. import timescales as ts
-    from ..ephem.de421 import helio_ecl_state
 
     if cx.ep is None or cx.bodies is None:
         return None
@@ -403,8 +402,6 @@ def asteroid_html(des: str, rows: pd.DataFrame, cx: Context) -> str:
 
 def write(out: Path, results: Path, inp: dict, cfg: dict, src: str, log=None) -> dict:
     """Write the catalogue, the asteroid pages and the assets into the report folder ``out``. Returns counts."""
-    from ..flyby_catalogue import view
-
     try:
         df = view.flyby_rows(results)
     except view.RunIncomplete as exc:

@@ -12,12 +12,12 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
+from .. import diff
+
 
 def build(results: Path, previous: str, tolerances: str | None = None) -> tuple[str, dict]:
     """(HTML body, counts) of the comparison previous -> this run. A side that cannot be read gives a page
     naming it instead (the report is still written)."""
-    from .. import diff
-
     try:
         a = diff.load_side(previous)
         b = diff.load_side(results)

@@ -32,6 +32,10 @@ import pandas as pd
 import yaml
 
 from .. import data
+from ..artifacts import UnknownArtifact, path
+from ..io import read_meta, read_parquet
+from ..mass.stage import isr_row, mass_floor
+from ..timescales import utc_to_tdb_jd
 
 SPEC = data.path("reproduction.yaml")
 
@@ -40,8 +44,6 @@ class Missing(Exception):
     """An artifact a measure needs is not part of the run (the message is its path in the registry)."""
 
     def __init__(self, key: str):
-        from ..artifacts import UnknownArtifact, path
-
         try:
             where = path(key)
         except UnknownArtifact:
@@ -50,16 +52,12 @@ class Missing(Exception):
 
 
 def _pq(inp: dict, key: str) -> pd.DataFrame:
-    from ..io import read_parquet
-
     if key not in inp or not Path(inp[key]).exists():
         raise Missing(key)
     return read_parquet(inp[key])
 
 
 def _meta(inp: dict, key: str) -> dict:
-    from ..io import read_meta
-
     if key not in inp or not Path(inp[key]).exists():
         raise Missing(key)
     return read_meta(inp[key])
@@ -262,8 +260,6 @@ SHORT_ARC = {"2017 XC62": None, "2014 HK129": None, "2018 CC14": "2024-04-04"}
 def _ground_short_arc(inp, cfg):
     """A priori -> post-campaign 3-sigma at the flyby for the study's encounter of each short-arc asteroid (every
     L-point of that encounter; not the best of the asteroid's encounters)."""
-    from ..timescales import utc_to_tdb_jd
-
     g = _pq(inp, "ground_campaign")
     parts = []
     for des, date in SHORT_ARC.items():
@@ -326,7 +322,6 @@ def _ref_tour(inp, cfg):
 
 def _isr(inp, cfg):
     isr = _pq(inp, "lidar_isr")
-    from ..mass.stage import isr_row
 
     r = isr_row(isr, 2.0 * float(cfg.get("mass", {}).get("flyby", {}).get("flyby_km", 1.0)))
     return f"{r['isr_sigma_mm']:.3f} mm at {r['range_km']:g} km ({r['jitter_ps']:g} ps jitter, {r['bin_ps']:g} ps bins)", \
@@ -456,8 +451,6 @@ def _ranging_reach(inp, cfg):
 
 
 def _floor(case):
-    from ..mass.stage import mass_floor
-
     def f(inp, cfg):
         ms = _pq(inp, "mass_summary")
         if "model_side" not in ms.columns:

@@ -16,6 +16,9 @@ import pandas as pd
 
 from . import figures
 from .page import Page
+from . import reproduction as rp
+from ..io import read_parquet
+from ..impulsive.stage import SCREENED
 
 
 # captions of tables only a live-mode run has (the CNEOS cross-check): unused in a snapshot run's report
@@ -23,14 +26,10 @@ LIVE_ONLY_CAPTIONS = ("cad_crosscheck",)
 
 
 def _read(inp: dict, name: str) -> pd.DataFrame:
-    from ..io import read_parquet
-
     return read_parquet(inp[name])
 
 
 def reproduction(page: Page, inp: dict):
-    from . import reproduction as rp
-
     page.section("reproduction", "Reproduction: the studies' headline numbers beside this run's")
     spec = rp.load_spec(Path(inp["reproduction_spec"])) if "reproduction_spec" in inp else None
     rep = rp.table(inp, page.cfg, spec, empty=page.empty)
@@ -145,8 +144,6 @@ def impulsive(page: Page, inp: dict):
     page.text(f"Feasible rows: CR3BP {int(cr['feasible'].sum())} of {len(cr)}, ephemeris model "
               f"{int(ep['feasible'].sum()) if len(ep) else 0} of {len(ep)}.")
     if "reach_ratio" in cr:
-        from ..impulsive.stage import SCREENED
-
         f = cr.loc[cr["feasible"], "reach_ratio"]
         page.text(f"Reach screen (neoflyby.impulsive.reach): {int((cr['reason'] == SCREENED).sum())} of {len(cr)} "
                   f"CR3BP candidates not searched, their asteroid track more than "

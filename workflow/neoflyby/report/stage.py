@@ -20,6 +20,10 @@ from pathlib import Path
 
 from . import sections, tours
 from .page import Page, source_line
+from . import browse
+from ..io import read_meta, read_parquet
+from ..environment import flatten
+from . import changes
 
 # the page's sections, in pipeline order (reproduction first: the studies' numbers beside this run's)
 SECTIONS = (sections.reproduction, sections.data, sections.cr3bp, sections.prune, sections.impulsive,
@@ -30,8 +34,6 @@ def empty_run_reason(inp: dict, cfg: dict) -> str | None:
     """Why the run has no flyby to show, naming the configuration keys to change, or None when it has one. The
     DAG's one behaviour for an empty population (no encounter, no candidate, no design within the budget): every
     stage writes its tables with their columns and no rows, and the report says this at its top."""
-    from ..io import read_parquet
-
     def rows(name):
         return len(read_parquet(inp[name])) if name in inp and Path(inp[name]).exists() else None
 
@@ -57,8 +59,6 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
     """Write the report into ``out`` (a fresh directory). ``inp``: artifact registry name -> path of the run's
     artifacts (missing names are reported as not built) and ``reproduction_spec``; ``cfg``: the run's config.
     Returns counts of figures and tables."""
-    from ..io import read_meta
-
     meta_cat = read_meta(inp["catalog"]) if "catalog" in inp else {}
     page = Page(out, cfg=cfg, src=source_line(meta_cat))
     page.empty = empty_run_reason(inp, cfg)
@@ -74,23 +74,18 @@ def build(out: Path, inp: dict, cfg: dict) -> dict:
              f"Every table is also a CSV under <code>tables/</code>; click a figure for full size.</p>")
     env = meta_cat.get("environment")
     if env:
-        from ..environment import flatten
-
         intro += ("<p>Computed with " + html.escape(", ".join(f"{k} {v}" for k, v in flatten(env).items()
                                                              if v is not None)) + " (the catalogue artifact's "
                   "environment; <code>neoflyby diff</code> names any difference between two runs).</p>")
     if page.empty:
         intro += (f'<p class="missing"><b>This run has no flyby:</b> {html.escape(page.empty)}. Its tables are '
                   f'written with their columns and no rows; the sections below say what each stage had.</p>')
-    from . import browse
 
     b = {"catalogue_rows": 0, "asteroid_pages": 0}
     if "impulsive_cr3bp" in inp:
         b = browse.write(out, Path(inp["impulsive_cr3bp"]).parents[1], inp, cfg, page.src)
     rc = cfg.get("report") or {}
     if rc.get("compare_with") and "impulsive_cr3bp" in inp:
-        from . import changes
-
         body, c = changes.build(Path(inp["impulsive_cr3bp"]).parents[1], rc["compare_with"],
                                 rc.get("compare_tolerances") or None)
         (out / "changes.html").write_text(browse._page("What changed since the previous run", body))

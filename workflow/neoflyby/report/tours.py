@@ -13,6 +13,7 @@ import pandas as pd
 
 from . import figures
 from .page import Page
+from ..io import read_meta, read_parquet
 
 
 def _nan(d: dict, k: str) -> float:
@@ -21,8 +22,6 @@ def _nan(d: dict, k: str) -> float:
 
 
 def _initial_orbits(page: Page, inp: dict):
-    from ..io import read_meta, read_parquet
-
     io = read_parquet(inp["initial_orbits"])
     c = read_meta(inp["initial_orbits"]).get("counts", {})
     p = page.work / "io_moid_vs_argp.png"
@@ -37,8 +36,6 @@ def _initial_orbits(page: Page, inp: dict):
 
 
 def _sequences(page: Page, inp: dict):
-    from ..io import read_parquet
-
     if "sequences" not in inp:
         page.missing("Sequences not built.")
         return
@@ -57,8 +54,6 @@ def _sequences(page: Page, inp: dict):
 
 
 def _reference_tour(page: Page, inp: dict):
-    from ..io import read_meta, read_parquet
-
     if "reference_tour" not in inp:
         page.missing("Reference tour not built.")
         return
@@ -79,8 +74,6 @@ def _reference_tour(page: Page, inp: dict):
 
 
 def _approach(page: Page, inp: dict):
-    from ..io import read_parquet
-
     if "acquisition" in inp:
         acq = read_parquet(inp["acquisition"])
         p = page.work / "acquisition.png"
@@ -106,8 +99,6 @@ def tours(page: Page, inp: dict):
 
 def mass(page: Page, inp: dict):
     """LIDAR model, flyby-distance sensitivity and the dual-flyby mass estimates (03 section 5)."""
-    from ..io import read_meta, read_parquet
-
     page.section("mass", "Flyby mass measurement")
     if not any(k in inp for k in ("lidar_isr", "lidar_max_range", "mass_summary", "mass_sensitivity")):
         page.missing("Mass stage not built.")

@@ -40,6 +40,8 @@ import numpy as np
 
 from ..dynamics import nbody
 from ..navigation.photometry import hg_magnitude
+from ..constants import AU_KM
+from ..dynamics import thrust
 
 BANDS = {  # Bessell (1979): zero-magnitude flux (Jy) and fractional bandwidth
     "U": (1810.0, 0.15), "B": (4260.0, 0.22), "V": (3640.0, 0.16), "R": (3080.0, 0.23), "I": (2550.0, 0.19)}
@@ -76,8 +78,6 @@ def exposure_for_snr(signal_hz: float, bg_hz: float, read_e: float, k: float) ->
 
 def acquisition(H: float, G: float, r_au: float, v_rel_kms: float, days_before: np.ndarray, cam: dict):
     """Rows of (days_before, distance_km, mag, signal_hz_px, t_snr_low_s, t_snr_high_s, ...)."""
-    from ..constants import AU_KM
-
     area = np.pi * (0.5 * cam["aperture_m"]) ** 2
     thr = cam["transmission"] * cam["qe"]
     star_hz, m_first = star_background_hz_px(cam["pixel_arcsec"], cam["psf_px"], area, thr, cam["star_count_a"],
@@ -128,9 +128,6 @@ def reachable_low(tctx, ctx, et_f: float, state_f, n_days: float, thrust_1au_n: 
     tctx: the thrust context of :func:`neoflyby.dynamics.thrust.nbody_ctx` (Sun only, the engine's Isp).
     The 1/r^2 scaling is applied per 1-day piece from the piece's starting distance.
     """
-    from ..constants import AU_KM
-    from ..dynamics import thrust
-
     et0 = et_f - n_days * 86400.0
     s0 = nbody.propagate_state(ctx, et_f, state_f, et0)
     n_piece = max(1, int(np.ceil(n_days)))

@@ -59,6 +59,7 @@ from scipy.integrate import solve_ivp
 from .. import elements
 from ..constants import AU_KM, DAY_S, GM_SUN
 from .search import cheapest, lambert_options
+from ..transcription import Sizes, hermite_simpson_solver
 
 G0 = 9.80665
 
@@ -115,7 +116,6 @@ def _solver(n_ints: tuple, max_iter: int, tol: float):
     acceleration at 1 au / m0 and the mdot coefficient (non-dimensional), then each phase's interval h."""
     import casadi as ca
 
-    from ..transcription import Sizes, hermite_simpson_solver
 
     phase_of = np.repeat(np.arange(len(n_ints)), n_ints)
 
