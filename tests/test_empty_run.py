@@ -77,8 +77,14 @@ def test_catalog_select_unknown_name_is_refused_at_start_up():
     cfg["catalog"]["select"] = ["Apophis", "2011 GA", "Nosuchrock"]
     with pytest.raises(ConfigError, match=r"catalog.select: \['Nosuchrock'\] not in the catalogue"):
         check_catalog_select(cfg)
-    cfg["catalog"]["select"] = ["Apophis", "99942", "(1036) Ganymed", "2017 XC62"]
-    check_catalog_select(cfg)                      # all known: no error
+    cfg["catalog"]["select"] = ["Apophis", "99942", "099942", "(1036) Ganymed", "2017 XC62"]
+    check_catalog_select(cfg)                      # all known (a number with leading zeros too): no error
+    # ... as the catalogue rule's exact lookup reads it
+    from neoflyby.ingest.mpc import find_asteroid
+
+    cat = pd.DataFrame({"designation": ["(99942) Apophis"], "name": ["Apophis"], "provisional": ["2004 MN4"],
+                        "number": [99942]})
+    assert find_asteroid(cat, "099942")["name"] == "Apophis"
     # the workflow itself stops at start-up with that one message (dry run: nothing computed)
     r = subprocess.run([sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile"), "--directory",
                         str(ROOT), "-n", "--config", "catalog={select: [Nosuchrock]}"], capture_output=True,

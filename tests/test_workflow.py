@@ -422,6 +422,23 @@ def test_changing_the_mass_fit_reruns_the_mass_estimates_only(run):
     assert _planned_rules(r.stdout + r.stderr) == {"mass_estimates", "report", "all"}
 
 
+def test_empty_tables_carry_the_columns_of_the_full_ones(run):
+    """The column lists an empty stage writes (issue 35's empty-population rule) are those of the test run's
+    full tables: a column added to the rows without the list fails here."""
+    from neoflyby.artifacts import locate
+    from neoflyby.flyby_catalogue import stage as fc
+    from neoflyby.navigation import stage as ns
+    from neoflyby.prune import stage as ps
+
+    wd, _, _ = run
+    lists = {"navigation_baseline": ns.BASELINE_EMPTY_COLS, "navigation_scenarios": ns.SCENARIO_EMPTY_COLS,
+             "ground_campaign": ns.GROUND_COLS, "flyby_catalogue": fc.PER_ASTEROID_COLS,
+             "prune_all_pairs": [*ps.PAIR_COLS, "moid_earth_au", "moid_flag"]}
+    for name, cols in lists.items():
+        df = pd.read_parquet(locate(wd, name))
+        assert len(df) and set(df.columns) == set(cols), (name, set(df.columns) ^ set(cols))
+
+
 def test_artifacts_match_the_committed_expected_summary(run):
     """The small run's artifacts against tests/expected/summary.json with the diff tool (schema, rows by key,
     values within tests/expected/tolerances.yaml). After a deliberate change of results regenerate it with

@@ -432,7 +432,10 @@ def absent_queries(path, queries: list[str]) -> list[str]:
     hold the number, name and designation), so a query found in none of them is certainly unknown. Reads only
     those columns of each line (milliseconds for the whole NEA file), so that the workflow refuses a typo at
     start-up instead of in the catalogue rule; the rule's :func:`select_asteroids` stays the exact check."""
-    wanted = {q: str(q).strip().lower().strip("()") for q in queries}
+    wanted = {}
+    for q in queries:
+        k = str(q).strip().lower().strip("()")
+        wanted[q] = str(int(k)) if k.isdigit() else k      # a number as find_asteroid reads it: 099942 = 99942
     with open(path, encoding="ascii", errors="replace") as fh:
         fields = "\n".join(_col(line, 167, 194).strip().lower() for line in fh)   # a query holds no newline
     return [q for q, k in wanted.items() if not k or k not in fields]

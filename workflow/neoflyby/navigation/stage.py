@@ -32,8 +32,13 @@ from ..seeds import derive
 from ..dynamics.nbody import sample_orbit
 
 # the columns of a Monte Carlo table without any case (no feasible ephemeris-model flyby in the run)
-BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "strategy", "visible", *mc.SUMMARY_COLS]
-SCENARIO_EMPTY_COLS = ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome"]
+# every column of the Monte Carlo tables (the rows of _case_rows and outcome): an empty batch writes them all;
+# tests/test_workflow.py checks them against a full run's tables
+BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "departure_index", "dv_nominal_ms", "vlim",
+                       "dv_budget_ms", "visible_h", "planet_obs_share", "retarget_dv_ms", "n_obs", "n_tcm1_candidates",
+                       "n_tcm2_candidates", "strategy", "visible", *mc.SUMMARY_COLS, "sim_wall_s", "case_wall_s"]
+SCENARIO_EMPTY_COLS = ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome", "best_sma_3sigma_km",
+                       "min_over_budget_share", "cases_visible"]
 
 log = logging.getLogger("neoflyby")
 CASE_KEY = ["designation", "ca_tdb_jd", "lpoint", "case"]
