@@ -130,7 +130,7 @@ def test_casadi_dynamics_match_the_compiled_kernels():
     for _ in range(5):
         x = np.concatenate([[1.01, 0.0, 0.002] + rng.normal(0, 1e-3, 3), rng.normal(0, 1e-2, 3), [0.999]])
         uu = rng.uniform(-0.6, 0.6, 3)
-        f = np.asarray(ca.DM(col._rhs_cr3bp(ca, ca.DM(x), ca.DM(uu), np.linalg.norm(uu), MU, acc, mdot))).ravel()
+        f = np.asarray(ca.DM(col._rhs_cr3bp(ca.DM(x), ca.DM(uu), np.linalg.norm(uu), MU, acc, mdot))).ravel()
         y = np.concatenate([x[:6], [4.0 * x[6]], uu * TN])
         out = np.zeros(10)
         tk.rhs_cr3bp(0.0, y, out, ctx[6], False)
@@ -150,7 +150,7 @@ def test_casadi_dynamics_match_the_compiled_kernels():
         v = rng.normal(0, 30, 3)
         uu = rng.uniform(-0.6, 0.6, 3)
         xs = np.concatenate([r / Lk, v * TU / Lk, [1.0]])
-        f = np.asarray(ca.DM(col._rhs_nbody(ca, ca.DM(xs), ca.DM(uu), 0.0, nctx[6][0] / GM_SUN,
+        f = np.asarray(ca.DM(col._rhs_nbody(ca.DM(xs), ca.DM(uu), 0.0, nctx[6][0] / GM_SUN,
                                             list(nctx[5] / GM_SUN), ca.DM((B / Lk).ravel()), acc, mdot))).ravel()
         y = np.concatenate([r, v, [4.0], uu * TN])
         out = np.zeros(10)

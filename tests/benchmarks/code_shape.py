@@ -202,7 +202,9 @@ def main(argv=None) -> int:
     print(f"key-column literals outside the registry (package, scripts, tests): {len(lits)}")
     for p, ln in lits[:40]:
         print(f"  {p.relative_to(a.root)}:{ln}")
-    sch = json.loads((a.root / "workflow" / "neoflyby" / "data" / "config.schema.json").read_text())
+    sch_file = next((f for f in (a.root / "workflow" / "neoflyby" / "data" / "config.schema.json",
+                                 a.root / "workflow" / "schemas" / "config.schema.json") if f.is_file()), None)
+    sch = json.loads(sch_file.read_text()) if sch_file else {}
     n_keys = n_desc = 0
 
     def walk(node):
