@@ -1,4 +1,5 @@
 """Rule `impulsive_cr3bp_batch`: one- or two-impulse CR3BP flybys for one batch of candidates, to the ceiling."""
+from neoflyby.design_rows import ephemeris_blocks
 from neoflyby.impulsive import rules, stage
 from neoflyby.ingest.rulectx import window_tdb_jd
 from neoflyby.io import read_parquet, write_artifact
@@ -8,7 +9,7 @@ sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], f"impulsive_cr3bp_batch {p.batch}") as log:
     part = stage.cr3bp_batch(read_parquet(sm.input.candidates), read_parquet(sm.input.reach), p.n_batches, p.batch)
-    dep, eph = read_parquet(sm.input.departures), rules.blocks_of(read_parquet(sm.input.ephemerides), part)
+    dep, eph = read_parquet(sm.input.departures), ephemeris_blocks(read_parquet(sm.input.ephemerides), part)
     log.info("read %s: %d candidates in batch %d/%d, %d of them screened by %s (not searched)",
              sm.input.candidates, len(part), p.batch, p.n_batches, int(part["screened"].sum()), sm.input.reach)
     window = (p.start_utc, p.end_utc)

@@ -1,5 +1,6 @@
 """Rule `impulsive_reach`: reach distance of every candidate from its departure point's sampled reachable region."""
-from neoflyby.impulsive import rules, stage
+from neoflyby.design_rows import ephemeris_blocks
+from neoflyby.impulsive import stage
 from neoflyby.io import read_parquet, write_artifact
 from neoflyby.runlog import rule_logging
 
@@ -7,7 +8,7 @@ sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "impulsive_reach") as log:
     cand = read_parquet(sm.input.candidates)
-    dep, eph = read_parquet(sm.input.departures), rules.blocks_of(read_parquet(sm.input.ephemerides), cand)
+    dep, eph = read_parquet(sm.input.departures), ephemeris_blocks(read_parquet(sm.input.ephemerides), cand)
     log.info("read %s: %d candidates at %d departure points", sm.input.candidates, len(cand),
              cand[["lpoint", "departure_index"]].drop_duplicates().shape[0])
     out = stage.reach_table(cand, dep, eph, dict(p.settings), p.mu, p.length_unit_km, threads=sm.threads)

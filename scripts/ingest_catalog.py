@@ -8,7 +8,8 @@ from neoflyby.runlog import rule_logging
 sm = snakemake  # noqa: F821
 p = sm.params
 with rule_logging(sm.log[0], "catalog") as log:
-    df, inputs, extra = rules.catalog(Services.of(p), p.catalog_path, list(p.select), p.stride, p.max_bad_fraction,
+    srv = Services.of(p, answers=True)
+    df, inputs, extra = rules.catalog(srv, p.catalog_path, list(p.select), p.stride, p.max_bad_fraction,
                                       list(p.sbdb_objects))
     cfg = {"max_bad_fraction": p.max_bad_fraction, "source": p.source, "select": list(p.select), "stride": p.stride}
     if p.sbdb_objects:

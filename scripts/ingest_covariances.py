@@ -14,8 +14,8 @@ with rule_logging(sm.log[0], f"covariances_batch {p.batch}") as log:
     targets = read_parquet(sm.input.targets)
     part = targets.iloc[batch_slice(len(targets), p.n_batches, p.batch)]
     log.info("read %s: %d encounters in batch %d/%d", sm.input.targets, len(part), p.batch, p.n_batches)
-    cov, ext = rules.covariance_batch(part, read_parquet(sm.input.catalog), Services.of(p), dict(p.settings),
-                                      p.propagator)
+    srv = Services.of(p, answers=True)
+    cov, ext = rules.covariance_batch(part, read_parquet(sm.input.catalog), srv, dict(p.settings), p.propagator)
     log.info("computed %d covariances; median 3-sigma position %.0f km", len(cov),
              cov["sigma3_pos_km"].median() if len(cov) else float("nan"))
     cfg = {"settings": dict(p.settings), "propagator": p.propagator, "source": p.source}

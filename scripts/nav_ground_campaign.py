@@ -1,4 +1,5 @@
 """Rule `ground_campaign`: pre-departure astrometric campaign of every analysed asteroid (02 section 3.4)."""
+from neoflyby.design_rows import ephemeris_blocks
 from neoflyby.io import read_parquet, write_artifact
 from neoflyby.navigation import stage as ns
 from neoflyby.runlog import rule_logging
@@ -10,8 +11,7 @@ with rule_logging(sm.log[0], "ground_campaign") as log:
     cases = ns.analysed_cases(imp, p) if len(imp) else imp
     log.info("read %s: %d analysed cases (dV <= %s m/s) of %d asteroids", sm.input.impulsive, len(cases),
              p["dv_max_analysed_ms"], cases["designation"].nunique() if len(cases) else 0)
-    eph = read_parquet(sm.input.ephemerides)
-    eph = eph[eph["designation"].isin(set(cases["designation"]))] if len(cases) else eph.iloc[:0]
+    eph = ephemeris_blocks(read_parquet(sm.input.ephemerides), cases)
     g, _ = ns.ground_rows(cases, read_parquet(sm.input.catalog), read_parquet(sm.input.covariances), eph, None, p)
     if len(g):
         log.info("observable from the ground before departure: %d of %d; median 3-sigma %.0f -> %.0f km",

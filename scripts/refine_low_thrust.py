@@ -1,4 +1,5 @@
 """Rule `low_thrust_batch`: suboptimal 100-uN arcs (GA + augmented-STM corrector), collocation, validation."""
+from neoflyby.design_rows import batch_rows, ephemeris_blocks
 from neoflyby.flyby_problem import DesignModel
 from neoflyby.io import read_parquet, write_artifact
 from neoflyby.refine import low_thrust_stage, rules
@@ -8,8 +9,9 @@ sm = snakemake  # noqa: F821
 p = sm.params
 model = sm.wildcards.model
 with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
-    part = rules.low_thrust_batch(read_parquet(sm.input.impulsive), p.n_batches, p.batch)
-    dep, eph = read_parquet(sm.input.departures), rules.blocks_of(read_parquet(sm.input.ephemerides), part)
+    imp = read_parquet(sm.input.impulsive)
+    part = batch_rows(imp[imp["feasible"].astype(bool)], p.n_batches, p.batch)
+    dep, eph = read_parquet(sm.input.departures), ephemeris_blocks(read_parquet(sm.input.ephemerides), part)
     log.info("read %s: %d feasible impulsive rows in batch %d/%d", sm.input.impulsive, len(part), p.batch,
              p.n_batches)
     settings = dict(p.settings)

@@ -147,7 +147,7 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
     """Approach (a) (per-impulse shadowing corrector) and (b) (Appendix-2 minimum energy) from an exact
     impulsive reference: 1.5 m/s cap and 40-min spacing held, same encounter point within 0.1 km when
     re-propagated independently, and a dV no more than 5 % above the reference's."""
-    from neoflyby.flyby_problem import Impulses as FlybyImpulses
+    from neoflyby.flyby_problem import ImpulsiveDesign
     from neoflyby.refine import quasi_impulsive as qi
 
     s0 = departure[stage.ND].to_numpy(dtype=float)
@@ -165,7 +165,7 @@ def test_both_intermediate_approaches_reach_a_constructed_encounter(departure, t
     P = qi.fly_impulses(qi.Flight(models.CR3BP, ctx, 0.0, s0, tf, None, 1e-12, atol), ref, want_stm=False)[0][:3]
     cap, spacing = 1.5 * unit, 2400.0 / U["T_s"]
     fl = qi.Flight(models.CR3BP, ctx, 0.0, s0, tf, P, 1e-12, atol)
-    design = FlybyImpulses(dv1, t2, dv2, tf)
+    design = ImpulsiveDesign(dv1, t2, dv2, tf)
     for solve in (qi.shadowing, qi.intermediate):
         ok, imps, miss, _ = solve(fl, design, qi.Split(cap, spacing, 0.1 / L, time_unit_s=U["T_s"]))
         assert ok

@@ -235,3 +235,18 @@ def test_environment_is_recorded_and_its_difference_printed_first(pair, tmp_path
     assert _run(a, b) == 0
     first = capsys.readouterr().out.splitlines()[0]
     assert first.startswith("environment (A -> B):") and f"numpy {np.__version__} -> 1.0.0" in first
+
+
+def test_provenance_names_a_changed_external_source_downstream():
+    """A downstream artifact records its upstreams by config hash and the external inputs under ``sources``:
+    a changed catalogue file shows in the compared provenance of every artifact derived from it."""
+    from neoflyby import diff
+
+    def meta(sha):
+        return {"inputs": {"targets": {"artifact": "targets", "file": "results/ingest/targets.parquet",
+                                       "config_sha256": "c" * 64}},
+                "sources": {"catalog": {"file": "NEA.txt", "sha256": sha}}}
+
+    a, b = diff._prov(meta("a" * 64)), diff._prov(meta("b" * 64))
+    assert a["inputs"] == b["inputs"] == {"targets": "c" * 64}
+    assert a["sources"] == {"catalog": "a" * 64} and a["sources"] != b["sources"]

@@ -53,8 +53,15 @@ def test_write_artifact_records_inputs_and_carries_the_sources_down(tmp_path):
 
 
 def test_merged_shard_meta_sums_counts_and_concatenates_lists():
-    a = {"artifact": "t", "batch": 0, "counts": {"n": 2, "bad": 1}, "failed": ["x"]}
-    b = {"artifact": "t", "batch": 1, "counts": {"n": 3, "bad": 0}, "failed": ["y", "z"]}
+    de = {"sha256": "d" * 64}
+    a = {"artifact": "t", "batch": 0, "counts": {"n": 2, "bad": 1}, "failed": ["x"],
+         "sources": {"de421": de, "horizons": {"service": "horizons", "queries": 3}}}
+    b = {"artifact": "t", "batch": 1, "counts": {"n": 3, "bad": 0}, "failed": ["y", "z"],
+         "sources": {"de421": de, "horizons": {"service": "horizons", "queries": 5}}}
     m = io.merged_shard_meta([a, b])
     assert "batch" not in m and m["counts"] == {"n": 5, "bad": 1} and m["failed"] == ["x", "y", "z"]
     assert "skipped" not in m and a["batch"] == 0          # the shards' own documents are not changed
+    # each shard's own service answers are kept; a source all shards share stays one entry
+    assert m["sources"]["de421"] == de
+    assert m["sources"]["horizons"] == [{"service": "horizons", "queries": 3}, {"service": "horizons", "queries": 5}]
+    assert a["sources"]["horizons"] == {"service": "horizons", "queries": 3}

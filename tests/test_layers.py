@@ -59,11 +59,10 @@ def test_the_flight_check_sees_a_reimplementation():
 
 # package imports that stay inside functions, with the reason: the command line imports a command's stage when
 # the command runs (``neoflyby --help`` stays at 0.2 s); config.py and ingest/mpc.py are read by the Snakefile
-# at start-up, and DE421 (numba) and the time scales (astropy) cost 0.8 s there; rulectx reaches the live
-# clients only in the optional live mode (and live.py imports rulectx's Services); the row memo reads DE421's hash
+# at start-up, and DE421 (numba) and the time scales (astropy) cost 0.8 s there; the row memo reads DE421's hash
 # only for a stage's code
 DEFERRED = {"cli.py": None, "config.py": {".ephem.de421", ".timescales"}, "ingest/mpc.py": {"..timescales"},
-            "ingest/rulectx.py": {"."}, "rowmemo.py": {".ephem.de421"}}   # rulectx: "from . import live"
+            "rowmemo.py": {".ephem.de421"}}
 
 
 def test_package_imports_sit_at_the_top_of_their_module():

@@ -540,7 +540,10 @@ def cr3bp_search(st, p: dict, budget: int, seed: int, tilt: float, tof_caps, n_b
             pool.append((sol, source))
 
     cnt.phase("stage")
-    best, info = search.design(st, search.Effort.of(p), stage_seed)
+    effort = search.Effort(p["ga_pop_size"], p["ga_n_gen"], p["one_impulse_step_ms"], p.get("polish", True),
+                           p.get("polish_basins", 1), p.get("polish_tilt_rad", 0.0),
+                           (p.get("grid_directions", 0), p.get("grid_magnitudes_ms", [1.0]), p.get("grid_best", 1)))
+    best, info = search.design(st, effort, stage_seed)   # a run's settings of any age: absent keys are off
     cnt.calls += int(info.get("n_eval") or 0)
     cnt.polish += int(info.get("polish_starts") or 0)
     keep(best, "stage search")

@@ -37,7 +37,8 @@ KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
 
 def _seed_only_design(search):
     """search.design without the GA: the seed individual, the one-impulse minimum and their polish."""
-    def design(st, pop_size, n_gen, seed, one_step, do_polish=True, seeds=None, polish_basins=1, tilt_rad=0.0):
+    def design(st, effort, seed, seeds=None):
+        one_step, do_polish = effort.one_impulse_step_ms, effort.polish
         t0 = time.perf_counter()
         t2, m1, m2 = seeds[0]
         s = search.solve_fixed(st, m1, True, t2, m2)
@@ -59,9 +60,10 @@ def _seed_first_suboptimal(lt, flag):
     """lt.suboptimal that flies the impulsive seeds first and runs the GA only when none converges."""
     ga = lt.suboptimal
 
-    def suboptimal(pr, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed, allow_linear=True):
+    def suboptimal(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear=True):
         if not flag["seed_first"]:
-            return ga(pr, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed, allow_linear)
+            return ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear)
+        dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
         t0 = time.perf_counter()
         c_mdot = pr.ctx[6][2 if pr.cr3bp else 4]
         dt_max = (pr.m0_kg - pr.m_dry_kg) / (c_mdot * pr.thrust_n) / pr.day
@@ -84,7 +86,7 @@ def _seed_first_suboptimal(lt, flag):
             return best, {"evaluations_fixed": len(S), "evaluations_linear": 0, "variant": "seed",
                           "seconds": time.perf_counter() - t0}
         flag["ran_ga"] = True
-        sol, info = ga(pr, dirs, tof0, t_enc0, seeds_days, pop_size, n_gen, seed, allow_linear)
+        sol, info = ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear)
         info["seconds"] += time.perf_counter() - t0
         return sol, info
     return suboptimal

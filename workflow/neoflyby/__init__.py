@@ -17,7 +17,7 @@ Layering (imports point down only):
   ``target`` and ``cli`` on top.
 
 No stage takes a private name of another, and nothing below the stages imports one (``tests/test_layers.py``
-reads the import statements; ``flyby_problem``'s solver set-ups are its one listed exception).
+reads the import statements; the solvers build their set-ups from ``flyby_problem``, not the reverse).
 """
 
 from . import _cpu_kernels

@@ -180,8 +180,11 @@ def _identity_key(v):
 
 def _prov(meta: dict) -> dict:
     inputs = {k: _identity_key(v) for k, v in (meta.get("inputs") or {}).items()}
-    return {"package_version": meta.get("package_version"), "config_sha256": meta.get("config_sha256"),
-            "inputs": inputs}
+    out = {"package_version": meta.get("package_version"), "config_sha256": meta.get("config_sha256"),
+           "inputs": inputs}
+    if meta.get("sources"):     # the external inputs (catalogue, DE421, service answers) the artifact derives from
+        out["sources"] = {k: _identity_key(v) for k, v in meta["sources"].items()}
+    return out
 
 
 def summarize(root: Path) -> dict:

@@ -27,9 +27,11 @@ low-thrust problem) and :meth:`thrust_context` (the thrusting right-hand
 side's context).
 
 Flying a design is written here once (issue 35): :meth:`FlybyProblem.fly`
-samples the trajectory of a stored row (or of any :class:`Impulses`) with
-the as-flown rule of the second impulse (:func:`second_impulse_flown`), and
-:meth:`FlybyProblem.final_state` flies it leg by leg to the encounter. The
+samples the trajectory of a stored row (or of any :class:`ImpulsiveDesign`)
+and :meth:`FlybyProblem.final_state` flies it leg by leg to the encounter,
+both with the as-flown rule of the second impulse
+(:meth:`ImpulsiveDesign.second_flown`, the rule of
+:func:`second_impulse_flown` on an encounter epoch). The
 report's figures, the browse pages, the navigation reference and the
 impulsive stage's re-propagated miss all call them.
 """
@@ -225,19 +227,19 @@ class FlybyProblem:
         return {"dv1": dv1, "dv2": dv2, "t2": t2, "tf": tf, "t_enc": t_enc}
 
     # --- flying a design: the one place a stored row becomes a trajectory ------------------------------------
-    def impulses(self, dv1=None) -> "Impulses":
+    def impulses(self, dv1=None) -> "ImpulsiveDesign":
         """The stored row's impulses as flown (model units; :meth:`reference`'s bound check on t_dv2), with
         ``dv1`` (model velocity, propagation-frame axes) in place of the row's first impulse if given (e.g.
         re-targeted)."""
         ref = self.reference()
         two = bool(self.row["n_impulses"] == 2 and np.linalg.norm(ref["dv2"]) > 0)
-        return Impulses(ref["dv1"] if dv1 is None else np.asarray(dv1, dtype=float), ref["t2"] if two else None,
+        return ImpulsiveDesign(ref["dv1"] if dv1 is None else np.asarray(dv1, dtype=float), ref["t2"] if two else None,
                         ref["dv2"] if two else np.zeros(3), ref["tf"])
 
-    def fly(self, times, imp: "Impulses | None" = None, stm: bool = False):
+    def fly(self, times, imp: "ImpulsiveDesign | None" = None, stm: bool = False):
         """States at the sorted model ``times`` (all >= t0) of the design ``imp`` (default: the stored row's,
         :meth:`impulses`) flown from the departure state: dv1 at t0, dv2 at ``imp.t2`` for the samples from
-        ``t2`` on. Returns (n, 6), or ((n, 6), (n, 6, 6) Phi(t, t0)) with ``stm``. Model units: CR3BP
+        ``t2`` on when the as-flown rule executes it (:meth:`ImpulsiveDesign.second_flown`). Returns (n, 6), or ((n, 6), (n, 6, 6) Phi(t, t0)) with ``stm``. Model units: CR3BP
         non-dimensional synodic; ephemeris model km, km/s, s past J2000 TDB. The propagation: the CR3BP
         wrappers (:func:`neoflyby.dynamics.cr3bp.sample`) or the n-body sampler
         (:func:`neoflyby.dynamics.nbody.sample_orbit`) on the problem's own context."""
@@ -246,7 +248,7 @@ class FlybyProblem:
         s = np.array(self.s0, dtype=float)
         s[3:] += imp.dv1
         t2 = imp.t2
-        if t2 is None or not (self.t0 < t2 < times[-1]):
+        if not imp.second_flown(self.t0) or not t2 < times[-1]:    # no dv2, or none before the last sample
             return _split(self._sample(self.t0, s, times, stm), stm)
         before = times < t2
         ya = self._sample(self.t0, s, np.array([t2]), stm)[0]
@@ -275,7 +277,7 @@ class FlybyProblem:
             times = np.unique(np.append(times, imp.t2))
         return self.fly(times, imp)
 
-    def final_state(self, imp: "Impulses | None" = None) -> np.ndarray:
+    def final_state(self, imp: "ImpulsiveDesign | None" = None) -> np.ndarray:
         """The spacecraft state at the encounter ``imp.tf`` (model units) of the design ``imp`` (default: the
         stored row's), flown leg by leg with the propagation wrappers (:func:`neoflyby.dynamics.cr3bp.propagate`,
         :func:`neoflyby.dynamics.nbody.propagate_state`), not the corrector's own flight: the impulsive
@@ -317,8 +319,7 @@ class DesignModel:
     @classmethod
     def of(cls, name: str, mu: float, length_unit_km: float, ephemeris_model: dict) -> "DesignModel":
         """From the model name, the ``cr3bp`` constants and the ``ephemeris_model`` section."""
-        return cls(name, float(mu), float(length_unit_km), tuple(ephemeris_model["bodies"]),
-                   bool(ephemeris_model["gr"]))
+        return cls(name, mu, length_unit_km, tuple(ephemeris_model["bodies"]), bool(ephemeris_model["gr"]))
 
     def problem(self, row, dep: pd.Series | None, eph: pd.DataFrame | None) -> "FlybyProblem":
         """The :class:`FlybyProblem` of the stored row ``row`` (:meth:`FlybyProblem.from_row`)."""
@@ -326,10 +327,11 @@ class DesignModel:
 
 
 @dataclass(frozen=True)
-class Impulses:
-    """An impulsive design in a problem's model units: ``dv1`` at the departure, ``dv2`` at ``t2`` (model time;
-    None: one impulse), the encounter at ``tf`` (model time). Velocities in the propagation frame's axes (CR3BP
-    synodic, ephemeris model ECLIPJ2000)."""
+class ImpulsiveDesign:
+    """An impulsive design in a problem's model units: ``dv1`` at the departure, ``dv2`` at ``t2`` (model time),
+    the encounter at ``tf`` (model time); one impulse: ``t2`` None (:meth:`FlybyProblem.impulses`) or ``dv2``
+    zero (a search's one-impulse solution). Velocities in the propagation frame's axes (CR3BP synodic, ephemeris
+    model ECLIPJ2000)."""
 
     dv1: np.ndarray
     t2: float | None
@@ -350,7 +352,7 @@ def second_impulse_flown(t0: float, t2: float, tof: float, mag2_ms: float) -> bo
     return bool(mag2_ms > 0 and t0 < t2 < t0 + tof)
 
 
-def _fly_legs(leg, t0: float, s0, imp: Impulses) -> np.ndarray:
+def _fly_legs(leg, t0: float, s0, imp: ImpulsiveDesign) -> np.ndarray:
     """The state at ``imp.tf`` flown from ``s0`` at ``t0`` leg by leg (``leg(t_start, state, t_end)``), dv2
     applied by the as-flown rule."""
     s = np.array(s0, dtype=float)
@@ -367,7 +369,7 @@ def reprop_miss_cr3bp(s0, dv1_nd, t2_nd, dv2_nd, tof_nd, mu: float, P):
     the corrector's flight): departure state ``s0`` at model time 0, impulses in model velocity, ``t2_nd`` and
     ``tof_nd`` model time, ``P`` the asteroid position (nd); the miss in nd length units."""
     sf = _fly_legs(lambda a, s, b: cr3bp.propagate(s, b - a, mu), 0.0, s0,
-                   Impulses(np.asarray(dv1_nd, dtype=float), t2_nd, np.asarray(dv2_nd, dtype=float), tof_nd))
+                   ImpulsiveDesign(np.asarray(dv1_nd, dtype=float), t2_nd, np.asarray(dv2_nd, dtype=float), tof_nd))
     return sf, float(np.linalg.norm(sf[:3] - P))
 
 
@@ -376,7 +378,7 @@ def reprop_miss_nbody(ctx, t0: float, s0, dv1, t2: float, dv2, tof: float, P):
     :func:`neoflyby.dynamics.nbody.propagate_state` on ``ctx``: departure ``t0`` (s past J2000 TDB), state km,
     km/s, impulses km/s (ECLIPJ2000), ``t2`` absolute and ``tof`` relative seconds, ``P`` km."""
     sf = _fly_legs(lambda a, s, b: nbody.propagate_state(ctx, a, s, b), t0, s0,
-                   Impulses(np.asarray(dv1, dtype=float), t2, np.asarray(dv2, dtype=float), t0 + tof))
+                   ImpulsiveDesign(np.asarray(dv1, dtype=float), t2, np.asarray(dv2, dtype=float), t0 + tof))
     return sf, float(np.linalg.norm(sf[:3] - P))
 
 

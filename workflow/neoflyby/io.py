@@ -96,19 +96,40 @@ def write_artifact(path: str | Path, name: str, table: pd.DataFrame, config: Any
     ins, sources = {}, {}
     for role, v in (inputs or {}).items():
         ins[role], src = input_identity(v)
-        sources.update(src)
+        merge_sources(sources, src)
         if not isinstance(v, (list, tuple, str, os.PathLike)) and v is not None:
-            sources[role] = v
+            merge_sources(sources, {role: v})
     meta = provenance(name, config, ins, units, sources=sources, **extra)
     write_parquet(table, path, meta)
     return meta
 
 
+def merge_sources(into: dict, more: dict) -> dict:
+    """Add the external sources ``more`` to ``into`` (in place): a name two inputs give with different
+    identities (each batch's service answers, say) keeps every distinct one, as a list."""
+    for k, v in more.items():
+        if k not in into:
+            into[k] = v
+            continue
+        have = into[k] if isinstance(into[k], list) else [into[k]]
+        for x in (v if isinstance(v, list) else [v]):
+            if x not in have:
+                have.append(x)
+        into[k] = have if len(have) > 1 else have[0]
+    return into
+
+
 def merged_shard_meta(metas: list[dict]) -> dict:
     """The metadata of an artifact gathered from its shards: the first shard's document without its batch
-    number, the shards' counts summed and their ``failed`` / ``skipped`` lists concatenated."""
+    number, the shards' counts summed, their ``failed`` / ``skipped`` lists concatenated and their external
+    ``sources`` merged (:func:`merge_sources`: a live run's shards each hold their own service answers)."""
     meta = dict(metas[0])
     meta.pop("batch", None)
+    sources: dict = {}
+    for m in metas:
+        merge_sources(sources, m.get("sources") or {})
+    if sources or "sources" in meta:
+        meta["sources"] = sources
     counts: dict = {}
     for m in metas:
         for k, v in m.get("counts", {}).items():

@@ -46,10 +46,9 @@ import yaml
 
 from . import artifacts
 from .artifacts import locate
-from .config import DEFAULT_CONFIG, ConfigError, merge, validate_config
+from .config import ConfigError, DEFAULT_CONFIG, load_config, merge, validate_config
 from . import timescales as ts
 from .cli import TABLE_COLS, clear_stale_run_state, live_snakemake, text_table
-from .config import load_config
 from .constants import AU_KM
 from .ephem import de421
 from .flyby_catalogue import view
@@ -219,7 +218,6 @@ def no_candidate_message(results: Path, cfg: dict) -> str | None:
     per L-point the closest approach of the asteroid to a departure's manifold (au and km, when, from which
     departure point) against the threshold."""
     import pandas as pd
-
 
     cand = pd.read_parquet(locate(results, "candidates"))
     if len(cand):

@@ -36,7 +36,6 @@ def main(argv=None) -> int:
     ap.add_argument("--window-days", type=float, default=1.0)
     a = ap.parse_args(argv)
 
-
     cfg = yaml.safe_load(a.config.read_text())
     dmax = float(cfg["close_approaches"]["dist_max_au"])
     own = read_parquet(locate(a.results, "close_approaches"))

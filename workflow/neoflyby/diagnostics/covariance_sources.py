@@ -44,7 +44,6 @@ def main(argv=None) -> int:
     ap.add_argument("--sbdb", type=Path, action="append", default=[], help="SBDB API answer (JSON) with cov=mat")
     a = ap.parse_args(argv)
 
-
     cfg = yaml.safe_load(a.config.read_text())
     ctx = model_context({"bodies": cfg["propagator"]["bodies"], "gr": cfg["propagator"]["gr"]})
     tg = read_parquet(locate(a.results, "targets"))

@@ -331,7 +331,6 @@ def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, se
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-
     ap = parser(__doc__)
     ap.add_argument("--pairs", nargs="*", default=["2010 XC15:L1", "1999 AN10:L1", "2005 WD:L2", "2015 BK509:L2",
                                                    "2004 UE:L2", "2012 EY11:L2", "2011 LJ19:L2"],

@@ -51,7 +51,6 @@ def p_detect(lid, energy_uj: float, range_km: float, diameter_m: float, thr: flo
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"))
     ap.add_argument("--pulses", type=int, default=300, help="simulated gates per setting")

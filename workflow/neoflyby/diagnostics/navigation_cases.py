@@ -150,7 +150,6 @@ def main(argv=None) -> int:
     import pandas as pd
     import yaml
 
-
     ap = parser(__doc__)
     ap.add_argument("--only", nargs="*", default=None, help="designations to diagnose (default: every visible case)")
     a = ap.parse_args(argv)

@@ -87,7 +87,6 @@ def reach_table(lid, diameter_m: float, k_sigma: float, n_pulses: int, n_dark: i
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=Path("config/config.yaml"), help="main configuration (mass.*)")
     ap.add_argument("--pulses", type=int, default=200, help="gates per (energy, range); study: 200")

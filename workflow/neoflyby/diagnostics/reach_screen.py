@@ -83,7 +83,6 @@ def _tail(cfg: dict, R, n: int) -> None:
     """Largest distance of ``n`` further trajectories per departure point from the run's cloud, in gaps."""
     import numpy as np
 
-
     p, mu, L = cfg["impulsive"], cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"]
     r, u = p["reach"], units(L)
     dv_max, tof_max = p["search_dv_ceiling_ms"] * 1e-3 / u["V_kms"], p["search_tof_ceiling_days"] / u["T_days"]

@@ -50,7 +50,7 @@ from ..impulsive import corrector as dc, search
 from ..interpolation import hermite
 from ..io import read_parquet
 from ..seeds import candidate_seed
-from ..impulsive.stage import SCREENED
+from ..design_rows import SCREENED
 
 
 def wide_search(st, p: dict, budget: int, seed: int, tilt: float):

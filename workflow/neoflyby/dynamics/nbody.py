@@ -32,11 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import GM_KM3_S2, GM_SUN
+from ..constants import BODY_CODES, GM_KM3_S2, GM_SUN
 from . import models
 from .nbody_kernels import body_state, earth_range_rate, perturber_positions, rhs, rhs_stm  # noqa: F401
 from . import dop853
-from ..constants import BODY_CODES
 
 DEFAULT_PERTURBERS = ("mercury", "venus", "earth", "moon", "mars", "jupiter", "saturn", "uranus", "neptune")
 
@@ -88,7 +87,6 @@ def propagate_state(ctx, t0_s: float, state0, t1_s: float, rtol: float = DEFAULT
     Raises RuntimeError when the integrator fails.
     """
     y0 = np.asarray(state0, dtype=np.float64)
-
     if stm:
         y0 = np.concatenate([y0, np.eye(6).ravel()])
         f = models.NBODY_STM
@@ -111,7 +109,6 @@ def sample_orbit(ctx, et0_s: float, state0, times_s, rtol: float = 1e-12, stm: b
     y0 = np.asarray(state0, dtype=np.float64)
     if stm:
         y0 = np.concatenate([y0[:6], np.eye(6).ravel()])
-
     f = models.NBODY_STM if stm else models.NBODY
     atol = default_atol(y0.size)
     out = np.empty((times.size, y0.size))

@@ -34,21 +34,20 @@ ARC_RTOL = 1e-12
 def arc(cr3bp: bool, ctx, t0, state6, mass_kg, thrust_n, t1, stm: bool = False):
     """Propagate one constant-thrust arc (``thrust_n`` N in the propagation frame's axes, model time t0 to t1,
     relative tolerance :data:`ARC_RTOL`). Returns (state6, mass) or, with ``stm``, (state6, mass, Phi 10x10)."""
-    model_stm, rtol, atol = stm, ARC_RTOL, None
     y = np.concatenate([np.asarray(state6, float), [mass_kg], np.asarray(thrust_n, float)])
-    if model_stm:
+    if stm:
         y = np.concatenate([y, np.eye(10).ravel()])
         mid = models.CR3BP_THRUST_STM if cr3bp else models.NBODY_THRUST_STM
     else:
         mid = models.CR3BP_THRUST if cr3bp else models.NBODY_THRUST
-    if atol is None:
-        atol = np.full(y.size, 1e-14 if cr3bp else 1e-9)
-        if not cr3bp:
-            atol[:3] = 1e-6
-    y1, n, st = dop853.propagate(mid, ctx, float(t0), y, float(t1), rtol, atol, abs(t1 - t0) + 1e-30, 10_000_000)
+    atol = np.full(y.size, 1e-14 if cr3bp else 1e-9)
+    if not cr3bp:
+        atol[:3] = 1e-6
+    y1, n, st = dop853.propagate(mid, ctx, float(t0), y, float(t1), ARC_RTOL, atol, abs(t1 - t0) + 1e-30,
+                                 10_000_000)
     if st != 0:
         raise RuntimeError(f"thrust-arc propagation failed (status {st})")
-    if model_stm:
+    if stm:
         return y1[:6], y1[6], y1[10:].reshape(10, 10)
     return y1[:6], y1[6]
 

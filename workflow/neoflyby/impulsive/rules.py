@@ -9,17 +9,12 @@ import logging
 
 import pandas as pd
 
+from ..design_rows import batch_rows, log_reasons
 from ..ingest.rulectx import window_tdb_jd
 from ..rowmemo import RowMemo
 from . import stage
-from ..sharding import batch_interleaved
 
 log = logging.getLogger("neoflyby")
-
-
-def blocks_of(eph: pd.DataFrame, rows: pd.DataFrame) -> pd.DataFrame:
-    """The ephemeris blocks of the asteroids of ``rows`` (none for no rows)."""
-    return eph[eph["designation"].isin(set(rows["designation"]))] if len(rows) else eph.iloc[:0]
 
 
 def cr3bp_memo(memo_dir: str, settings: dict, mu: float, length_unit_km: float, window_utc) -> RowMemo:
@@ -40,8 +35,7 @@ def cr3bp_counts(out: pd.DataFrame, settings: dict) -> dict:
     """Log the verdicts at the search ceiling of a CR3BP batch; its counts for the provenance."""
     ceil = out[out["tof_level_days"] == out["tof_level_days"].max()] if len(out) else out
     n_ok = int(ceil["feasible"].sum()) if len(ceil) else 0
-    for reason, n in ceil.loc[~ceil["feasible"], "reason"].value_counts().items():
-        log.info("at the ceiling, infeasible: %d x %s", n, reason)
+    log_reasons(log, ceil, "at the ceiling, infeasible")
     log.info("%d of %d candidates feasible at the ceiling (%g m/s, %g d)", n_ok, len(ceil),
              settings["search_dv_ceiling_ms"], settings["search_tof_ceiling_days"])
     return {"candidates": len(ceil), "rows": len(out), "feasible_at_ceiling": n_ok}
@@ -53,8 +47,8 @@ def ephemeris_batch(search: pd.DataFrame, settings: dict, tof_max_days: float, n
     CR3BP design and TOF fit (:func:`neoflyby.impulsive.stage.design_ephemeris`)."""
     ceiling = settings["search_dv_ceiling_ms"]
     level = stage.select_designs(search, ceiling, tof_max_days)
-    feas = level[level["ceiling_feasible"]].sort_values(stage.KEY).reset_index(drop=True)
-    part = feas.iloc[batch_interleaved(len(feas), n_batches, batch)]
+    feas = level[level["ceiling_feasible"]]
+    part = batch_rows(feas, n_batches, batch)
     log.info("%d CR3BP candidates feasible at the ceiling (%g m/s) at the TOF level of %g d, %d in batch %d/%d",
              len(feas), ceiling, tof_max_days, len(part), batch, n_batches)
     top = stage.select_designs(search, ceiling, settings["search_tof_ceiling_days"])
@@ -68,7 +62,6 @@ def ephemeris_counts(out: pd.DataFrame, settings: dict, tof_max_days: float) -> 
         log.info("%d of %d rows are the ceiling level's ephemeris-model design (its CR3BP design and its TOF fit "
                  "the %g-d level); the others searched at the level", n_up, len(out), tof_max_days)
     n_ok = int(out["feasible"].sum()) if len(out) else 0
-    for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
-        log.info("infeasible: %d x %s", n, reason)
+    log_reasons(log, out, "infeasible")
     log.info("%d of %d CR3BP solutions survive in the ephemeris model (at the ceiling)", n_ok, len(out))
     return {"candidates": len(out), "feasible_at_ceiling": n_ok, "from_ceiling_level": n_up}

@@ -430,10 +430,9 @@ class Effort:
         """From the ``impulsive`` settings ``p``; with the ``ephemeris_model`` section ``model``, its GA size and
         tilt (the ephemeris-model search); ``grid`` False: no grid starts."""
         m = model if model is not None else p
-        g = (p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]) if grid and "grid_directions" in p \
-            else None
-        return cls(m["ga_pop_size"], m["ga_n_gen"], p["one_impulse_step_ms"], p.get("polish", True),
-                   p.get("polish_basins", 1), m.get("polish_tilt_rad", 0.0), g)
+        g = (p["grid_directions"], p["grid_magnitudes_ms"], p["grid_best"]) if grid else None
+        return cls(m["ga_pop_size"], m["ga_n_gen"], p["one_impulse_step_ms"], p["polish"], p["polish_basins"],
+                   m["polish_tilt_rad"], g)
 
 
 def design(st: Setup, effort: Effort, seed: int, seeds=None):
@@ -441,18 +440,18 @@ def design(st: Setup, effort: Effort, seed: int, seeds=None):
     dict).
 
     The polish starts from the one-impulse minimum and from the cheapest converged GA individual of each of
-    the ``polish_basins`` cheapest basins (:func:`basins`; 1 = the GA's best only). On the 2019 catalogue
+    the ``effort.polish_basins`` cheapest basins (:func:`basins`; 1 = the GA's best only). On the 2019 catalogue
     the single-start polish left Apophis L2 departure 2 at 50.55 m/s where a ten-times wider search finds
     0.51 m/s; the basin starts reach 0.51 m/s from the same GA population
     (``neoflyby.diagnostics.search_completeness``).
 
-    With ``tilt_rad`` > 0, a candidate that has any solution also gets the one-impulse minima from four
+    With ``effort.tilt_rad`` > 0, a candidate that has any solution also gets the one-impulse minima from four
     tilted directions (:func:`tilted_one_impulse`) as polish starts: the search for optimality is spent only
     where the search for feasibility succeeded (1997 XF11 L1 departure 3: 9.37 -> 0.24 m/s; the scan of
     the unstable direction alone never starts in that family).
 
-    ``grid`` = (directions, magnitudes m/s, best): the grid starts of :func:`grid_one_impulse`, for every
-    candidate, their solutions polish starts too; None or 0 directions: off."""
+    ``effort.grid`` = (directions, magnitudes m/s, best): the grid starts of :func:`grid_one_impulse`, for
+    every candidate, their solutions polish starts too; None or 0 directions: off."""
     (best, info), = design_levels(st, effort, seed, seeds)
     return best, info
 
@@ -495,7 +494,7 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
     within it and from the next longer level's best. Levels are solved longest first; a level whose longer
     neighbour's best already fits reuses it and its record (no work). Last, a cheaper design of a shorter
     level replaces a longer level's (it satisfies the longer limit too), so the cheapest dV never rises with
-    the limit. Every returned design is within its level. ``grid``: the grid starts of :func:`design` (at the
+    the limit. Every returned design is within its level. ``effort.grid``: the grid starts of :func:`design` (at the
     ceiling; their solutions join the pool the levels draw from)."""
     t0 = _time.perf_counter()
     one_impulse_step_ms, do_polish, polish_basins = effort.one_impulse_step_ms, effort.polish, effort.polish_basins

@@ -31,10 +31,12 @@ from ..runlog import Progress
 from ..interpolation import hermite
 from . import reach, search
 from ..constants import STATE_COLS
-from ..flyby_problem import FlybyProblem, Impulses, second_impulse_flown, synodic_track, synodic_vector_to_inertial
+from ..flyby_problem import (FlybyProblem, ImpulsiveDesign, second_impulse_flown, synodic_track,
+                             synodic_vector_to_inertial)
 from ..seeds import candidate_seed
 from ..rowmemo import RowMemo, row_part
-from ..design_rows import COLUMNS, KEY, finish_rows  # noqa: F401  (KEY, COLUMNS: part of this stage's interface)
+# KEY, COLUMNS, SCREENED: part of this stage's interface too
+from ..design_rows import COLUMNS, KEY, SCREENED, finish_rows  # noqa: F401
 
 log = logging.getLogger("neoflyby")
 
@@ -76,7 +78,6 @@ def _eph_block(eph_groups, row):
     return eph_groups[key]
 
 
-SCREENED = "outside the sampled reachable region of its departure point (reach screen)"
 
 
 def departure_reach(dep: pd.Series, lpoint: str, departure_index: int, p: dict, mu: float, length_unit_km: float,
@@ -183,7 +184,7 @@ def _cr3bp_record(c, prob: FlybyProblem, best, info, p: dict, window_tdb_jd, lev
         return rec
     best = as_flown(best, prob.t0)
     P, Va = hermite(prob.ast_t, prob.ast_X, prob.ast_V, best.t_enc)
-    sf = prob.final_state(Impulses(best.dv1, best.t2, best.dv2, prob.t0 + best.tof))
+    sf = prob.final_state(ImpulsiveDesign(best.dv1, best.t2, best.dv2, prob.t0 + best.tof))
     miss_km = float(np.linalg.norm(sf[:3] - P)) * prob.L
     tof_days = best.tof * u["T_days"]
     t_dep = best.t_enc - tof_days
@@ -445,7 +446,7 @@ def _ephemeris_record(c, d, e, p: dict, pe: dict) -> dict:
         return rec
     best = as_flown(best, st.t0)
     P, Va = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
-    sf = prob.final_state(Impulses(best.dv1, best.t2, best.dv2, st.t0 + best.tof))
+    sf = prob.final_state(ImpulsiveDesign(best.dv1, best.t2, best.dv2, st.t0 + best.tof))
     miss_km = float(np.linalg.norm(sf[:3] - P))
     reason = ""
     if miss_km >= p["miss_max_km"]:

@@ -40,10 +40,11 @@ import numpy as np
 from ..constants import AU_KM, DAY_S
 from ..ephem.de421 import helio_ecl_state
 from ..astrometry import ARCSEC, angle_partials, sigma3_position_km  # noqa: F401
-from ..dynamics.nbody import sample_orbit
-from ..dynamics.nbody import propagate_state
+from ..dynamics.nbody import propagate_state, sample_orbit
 
 METHOD = "modelled:astrometric-information-v1"
+
+
 @dataclass(frozen=True)
 class Record:
     """An orbit's observation record as the catalogue gives it: arc length (days), number of observations and
@@ -104,7 +105,6 @@ def modelled_covariance(ctx, et0_s: float, state0, et_ca_s: float, record: Recor
     Ps = np.linalg.inv(Js + prior)
     Ps = 0.5 * (Ps + Ps.T)
     P0 = S @ Ps @ S
-
     _, Phi_ca = propagate_state(ctx, et0_s, state0, et_ca_s, stm=True)
     P = Phi_ca @ P0 @ Phi_ca.T
     P = 0.5 * (P + P.T)

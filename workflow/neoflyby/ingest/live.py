@@ -21,6 +21,7 @@ names the service, the solution and its epoch (``source``, ``solution_id``, ``so
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -32,13 +33,14 @@ from .covariance import sigma3_position_km
 from .horizons import HorizonsClient
 from .oef import NeoccClient, NeodysClient
 from .raw_cache import SNAPSHOT_HINT, LiveSourceError, RawCache
-from .rulectx import Services
-from .sbdb import SbdbClient
+from .sbdb import NoCovarianceError, SbdbClient
 from ..constants import GM_SUN, STATE_COLS
 from ..dynamics.nbody import propagate_state
 from ..element_covariance import covariance_to_cartesian
-from .sbdb import NoCovarianceError
 from .stage import COV_COLS, diameter_m
+
+if TYPE_CHECKING:                      # the annotation only: rulectx imports this module
+    from .rulectx import Services
 
 __all__ = ["CneosClient", "HorizonsClient", "LiveSourceError", "MpcClient", "NeoccClient", "NeodysClient",
            "RawCache", "SNAPSHOT_HINT", "SbdbClient", "attach_catalog_columns", "service_covariances"]

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from .. import timescales as ts
 from ..dynamics import nbody
 from ..ephem import de421
+from . import live
 from ..io import file_sha256
 
 
@@ -27,11 +28,11 @@ class Services:
     answer_files: tuple = ()
 
     @classmethod
-    def of(cls, params) -> "Services":
-        """From a rule's params (attributes ``source``, ``cache_dir``, ``timeout_s``, ``retries`` and, where the
-        rule has them, ``sbdb_answer_files``)."""
-        return cls(params.source, params.cache_dir, params.timeout_s, params.retries,
-                   tuple(getattr(params, "sbdb_answer_files", ()) or ()))
+    def of(cls, params, answers: bool = False) -> "Services":
+        """From a rule's params (attributes ``source``, ``cache_dir``, ``timeout_s``, ``retries``; with
+        ``answers``, also ``sbdb_answer_files``, which the rule must then have)."""
+        files = tuple(params.sbdb_answer_files or ()) if answers else ()
+        return cls(params.source, params.cache_dir, params.timeout_s, params.retries, files)
 
     @property
     def live(self) -> bool:
@@ -55,8 +56,6 @@ def window_tdb_jd(start_utc: str, end_utc: str) -> tuple[float, float]:
 def catalog_file(source: str, catalog_path, cache_dir, timeout_s, retries: int = 2) -> tuple:
     """(path, identity) of the MPC orbit file a rule reads: the live NEA.txt (cached) or the configured file."""
     if source == "live":
-        from . import live
-
         return live.MpcClient(cache_dir, timeout_s, retries=retries).nea_txt()
     return catalog_path, {"file": str(catalog_path), "sha256": file_sha256(catalog_path)}
 

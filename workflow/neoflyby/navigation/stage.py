@@ -174,7 +174,6 @@ def _reference_and_covariance(row, eph_block, post_entry, pn: dict):
     ref = reference.build(row, eph_block, grid, pn["bodies"], pn["gr"])
     t_cov, state_c, P_after = post_entry
     # covariance at this case's flyby epoch (the campaign's is at the catalogue encounter epoch)
-
     ctx = nbody.make_context(bodies=pn["bodies"], gr=pn["gr"])
     Y = sample_orbit(ctx, t_cov, state_c, np.array([tf]), stm=True)[0]
     P_tf = _cov_at_encounter({f"cov_{i}{j}": P_after[i, j] for i in range(6) for j in range(6)},
@@ -220,8 +219,8 @@ class Scenario:
         """The sensitivity scenarios of 02 (``navigation.scenarios``): each V_lim, each dV budget and the Doppler
         case, two TCMs, at the scenarios' run count."""
         sc = pn["scenarios"]
-        one = {"strategies": ("two_tcm",), "runs": sc["runs"], "seed": pn["seed"]}     # as configured (the rows
-        # carry vlim and the budget with the config's types)
+        # values as configured: the rows carry vlim and the budget with the config's types
+        one = {"strategies": ("two_tcm",), "runs": sc["runs"], "seed": pn["seed"]}
         out = [cls(vlim=v, budget_ms=pn["dv_budget_ms"], label=f"vlim{v:g}", **one) for v in sc["vlim"]]
         out += [cls(vlim=pn["vlim"], budget_ms=b, label=f"dv{b:g}", **one) for b in sc["dv_budget_ms"]]
         return out + [cls(vlim=pn["vlim"], budget_ms=pn["dv_budget_ms"], doppler_days=sc["doppler_days"],

@@ -32,11 +32,10 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from .. import timescales as ts
-from ..interpolation import HermiteEphemeris
+from ..interpolation import hermite_many, HermiteEphemeris
 from ..constants import AU_KM, GM_EMB, GM_KM3_S2, GM_SUN, STATE_COLS
 from ..ephem.de421 import helio_ecl_state
 from ..frames import inertial_to_synodic_many
-from ..interpolation import hermite_many
 from ..runlog import Progress
 from .closest import closest_pair
 from ..elements import cartesian_to_kepler

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics import dop853, models
-from ..flyby_problem import Impulses as Reference
+from ..flyby_problem import ImpulsiveDesign
 from ..impulsive import corrector as dc
 
 
@@ -195,12 +195,12 @@ def min_energy(fl: Flight, imp: Impulses, cap: float, tol: float, max_iter: int 
     return False, Impulses(imp.t, dv, imp.group), miss, max_iter
 
 
-def _reference(fl: Flight, ref: Reference):
+def _reference(fl: Flight, ref: ImpulsiveDesign):
     """(t2, dv1, dv2) of the reference design (t2 = t0 for one impulse)."""
     return (fl.t0 if ref.t2 is None else ref.t2), np.asarray(ref.dv1, dtype=float), np.asarray(ref.dv2, dtype=float)
 
 
-def intermediate(fl: Flight, ref: Reference, st: Split):
+def intermediate(fl: Flight, ref: ImpulsiveDesign, st: Split):
     """Intermediate-model solution of the reference design ``ref`` (:class:`neoflyby.flyby_problem.Impulses`,
     model units). Returns (ok, Impulses, miss, info)."""
     info = {"continuation": False, "extra_impulses": 0}
@@ -244,7 +244,7 @@ def intermediate(fl: Flight, ref: Reference, st: Split):
     return ok, sol, miss, info
 
 
-def shadowing(fl: Flight, ref: Reference, st: Split):
+def shadowing(fl: Flight, ref: ImpulsiveDesign, st: Split):
     """Approach (a) of section 4.2: a differential corrector on each impulse, in time order.
 
     Interpretation (the study gives one sentence): every impulse but the

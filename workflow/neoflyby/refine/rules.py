@@ -1,5 +1,5 @@
 """What the refinement rules need besides the stage's tables (01 sections 4.2 and 5): the row memos keyed by
-the settings that change a row, the batch of the low-thrust rule, the verdict counts for the log and the
+the settings that change a row, the verdict counts for the log and the
 provenance, and the summary's figures. The rule scripts read, call :mod:`neoflyby.refine.stage` /
 :mod:`neoflyby.refine.low_thrust_stage` / :mod:`neoflyby.refine.summary` and write the artifact.
 """
@@ -14,9 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..design_rows import KEY
+from ..design_rows import log_reasons
 from ..rowmemo import RowMemo
-from ..sharding import batch_interleaved
 from . import summary as rs
 
 log = logging.getLogger("neoflyby")
@@ -29,11 +28,6 @@ def memo(params, name: str, settings: dict, code_module) -> RowMemo:
     cfg = {"settings": settings, "ephemeris_model": dict(params.ephemeris_model), "mu": params.mu,
            "length_unit_km": params.length_unit_km}
     return RowMemo(params.memo_dir or None, name, cfg, code=[code_module.__file__])
-
-
-def blocks_of(eph: pd.DataFrame, rows: pd.DataFrame) -> pd.DataFrame:
-    """The ephemeris blocks of the asteroids of ``rows``' feasible rows."""
-    return eph[eph["designation"].isin(set(rows.loc[rows["feasible"], "designation"]))] if len(rows) else eph
 
 
 def feasible_counts(out: pd.DataFrame, reference_col: str, what: str) -> dict:
@@ -51,19 +45,12 @@ def feasible_counts(out: pd.DataFrame, reference_col: str, what: str) -> dict:
     return {"rows": len(out), "feasible": n_ok}
 
 
-def low_thrust_batch(imp: pd.DataFrame, n_batches: int, batch: int) -> pd.DataFrame:
-    """The feasible impulsive rows of one low-thrust batch (interleaved over the sorted key)."""
-    feas = imp[imp["feasible"]].sort_values(KEY).reset_index(drop=True) if len(imp) else imp
-    return feas.iloc[batch_interleaved(len(feas), n_batches, batch)] if len(feas) else feas
-
-
 def low_thrust_counts(out: pd.DataFrame) -> dict:
     """Log the low-thrust verdicts (suboptimal guesses, optima, IPOPT figures); the counts for the provenance."""
     n_ok = int(out["feasible"].sum()) if len(out) else 0
     n_sub = int(out["subopt_feasible"].sum()) if len(out) else 0
     if len(out):
-        for reason, n in out.loc[~out["feasible"], "reason"].value_counts().items():
-            log.info("not feasible: %d x %s", n, reason)
+        log_reasons(log, out, "not feasible")
         n_lin = int((out["subopt_variant"] == "linear").sum())
         log.info("suboptimal guess for %d of %d (%d only with linearly varying directions); optimal %d",
                  n_sub, len(out), n_lin, n_ok)
@@ -102,7 +89,6 @@ def asteroid_figures(per: pd.DataFrame, fig_dir) -> int:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
 
     fig_dir = Path(fig_dir)
     tmp = fig_dir.with_name(fig_dir.name + ".tmp")

@@ -22,13 +22,12 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from ..dynamics import models, thrust
+from ..dynamics import dop853, models, thrust
 from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
-from ..flyby_problem import DesignModel, Impulses
+from ..flyby_problem import DesignModel
 from . import quasi_impulsive as qi
 from ..design_rows import KEY, finish_rows
-from ..dynamics import dop853
 
 log = logging.getLogger("neoflyby")
 
@@ -39,13 +38,11 @@ def _setup_rows(row, dm: DesignModel, dep, eph_block, p):
     duty-cycled correctors take."""
     d = dep.loc[(row["lpoint"], int(row["departure_index"]))]
     pr = dm.problem(row, pd.Series(d, index=d.index), eph_block)
-    ref = pr.reference()
-    P, Va = pr.target(ref["t_enc"])
-    flight = qi.Flight(pr.dynamics, pr.ctx, pr.t0, pr.s0, ref["tf"], P, 1e-12, pr.atol)
-    return dict(flight=flight, flight_thrust=replace(flight, ctx=pr.thrust_context(p["isp_s"])),
-                reference=Impulses(ref["dv1"], ref["t2"], ref["dv2"], ref["tf"]), t0=pr.t0, s0=pr.s0, tf=ref["tf"],
-                P=P, Va_model=Va, dv_unit=pr.dv_unit, time_unit_s=pr.T_s, L=pr.L, V_kms=pr.V_kms,
-                ctx_thrust=pr.thrust_context(p["isp_s"]), cr3bp=pr.is_cr3bp)
+    design = pr.impulses()
+    P, Va = pr.target(pr.reference()["t_enc"])
+    flight = qi.Flight(pr.dynamics, pr.ctx, pr.t0, pr.s0, design.tf, P, 1e-12, pr.atol)
+    return dict(flight=flight, flight_thrust=replace(flight, ctx=pr.thrust_context(p["isp_s"])), reference=design,
+                Va_model=Va, dv_unit=pr.dv_unit, time_unit_s=pr.T_s, L=pr.L, V_kms=pr.V_kms)
 
 
 def design_part(row: pd.Series) -> dict:
@@ -104,8 +101,8 @@ def _multi_row(r, dm: DesignModel, dep, block, p) -> dict:
     imps, info, _ = cands[approach]
     mags = np.linalg.norm(imps.dv, axis=1) / S["dv_unit"]
     sf, _ = qi.fly_impulses(S["flight"], imps, want_stm=False)
-    miss_km = float(np.linalg.norm(sf[:3] - S["P"]) * S["L"])
-    t_rel_days = (imps.t - S["t0"]) * S["time_unit_s"] / 86400.0
+    miss_km = float(np.linalg.norm(sf[:3] - S["flight"].P) * S["L"])
+    t_rel_days = (imps.t - S["flight"].t0) * S["time_unit_s"] / 86400.0
     mrow = {**base, "feasible": miss_km < p["miss_max_km"], "reason": "" if miss_km < p["miss_max_km"] else
             f"re-propagated miss {miss_km:.3g} km", "dv_total_ms": float(mags.sum()), "dv1_ms": float(mags[imps.group == 1].sum()),
             "dv2_ms": float(mags[imps.group == 2].sum()), "n_impulses": int(mags.size),
@@ -143,36 +140,36 @@ def quasi_impulsive_rows(multi: pd.DataFrame, imp: pd.DataFrame, dm: DesignModel
 def _quasi_row(m, r, dm: DesignModel, dep, block, p) -> dict:
     """The quasi-impulsive row of one intermediate-model row ``m`` (its impulsive row ``r``)."""
     S = _setup_rows(r, dm, dep, block, p)
+    fl = S["flight_thrust"]
     tol = 0.1 / S["L"]
     base = {k: m[k] for k in KEY}
     base.update({"departure_tdb_jd": m["departure_tdb_jd"], "encounter_tdb_jd": m["encounter_tdb_jd"],
                  "tof_days": m["tof_days"], "dv_impulsive_ms": m["dv_impulsive_ms"]})
-    t_model = S["t0"] + np.asarray(m["imp_t_days"], dtype=float) * 86400.0 / S["time_unit_s"]
+    t_model = fl.t0 + np.asarray(m["imp_t_days"], dtype=float) * 86400.0 / S["time_unit_s"]
     dv_model = np.column_stack([np.asarray(m[f"imp_dv_{c}_ms"], dtype=float) for c in "xyz"]) * S["dv_unit"]
     imps = qi.Impulses(t_model, dv_model, np.asarray(m["imp_group"], dtype=int))
     mags = np.linalg.norm(dv_model, axis=1) / S["dv_unit"]
-    okq, arcs, missq, itq = qi.quasi_impulsive(S["flight_thrust"], imps, p["mass_kg"], p["thrust_max_mn"] * 1e-3,
+    okq, arcs, missq, itq = qi.quasi_impulsive(fl, imps, p["mass_kg"], p["thrust_max_mn"] * 1e-3,
                                                p["arc_min"] * 60.0 / S["time_unit_s"], tol)
     if not okq:
         return {**base, "feasible": False, "reason": f"quasi-impulsive corrector did not converge "
                                                 f"(miss {missq * S['L']:.3g} km)"}
     # independent re-propagation of the stored arcs (state only)
-    y = np.concatenate([S["s0"], [p["mass_kg"]], np.zeros(3)])
-    t = S["t0"]
-    coast = models.CR3BP_THRUST if S["cr3bp"] else models.NBODY_THRUST
-
-    atol10 = qi._atol(S["cr3bp"], 10)
+    y = np.concatenate([fl.s0, [p["mass_kg"]], np.zeros(3)])
+    t = fl.t0
+    coast = models.CR3BP_THRUST if fl.cr3bp else models.NBODY_THRUST
+    atol10 = qi._atol(fl.cr3bp, 10)
     for ts_i, dur, T in zip(arcs["t_start"], arcs["duration"], arcs["thrust_n"]):
         y[7:10] = 0.0
-        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, ts_i, 1e-12, atol10, abs(ts_i - t) + 1e-30, 5_000_000)
+        y, _, _ = dop853.propagate(coast, fl.ctx, t, y, ts_i, 1e-12, atol10, abs(ts_i - t) + 1e-30, 5_000_000)
         y = y.copy()
         y[7:10] = T
-        y, _, _ = dop853.propagate(coast, S["ctx_thrust"], ts_i, y, ts_i + dur, 1e-12, atol10, dur + 1e-30, 5_000_000)
+        y, _, _ = dop853.propagate(coast, fl.ctx, ts_i, y, ts_i + dur, 1e-12, atol10, dur + 1e-30, 5_000_000)
         y = y.copy()
         t = ts_i + dur
     y[7:10] = 0.0
-    y, _, _ = dop853.propagate(coast, S["ctx_thrust"], t, y, S["tf"], 1e-12, atol10, abs(S["tf"] - t) + 1e-30, 5_000_000)
-    miss_q = float(np.linalg.norm(y[:3] - S["P"]) * S["L"])
+    y, _, _ = dop853.propagate(coast, fl.ctx, t, y, fl.tf, 1e-12, atol10, abs(fl.tf - t) + 1e-30, 5_000_000)
+    miss_q = float(np.linalg.norm(y[:3] - fl.P) * S["L"])
     Tmag = np.linalg.norm(arcs["thrust_n"], axis=1)
     dur_s = arcs["duration"] * S["time_unit_s"]
     dv_q = float(p["isp_s"] * thrust.G0 * np.log(p["mass_kg"] / y[6]))
@@ -181,7 +178,7 @@ def _quasi_row(m, r, dm: DesignModel, dep, block, p) -> dict:
             "thrust_on_days": float(dur_s.sum() / 86400.0), "m_final_kg": float(y[6]), "miss_km": miss_q,
             "v_flyby_kms": float(np.linalg.norm(y[3:6] - S["Va_model"]) * S["V_kms"]),
             "dv_intermediate_ms": float(mags.sum()), "corrector_iterations": int(itq),
-            "arc_t_days": list((arcs["t_start"] - S["t0"]) * S["time_unit_s"] / 86400.0),
+            "arc_t_days": list((arcs["t_start"] - fl.t0) * S["time_unit_s"] / 86400.0),
             "arc_dur_min": list(dur_s / 60.0),
             **{f"arc_T_{c}_mN": list(arcs["thrust_n"][:, k] * 1e3) for k, c in enumerate("xyz")}}
 

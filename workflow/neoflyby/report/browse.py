@@ -293,7 +293,6 @@ def _synodic_figure(des: str, rows: pd.DataFrame, cx: Context):
 def _inertial_figure(des: str, rows: pd.DataFrame, cx: Context):
     import plotly.graph_objects as go
 
-
     if cx.ep is None or cx.bodies is None:
         return None
     fig = go.Figure()

@@ -322,7 +322,6 @@ def _ref_tour(inp, cfg):
 
 def _isr(inp, cfg):
     isr = _pq(inp, "lidar_isr")
-
     r = isr_row(isr, 2.0 * float(cfg.get("mass", {}).get("flyby", {}).get("flyby_km", 1.0)))
     return f"{r['isr_sigma_mm']:.3f} mm at {r['range_km']:g} km ({r['jitter_ps']:g} ps jitter, {r['bin_ps']:g} ps bins)", \
         float(r["isr_sigma_mm"])

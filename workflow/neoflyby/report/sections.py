@@ -18,7 +18,7 @@ from . import figures
 from .page import Page
 from . import reproduction as rp
 from ..io import read_parquet
-from ..impulsive.stage import SCREENED
+from ..design_rows import SCREENED
 
 
 # captions of tables only a live-mode run has (the CNEOS cross-check): unused in a snapshot run's report

@@ -38,10 +38,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dynamics import nbody
+from ..dynamics import nbody, thrust
 from ..navigation.photometry import hg_magnitude
 from ..constants import AU_KM
-from ..dynamics import thrust
 
 BANDS = {  # Bessell (1979): zero-magnitude flux (Jy) and fractional bandwidth
     "U": (1810.0, 0.15), "B": (4260.0, 0.22), "V": (3640.0, 0.16), "R": (3080.0, 0.23), "I": (2550.0, 0.19)}

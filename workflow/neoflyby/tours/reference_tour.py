@@ -116,7 +116,6 @@ def _solver(n_ints: tuple, max_iter: int, tol: float):
     acceleration at 1 au / m0 and the mdot coefficient (non-dimensional), then each phase's interval h."""
     import casadi as ca
 
-
     phase_of = np.repeat(np.arange(len(n_ints)), n_ints)
 
     def rhs(x, u, g, j, P):
