@@ -60,9 +60,10 @@ def test_the_flight_check_sees_a_reimplementation():
 # package imports that stay inside functions, with the reason: the command line imports a command's stage when
 # the command runs (``neoflyby --help`` stays at 0.2 s); config.py and ingest/mpc.py are read by the Snakefile
 # at start-up, and DE421 (numba) and the time scales (astropy) cost 0.8 s there; the row memo reads DE421's hash
-# only for a stage's code
+# only for a stage's code; the flyby view (neoflyby flybys / show) loads the impulsive stage (0.6 s) only to
+# answer another budget or TOF limit than the run's
 DEFERRED = {"cli.py": None, "config.py": {".ephem.de421", ".timescales"}, "ingest/mpc.py": {"..timescales"},
-            "rowmemo.py": {".ephem.de421"}}
+            "rowmemo.py": {".ephem.de421"}, "flyby_catalogue/view.py": {"..impulsive"}}
 
 
 def test_package_imports_sit_at_the_top_of_their_module():

@@ -24,7 +24,6 @@ import numpy as np
 import pandas as pd
 
 from ..artifacts import PLAN_KEYS, locate, path
-from ..impulsive import stage
 from ..io import read_meta, read_parquet
 
 KEY = list(PLAN_KEYS)               # one flyby candidate (the registry's key)
@@ -108,6 +107,8 @@ def impulsive_tables(root: Path, dv_max: float | None = None, tof_max: float | N
     if dv > ceil_dv + 1e-9:
         raise RunIncomplete(f"dV {dv:g} m/s is above the run's search ceiling {ceil_dv:g} m/s "
                             "(impulsive.search_dv_ceiling_ms): rerun with a higher ceiling")
+    from ..impulsive import stage      # local on purpose: the stage (numba) only for another budget or limit
+
     try:
         cr = stage.select_designs(search, dv, tof)
         same_level = stage.select_level(search["tof_level_days"].unique(), tof) == \
