@@ -2,7 +2,7 @@
 point 1, before/after on one sample).
 
     python tests/benchmarks/stage_on_reference_rows.py --reference FROZEN_DIR [--inputs tests/benchmarks/reference/inputs]
-        [--config config/config.yaml] [--rows lost gap] [--limit N]
+        [--config config/config.yaml] [--rows lost gap] [--limit N] [--keys KEYS.csv]
 
 FROZEN_DIR is a frozen design reference (``design_reference.py freeze``: ``cr3bp.parquet`` and the grid-start
 supplement ``cr3bp_grid.parquet``); ``--inputs`` the reference's inputs bundle, whose
@@ -41,6 +41,8 @@ def main(argv=None) -> int:
     ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config" / "config.yaml")
     ap.add_argument("--rows", nargs="*", default=["lost", "gap"], choices=["lost", "gap"])
     ap.add_argument("--limit", type=int, default=0, help="at most this many rows (0: all)")
+    ap.add_argument("--keys", type=Path, default=None,
+                    help="CSV with designation, lpoint, departure_index: only these of the selected rows")
     a = ap.parse_args(argv)
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
@@ -54,6 +56,9 @@ def main(argv=None) -> int:
     lost = m["dv_total_ms_old"].isna()
     gap = ~lost & (m["dv_total_ms_old"] > m["dv_total_ms_ref"] + dq.tolerance_ms(m["dv_total_ms_ref"]))
     todo = m[(lost & ("lost" in a.rows)) | (gap & ("gap" in a.rows))].sort_values(dq.KEY).reset_index(drop=True)
+    if a.keys is not None:
+        keys = pd.read_csv(a.keys, dtype={"departure_index": int})[["designation", "lpoint", "departure_index"]]
+        todo = todo.merge(keys, on=["designation", "lpoint", "departure_index"], how="inner")
     if a.limit:
         todo = todo.iloc[:a.limit]
     fe = a.inputs / "results" / "ingest" / "ephemerides.parquet"
