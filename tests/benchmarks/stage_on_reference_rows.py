@@ -86,13 +86,13 @@ def main(argv=None) -> int:
         print(f"{r['designation']:28s} {r['lpoint']:2s} {int(r['departure_index']):3d} {fmt(r['dv_total_ms_ref'])} "
               f"{fmt(r['tof_days_ref'])} {fmt(r['dv_total_ms_old'])} {fmt(r['dv_now'])} {fmt(r['tof_now'])}  "
               f"{'yes' if r['within_now'] else 'no'}")
+    searched = set(map(tuple, out[dq.PAIR].to_numpy()))
     pairs_ref = set(map(tuple, best[dq.PAIR].drop_duplicates().to_numpy()))
-    pairs_old = set(map(tuple, old_f[dq.PAIR].drop_duplicates().to_numpy()))
-    pairs_now = pairs_old | set(map(tuple, out.loc[out["dv_now"].notna(), dq.PAIR].to_numpy()))
+    lost_old = (pairs_ref - set(map(tuple, old_f[dq.PAIR].drop_duplicates().to_numpy()))) & searched
+    still = lost_old - set(map(tuple, out.loc[out["dv_now"].notna(), dq.PAIR].to_numpy()))
     print(f"today's stage: {int(out['within_now'].sum())} of {len(out)} rows within max(0.5 m/s, 2 %) of the "
-          f"reference, {int(out['dv_now'].notna().sum())} feasible; (asteroid, L-point) pairs of the reference still "
-          f"lost: {len(pairs_ref - pairs_now)} of the old run's {len(pairs_ref - pairs_old)} "
-          f"{sorted(pairs_ref - pairs_now)}")
+          f"reference, {int(out['dv_now'].notna().sum())} feasible; of the {len(lost_old)} (asteroid, L-point) pairs "
+          f"the old run lost among the searched rows, {len(still)} still lost {sorted(still)}")
     return 0
 
 
