@@ -17,6 +17,8 @@ run directory holding it; artifacts are found through ``neoflyby.artifacts``):
         --out DIR [--chunk K] [--of N] [--grid-directions 400] [--grid-best 24]
     python tests/benchmarks/design_reference.py ephemeris DIR_OR_CR3BP_PARQUET_OR_SAMPLE --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--budget 10] [--tof-limits 120 150]
+    python tests/benchmarks/design_reference.py findings RESULTS_DIR --reference FROZEN_DIR --out DIR --reason "..."
+        [--models cr3bp ephemeris] [--tol-ms 0.01]
     python tests/benchmarks/design_reference.py freeze DIR --out tests/benchmarks/reference/
     python tests/benchmarks/design_reference.py inputs RESULTS_DIR [--sample S] [--out tests/benchmarks/reference/inputs]
     python tests/benchmarks/design_reference.py low-thrust {cr3bp,ephemeris} DIR_OR_PARQUET --results RESULTS_DIR
@@ -980,6 +982,9 @@ def cmd_freeze(a) -> int:
         if df is None:
             continue
         problems += probs
+        adopted = sorted(d.glob(f"{model}_findings_*.parquet"))     # cmd_findings: run designs that beat it
+        if adopted:
+            df = pd.concat([df] + [read_table(f) for f in adopted], ignore_index=True)
         if model == "cr3bp" and keys is not None and len(df):
             lost = len(keys.merge(df[KEY].drop_duplicates(), on=KEY, how="left", indicator=True)
                        .query("_merge == 'left_only'"))
@@ -997,7 +1002,9 @@ def cmd_freeze(a) -> int:
                  "cpu_s": float(sum(m.get("chunk_cpu_s", 0.0) for m in metas)),
                  "wall_s": float(sum(m.get("chunk_wall_s", 0.0) for m in metas)),
                  "cpu_s_per_problem_median": float(per["cpu_s"].median()) if len(per) else None,
-                 "corrector_calls": int(per["corrector_calls"].sum()) if len(per) else 0}
+                 "corrector_calls": int(per["corrector_calls"].sum()) if len(per) else 0,
+                 "findings": [{"file": f.name, "rows": int(pq.read_metadata(f).num_rows),
+                               "reason": read_meta(f).get("reason")} for f in adopted]}
         manifest["build"][model] = build
         write_atomic(df, path, {"what": manifest["what"], "model": model, "build": build})
         print(f"{path}: {len(df)} rows, {build['problems']} problems ({build['found']} found), "
@@ -1012,6 +1019,111 @@ def cmd_freeze(a) -> int:
     for pr_ in problems:
         print("WARNING:", pr_)
     print(f"wrote {out / 'MANIFEST.json'}")
+    return 0
+
+
+# -------------------------------------------------------------------------------------------- findings
+FINDING_MODELS = {"cr3bp": "impulsive_cr3bp", "ephemeris": "impulsive_ephemeris"}
+
+
+def dominated(dv_ms: float, tof_days: float, front: pd.DataFrame, tol_ms: float) -> bool:
+    """Whether a design (m/s, days) is matched by a front design at most ``tol_ms`` dearer and no longer."""
+    return bool(((front["dv_total_ms"] <= dv_ms + tol_ms) & (front["tof_days"] <= tof_days + TOF_TOL_DAYS)).any())
+
+
+def finding_rows(run: pd.DataFrame, ref: pd.DataFrame, model: str, tol_ms: float) -> tuple[pd.DataFrame, int]:
+    """The run's feasible rows (within the ceiling) that no reference design of the same problem matches
+    (:func:`dominated` with ``tol_ms``): the same candidate key, and in the ephemeris model the same
+    departure epoch as one of the reference's problems (``cr3bp_departure_tdb_jd`` within 1e-6 d), whose
+    CR3BP columns the row then takes. Returns (rows, count of cheaper rows of the candidate at a departure
+    epoch the reference did not solve - another problem, not adopted)."""
+    f = run[run["feasible"].astype(bool) & (run["dv_total_ms"] <= DV_CEILING_MS + DV_TOL_MS)
+            & (run["tof_days"] <= TOF_CEILING_DAYS + TOF_TOL_DAYS)]
+    found = ref[ref["found"].astype(bool)]
+    out, other = [], 0
+    for _, r in f.iterrows():
+        same = found
+        for k in KEY:
+            same = same[same[k] == r[k]]
+        if model == "ephemeris":
+            probs = ref[(ref[KEY] == r[KEY]).all(axis=1)]
+            probs = probs[(probs["cr3bp_departure_tdb_jd"] - r["departure_tdb_jd"]).abs() <= 1e-6]
+            if probs.empty:
+                if not same.empty and not dominated(r["dv_total_ms"], r["tof_days"], same, tol_ms):
+                    other += 1
+                continue
+            same = same[(same["cr3bp_departure_tdb_jd"] - r["departure_tdb_jd"]).abs() <= 1e-6]
+            r = r.copy()
+            for c in EPH_EXTRA:
+                r[c] = probs.iloc[0][c]
+        elif not (ref[KEY] == r[KEY]).all(axis=1).any():
+            continue                                     # not a sampled candidate
+        if same.empty or not dominated(r["dv_total_ms"], r["tof_days"], same, tol_ms):
+            out.append(r)
+    return pd.DataFrame(out), other
+
+
+def reflown_miss_km(row, model: str, dep: pd.DataFrame, groups: dict, cfg: dict) -> float:
+    """The re-propagated miss (km) of a stored run row: its impulses flown from its departure state by the
+    propagation wrappers (``FlybyProblem.final_state``: the CR3BP or the n-body model of the run's
+    ephemeris_model settings), against the asteroid's track at the encounter. The same propagators as the
+    stage (a consistency check of the stored design, not an independent one)."""
+    from neoflyby.flyby_problem import FlybyProblem
+    from neoflyby.interpolation import hermite
+
+    key = (row["designation"], row["ca_tdb_jd"])
+    if key not in groups:
+        raise InputError(f"no ephemeris block for {key[0]} at TDB JD {key[1]} in the run's ephemerides")
+    pe = cfg["model"]
+    pr = FlybyProblem.from_row(row, model, departure_row(dep, row), groups[key], float(cfg["mu"]),
+                               float(cfg["length_unit_km"]), pe.get("bodies", ()), pe.get("gr", False))
+    P, _ = hermite(pr.ast_t, pr.ast_X, pr.ast_V, pr.reference()["t_enc"])     # track time (CR3BP: TDB JD)
+    return float(np.linalg.norm(pr.final_state()[:3] - P)) * float(pr.L)
+
+
+def cmd_findings(a) -> int:
+    """Adopt a run's designs that beat the frozen reference (issue 32 point 1: such rows are findings, and
+    the reference gets updated with the reason): for each ``--models`` stage, the run's feasible rows that no
+    reference design of the same problem matches within ``--tol-ms``, each re-flown from its stored
+    impulses (:func:`reflown_miss_km`) and kept when its miss is below the run's ``miss_max_km``, written
+    to ``OUT/{model}_findings_{run file sha256[:12]}.parquet`` with the reference's columns, ``source``
+    "finding: ..." and the ``--reason`` in its metadata. ``freeze`` appends these files to the model's
+    table. Rows at a departure epoch the reference did not solve are counted, not adopted."""
+    ref_dir, out = Path(a.reference), Path(a.out)
+    cfg = run_settings(a.results)
+    for model in a.models:
+        rf = ref_dir / f"{model}.parquet"
+        ref = read_table(rf, f"{model} reference")
+        if model == "cr3bp" and (ref_dir / "cr3bp_grid.parquet").exists():
+            ref = pd.concat([ref, read_table(ref_dir / "cr3bp_grid.parquet")], ignore_index=True)
+        f = artifact_file(a.results, FINDING_MODELS[model])
+        run = read_table(f, f"the run's {model} rows")
+        rows, other = finding_rows(run, ref, model, a.tol_ms)
+        print(f"{model}: {len(rows)} run rows beat the reference by more than {a.tol_ms} m/s; {other} more at a "
+              f"departure epoch the reference did not solve (not adopted)")
+        if rows.empty:
+            continue
+        dep, groups = problem_inputs(a.results, rows["designation"])
+        keep, tag = [], file_sha256(f)[:12]
+        for _, r in rows.iterrows():
+            miss = reflown_miss_km(r, model, dep, groups, cfg)
+            ok = miss < float(cfg["settings"]["miss_max_km"])
+            print(f"  {r['designation']} {r['lpoint']} dep {int(r['departure_index'])}: {r['dv_total_ms']:.3f} m/s, "
+                  f"{r['tof_days']:.2f} d, re-flown miss {miss:.3g} km {'adopted' if ok else 'REJECTED'}")
+            if ok:
+                rec = {k: r[k] for k in KEY + ROW_COLS + [c for c in VEC_COLS if c in r.index]}
+                rec.update(found=True, miss_km=miss, source=f"finding: {FINDING_MODELS[model]} {tag}")
+                if model == "ephemeris":
+                    rec.update({c: r[c] for c in EPH_EXTRA})
+                    rec.update({c: r[c] for c in r.index if c.startswith("dep_")})
+                keep.append(rec)
+        if keep:
+            df = rows_frame(keep, EPH_EXTRA if model == "ephemeris" else ())
+            path = out / f"{model}_findings_{tag}.parquet"
+            write_atomic(df, path, {"what": "run designs that beat the reference", "model": model,
+                                    "reason": a.reason, "run_file": str(f), "run_file_sha256": file_sha256(f),
+                                    "command": sys.argv, "code": code_identity()})
+            print(f"wrote {path}: {len(df)} rows")
     return 0
 
 
@@ -1287,6 +1399,14 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--tof-limits", type=float, nargs="*", default=[120.0, TOF_CEILING_DAYS],
                    help="TOF limits (days) whose best CR3BP reference design gets an ephemeris-model problem")
     e.set_defaults(func=cmd_ephemeris)
+    fi = sub.add_parser("findings", help="adopt a run's designs that beat the frozen reference (re-flown first)")
+    fi.add_argument("results", help="a finished run's results/ folder (or its run directory)")
+    fi.add_argument("--reference", default=str(HERE / "reference"), help="the frozen reference directory")
+    fi.add_argument("--out", default=str(HERE / "reference" / "build"), help="where the findings file goes")
+    fi.add_argument("--models", nargs="+", default=["cr3bp", "ephemeris"], choices=sorted(FINDING_MODELS))
+    fi.add_argument("--tol-ms", type=float, default=0.01, help="a run row cheaper by more than this is a finding")
+    fi.add_argument("--reason", required=True, help="why the reference is updated (kept in the file)")
+    fi.set_defaults(func=cmd_findings)
     f = sub.add_parser("freeze", help="concatenate the chunks and write MANIFEST.json")
     f.add_argument("dir")
     f.add_argument("--out", default=str(HERE / "reference"))

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -39,7 +40,10 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", required=True, type=Path, help="a frozen reference directory")
     ap.add_argument("--inputs", type=Path, default=HERE / "reference" / "inputs", help="the reference's inputs bundle")
     ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config" / "config.yaml")
-    ap.add_argument("--rows", nargs="*", default=["lost", "gap"], choices=["lost", "gap"])
+    ap.add_argument("--rows", nargs="*", default=["lost", "gap"], choices=["lost", "gap", "all"],
+                    help="which reference-feasible rows to search again; all: every candidate of the sample "
+                         "(feasible in the reference or not), judged with design_quality's verdict")
+    ap.add_argument("--save", type=Path, default=None, help="write today's rows (every TOF level) to this Parquet")
     ap.add_argument("--limit", type=int, default=0, help="at most this many rows (0: all)")
     ap.add_argument("--keys", type=Path, default=None,
                     help="CSV with designation, lpoint, departure_index: only these of the selected rows")
@@ -55,7 +59,10 @@ def main(argv=None) -> int:
     m = best.merge(old_f[dq.KEY + ["dv_total_ms", "tof_days"]], on=dq.KEY, how="left", suffixes=("_ref", "_old"))
     lost = m["dv_total_ms_old"].isna()
     gap = ~lost & (m["dv_total_ms_old"] > m["dv_total_ms_ref"] + dq.tolerance_ms(m["dv_total_ms_ref"]))
-    todo = m[(lost & ("lost" in a.rows)) | (gap & ("gap" in a.rows))].sort_values(dq.KEY).reset_index(drop=True)
+    if "all" in a.rows:
+        todo = ref[dq.KEY].drop_duplicates().merge(m, on=dq.KEY, how="left").sort_values(dq.KEY).reset_index(drop=True)
+    else:
+        todo = m[(lost & ("lost" in a.rows)) | (gap & ("gap" in a.rows))].sort_values(dq.KEY).reset_index(drop=True)
     if a.keys is not None:
         keys = pd.read_csv(a.keys, dtype={"departure_index": int})[["designation", "lpoint", "departure_index"]]
         todo = todo.merge(keys, on=["designation", "lpoint", "departure_index"], how="inner")
@@ -72,9 +79,31 @@ def main(argv=None) -> int:
           f"{int(lost.sum())} and has {int(gap.sum())} beyond the tolerance; searching {len(todo)} again", flush=True)
     cands = todo[dq.KEY]
     eph = eph[eph["designation"].isin(set(cands["designation"]))]
+    t_cpu = time.process_time()
     rows = stage.design_cr3bp(cands, dep, eph, p, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
                               window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"]))
+    cpu = time.process_time() - t_cpu
+    print(f"the stage's search: {cpu:.0f} s of CPU for {len(cands)} candidates ({cpu / max(1, len(cands)):.2f} s each)")
+    if a.save is not None:
+        rows.to_parquet(a.save)
     now = stage.select_designs(rows, dv_max, tof_max)
+    if "all" in a.rows:
+        j = dq.judge(best, dq.run_feasible(now, cands, dv_max, tof_max))
+        v, why = dq.verdict(j)
+        print(f"whole sample: {v} {'; '.join(why)}")
+        print(f"  recall {j['n_both']}/{j['n_ref']} = {100 * j['recall']:.1f} %, pairs lost "
+              f"{len(j['lost_pairs'])} of {j['n_ref_pairs']} {[tuple(x) for x in j['lost_pairs'].to_numpy()]}")
+        print(f"  gap ours - reference (m/s): median {j['gap_median']:+.3f}, p95 {j['gap_p95']:+.3f}, max "
+              f"{j['gap_max']:+.3f}; within max(0.5 m/s, 2 %): {100 * j['within_share']:.1f} %; cheaper than the "
+              f"reference: {len(j['cheaper'])}; feasible only here: {len(j['run_only'])}")
+        for _, r in j["lost_rows"].iterrows():
+            print(f"  lost: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
+                  f"(reference {r['dv_total_ms_ref']:.2f} m/s, {r['tof_days_ref']:.1f} d)")
+        bad = j["both"][~j["both"]["within"]]
+        for _, r in bad.iterrows():
+            print(f"  beyond the tolerance: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
+                  f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
+        return 0
     now = now[now["feasible"].astype(bool)][dq.KEY + ["dv_total_ms", "tof_days"]]
     out = todo.merge(now.rename(columns={"dv_total_ms": "dv_now", "tof_days": "tof_now"}), on=dq.KEY, how="left")
     tol = dq.tolerance_ms(out["dv_total_ms_ref"])
