@@ -247,3 +247,35 @@ def test_sample_takes_whole_pairs_and_every_stratum(dr):
                                     "infeasible L2 searched"}
     assert not s.duplicated(dr.KEY).any()
     assert s.equals(dr.build_sample(cands, cr, reach, seed=1, n_infeasible=20, min_total=30))   # seeded
+
+
+def test_findings_are_run_rows_the_front_does_not_match(dr):
+    """design_reference.finding_rows: a run row is a finding when no reference design of the same problem is
+    at most 0.01 m/s dearer and no longer (a front extension at a shorter TOF counts; an equal or dominated
+    row does not); ephemeris rows match a reference problem by departure epoch, and a cheaper row at an
+    epoch the reference did not solve is counted, not adopted; rows of candidates outside the sample and
+    infeasible or above-ceiling rows are ignored."""
+    ref = pd.DataFrame(front("A", "L1", 0, [(10.0, 140.0), (30.0, 100.0)]) + front("B", "L2", 1, []))
+    run = pd.DataFrame([
+        runrow("A", "L1", 0, 10.005, 140.0),     # matched within 0.01 m/s: not a finding
+        runrow("A", "L1", 0, 10.0, 120.0),       # as cheap, 20 d shorter: extends the front
+        runrow("A", "L1", 0, 35.0, 100.0),       # dominated by (30, 100)
+        runrow("B", "L2", 1, 50.0, 130.0),       # the reference found nothing: a finding
+        runrow("B", "L2", 1, 5.0, 130.0, feasible=False),
+        runrow("B", "L2", 1, 120.0, 130.0),      # above the 100 m/s ceiling
+        runrow("Z", "L1", 0, 1.0, 50.0),         # not a sampled candidate
+    ])
+    rows, other = dr.finding_rows(run, ref, "cr3bp", 0.01)
+    assert sorted(zip(rows["designation"], rows["dv_total_ms"], rows["tof_days"])) == [("A", 10.0, 120.0),
+                                                                                        ("B", 50.0, 130.0)]
+    assert other == 0
+    # the ephemeris model: one reference problem of A at departure epoch ca - 140
+    eref = ref[ref["designation"] == "A"].assign(cr3bp_departure_tdb_jd=2460000.5 - 140.0, cr3bp_tof_days=140.0,
+                                                 cr3bp_dv_total_ms=9.0, cr3bp_source="reference")
+    erun = pd.DataFrame([
+        {**runrow("A", "L1", 0, 8.0, 140.0), "departure_tdb_jd": 2460000.5 - 140.0},   # same problem, cheaper
+        {**runrow("A", "L1", 0, 7.0, 139.0), "departure_tdb_jd": 2460000.5 - 139.0},   # another epoch
+    ])
+    rows, other = dr.finding_rows(erun, eref, "ephemeris", 0.01)
+    assert rows["dv_total_ms"].tolist() == [8.0] and other == 1
+    assert rows["cr3bp_tof_days"].tolist() == [140.0] and rows["cr3bp_source"].tolist() == ["reference"]
