@@ -551,6 +551,100 @@ def test_closest_on_track_caps_equals_a_fresh_flight_to_each_cap(departure):
         search.grid_one_impulse_caps([st, dataclasses.replace(st, dv_max_ms=20.0)], 10, [5], 1)
 
 
+def test_each_tof_level_gets_the_grid_starts_ranked_within_it(departure, monkeypatch):
+    """The grid trajectories are ranked at the ceiling and again at every TOF level over their prefix
+    (search.grid_one_impulse_caps, one flight each), and a level's design is never dearer than the cheapest
+    grid solution of its own ranking (polish off, so the level's pick is among its starts). Before, only the
+    ceiling's ranking started the corrector: 2001 WN5 L1 departure 2 of the design reference got 51.5 m/s
+    where the 130-d ranking reaches 8.33 m/s at 127 d."""
+    st, _ = _constructed(departure)
+    levels = [100.0 / U["T_days"], 105.0 / U["T_days"]]
+    grid = (40, [5, 10, 20, 30], 3)
+    seen = []
+    real = search.grid_one_impulse_caps
+
+    def spy(setups, *a):
+        seen.append(sorted(s.tof_max for s in setups))
+        return real(setups, *a)
+
+    monkeypatch.setattr(search, "grid_one_impulse_caps", spy)
+    out = search.design_levels(st, search.Effort(8, 2, 2.0, False, 1, 0.0, grid), 7, tof_levels=levels)
+    assert seen == [sorted(levels + [st.tof_max])]
+    per_level, _ = real([dataclasses.replace(st, tof_max=lv) for lv in levels], *grid)
+    for (sol, _), lv, g in zip(out, levels, per_level):
+        assert sol is not None and sol.tof <= lv * (1 + 1e-9)
+        if g:
+            assert sol.total_ms <= min(x.total_ms for x in g) + 1e-9
+
+
+def test_stm_to_end_is_the_flight_sensitivity_to_a_velocity_change(departure):
+    """corrector.stm_to_end composes Phi(tf, t_k) from pieces restarted at every sample; its position-velocity
+    block must be the sensitivity of the encounter position to a velocity change at t_k, measured here by
+    central differences of two plain-wrapper flights (cr3bp.propagate), and Phi(tf, t0) the same at t0."""
+    st, _ = _constructed(departure)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    assert sol.ok
+    times = np.array([0.3, 0.9, 1.4]) * sol.tof
+    Phis, Phi0 = dc.stm_to_end(st.dynamics(), sol.dv1, times, sol.tof)
+    h = 1e-7
+    for t_k, Phi in list(zip(times, Phis)) + [(0.0, Phi0)]:
+        s = st.s0.copy()
+        s[3:] += sol.dv1
+        s_k = cr3bp.propagate(s, t_k, MU) if t_k > 0 else s
+        fd = np.empty((3, 3))
+        for j in range(3):
+            a, b = s_k.copy(), s_k.copy()
+            a[3 + j] += h
+            b[3 + j] -= h
+            fd[:, j] = (cr3bp.propagate(a, sol.tof - t_k, MU)[:3] - cr3bp.propagate(b, sol.tof - t_k, MU)[:3]) / (2 * h)
+        assert np.allclose(Phi[:3, 3:6], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+def test_primer_vector_predicts_the_first_order_cost_of_a_second_impulse(departure):
+    """Primer-vector theory (search.primer_magnitudes, Lion & Handelsman 1968): p(t0) is the first impulse's
+    direction, and a second impulse eps p/|p| at t_k with dv1 re-targeted by -Phi_rv(tf,t0)^-1 Phi_rv(tf,t_k) dv2
+    meets the old encounter point to second order in eps (flown: the miss falls about 4x when eps halves) and
+    changes |dv1| by -eps |p(t_k)| to first order (the rest falls about 4x too) - so the total falls exactly
+    where |p| > 1."""
+    st, _ = _constructed(departure)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    times, mag, p, Ak, A0 = search.primer_magnitudes(st, sol, n_t=24)
+    u1 = sol.dv1 / np.linalg.norm(sol.dv1)
+    assert np.allclose(np.linalg.solve(A0.T, u1) @ A0, u1)                  # p(t0) = u1 by construction
+    D = st.dynamics(st.atol[:6])
+    r_enc = dc.fly(D, sol.dv1, 0.0, np.zeros(3), False, sol.tof, False)[0][:3]
+    for k in (3, 12, 20):
+        miss, dcost = [], []
+        for eps in (1.0, 0.5):
+            dv2 = eps * st.dv_unit * p[k] / mag[k]
+            dv1 = sol.dv1 - np.linalg.solve(A0, Ak[k] @ dv2)
+            rf = dc.fly(D, dv1, times[k], dv2, True, sol.tof, False)[0][:3]
+            miss.append(np.linalg.norm(rf - r_enc))
+            dcost.append((np.linalg.norm(dv1) - np.linalg.norm(sol.dv1)) / st.dv_unit + eps * mag[k])
+        assert 2.5 < miss[0] / miss[1] < 6.0, (k, miss)
+        # the first-order error of the cost change: second order in eps (about 4x smaller at half eps)
+        assert abs(dcost[0]) < 0.05 * mag[k] and abs(dcost[1]) < 0.4 * abs(dcost[0]) + 1e-9, (k, dcost)
+
+
+def test_primer_polish_opens_a_second_impulse_where_one_impulse_is_not_optimal(departure):
+    """Where |p| > 1 on a converged one-impulse design, the primer starts' polish ends cheaper than that design
+    with two impulses and its re-propagated flight meets the track within 1 km; where |p| <= 1 throughout
+    there are no starts."""
+    st, _ = _constructed(departure)
+    sol = search.solve_fixed(st, 30.0, False, 0.0, 0.0)
+    _, mag, _, _, _ = search.primer_magnitudes(st, sol)
+    starts = search.primer_starts(st, sol)
+    assert (mag.max() > 1.0) == bool(starts)
+    info = {}
+    best = search._primer_polished(st, [sol], sol, info)
+    assert info["primer_starts"] == len(starts)
+    if starts:
+        assert best is not sol and best.two and best.total_ms < sol.total_ms - 1e-6
+        Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
+        _, miss = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, MU, Pt)
+        assert miss * L < 1.0
+
+
 def _cr3bp_rhs_plain(t, y, mu):
     """The CR3BP equations written out again (synodic, nd), independent of the package's kernels."""
     x, yy, z, vx, vy, vz = y

@@ -87,6 +87,34 @@ def angles_of(v):
     return np.arcsin(v[2] / n), np.arctan2(v[1], v[0])
 
 
+def stm_to_end(D, dv1, times, t_end):
+    """Phi(t_end, t_k) (6 x 6) for each of the sorted ``times`` t0 < t_k < t_end along the one-impulse flight
+    from ``D`` (:data:`Dynamics`) with ``dv1`` at t0, and Phi(t_end, t0): one pass, the STM restarted at
+    every sample and the pieces multiplied from the end (model units). Returns ((n, 6, 6), (6, 6))."""
+    model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
+    mstm = models.CR3BP_STM if model == models.CR3BP else models.NBODY_STM
+    hmax = abs(t_end - t0)
+    y = np.zeros(42)
+    y[:6] = s0
+    y[3:6] += dv1
+    pieces = []
+    t = t0
+    for tk in list(times) + [t_end]:
+        for i in range(6):
+            y[6 + i * 6 + i] = 1.0
+        yb, _, _ = dop853.propagate(mstm, ctx, t, y, tk, rtol, atol, hmax, 5_000_000)
+        pieces.append(yb[6:].copy().reshape(6, 6))
+        y = np.zeros(42)
+        y[:6] = yb[:6]
+        t = tk
+    out = np.empty((len(pieces) - 1, 6, 6))
+    acc = np.eye(6)
+    for k in range(len(pieces) - 2, -1, -1):
+        acc = acc @ pieces[k + 1]
+        out[k] = acc
+    return out, acc @ pieces[0]
+
+
 @njit(cache=True)
 def fly(D, dv1, t2, dv2, two, t_end, want_stm):
     """Propagate from ``D`` (:data:`Dynamics`): dv1 at t0, dv2 at t2 (if two and t0 < t2 < t_end), to t_end.

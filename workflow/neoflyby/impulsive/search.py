@@ -191,7 +191,10 @@ def ga_search(st: Setup, pop_size: int, n_gen: int, seed: int, seeds=None):
     return best["sol"], count["n"], converged
 
 
-def basins(st: Setup, sols, width_days: float = 2.0) -> list:
+BASIN_DAYS = 2.0   # days: the (TOF, encounter epoch) cell of one family of flybys (polish starts, grid starts)
+
+
+def basins(st: Setup, sols, width_days: float = BASIN_DAYS) -> list:
     """The cheapest solution of each basin among ``sols``, cheapest first; a basin is a (TOF, encounter epoch)
     cell of ``width_days`` days - the GA's converged individuals cluster in a few such families, and the
     cheapest of the whole population need not lie in the family the polish of the single best reaches."""
@@ -339,6 +342,73 @@ def tilted_one_impulse(st: Setup, step_ms: float, tilt_rad: float) -> list:
     return out
 
 
+def primer_magnitudes(st: Setup, sol: Solution, n_t: int = 48):
+    """The primer vector of a one-impulse design along its flight (Lion & Handelsman 1968, for a terminal
+    constraint on position only): p(t) = Phi_rv(tf, t)^T nu with nu fixed by p(t0) = dv1 / |dv1|, i.e.
+    p(t) = Phi_rv(tf, t)^T Phi_rv(tf, t0)^-T u1 (the velocity costate; zero at the encounter because the
+    flyby velocity is free). A small impulse dv at t changes the total dV by |dv| - p(t) . dv once dv1
+    re-targets the same encounter point to first order, so the design is improvable by a second impulse
+    where |p(t)| > 1. Returns (model times t_k on (0.02, 0.98) of the TOF, |p(t_k)|, p(t_k), Phi_rv(tf, t_k)
+    (n, 3, 3), Phi_rv(tf, t0)); model units."""
+    t0, tf = st.t0, st.t0 + sol.tof
+    times = t0 + sol.tof * np.linspace(0.02, 0.98, int(n_t))
+    Phis, Phi0 = dc.stm_to_end(st.dynamics(), sol.dv1, times, tf)
+    A0 = Phi0[:3, 3:6]
+    u1 = sol.dv1 / np.linalg.norm(sol.dv1)
+    nu = np.linalg.solve(A0.T, u1)
+    Ak = Phis[:, :3, 3:6]
+    p = np.einsum("kji,j->ki", Ak, nu)
+    return times, np.linalg.norm(p, axis=1), p, Ak, A0
+
+
+def primer_starts(st: Setup, sol: Solution, eps_ms: float = 1.0, n_t: int = 48, n_max: int = 2) -> list:
+    """Two-impulse polish starts that primer-vector theory says improve the one-impulse design ``sol``
+    (:func:`primer_magnitudes`): at each of the ``n_max`` highest local maxima of |p| above 1, a second
+    impulse of ``eps_ms`` m/s along p, and dv1 changed by -Phi_rv(tf, t0)^-1 Phi_rv(tf, t*) dv2 so that the
+    encounter point is met to first order (TOF and encounter epoch as ``sol``'s). The starts are guesses,
+    not converged designs: they serve :func:`polish` only. Why (issue 32, design reference): the stage's GA
+    converged nowhere for 1997 XF11 L2 departure 4, whose cheapest design under 80 m/s (77.68 m/s) has two
+    impulses, while a one-impulse design at 81.4 m/s was found; a one-impulse polish cannot open a second
+    impulse (|dv2| = 0 is a corner of the cost)."""
+    if sol.two or not np.isfinite(sol.tof) or np.linalg.norm(sol.dv1) == 0.0:
+        return []
+    try:
+        times, mag, p, Ak, A0 = primer_magnitudes(st, sol, n_t)
+    except np.linalg.LinAlgError:
+        return []
+    peaks = [k for k in range(len(mag)) if mag[k] > 1.0 + 1e-6
+             and (k == 0 or mag[k] >= mag[k - 1]) and (k == len(mag) - 1 or mag[k] >= mag[k + 1])]
+    peaks = sorted(peaks, key=lambda k: -mag[k])[:int(n_max)]
+    out = []
+    for k in peaks:
+        if not (0.02 * st.tof_max < times[k] - st.t0 < 0.98 * st.tof_max):
+            continue
+        dv2 = eps_ms * st.dv_unit * p[k] / mag[k]
+        dv1 = sol.dv1 - np.linalg.solve(A0, Ak[k] @ dv2)
+        out.append(Solution(True, True, float(np.linalg.norm(dv1) / st.dv_unit), float(eps_ms), float(times[k]),
+                            dv1, dv2, sol.tof, sol.t_enc, sol.miss, 0, source="primer start",
+                            extra={"primer_max": float(mag[k])}))
+    return out
+
+
+def _primer_polished(st: Setup, pool: list, best: Solution | None, info: dict) -> Solution | None:
+    """``best``, or the cheapest polish (within ``st.tof_max``) of the primer starts (:func:`primer_starts`)
+    of ``best`` and of the cheapest one-impulse design of ``pool`` when one beats it; counts the starts in
+    ``info['primer_starts']``."""
+    ones = [s for s in pool if s is not None and not s.two]
+    seeds = ([best] if best is not None and not best.two else []) + \
+        ([min(ones, key=lambda s: s.total_ms)] if ones else [])
+    starts = [q for s in {id(s): s for s in seeds}.values() for q in primer_starts(st, s)]
+    info["primer_starts"] = info.get("primer_starts", 0) + len(starts)
+    pol = [q for q in (polish(st, s) for s in starts) if q is not None and _within(q, st.tof_max)]
+    if pol:
+        q = min(pol, key=lambda s: s.total_ms)
+        if best is None or q.total_ms < best.total_ms - 1e-6:
+            q.source = "primer polish"
+            return q
+    return best
+
+
 def fibonacci_directions(n: int) -> np.ndarray:
     """``n`` unit vectors spread evenly over the sphere (a Fibonacci lattice), propagation-frame axes."""
     k = np.arange(n) + 0.5
@@ -368,6 +438,30 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
     return sols, n
 
 
+def _one_per_family(st: Setup, trials: list, n_best: int) -> list:
+    """The ``n_best`` grid trials (dmin, |dv1| m/s, direction, TOF, asteroid time; sorted by dmin) that start
+    the corrector: the closest of each family first - a family is a (TOF, encounter epoch) cell of
+    :data:`BASIN_DAYS` days, the cell in which :func:`basins` groups polish starts - then the next closest
+    of any.
+    Starts of one family converge to one design, so ranking by closeness alone spends every start on the
+    family passing nearest: 2001 WN5 L1 departure 2 (design reference), whose 150 x 11 grid's 20 closest
+    trajectories at the 130-d cap all meet the track within 18 d and polish to 51.5 m/s, while the 127-d
+    family of the 8.33-m/s design ranks 21st. (On the reference's 11 rows the stage's default grid missed,
+    cells of 2, 5 and 10 days recovered 7, 7 and 5.)"""
+    w = BASIN_DAYS
+    keep, rest, seen = [], [], set()
+    for t in trials:
+        key = (round(t[3] * st.time_scale / st.track_day / w), round(t[4] / st.track_day / w))
+        if key in seen:
+            rest.append(t)
+            continue
+        seen.add(key)
+        keep.append(t)
+        if len(keep) == n_best:
+            return keep
+    return keep + rest[:n_best - len(keep)]
+
+
 def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tuple[list, int]:
     """:func:`grid_one_impulse` for several TOF limits at once: ``setups`` differ only in ``tof_max`` (model
     time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once, to the longest
@@ -391,15 +485,15 @@ def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tu
         if m > st.dv_max_ms + 1e-9:
             continue
         for d in dirs:
-            tsc, _, dmin = dc.closest_on_track_caps(D, d * (m * st.dv_unit), caps, st.n_sc, T)
+            tsc, tast, dmin = dc.closest_on_track_caps(D, d * (m * st.dv_unit), caps, st.n_sc, T)
             n += 1
             for k, i in enumerate(order):
-                trials[i].append((float(dmin[k]), float(m), d, float(tsc[k] - st.t0)))
+                trials[i].append((float(dmin[k]), float(m), d, float(tsc[k] - st.t0), float(tast[k])))
     out = []
     for sc, tr in zip(setups, trials):
         tr.sort(key=lambda x: x[0])
         sols = []
-        for _, m, d, tof in tr[:int(n_best)]:
+        for _, m, d, tof, _ in _one_per_family(st, tr, int(n_best)):
             e, th = dc.angles_of(d)
             sol = solve_fixed(sc, m, False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, max(tof, 1e-6)))
             if sol.ok and sol.total_ms <= sc.dv_max_ms + 1e-9 and _within(sol, sc.tof_max):
@@ -505,8 +599,16 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
     cands = [s for s in (ga, one) if s is not None] + [s for s in starts if s is not ga]
     if cands and tilt_rad > 0.0:
         cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
+    levels = sorted({float(x) for x in tof_levels}, reverse=True)
+    grid_at = {}
     if grid is not None and int(grid[0]) > 0:
-        cands += grid_one_impulse(st, int(grid[0]), grid[1], int(grid[2]))[0]
+        # one flight per grid trajectory, ranked at the ceiling and at every level over its prefix: a level's
+        # own closest trajectories reach families the ceiling's ranking passes over (2001 WN5 L1 departure 2:
+        # 8.33 m/s at 127 d from the 130-d ranking, 51.5 m/s from the ceiling's alone; design reference)
+        setups = [st] + [replace(st, tof_max=level) for level in levels]
+        per_cap, _ = grid_one_impulse_caps(setups, int(grid[0]), grid[1], int(grid[2]))
+        cands += per_cap[0]
+        grid_at = dict(zip(levels, per_cap[1:]))
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
             "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands:
@@ -514,14 +616,15 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]
     best = _best_of(cands, one)
     if do_polish:
-        best = _polished(st, cands, best, info)
+        best = _primer_polished(st, cands, _polished(st, cands, best, info), info)
     info["solve_wall_s"] = _time.perf_counter() - t0
     solved = {float(st.tof_max): (best, info)}
     pool = cands + [best]
     above, above_info = best, info
-    for level in sorted({float(x) for x in tof_levels}, reverse=True):
+    for level in levels:
         t1 = _time.perf_counter()
-        if above is not None and _within(above, level):
+        g_l = grid_at.get(level, [])
+        if above is not None and _within(above, level) and not any(g.total_ms < above.total_ms - 1e-9 for g in g_l):
             solved[level] = (above, above_info)   # the same design and record: the same row-memo key downstream
             continue
         lv = dict(info, polish_gain_ms=0.0, polish_starts=0)
@@ -529,13 +632,13 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         one_l = one_impulse_min(sl, one_impulse_step_ms)
         fit = [s for s in pool + converged if _within(s, level)]
         starts_l = basins(sl, [s for s in converged if _within(s, level)])[:max(1, int(polish_basins))]
-        lc = ([one_l] if one_l is not None else []) + [s for s in fit if s.source != "ga"] + starts_l
+        lc = ([one_l] if one_l is not None else []) + [s for s in fit if s.source != "ga"] + starts_l + g_l
         pol_starts = lc + ([above] if above is not None else [])
         lv["polish_starts"] = len(pol_starts)
         lv["one_impulse_ms"] = one_l.total_ms if one_l else np.nan
         b = _best_of(lc, one_l) if lc else None
         if do_polish:
-            b = _polished(sl, pol_starts, b, lv)
+            b = _primer_polished(sl, lc, _polished(sl, pol_starts, b, lv), lv)
         lv["solve_wall_s"] = _time.perf_counter() - t1
         solved[level] = (b, lv)
         if b is not None:
