@@ -118,7 +118,8 @@ impulsive:
     n_traj: 4000              # sampled trajectories per departure point
     n_check: 1000             # independent trajectories that measure the cloud's gap
     n_t: 301                  # samples per trajectory over the TOF limit
-    factor: 3.0               # screen when the track is more than this many gaps from the cloud
+    factor: 1.5               # screen when the track is more than this many gaps from the cloud (design reference: every
+                              # reference design up to 100 m/s and 150 d lies within 0.6 gaps; 3.0 before 2026-12-24)
 
 ephemeris_model:
   # design bodies of the ephemeris model (Sun is the central body), DE421
@@ -127,7 +128,9 @@ ephemeris_model:
   ga_pop_size: 12
   ga_n_gen: 5
   encounter_reselect_iters: 4  # corrector iterations that reset TOF to the closest simultaneous approach (0: start at tof_max)
-  warm_start: false         # continue the CR3BP solution (polish from its mapped impulses); the GA search only where that fails
+  warm_start: true          # continue the CR3BP solution (polish from its mapped impulses, else a mid-course re-targeting);
+                            # the GA search only where both fail (design reference, 2026-12-24: recall 100 % on 103 problems
+                            # at 2.7 s each; the GA alone 89.9 %, one pair lost, at 7.0 s)
   polish_tilt_rad: 0.0      # tilted one-impulse polish starts (impulsive.polish_tilt_rad): off, about 2x the stage in n-body
 
 refine:

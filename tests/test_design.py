@@ -237,6 +237,51 @@ def test_fixed_epoch_start_at_tof_max_misses_short_flybys(departure):
     assert not search.solve_fixed(st, 30.0, False, 0.0, 0.0).ok
 
 
+def _warm_row(st, departure, dv_ms=30.0, off_rad=0.05, tof_days=95.0):
+    """A CR3BP-like row whose mapped impulse is the constructing one of _ephemeris_constructed (m/s, days)."""
+    from neoflyby.flyby_problem import synodic_vector_to_inertial
+
+    vdir = synodic_vector_to_inertial(departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]]
+                                      .to_numpy(dtype=float), 2461000.5)
+    e, th = dc.angles_of(vdir)
+    dv = dc.dv_vector(dv_ms, e + off_rad, th - off_rad)
+    row = {"n_impulses": 1, "dv1_ms": dv_ms, "dv2_ms": 0.0, "t_dv2_days": np.nan, "tof_days": tof_days}
+    row.update({f"dv1_in_{a}_ms": v for a, v in zip("xyz", dv)})
+    row.update({f"dv2_in_{a}_ms": 0.0 for a in "xyz"})
+    return row
+
+
+def test_warm_design_continues_the_mapped_impulse_and_falls_back_to_a_midcourse_impulse(departure, monkeypatch):
+    """stage.warm_design: from the constructing impulse (a one-impulse flyby of 30 m/s at 95 d in the n-body
+    model) the polish ends on a flyby no dearer, re-propagated within 1 km; when that polish fails (forced
+    here), the mid-course re-targetings of the mapped dv1 still give a two-impulse flyby within 1 km."""
+    from neoflyby.flyby_problem import reprop_miss_nbody
+    from neoflyby.impulsive import stage as imp_stage
+
+    st, P, ctx = _ephemeris_constructed(departure, 95.0, reselect=4)
+    row = _warm_row(st, departure)
+    p = {"miss_max_km": 1.0}
+
+    def flown_miss(sol):
+        Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, st.t_dep_fixed + sol.tof)
+        return reprop_miss_nbody(ctx, st.t0, st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, Pt)[1]
+
+    sol, info = imp_stage.warm_design(st, row, p)
+    assert sol is not None and sol.source.startswith("warm") and sol.total_ms <= 30.0 + 1e-6
+    assert flown_miss(sol) < 1.0
+    real = search.polish
+    calls = []
+
+    def fail_first(s, start, **kw):
+        calls.append(start.source)
+        return None if len(calls) == 1 else real(s, start, **kw)
+
+    monkeypatch.setattr(search, "polish", fail_first)
+    sol, info = imp_stage.warm_design(st, row, p)
+    assert calls[0] == "warm" and info["midcourse_starts"] >= 1
+    assert sol is not None and sol.source.startswith("warm midcourse") and flown_miss(sol) < 1.0
+
+
 def _nearest_pair_plain(Y, X):
     best, bi, bj = np.inf, 0, 0
     for i in range(Y.shape[0]):
@@ -636,13 +681,41 @@ def test_primer_polish_opens_a_second_impulse_where_one_impulse_is_not_optimal(d
     starts = search.primer_starts(st, sol)
     assert (mag.max() > 1.0) == bool(starts)
     info = {}
-    best = search._primer_polished(st, [sol], sol, info)
+    best = search.primer_polished(st, [sol], sol, info)
     assert info["primer_starts"] == len(starts)
     if starts:
         assert best is not sol and best.two and best.total_ms < sol.total_ms - 1e-6
         Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, best.t_enc)
         _, miss = reprop_miss_cr3bp(st.s0, best.dv1, best.t2, best.dv2, best.tof, MU, Pt)
         assert miss * L < 1.0
+
+
+def test_midcourse_designs_retarget_the_fixed_epoch_encounter(departure):
+    """search.midcourse_designs on a fixed-epoch problem (the CR3BP flyby of _constructed with the encounter
+    epoch tied to the TOF, as in the ephemeris model): with the constructing impulse the correction is nil;
+    with that impulse turned by 0.01 rad (a miss of thousands of km) Newton on dv2 converges at each t2, and
+    the design re-propagated by the plain wrappers meets the point within 1 km; a free-epoch problem is
+    refused."""
+    st, P = _constructed(departure)
+    tof = 110.0 / U["T_days"]
+    fixed = dataclasses.replace(st, free_epoch=False, t_dep_fixed=2460000.0 - 110.0)
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    dv = dc.dv_vector(30.0 * st.dv_unit, e + 0.08, th - 0.08)
+    (exact,) = search.midcourse_designs(fixed, dv, tof, [0.5 * tof])
+    assert exact.mag2_ms < 1e-3 and exact.miss * L < 1.0
+    bent = dc.dv_vector(30.0 * st.dv_unit, e + 0.09, th - 0.08)
+    s_miss = st.s0.copy()
+    s_miss[3:] += bent
+    assert np.linalg.norm(cr3bp.propagate(s_miss, tof, MU)[:3] - P) * L > 1000.0
+    sols = search.midcourse_designs(fixed, bent, tof, [0.3 * tof, 0.5 * tof, 0.7 * tof])
+    assert len(sols) == 3
+    for sol in sols:
+        assert sol.two and sol.mag2_ms > 0.1
+        _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, P)
+        assert miss * L < 1.0
+    with pytest.raises(ValueError, match="fixed-epoch"):
+        search.midcourse_designs(st, dv, tof, [0.5 * tof])
 
 
 def _cr3bp_rhs_plain(t, y, mu):

@@ -2,7 +2,7 @@
 ephemeris-model row of its table; study 01 section 4.1).
 
     python tests/benchmarks/ephemeris_on_reference.py --reference FROZEN_DIR [--inputs tests/benchmarks/reference/inputs]
-        [--config config/config.yaml] [--limit N] [--save ROWS.parquet]
+        [--config config/config.yaml] [--limit N] [--keys KEYS.csv] [--save ROWS.parquet]
 
 FROZEN_DIR is a (possibly provisional) freeze of the design reference (``design_reference.py freeze``):
 ``cr3bp.parquet`` (+ ``cr3bp_grid.parquet``) and ``ephemeris.parquet``. The problems judged are those
@@ -56,6 +56,8 @@ def main(argv=None) -> int:
     ap.add_argument("--config", type=Path, default=HERE.parents[1] / "config" / "config.yaml")
     ap.add_argument("--limit", type=int, default=0, help="at most this many problems (0: all)")
     ap.add_argument("--save", type=Path, default=None, help="write today's ephemeris rows to this Parquet")
+    ap.add_argument("--keys", type=Path, default=None,
+                    help="CSV with designation, lpoint, departure_index: only these of the judged problems")
     a = ap.parse_args(argv)
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     p, pe = cfg["impulsive"], cfg["ephemeris_model"]
@@ -65,8 +67,12 @@ def main(argv=None) -> int:
     ref_eph = dq.read_table(a.reference / "ephemeris.parquet", "ephemeris-model reference")
     best, unjudged = dq.reference_best_ephemeris(ref_eph, ref_cr, dv_max, tof_max)
     todo = judged_problems(ref_cr, ref_eph, dv_max, tof_max).sort_values(dq.KEY).reset_index(drop=True)
+    if a.keys is not None:
+        keys = pd.read_csv(a.keys, dtype={"departure_index": int})[["designation", "lpoint", "departure_index"]]
+        todo = todo.merge(keys, on=["designation", "lpoint", "departure_index"], how="inner")
     if a.limit:
         todo = todo.iloc[:a.limit]
+    if a.keys is not None or a.limit:
         best = best.merge(todo[dq.KEY], on=dq.KEY, how="inner")
     fe = a.inputs / "results" / "ingest" / "ephemerides.parquet"
     if not fe.exists():

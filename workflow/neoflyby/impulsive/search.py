@@ -391,7 +391,7 @@ def primer_starts(st: Setup, sol: Solution, eps_ms: float = 1.0, n_t: int = 48, 
     return out
 
 
-def _primer_polished(st: Setup, pool: list, best: Solution | None, info: dict) -> Solution | None:
+def primer_polished(st: Setup, pool: list, best: Solution | None, info: dict) -> Solution | None:
     """``best``, or the cheapest polish (within ``st.tof_max``) of the primer starts (:func:`primer_starts`)
     of ``best`` and of the cheapest one-impulse design of ``pool`` when one beats it; counts the starts in
     ``info['primer_starts']``."""
@@ -407,6 +407,47 @@ def _primer_polished(st: Setup, pool: list, best: Solution | None, info: dict) -
             q.source = "primer polish"
             return q
     return best
+
+
+def midcourse_designs(st: Setup, dv1, tof: float, t2s, dv2s=None, max_iter: int = 10) -> list:
+    """Two-impulse designs of a fixed-epoch problem (the ephemeris model) that keep the first impulse ``dv1``
+    (model velocity, propagation axes) and the TOF ``tof`` (model time), with a second impulse at each
+    absolute model time of ``t2s`` re-targeting the asteroid at t_dep + TOF: Newton on dv2 alone,
+    dv2 <- dv2 - Phi_rv(tf, t2)^-1 (r_sc(tf) - r_ast(t_enc)), from ``dv2s`` (one start per t2; zero
+    without), until the miss is below ``st.tol`` - the mid-course correction a CR3BP design flown in the
+    n-body model needs. Returns the converged Solutions (source "midcourse"), polish starts. Why (issue 32,
+    design reference): where the polish of the mapped CR3BP impulses does not converge, the reference's
+    ephemeris designs of these problems have two impulses at the CR3BP TOF (2001 WN5 L1 departure 6: 7.18
+    m/s from a 2.54-m/s CR3BP design), which the stage's 60-evaluation GA did not find."""
+    if st.free_epoch:
+        raise ValueError("midcourse_designs: a fixed-epoch problem (the encounter epoch follows from the TOF)")
+    D = st.dynamics()
+    tf = st.t0 + tof
+    t_enc = st.t_dep_fixed + tof * st.time_scale
+    P, _ = hermite(st.ast_t, st.ast_X, st.ast_V, t_enc)
+    out = []
+    for j, t2 in enumerate(t2s):
+        if not (st.t0 < t2 < tf):
+            continue
+        dv2 = np.zeros(3) if dv2s is None else np.array(dv2s[j], dtype=float)
+        for it in range(int(max_iter)):
+            sf, _, Phi2, _, status = dc.fly(D, np.asarray(dv1, dtype=float), t2, dv2, True, tf, True)
+            c = sf[:3] - P
+            miss = float(np.linalg.norm(c))
+            if status != 0 or not np.isfinite(miss):
+                break
+            if miss < st.tol:
+                m1 = float(np.linalg.norm(dv1) / st.dv_unit)
+                m2 = float(np.linalg.norm(dv2) / st.dv_unit)
+                if m1 + m2 <= st.dv_max_ms + 1e-9:
+                    out.append(Solution(True, True, m1, m2, float(t2), np.asarray(dv1, dtype=float).copy(),
+                                        dv2.copy(), float(tof), float(t_enc), miss, it, source="midcourse"))
+                break
+            try:
+                dv2 = dv2 - np.linalg.solve(Phi2[:3, 3:6], c)
+            except np.linalg.LinAlgError:
+                break
+    return out
 
 
 def fibonacci_directions(n: int) -> np.ndarray:
@@ -616,7 +657,7 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]
     best = _best_of(cands, one)
     if do_polish:
-        best = _primer_polished(st, cands, _polished(st, cands, best, info), info)
+        best = primer_polished(st, cands, _polished(st, cands, best, info), info)
     info["solve_wall_s"] = _time.perf_counter() - t0
     solved = {float(st.tof_max): (best, info)}
     pool = cands + [best]
@@ -638,7 +679,7 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         lv["one_impulse_ms"] = one_l.total_ms if one_l else np.nan
         b = _best_of(lc, one_l) if lc else None
         if do_polish:
-            b = _primer_polished(sl, lc, _polished(sl, pol_starts, b, lv), lv)
+            b = primer_polished(sl, lc, _polished(sl, pol_starts, b, lv), lv)
         lv["solve_wall_s"] = _time.perf_counter() - t1
         solved[level] = (b, lv)
         if b is not None:

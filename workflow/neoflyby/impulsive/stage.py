@@ -327,10 +327,16 @@ def select_ephemeris(search_rows: pd.DataFrame, cr3bp: pd.DataFrame, dv_max_ms: 
     return out.reset_index(drop=True)
 
 
+MIDCOURSE_FRACTIONS = (0.3, 0.5, 0.7)   # of the TOF: where warm_design tries a re-targeting second impulse
+
+
 def warm_design(st, c, p: dict, max_iter: int = 200):
     """Ephemeris-model solution continued from the CR3BP row ``c``: its impulses mapped to ECLIPJ2000 axes
     (the row's ``dv*_in_*`` columns), its t_dv2 and TOF, as the start of the polish (SLSQP on impulses, t_dv2
-    and TOF under the flyby constraint; magnitudes free). Returns (Solution, info), or (None, info) when the
+    and TOF under the flyby constraint; magnitudes free); where that fails, the mid-course re-targetings of
+    the mapped dv1 (:func:`neoflyby.impulsive.search.midcourse_designs` at :data:`MIDCOURSE_FRACTIONS` of the
+    TOF and at the row's own t_dv2) and their polish; then the primer-vector second impulse where it pays
+    (:func:`neoflyby.impulsive.search.primer_polished`). Returns (Solution, info), or (None, info) when the
     polish does not end on a flyby within the dV budget (the caller then runs the full search)."""
     t0 = time.perf_counter()
     two = bool(c["n_impulses"] == 2 and c["dv2_ms"] > 0)
@@ -344,8 +350,24 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     info = {"n_eval": 0, "ga_total_ms": np.nan, "one_impulse_ms": np.nan, "polish_gain_ms": 0.0,
             "solve_wall_s": time.perf_counter() - t0}
     if sol is None or not sol.ok or sol.total_ms > st.dv_max_ms:
-        return None, info
-    sol.source = "warm"
+        # the mapped impulses do not polish to a flyby: keep dv1 and TOF, re-target with a mid-course impulse
+        # (at the CR3BP design's own t_dv2 from its dv2, and at 0.3, 0.5, 0.7 of the TOF), then polish those
+        t2s = [st.t0 + f * tof for f in MIDCOURSE_FRACTIONS] + ([t2] if two else [])
+        dv2s = [np.zeros(3)] * len(MIDCOURSE_FRACTIONS) + ([dv2] if two else [])
+        mids = search.midcourse_designs(st, dv1, tof, t2s, dv2s)
+        pol = [q for q in (search.polish(st, m, max_iter=max_iter) for m in mids) if q is not None and q.ok]
+        for q in pol:
+            q.source = "midcourse polish"
+        cands = [q for q in pol + mids if q.total_ms <= st.dv_max_ms and q.tof <= st.tof_max * (1 + 1e-9)]
+        info["midcourse_starts"] = len(mids)
+        if not cands:
+            info["solve_wall_s"] = time.perf_counter() - t0
+            return None, info
+        sol = min(cands, key=lambda q: q.total_ms)
+    sol.source = "warm" if sol.source in ("polish", "warm") else "warm " + sol.source
+    # a one-impulse continuation may be improvable by a second impulse (primer vector > 1 somewhere)
+    sol = search.primer_polished(st, [sol], sol, info)
+    info["solve_wall_s"] = time.perf_counter() - t0
     return sol, info
 
 
