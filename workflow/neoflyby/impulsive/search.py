@@ -481,19 +481,23 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
 
 def _one_per_family(st: Setup, trials: list, n_best: int) -> list:
     """The ``n_best`` grid trials (dmin, |dv1| m/s, direction, TOF, asteroid time; sorted by dmin) that start
-    the corrector: the closest of each family first - a family is a (TOF, encounter epoch) cell of
-    :data:`BASIN_DAYS` days, the cell in which :func:`basins` groups polish starts - then the next closest
-    of any.
+    the corrector: the ``n_best // 2`` closest, then the closest of each family not yet started - a family is
+    a (TOF, encounter epoch) cell of :data:`BASIN_DAYS` days, the cell in which :func:`basins` groups polish
+    starts - then the next closest of any. The closest half keeps a family's second and third start (one
+    start of a family can fail where the next converges: the test configuration's 1997 XF11 L2 departure 1
+    has no design with one start per family, 81.4 m/s with this rule).
     Starts of one family converge to one design, so ranking by closeness alone spends every start on the
     family passing nearest: 2001 WN5 L1 departure 2 (design reference), whose 150 x 11 grid's 20 closest
     trajectories at the 130-d cap all meet the track within 18 d and polish to 51.5 m/s, while the 127-d
     family of the 8.33-m/s design ranks 21st. (On the reference's 11 rows the stage's default grid missed,
-    cells of 2, 5 and 10 days recovered 7, 7 and 5.)"""
+    one start per cell of 2, 5 and 10 days recovered 7, 7 and 5; on the whole 551-candidate sample the 2-day
+    rule gave 98.7 % recall and no pair lost.)"""
     w = BASIN_DAYS
+    n_close = n_best // 2
     keep, rest, seen = [], [], set()
-    for t in trials:
+    for i, t in enumerate(trials):
         key = (round(t[3] * st.time_scale / st.track_day / w), round(t[4] / st.track_day / w))
-        if key in seen:
+        if i >= n_close and key in seen:
             rest.append(t)
             continue
         seen.add(key)
