@@ -107,6 +107,19 @@ def read_table(path: Path, what: str) -> pd.DataFrame:
         raise InputError(f"{path}: unreadable Parquet ({type(e).__name__}: {e})") from e
 
 
+def bundle_inputs(inputs: Path, designations=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(departure points, asteroid ephemeris blocks - of ``designations`` only when given) of the reference's
+    inputs bundle ``inputs``; its ephemerides are untracked, so a missing file is an :class:`InputError` that
+    says how to recover it from git."""
+    fe = Path(inputs) / "results" / "ingest" / "ephemerides.parquet"
+    if not fe.exists():
+        raise InputError(f"{fe} is missing (untracked); recover it with git show "
+                         f"4b2e1e7:tests/benchmarks/reference/inputs/results/ingest/ephemerides.parquet > {fe}")
+    dep = read_table(Path(inputs) / "results" / "cr3bp" / "departures.parquet", "halo departure points")
+    eph = read_table(fe, "asteroid ephemerides")
+    return dep, (eph if designations is None else eph[eph["designation"].isin(set(designations))])
+
+
 def provenance_config(path: Path) -> dict:
     """The ``config`` of the artifact's neoflyby provenance (``neoflyby.io.read_meta``), {} when absent."""
     import pyarrow.parquet as pq

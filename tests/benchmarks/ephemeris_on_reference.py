@@ -74,13 +74,11 @@ def main(argv=None) -> int:
         todo = todo.iloc[:a.limit]
     if a.keys is not None or a.limit:
         best = best.merge(todo[dq.KEY], on=dq.KEY, how="inner")
-    fe = a.inputs / "results" / "ingest" / "ephemerides.parquet"
-    if not fe.exists():
-        print(f"ephemeris_on_reference.py: {fe} is missing (untracked); recover it with git show "
-              f"4b2e1e7:tests/benchmarks/reference/inputs/results/ingest/ephemerides.parquet > {fe}", file=sys.stderr)
+    try:
+        dep, eph = dq.bundle_inputs(a.inputs)
+    except dq.InputError as e:
+        print(f"ephemeris_on_reference.py: {e}", file=sys.stderr)
         return 2
-    dep = pd.read_parquet(a.inputs / "results" / "cr3bp" / "departures.parquet")
-    eph = pd.read_parquet(fe)
     eph = eph[eph["designation"].isin(set(todo["designation"]))]
     cr = todo[dq.KEY + CR3BP_COLS].assign(feasible=True, tof_level_days=float(p["search_tof_ceiling_days"]))
     n_built = len(ref_eph[dq.KEY + ["cr3bp_departure_tdb_jd"]].drop_duplicates())

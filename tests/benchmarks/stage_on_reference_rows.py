@@ -68,13 +68,11 @@ def main(argv=None) -> int:
         todo = todo.merge(keys, on=["designation", "lpoint", "departure_index"], how="inner")
     if a.limit:
         todo = todo.iloc[:a.limit]
-    fe = a.inputs / "results" / "ingest" / "ephemerides.parquet"
-    if not fe.exists():
-        print(f"stage_on_reference_rows.py: {fe} is missing (untracked); recover it with git show "
-              f"4b2e1e7:tests/benchmarks/reference/inputs/results/ingest/ephemerides.parquet > {fe}", file=sys.stderr)
+    try:
+        dep, eph = dq.bundle_inputs(a.inputs)
+    except dq.InputError as e:
+        print(f"stage_on_reference_rows.py: {e}", file=sys.stderr)
         return 2
-    dep = pd.read_parquet(a.inputs / "results" / "cr3bp" / "departures.parquet")
-    eph = pd.read_parquet(fe)
     print(f"{len(best)} reference-feasible rows under {dv_max:g} m/s and {tof_max:g} d; the old run lost "
           f"{int(lost.sum())} and has {int(gap.sum())} beyond the tolerance; searching {len(todo)} again", flush=True)
     cands = todo[dq.KEY]
