@@ -672,7 +672,7 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         if above is not None and _within(above, level) and not any(g.total_ms < above.total_ms - 1e-9 for g in g_l):
             solved[level] = (above, above_info)   # the same design and record: the same row-memo key downstream
             continue
-        lv = dict(info, polish_gain_ms=0.0, polish_starts=0)
+        lv = dict(info, polish_gain_ms=0.0, polish_starts=0, primer_starts=0)
         sl = replace(st, tof_max=level)
         one_l = one_impulse_min(sl, one_impulse_step_ms)
         fit = [s for s in pool + converged if _within(s, level)]

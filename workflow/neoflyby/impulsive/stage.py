@@ -336,8 +336,11 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     and TOF under the flyby constraint; magnitudes free); where that fails, the mid-course re-targetings of
     the mapped dv1 (:func:`neoflyby.impulsive.search.midcourse_designs` at :data:`MIDCOURSE_FRACTIONS` of the
     TOF and at the row's own t_dv2) and their polish; then the primer-vector second impulse where it pays
-    (:func:`neoflyby.impulsive.search.primer_polished`). Returns (Solution, info), or (None, info) when the
-    polish does not end on a flyby within the dV budget (the caller then runs the full search)."""
+    (:func:`neoflyby.impulsive.search.primer_polished`). Returns (Solution, info), or (None, info) when
+    neither the polish nor a mid-course design ends on a flyby within the dV budget (the caller then runs the
+    full search). A mid-course design is accepted without the GA search even where the GA might find a
+    cheaper one: on the design reference's 103 judged problems every warm design was within max(0.5 m/s,
+    2 %) of the reference (issue 32)."""
     t0 = time.perf_counter()
     two = bool(c["n_impulses"] == 2 and c["dv2_ms"] > 0)
     dv1 = np.array([c[f"dv1_in_{a}_ms"] for a in "xyz"]) * 1e-3
