@@ -262,6 +262,30 @@ def verdict(j: dict) -> tuple[str, list[str]]:
 
 
 # ---------------------------------------------------------------------------------------------- report
+def print_brief(j: dict, title: str, list_cheaper: bool = False, out=sys.stdout) -> None:
+    """A few lines of :func:`judge`'s figures with :func:`verdict` after ``title``: recall and pairs lost, the
+    gap quantiles (when rows are feasible in both), then every row lost, beyond the tolerance and - with
+    ``list_cheaper`` - cheaper than the reference (m/s, days); the stage-on-reference scripts print it."""
+    v, why = verdict(j)
+    w = lambda s: print(s, file=out)    # noqa: E731
+    w(f"{title}: {v} {'; '.join(why)}")
+    w(f"  recall {j['n_both']}/{j['n_ref']} = {100 * (j['recall'] or 0):.1f} %, pairs lost "
+      f"{len(j['lost_pairs'])} of {j['n_ref_pairs']} {[tuple(x) for x in j['lost_pairs'].to_numpy()]}")
+    if j["n_both"]:
+        w(f"  gap ours - reference (m/s): median {j['gap_median']:+.3f}, p95 {j['gap_p95']:+.3f}, max "
+          f"{j['gap_max']:+.3f}; within max(0.5 m/s, 2 %): {100 * j['within_share']:.1f} %; cheaper than the "
+          f"reference: {len(j['cheaper'])}; feasible only here: {len(j['run_only'])}")
+    for _, r in j["lost_rows"].iterrows():
+        w(f"  lost: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
+          f"(reference {r['dv_total_ms_ref']:.2f} m/s, {r['tof_days_ref']:.1f} d)")
+    for _, r in j["both"][~j["both"]["within"]].iterrows():
+        w(f"  beyond the tolerance: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
+          f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
+    for _, r in (j["cheaper"].iterrows() if list_cheaper else ()):
+        w(f"  cheaper than the reference: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
+          f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
+
+
 def _row(r) -> str:
     return f"{r['designation']} {r['lpoint']} dep {int(r['departure_index'])} (CA TDB JD {r['ca_tdb_jd']:.3f})"
 

@@ -91,24 +91,8 @@ def main(argv=None) -> int:
     print(f"the stage's search: {cpu:.0f} s of CPU for {len(cr)} problems ({cpu / max(1, len(cr)):.2f} s each)")
     if a.save is not None:
         rows.to_parquet(a.save)
-    j = dq.judge(best, dq.run_feasible(rows, todo[dq.KEY], dv_max, tof_max))
-    v, why = dq.verdict(j)
-    print(f"verdict: {v} {'; '.join(why)}")
-    print(f"  recall {j['n_both']}/{j['n_ref']} = {100 * (j['recall'] or 0):.1f} %, pairs lost "
-          f"{len(j['lost_pairs'])} of {j['n_ref_pairs']} {[tuple(x) for x in j['lost_pairs'].to_numpy()]}")
-    if j["n_both"]:
-        print(f"  gap ours - reference (m/s): median {j['gap_median']:+.3f}, p95 {j['gap_p95']:+.3f}, max "
-              f"{j['gap_max']:+.3f}; within max(0.5 m/s, 2 %): {100 * j['within_share']:.1f} %; cheaper than "
-              f"the reference: {len(j['cheaper'])}; feasible only here: {len(j['run_only'])}")
-    for _, r in j["lost_rows"].iterrows():
-        print(f"  lost: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
-              f"(reference {r['dv_total_ms_ref']:.2f} m/s, {r['tof_days_ref']:.1f} d)")
-    for _, r in j["both"][~j["both"]["within"]].iterrows():
-        print(f"  beyond the tolerance: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
-              f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
-    for _, r in j["cheaper"].iterrows():
-        print(f"  cheaper than the reference: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
-              f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
+    dq.print_brief(dq.judge(best, dq.run_feasible(rows, todo[dq.KEY], dv_max, tof_max)), "verdict",
+                   list_cheaper=True)
     return 0
 
 

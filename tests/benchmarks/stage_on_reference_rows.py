@@ -86,21 +86,7 @@ def main(argv=None) -> int:
         rows.to_parquet(a.save)
     now = stage.select_designs(rows, dv_max, tof_max)
     if "all" in a.rows:
-        j = dq.judge(best, dq.run_feasible(now, cands, dv_max, tof_max))
-        v, why = dq.verdict(j)
-        print(f"whole sample: {v} {'; '.join(why)}")
-        print(f"  recall {j['n_both']}/{j['n_ref']} = {100 * j['recall']:.1f} %, pairs lost "
-              f"{len(j['lost_pairs'])} of {j['n_ref_pairs']} {[tuple(x) for x in j['lost_pairs'].to_numpy()]}")
-        print(f"  gap ours - reference (m/s): median {j['gap_median']:+.3f}, p95 {j['gap_p95']:+.3f}, max "
-              f"{j['gap_max']:+.3f}; within max(0.5 m/s, 2 %): {100 * j['within_share']:.1f} %; cheaper than the "
-              f"reference: {len(j['cheaper'])}; feasible only here: {len(j['run_only'])}")
-        for _, r in j["lost_rows"].iterrows():
-            print(f"  lost: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
-                  f"(reference {r['dv_total_ms_ref']:.2f} m/s, {r['tof_days_ref']:.1f} d)")
-        bad = j["both"][~j["both"]["within"]]
-        for _, r in bad.iterrows():
-            print(f"  beyond the tolerance: {r['designation']} {r['lpoint']} {int(r['departure_index'])} "
-                  f"{r['dv_total_ms_run']:.2f} against {r['dv_total_ms_ref']:.2f} m/s")
+        dq.print_brief(dq.judge(best, dq.run_feasible(now, cands, dv_max, tof_max)), "whole sample")
         return 0
     now = now[now["feasible"].astype(bool)][dq.KEY + ["dv_total_ms", "tof_days"]]
     out = todo.merge(now.rename(columns={"dv_total_ms": "dv_now", "tof_days": "tof_now"}), on=dq.KEY, how="left")
