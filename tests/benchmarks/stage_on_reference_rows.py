@@ -86,7 +86,9 @@ def main(argv=None) -> int:
         rows.to_parquet(a.save)
     now = stage.select_designs(rows, dv_max, tof_max)
     if "all" in a.rows:
-        dq.print_brief(dq.judge(best, dq.run_feasible(now, cands, dv_max, tof_max)), "whole sample")
+        # judged on the searched candidates only (all of the sample unless --keys or --limit narrowed it)
+        j = dq.judge(best.merge(cands, on=dq.KEY, how="inner"), dq.run_feasible(now, cands, dv_max, tof_max))
+        dq.print_brief(j, "whole sample" if len(cands) == len(ref[dq.KEY].drop_duplicates()) else "searched candidates")
         return 0
     now = now[now["feasible"].astype(bool)][dq.KEY + ["dv_total_ms", "tof_days"]]
     out = todo.merge(now.rename(columns={"dv_total_ms": "dv_now", "tof_days": "tof_now"}), on=dq.KEY, how="left")
