@@ -109,7 +109,8 @@ impulsive:
   polish_tilt_rad: 0.2      # and, where a solution exists, one-impulse minima from 4 directions tilted this much
   grid_directions: 100      # and one-impulse corrections from the impulses of a grid (directions x magnitudes)
   grid_magnitudes_ms: [5, 10, 20, 40, 70, 100]   # whose trajectories pass closest to the track
-  grid_best: 8
+  grid_best: 16             # (8 before 2026-12-24: 2010 XC15 L1 dep 5 of the design reference, 12.47 m/s at 150 d, was
+                            # missed; 16 finds 4.91 m/s; +9 % CPU of the stage on 30 sampled candidates, none changed)
   seed: 20190101            # per-candidate seeds derive from this and the candidate key
   n_batches: 8
   reach:                    # reachable-set screen before the search (neoflyby.impulsive.reach)

@@ -60,9 +60,9 @@ def _seed_first_suboptimal(lt, flag):
     """lt.suboptimal that flies the impulsive seeds first and runs the GA only when none converges."""
     ga = lt.suboptimal
 
-    def suboptimal(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear=True):
+    def suboptimal(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen=0):
         if not flag["seed_first"]:
-            return ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear)
+            return ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen)
         dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
         t0 = time.perf_counter()
         c_mdot = pr.ctx[6][2 if pr.cr3bp else 4]
@@ -84,9 +84,9 @@ def _seed_first_suboptimal(lt, flag):
                 best = sol if best is None or sol.m_final_kg > best.m_final_kg else best
         if best is not None:
             return best, {"evaluations_fixed": len(S), "evaluations_linear": 0, "variant": "seed",
-                          "seconds": time.perf_counter() - t0}
+                          "first_gen_fixed": 0, "first_gen_linear": 0, "seconds": time.perf_counter() - t0}
         flag["ran_ga"] = True
-        sol, info = ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear)
+        sol, info = ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen)
         info["seconds"] += time.perf_counter() - t0
         return sol, info
     return suboptimal

@@ -335,18 +335,33 @@ class Start:
     t_enc0: float
 
 
-def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, seed: int, linear: bool):
-    """NSGA-II over (dt1, dt2, t2) in days from ``start``; returns (best ArcSolution or None, evaluations)."""
+def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, seed: int, linear: bool,
+              exit_gen: int = 0):
+    """NSGA-II over (dt1, dt2, t2) in days from ``start``.
+
+    ``exit_gen`` > 0: the GA stops after that many generations (the initial population is generation 1) if no
+    individual has converged within the propellant by then; a GA that has one runs all ``n_gen`` exactly as
+    without the exit (same evaluations, same best), so the exit changes only the rows whose first feasible
+    individual comes later. The stage does not use it (0): on the 465d588 full run
+    (``tests/benchmarks/lt_ga_early_exit.py``) an exit after generation 3 would save about 800 s of CPU on
+    the rows that find no guess but lose 17 of the 367 guesses found (first feasible generation up to 8 of
+    8), and neither the smallest miss nor the smallest thrust time of the converged individuals so far
+    separates those late rows from the rows that never find one.
+    Returns (best ArcSolution or None, evaluations, generation of the first feasible individual: 1-based,
+    0 if none, trace: per generation the smallest miss over the tolerance of every individual so far
+    (``miss``) and the smallest thrust-on time over the propellant's of every converged individual so far
+    (``need``; > 1: over the propellant)).
+    """
     dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.population import Population
     from pymoo.core.problem import ElementwiseProblem
-    from pymoo.optimize import minimize
 
     c_mdot = pr.ctx[6][2 if pr.cr3bp else 4]          # kg per model time per N
     dt_max_days = (pr.m0_kg - pr.m_dry_kg) / (c_mdot * pr.thrust_n) / pr.day
     tof_max_days = pr.tof_max / pr.day
-    state = {"best": None, "warm": {}, "n": 0}
+    state = {"best": None, "warm": {}, "n": 0, "gen": 0, "first_gen": 0, "miss": np.inf, "need": np.inf,
+             "trace": {"miss": [], "need": []}}
 
     def evaluate(x):
         state["n"] += 1
@@ -368,10 +383,14 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
 
         def _evaluate(self, x, out, *args, **kwargs):
             sol = evaluate(x)
+            state["miss"] = min(state["miss"], sol.miss / max(pr.tol, 1e-300))
             on_days = sum(d for _, d in sol.arcs) / pr.day
+            if sol.ok:
+                state["need"] = min(state["need"], on_days / dt_max_days)
             if sol.ok and sol.m_final_kg >= pr.m_dry_kg:
                 out["F"] = [on_days]
                 state["warm"][len(sol.arcs)] = sol
+                state["first_gen"] = state["first_gen"] or state["gen"]
                 best = state["best"]
                 if best is None or sol.m_final_kg > best.m_final_kg:
                     state["best"] = sol
@@ -386,8 +405,17 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
                 [dt_max_days, dt_max_days, 0.98 * tof_max_days])[:pop_size]
     X[: len(S)] = S
     alg = NSGA2(pop_size=pop_size, sampling=Population.new(X=X))
-    minimize(LowThrust(), alg, ("n_gen", n_gen), seed=seed, verbose=False)
-    return state["best"], state["n"]
+    # pymoo's minimize() is setup() + run(), run() is "while has_next(): next()": the same loop, one generation
+    # per next(), so the exit can look between generations
+    alg.setup(LowThrust(), termination=("n_gen", n_gen), seed=seed, verbose=False)
+    while alg.has_next():
+        state["gen"] += 1
+        alg.next()
+        state["trace"]["miss"].append(state["miss"])
+        state["trace"]["need"].append(state["need"])
+        if exit_gen > 0 and state["best"] is None and state["gen"] >= exit_gen:
+            break
+    return state["best"], state["n"], state["first_gen"], state["trace"]
 
 
 def seeds_from_impulsive(pr: Problem, dv1_ms, dv2_ms, t_dv2_days, factors=(1.0, 1.3, 1.7, 2.2)):
@@ -403,18 +431,24 @@ def seeds_from_impulsive(pr: Problem, dv1_ms, dv2_ms, t_dv2_days, factors=(1.0, 
     return np.array(out)
 
 
-def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, allow_linear=True):
+def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen: int = 0):
     """Fixed-direction GA, then (if it finds nothing and ``allow_linear``) the linear-direction GA, from the
-    impulsive design ``start`` (:class:`Start`).
+    impulsive design ``start`` (:class:`Start`); ``exit_gen`` the early exit of each (:func:`ga_search`).
 
-    Returns (ArcSolution or None, info dict with evaluations, variant, seconds).
+    Returns (ArcSolution or None, info dict with evaluations, variant, first feasible generation of each GA
+    (0: none or not run), each GA's trace (:func:`ga_search`), seconds).
     """
     t_start = _time.perf_counter()
-    sol, n_fixed = ga_search(pr, start, seeds_days, pop_size, n_gen, seed, linear=False)
-    info = {"evaluations_fixed": n_fixed, "evaluations_linear": 0, "variant": "fixed" if sol is not None else ""}
+    sol, n_fixed, g_fixed, m_fixed = ga_search(pr, start, seeds_days, pop_size, n_gen, seed, linear=False,
+                                               exit_gen=exit_gen)
+    info = {"evaluations_fixed": n_fixed, "evaluations_linear": 0, "variant": "fixed" if sol is not None else "",
+            "first_gen_fixed": g_fixed, "first_gen_linear": 0, "trace_fixed": m_fixed, "trace_linear": {}}
     if sol is None and allow_linear:
-        sol, n_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True)
+        sol, n_lin, g_lin, m_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True,
+                                             exit_gen=exit_gen)
         info["evaluations_linear"] = n_lin
+        info["first_gen_linear"] = g_lin
+        info["trace_linear"] = m_lin
         info["variant"] = "linear" if sol is not None else ""
     info["seconds"] = _time.perf_counter() - t_start
     return sol, info

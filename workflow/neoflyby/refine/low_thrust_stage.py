@@ -25,7 +25,9 @@ from empty with that budget gives the same rows.
 Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
 optimal solution after validation): ``subopt_*`` for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
-encounter, GA evaluations, seconds), ``ipopt_iterations``, ``ipopt_status``,
+encounter, GA evaluations, seconds, ``subopt_first_gen_{fixed,linear}``: the generation of each GA's first
+individual converged within the propellant, 1-based, 0 for none or a GA not run: the evidence that no
+early exit of the GA is safe, ``tests/benchmarks/lt_ga_early_exit.py``), ``ipopt_iterations``, ``ipopt_status``,
 ``solve_wall_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
 ``collocation_attempts``: the solve is retried with a sparser arc mesh, then
 1.5x the intervals, when IPOPT or the trim fails or the validated dV exceeds
@@ -204,7 +206,8 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"], p["ga_gen"], ga_seed,
                               allow_linear=p["linear_direction"])
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
-                 info["evaluations_linear"], "subopt_wall_s": info["seconds"]})
+                 info["evaluations_linear"], "subopt_wall_s": info["seconds"],
+                 "subopt_first_gen_fixed": info["first_gen_fixed"], "subopt_first_gen_linear": info["first_gen_linear"]})
     if sol is None:
         return {**base, "feasible": False, "subopt_feasible": False,
                 "reason": "no suboptimal low-thrust guess within the propellant and TOF limits"}
