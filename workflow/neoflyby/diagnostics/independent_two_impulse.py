@@ -1,0 +1,293 @@
+"""Two-impulse flybys for the independent search (issue 33; study 01 section 4.1): the same independence, a second impulse.
+
+:mod:`.independent_search` finds single-impulse flybys only, so a stage or reference row whose design has two
+impulses (2007 VF8 L2 departure 7, 2016 AJ193 L1 departure 7 of the design reference) has no independent
+check there. This module adds one, with the same model, frame, track and integrator as that module (the
+Sun-EMB CR3BP right-hand side written there, scipy's DOP853, the DE421 synodic track through scipy's cubic
+Hermite spline) and none of the stage's code (no compiled propagator, corrector, GA, SLSQP polish or primer
+vector):
+
+* **Problem**: leave the halo departure state with dv1, fly f2 * tau, add dv2, fly the rest of tau and meet
+  the asteroid's track point at t_enc; minimise |dv1| + |dv2| (each norm smoothed by 1e-3 m/s so the
+  objective is differentiable where an impulse vanishes). Unknowns x = (dv1 m/s (3), f2, dv2 m/s (3), tau
+  days, t_enc offset days); bounds 0.02 <= f2 <= 0.98, 1 d <= tau <= the TOF limit, the offset within the
+  track. Feasible: miss < 1 km after a re-propagation at rtol 1e-12, |dv1| + |dv2| <= the ceiling.
+* **Starts** (mid-course re-targeting): the coarse grid of :func:`.independent_search.coarse` (departure
+  impulses flown 150 days, their closest approach to the track); from each of the closest trajectories and
+  each mid-course fraction f2 of its flight time, the dv2 that meets the track point of its closest approach
+  at the same epoch (Newton on the three components of dv2 with a finite-difference Jacobian, all starts
+  together).
+* **Local solve**: scipy's SLSQP on the problem above from each start (the flyby constraint in units of
+  1,000 km, its Jacobian by forward differences in dv1, f2, dv2 and tau - eight extra trajectories per
+  evaluation, flown together - and the track's rate for t_enc).
+
+    python -m neoflyby.diagnostics.independent_two_impulse --results RUN/results \\
+        --rows "2007 VF8:L2:7" "2016 AJ193:L1:7" [--starts 12] [--fractions 0.3 0.5 0.7] [--out FILE.csv]
+
+Units: m/s, days, km; synodic frame of :mod:`.independent_search`; epochs TDB Julian dates.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize
+
+from . import independent_search as I
+from . import missing, parser
+from .. import timescales as ts
+from ..artifacts import locate
+from ..constants import GM_EMB, GM_SUN
+from ..ephem.de421 import helio_ecl_state
+from ..io import read_parquet
+
+C_SCALE_KM = 1000.0     # the flyby constraint's unit in the local solve (km)
+SMOOTH_MS = 1e-3        # smoothing of each impulse norm in the objective (m/s)
+
+
+def fly_two(mu: float, s0: np.ndarray, dv1: np.ndarray, f2: np.ndarray, dv2: np.ndarray, tau: np.ndarray,
+            rtol: float) -> np.ndarray:
+    """Final states (N, 6) of N two-impulse flights from the synodic state s0 (non-dimensional): dv1 (N, 3) at
+    departure, dv2 (N, 3) after f2 * tau, arrival after tau (N,) non-dimensional time; one vectorised system
+    per leg, each trajectory in its own normalised time."""
+    n = len(dv1)
+    y = np.repeat(s0[None, :], n, axis=0)
+    y[:, 3:] += dv1
+    for k, scale in enumerate((f2 * tau, (1.0 - f2) * tau)):
+        if k == 1:
+            y[:, 3:] += dv2
+        r = solve_ivp(I.rhs(mu, np.asarray(scale, float)), (0.0, 1.0), y.ravel(), method="DOP853", rtol=rtol,
+                      atol=rtol * 1e-3)
+        if not r.success:
+            raise RuntimeError(f"propagation failed: {r.message}")
+        y = r.y[:, -1].reshape(n, 6)
+    return y
+
+
+class Leg(NamedTuple):
+    """A candidate's fixed data: departure state (non-dimensional synodic), track, units, the TOF limit (days)
+    and the propagation's rtol."""
+
+    s0: np.ndarray
+    track: I.Track
+    u: I.Units
+    tof_max_d: float
+    rtol: float = 1e-10
+
+
+def constraint(leg: Leg, X: np.ndarray, t_enc0, jac: bool = False):
+    """The flyby constraint (N, 3), units of :data:`C_SCALE_KM`, of the unknowns X (N, 9) of the module docstring
+    (t_enc = t_enc0 + X[:, 8], t_enc0 a TDB JD or one per row); with ``jac`` also its Jacobian (N, 3, 9) by forward
+    differences of steps :data:`FD` (the t_enc column from the track's rate), all flights in one system."""
+    n = len(X)
+    te0 = np.broadcast_to(np.asarray(t_enc0, float), (n,))
+    Xs = np.concatenate([X] + [X + FD[j] * np.eye(9)[j] for j in range(8)]) if jac else X
+    kms = 1e-3 / leg.u.V
+    S = fly_two(leg.u.mu, leg.s0, Xs[:, 0:3] * kms, Xs[:, 3], Xs[:, 4:7] * kms, Xs[:, 7] / leg.u.T_d, leg.rtol)
+    te = np.tile(te0, 9 if jac else 1) + Xs[:, 8]
+    c_all = (S[:, :3] - leg.track(te)) * (leg.u.L / C_SCALE_KM)
+    c = c_all[:n]
+    if not jac:
+        return c
+    J = np.empty((n, 3, 9))
+    for j in range(8):
+        J[:, :, j] = (c_all[(j + 1) * n:(j + 2) * n] - c) / FD[j]
+    J[:, :, 8] = -leg.track.rate(te[:n]) * (leg.u.L / C_SCALE_KM)
+    return c, J
+
+
+FD = np.array([1e-3, 1e-3, 1e-3, 1e-5, 1e-3, 1e-3, 1e-3, 1e-4, 0.0])   # m/s, -, m/s, days (t_enc analytic)
+
+
+def midcourse_starts(leg: Leg, coarse_rows: pd.DataFrame, fractions, newton: int = 12) -> pd.DataFrame:
+    """Two-impulse starts: per coarse trajectory (dv1, closest approach tau and t_enc) and fraction f2, the dv2
+    that meets the track at that epoch with tau held (Newton on dv2 from zero, all starts together, each step
+    at most 50 m/s and halved until it shrinks the miss). Returns
+    the starts (columns x0..x8 of the scaled unknowns, t_enc0, miss_km after the Newton)."""
+    u = leg.u
+    rows = []
+    for f in fractions:
+        for _, r in coarse_rows.iterrows():
+            dv1 = np.array([r["dvx"], r["dvy"], r["dvz"]]) * u.V * 1e3
+            rows.append([*dv1, f, 0.0, 0.0, 0.0, r["tau_d"], 0.0, r["t_enc_jd"]])
+    A = np.array(rows, float)
+    X, te0 = A[:, :9].copy(), A[:, 9]
+    c = constraint(leg, X, te0)
+    for _ in range(newton):
+        _, J = constraint(leg, X, te0, jac=True)
+        step = -np.einsum("nij,nj->ni", np.linalg.pinv(J[:, :, 4:7]), c)
+        step *= np.minimum(1.0, 50.0 / np.maximum(np.linalg.norm(step, axis=1), 1e-12))[:, None]  # <= 50 m/s a step
+        # backtracking per start: a step that does not shrink the miss is halved, up to five times
+        todo = np.ones(len(X), bool)
+        for _ in range(6):
+            trial = X.copy()
+            trial[todo, 4:7] += step[todo]
+            ct = constraint(leg, trial[todo], te0[todo])
+            better = np.linalg.norm(ct, axis=1) < np.linalg.norm(c[todo], axis=1)
+            idx = np.nonzero(todo)[0]
+            X[idx[better]] = trial[idx[better]]
+            c[idx[better]] = ct[better]
+            todo[idx[better]] = False
+            step[todo] *= 0.5
+            if not todo.any():
+                break
+    out = pd.DataFrame(X, columns=[f"x{k}" for k in range(9)])
+    out["t_enc0"] = te0
+    out["miss_km"] = np.linalg.norm(c, axis=1) * C_SCALE_KM
+    out["dv_sum_ms"] = np.linalg.norm(X[:, 0:3], axis=1) + np.linalg.norm(X[:, 4:7], axis=1)
+    return out
+
+
+def _objective(x):
+    a, b = x[0:3], x[4:7]
+    na, nb = np.sqrt(a @ a + SMOOTH_MS ** 2), np.sqrt(b @ b + SMOOTH_MS ** 2)
+    g = np.zeros(9)
+    g[0:3], g[4:7] = a / na, b / nb
+    return na + nb, g
+
+
+def local_solve(leg: Leg, x0: np.ndarray, t_enc0: float, ceiling_ms: float, max_iter: int = 80) -> dict:
+    """SLSQP of the module docstring from one start (scaled unknowns x0 (9,), encounter epoch t_enc0 JD); the
+    final iterate re-propagated at rtol 1e-12: dict with dv1_ms, dv2_ms, dv_ms (sum), t_dv2_days, tof_days,
+    t_enc_jd, miss_km, the impulse vectors (m/s, synodic axes) and SLSQP's status."""
+    lo_te, hi_te = leg.track.t[0] - t_enc0, leg.track.t[-1] - t_enc0
+    bounds = [(-ceiling_ms, ceiling_ms)] * 3 + [(0.02, 0.98)] + [(-ceiling_ms, ceiling_ms)] * 3 + \
+        [(1.0, leg.tof_max_d), (max(lo_te, -40.0), min(hi_te, 40.0))]
+    cache = {}
+
+    def cj(x):
+        k = x.tobytes()
+        if k not in cache:
+            c, J = constraint(leg, x[None, :], t_enc0, jac=True)
+            cache.clear()
+            cache[k] = (c[0], J[0])
+        return cache[k]
+
+    x0 = np.clip(x0, [b[0] for b in bounds], [b[1] for b in bounds])
+    res = minimize(lambda x: _objective(x)[0], x0, jac=lambda x: _objective(x)[1], method="SLSQP", bounds=bounds,
+                   constraints=[{"type": "eq", "fun": lambda x: cj(x)[0], "jac": lambda x: cj(x)[1]}],
+                   options={"maxiter": max_iter, "ftol": 1e-10})
+    x = res.x
+    fine = leg._replace(rtol=1e-12)
+    c = constraint(fine, x[None, :], t_enc0)[0]
+    dv1, dv2 = x[0:3], x[4:7]
+    return {"dv1_ms": float(np.linalg.norm(dv1)), "dv2_ms": float(np.linalg.norm(dv2)),
+            "dv_ms": float(np.linalg.norm(dv1) + np.linalg.norm(dv2)), "t_dv2_days": float(x[3] * x[7]),
+            "tof_days": float(x[7]), "t_enc_jd": float(t_enc0 + x[8]), "miss_km": float(np.linalg.norm(c) * C_SCALE_KM),
+            **{f"dv1_syn_{a}_ms": float(v) for a, v in zip("xyz", dv1)},
+            **{f"dv2_syn_{a}_ms": float(v) for a, v in zip("xyz", dv2)}, "slsqp_status": int(res.status)}
+
+
+class Search(NamedTuple):
+    """Effort of one candidate's two-impulse search: coarse grid directions (n, 3) and magnitudes (m/s), the
+    coarse trajectories refined (closest), the mid-course fractions, the dV ceiling (m/s), the TOF limit
+    (days), the feasibility miss (km) and the starts' miss below which SLSQP starts from them (km)."""
+
+    dirs: np.ndarray
+    mags_ms: list
+    n_coarse: int
+    fractions: tuple
+    ceiling_ms: float
+    tof_max_d: float
+    miss_max_km: float
+    start_miss_km: float = 1e5
+
+
+def solve_candidate(leg: Leg, search: Search) -> dict:
+    """The cheapest feasible two-impulse flyby of one candidate by the search of the module docstring, or the
+    closest result when none (``feasible`` False), with the start and solve counts."""
+    g = I.coarse(leg.s0, leg.track, leg.u, search.dirs, search.mags_ms, search.tof_max_d)
+    pick = pd.concat([g.nsmallest(search.n_coarse, "dist_nd"),
+                      g.loc[g.groupby(g["dv_ms"].round(3))["dist_nd"].idxmin()]]).drop_duplicates()
+    starts = midcourse_starts(leg, pick, search.fractions)
+    usable = starts[(starts["miss_km"] < search.start_miss_km) & (starts["dv_sum_ms"] < 3 * search.ceiling_ms)]
+    sols = []
+    for _, s in usable.sort_values("dv_sum_ms").iterrows():
+        x0 = s[[f"x{k}" for k in range(9)]].to_numpy(float)
+        try:
+            sols.append(local_solve(leg, x0, float(s["t_enc0"]), search.ceiling_ms))
+        except RuntimeError:
+            continue
+    d = pd.DataFrame(sols)
+    out = {"n_starts": len(starts), "n_solved": len(usable), "coarse_min_dist_km": float(g["dist_nd"].min() * leg.u.L)}
+    if d.empty:
+        return {**out, "feasible": False}
+    ok = d[(d["miss_km"] < search.miss_max_km) & (d["dv_ms"] <= search.ceiling_ms) &
+           (d["tof_days"] <= search.tof_max_d + 1e-9)]
+    out["n_converged"] = int((d["miss_km"] < search.miss_max_km).sum())
+    if len(ok):
+        return {**out, "feasible": True, **ok.loc[ok["dv_ms"].idxmin()].to_dict()}
+    conv = d[d["miss_km"] < search.miss_max_km]
+    r = conv.loc[conv["dv_ms"].idxmin()] if len(conv) else d.loc[d["miss_km"].idxmin()]
+    return {**out, "feasible": False, **r.to_dict()}
+
+
+def track_of(eph: pd.DataFrame, key, u: I.Units) -> I.Track:
+    """The synodic track of :mod:`.independent_search` for the ephemeris block ``key`` (designation, CA TDB JD)."""
+    b = eph[(eph["designation"] == key[0]) & (eph["ca_tdb_jd"] == key[1])].sort_values("tdb_jd")
+    emb = helio_ecl_state(3, ts.jd_to_et(b["tdb_jd"].to_numpy()))
+    X, Xd = I.synodic_positions(b[I.STATE].to_numpy(), emb, u.mu, rates=True)
+    return I.Track(b["tdb_jd"].to_numpy(), X, Xd * 86400.0)
+
+
+def main(argv=None) -> int:
+    from threadpoolctl import threadpool_limits
+
+    ap = parser(__doc__)
+    ap.add_argument("--rows", nargs="+", required=True, help="designation:L-point:departure_index (substring match)")
+    ap.add_argument("--directions", type=int, default=200)
+    ap.add_argument("--magnitudes", type=float, nargs="+", default=[5, 10, 20, 30, 45, 60, 80, 100])
+    ap.add_argument("--starts", type=int, default=12, help="closest coarse trajectories re-targeted per candidate")
+    ap.add_argument("--fractions", type=float, nargs="+", default=[0.3, 0.5, 0.7])
+    ap.add_argument("--ceiling-ms", type=float, default=100.0)
+    ap.add_argument("--tof-max-days", type=float, default=150.0)
+    ap.add_argument("--miss-max-km", type=float, default=1.0)
+    ap.add_argument("--out", type=Path, default=None, help="CSV of one row per candidate")
+    a = ap.parse_args(argv)
+    R = a.results
+    need = [locate(R, "impulsive_cr3bp"), locate(R, "departures"), locate(R, "ephemerides")]
+    if missing("independent_two_impulse", need, "impulsive"):
+        return 2
+    cr = read_parquet(need[0])
+    dep = read_parquet(need[1]).set_index(["lpoint", "departure_index"])
+    eph = read_parquet(need[2])
+    u = I.Units(GM_SUN, GM_EMB)
+    search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
+                    a.tof_max_days, a.miss_max_km)
+    rows = []
+    with threadpool_limits(1):
+        for spec in a.rows:
+            des, lp, k = spec.rsplit(":", 2)
+            sel = cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
+                     (cr["departure_index"] == int(k))]
+            if sel.empty:
+                raise SystemExit(f"--rows {spec!r}: no such candidate in {need[0]}")
+            for _, c in sel.iterrows():
+                key = (c["designation"], float(c["ca_tdb_jd"]))
+                leg = Leg(dep.loc[(lp, int(k)), I.DEP].to_numpy(dtype=float), track_of(eph, key, u), u, a.tof_max_days)
+                t0 = time.perf_counter()
+                r = solve_candidate(leg, search)
+                rows.append({"designation": key[0], "ca_tdb_jd": key[1], "lpoint": lp, "departure_index": int(k),
+                             "stage_feasible": bool(c["feasible"]),
+                             "stage_dv_ms": float(c["dv_total_ms"]) if c["feasible"] else np.nan,
+                             **{f"ind_{q}": v for q, v in r.items()}, "wall_s": time.perf_counter() - t0})
+                print(f"{key[0]} {lp} dep {k}: stage "
+                      f"{'%.2f m/s' % c['dv_total_ms'] if c['feasible'] else 'infeasible'}; independent two-impulse "
+                      + (f"{r['dv_ms']:.2f} m/s ({r['dv1_ms']:.2f} + {r['dv2_ms']:.2f} at {r['t_dv2_days']:.1f} d), "
+                         f"{r['tof_days']:.2f} d, miss {r['miss_km']:.3f} km" if r["feasible"] else
+                         "none within the limits" + (f" (closest: {r['dv_ms']:.1f} m/s, miss {r['miss_km']:.0f} km)"
+                                                     if "dv_ms" in r else ""))
+                      + f" [{r['n_solved']} of {r['n_starts']} starts solved, {time.perf_counter() - t0:.0f} s]",
+                      flush=True)
+    if a.out:
+        pd.DataFrame(rows).to_csv(a.out, index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
