@@ -694,8 +694,8 @@ def test_midcourse_designs_retarget_the_fixed_epoch_encounter(departure):
     """search.midcourse_designs on a fixed-epoch problem (the CR3BP flyby of _constructed with the encounter
     epoch tied to the TOF, as in the ephemeris model): with the constructing impulse the correction is nil;
     with that impulse turned by 0.01 rad (a miss of thousands of km) Newton on dv2 converges at each t2, and
-    the design re-propagated by the plain wrappers meets the point within 1 km; a free-epoch problem is
-    refused."""
+    the design re-propagated by the plain wrappers meets the point within 1 km; a free-epoch problem without
+    an encounter epoch is refused, and so is one given to a fixed-epoch problem."""
     st, P = _constructed(departure)
     tof = 110.0 / U["T_days"]
     fixed = dataclasses.replace(st, free_epoch=False, t_dep_fixed=2460000.0 - 110.0)
@@ -714,8 +714,32 @@ def test_midcourse_designs_retarget_the_fixed_epoch_encounter(departure):
         assert sol.two and sol.mag2_ms > 0.1
         _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, P)
         assert miss * L < 1.0
-    with pytest.raises(ValueError, match="fixed-epoch"):
+    with pytest.raises(ValueError, match="needs t_enc"):
         search.midcourse_designs(st, dv, tof, [0.5 * tof])
+    with pytest.raises(ValueError, match="no t_enc"):
+        search.midcourse_designs(fixed, dv, tof, [0.5 * tof], t_enc=2460000.0)
+
+
+def test_grid_midcourse_retargets_the_free_epoch_encounter_of_a_grid_trial(departure):
+    """search.grid_midcourse in the free-epoch CR3BP: a grid trial whose impulse is turned 0.01 rad from the one
+    that builds the flyby (so its flight misses the track point by thousands of km) gets a second impulse at
+    0.3, 0.5 and 0.7 of its TOF that meets the track at the trial's epoch: three two-impulse designs whose
+    plain-wrapper re-propagation meets the constructed point within 1 km, with the trial's impulse and TOF."""
+    st, P = _constructed(departure)
+    tof = 110.0 / U["T_days"]
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    bent = dc.dv_vector(1.0, e + 0.09, th - 0.08)
+    s_miss = st.s0.copy()
+    s_miss[3:] += bent * 30.0 * st.dv_unit
+    assert np.linalg.norm(cr3bp.propagate(s_miss, tof, MU)[:3] - P) * L > 1000.0
+    sols = search.grid_midcourse(st, [(0.0, 30.0, bent, tof, 2460000.0)])
+    assert len(sols) == 3
+    for sol, f in zip(sols, search.MIDCOURSE_FRACTIONS):
+        assert sol.two and sol.mag2_ms > 0.1 and abs(sol.mag1_ms - 30.0) < 1e-9
+        assert abs(sol.t2 - f * tof) < 1e-12 and abs(sol.tof - tof) < 1e-12 and sol.t_enc == 2460000.0
+        _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, P)
+        assert miss * L < 1.0
 
 
 def _cr3bp_rhs_plain(t, y, mu):

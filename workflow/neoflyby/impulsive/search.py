@@ -409,21 +409,27 @@ def primer_polished(st: Setup, pool: list, best: Solution | None, info: dict) ->
     return best
 
 
-def midcourse_designs(st: Setup, dv1, tof: float, t2s, dv2s=None, max_iter: int = 10) -> list:
-    """Two-impulse designs of a fixed-epoch problem (the ephemeris model) that keep the first impulse ``dv1``
-    (model velocity, propagation axes) and the TOF ``tof`` (model time), with a second impulse at each
-    absolute model time of ``t2s`` re-targeting the asteroid at t_dep + TOF: Newton on dv2 alone,
+def midcourse_designs(st: Setup, dv1, tof: float, t2s, dv2s=None, max_iter: int = 10, t_enc: float | None = None) -> list:
+    """Two-impulse designs that keep the first impulse ``dv1`` (model velocity, propagation axes) and the TOF
+    ``tof`` (model time), with a second impulse at each absolute model time of ``t2s`` re-targeting the
+    asteroid at the encounter: in a fixed-epoch problem (the ephemeris model) at t_dep + TOF, in the
+    free-epoch CR3BP at the given track time ``t_enc`` (required there, refused in a fixed-epoch problem: the
+    departure epoch then follows as t_enc - TOF). Newton on dv2 alone,
     dv2 <- dv2 - Phi_rv(tf, t2)^-1 (r_sc(tf) - r_ast(t_enc)), from ``dv2s`` (one start per t2; zero
     without), until the miss is below ``st.tol`` - the mid-course correction a CR3BP design flown in the
     n-body model needs. Returns the converged Solutions (source "midcourse"), polish starts. Why (issue 32,
     design reference): where the polish of the mapped CR3BP impulses does not converge, the reference's
     ephemeris designs of these problems have two impulses at the CR3BP TOF (2001 WN5 L1 departure 6: 7.18
     m/s from a 2.54-m/s CR3BP design), which the stage's 60-evaluation GA did not find."""
-    if st.free_epoch:
-        raise ValueError("midcourse_designs: a fixed-epoch problem (the encounter epoch follows from the TOF)")
+    if st.free_epoch and t_enc is None:
+        raise ValueError("midcourse_designs: a free-epoch problem needs t_enc (a fixed-epoch problem has it from "
+                         "the TOF)")
+    if not st.free_epoch and t_enc is not None:
+        raise ValueError("midcourse_designs: in a fixed-epoch problem the encounter follows from the TOF; no t_enc")
     D = st.dynamics()
     tf = st.t0 + tof
-    t_enc = st.t_dep_fixed + tof * st.time_scale
+    if not st.free_epoch:
+        t_enc = st.t_dep_fixed + tof * st.time_scale
     P, _ = hermite(st.ast_t, st.ast_X, st.ast_V, t_enc)
     out = []
     for j, t2 in enumerate(t2s):
@@ -507,12 +513,14 @@ def _one_per_family(st: Setup, trials: list, n_best: int) -> list:
     return keep + rest[:n_best - len(keep)]
 
 
-def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tuple[list, int]:
+def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int, picks: list | None = None) -> tuple[list, int]:
     """:func:`grid_one_impulse` for several TOF limits at once: ``setups`` differ only in ``tof_max`` (model
     time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once, to the longest
     limit, and ranked per limit over its prefix (``corrector.closest_on_track_caps``; with one setup exactly
     :func:`grid_one_impulse`'s ranking); the ``n_best`` closest of each limit start the corrector in that
-    limit's setup. Returns (one list of converged solutions per setup, trajectories flown)."""
+    limit's setup. Returns (one list of converged solutions per setup, trajectories flown); ``picks``, a list,
+    receives per setup the started trials (closest distance, |dv1| m/s, unit direction, TOF model time and
+    track time of the closest approach)."""
     st = setups[0]
     if not st.free_epoch:
         raise ValueError("grid_one_impulse: the grid starts rank by the closest approach to the track, which "
@@ -538,7 +546,10 @@ def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int) -> tu
     for sc, tr in zip(setups, trials):
         tr.sort(key=lambda x: x[0])
         sols = []
-        for _, m, d, tof, _ in _one_per_family(st, tr, int(n_best)):
+        started = _one_per_family(st, tr, int(n_best))
+        if picks is not None:
+            picks.append(started)
+        for _, m, d, tof, _ in started:
             e, th = dc.angles_of(d)
             sol = solve_fixed(sc, m, False, 0.0, 0.0, guess=(e, th, 0.0, 0.0, max(tof, 1e-6)))
             if sol.ok and sol.total_ms <= sc.dv_max_ms + 1e-9 and _within(sol, sc.tof_max):
@@ -619,6 +630,30 @@ def _polished(st: Setup, starts: list, best: Solution | None, info: dict) -> Sol
     return best
 
 
+MIDCOURSE_FRACTIONS = (0.3, 0.5, 0.7)   # of the TOF: where a re-targeting second impulse is tried
+
+
+def grid_midcourse(st: Setup, started: list) -> list:
+    """Two-impulse designs from the grid trajectories that started the one-impulse corrector (``started``: the
+    trials of :func:`grid_one_impulse_caps` at the ceiling): each keeps its grid impulse and re-targets the
+    track point of its closest approach, at the same TOF, with a second impulse at each of
+    :data:`MIDCOURSE_FRACTIONS` of it (:func:`midcourse_designs`). For a candidate where nothing else
+    converged. Why (issue 32 point 1, issue 33): the design reference's 2007 VF8 L2 departure 7 (58.77 m/s,
+    36.77 + 21.99 at 53.6 d) and 2016 AJ193 L1 departure 7 (61.45 m/s) have no one-impulse design within the
+    ceiling and the stage's GA converged nowhere there, so no start existed; the independent two-impulse
+    search (``neoflyby.diagnostics.independent_two_impulse``: its own dynamics, scipy's DOP853 and SLSQP, no
+    stage code) found both from exactly such mid-course re-targetings of its closest grid trajectories."""
+    out = []
+    for _, m, d, tof, t_ast in started:
+        if tof <= 0:
+            continue
+        t2s = [st.t0 + f * tof for f in MIDCOURSE_FRACTIONS]
+        for sol in midcourse_designs(st, d * (m * st.dv_unit), tof, t2s, t_enc=t_ast):
+            if _within(sol, st.tof_max):
+                out.append(sol)
+    return out
+
+
 def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=()) -> list:
     """The search of :func:`design` once, to the ceiling of ``st`` (its ``dv_max_ms`` and ``tof_max``), and
     the cheapest design under each TOF level: a list of (best Solution or None, info dict), one per level of
@@ -646,16 +681,23 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
     levels = sorted({float(x) for x in tof_levels}, reverse=True)
     grid_at = {}
+    n_mid = 0
     if grid is not None and int(grid[0]) > 0:
         # one flight per grid trajectory, ranked at the ceiling and at every level over its prefix: a level's
         # own closest trajectories reach families the ceiling's ranking passes over (2001 WN5 L1 departure 2:
         # 8.33 m/s at 127 d from the 130-d ranking, 51.5 m/s from the ceiling's alone; design reference)
         setups = [st] + [replace(st, tof_max=level) for level in levels]
-        per_cap, _ = grid_one_impulse_caps(setups, int(grid[0]), grid[1], int(grid[2]))
+        picks = []
+        per_cap, _ = grid_one_impulse_caps(setups, int(grid[0]), grid[1], int(grid[2]), picks)
         cands += per_cap[0]
         grid_at = dict(zip(levels, per_cap[1:]))
+        if not cands:
+            mids = grid_midcourse(st, picks[0])
+            n_mid = len(mids)
+            cands += mids
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
-            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands),
+            "midcourse_starts": n_mid}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]

@@ -327,7 +327,7 @@ def select_ephemeris(search_rows: pd.DataFrame, cr3bp: pd.DataFrame, dv_max_ms: 
     return out.reset_index(drop=True)
 
 
-MIDCOURSE_FRACTIONS = (0.3, 0.5, 0.7)   # of the TOF: where warm_design tries a re-targeting second impulse
+MIDCOURSE_FRACTIONS = search.MIDCOURSE_FRACTIONS   # of the TOF: where warm_design tries a re-targeting second impulse
 
 
 def warm_design(st, c, p: dict, max_iter: int = 200):
