@@ -737,7 +737,32 @@ def test_grid_midcourse_retargets_the_free_epoch_encounter_of_a_grid_trial(depar
     assert len(sols) == 3
     for sol, f in zip(sols, search.MIDCOURSE_FRACTIONS):
         assert sol.two and sol.mag2_ms > 0.1 and abs(sol.mag1_ms - 30.0) < 1e-9
-        assert abs(sol.t2 - f * tof) < 1e-12 and abs(sol.tof - tof) < 1e-12 and sol.t_enc == 2460000.0
+        assert abs(sol.t2 - (st.t0 + f * tof)) < 1e-12 and abs(sol.tof - tof) < 1e-12 and sol.t_enc == 2460000.0
+        _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, P)
+        assert miss * L < 1.0
+
+
+def test_grid_picks_feed_the_midcourse_in_their_own_layout(departure):
+    """The trials grid_one_impulse_caps hands out through ``picks`` are what grid_midcourse reads: per setup the
+    started trials (closest distance, |dv1| m/s, unit direction, TOF model time, track time), each within its
+    setup's limits; every design grid_midcourse makes of them keeps its trial's impulse and TOF and meets the
+    track at its trial's epoch, within 1 km by the plain wrappers."""
+    st, _ = _constructed(departure)
+    short = dataclasses.replace(st, tof_max=100.0 / U["T_days"])
+    picks = []
+    _, n = search.grid_one_impulse_caps([st, short], 40, [20.0, 40.0], 6, picks)
+    assert n == 80 and len(picks) == 2 and all(len(p) == 6 for p in picks)
+    for setup, started in zip((st, short), picks):
+        for dmin, m, d, tof, t_ast in started:
+            assert dmin >= 0 and m in (20.0, 40.0) and abs(np.linalg.norm(d) - 1.0) < 1e-12
+            assert 0 < tof <= setup.tof_max * (1 + 1e-12) and st.ast_t[0] <= t_ast <= st.ast_t[-1]
+    sols = search.grid_midcourse(st, picks[0])
+    assert sols                   # the constructed flyby's neighbourhood: some trial re-targets within 100 m/s
+    for sol in sols:
+        tof, t_ast = next((tof, t_ast) for _, m, d, tof, t_ast in picks[0]
+                          if np.allclose(d * (m * st.dv_unit), sol.dv1, rtol=0, atol=1e-15))
+        assert abs(sol.tof - tof) < 1e-12 and sol.t_enc == t_ast
+        P = hermite(st.ast_t, st.ast_X, st.ast_V, t_ast)[0]
         _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, P)
         assert miss * L < 1.0
 

@@ -1,12 +1,14 @@
 """The independent two-impulse search (neoflyby.diagnostics.independent_two_impulse; issue 33) against flights and
 flybys built by hand, not against the design stage."""
 import numpy as np
+import pandas as pd
 import pytest
 
+from neoflyby.constants import GM_EMB, GM_SUN
 from neoflyby.diagnostics import independent_search as I
 from neoflyby.diagnostics import independent_two_impulse as T
 
-GM_SUN, GM_EMB = 1.32712440041e11, 4.03503233e5   # km^3/s^2 (DE421 to the digits these tests need)
+S0 = np.array([0.99, 0.0, 1e-3, 0.0, 8e-3, 0.0])   # a synodic state near L1 (non-dimensional)
 
 
 @pytest.fixture(scope="module")
@@ -14,14 +16,11 @@ def u():
     return I.Units(GM_SUN, GM_EMB)
 
 
-def _s0(u):
-    return np.array([0.99, 0.0, 1e-3, 0.0, 8e-3, 0.0])
-
-
 def test_a_flight_with_a_zero_second_impulse_is_the_single_impulse_flight(u):
-    """Two legs with dv2 = 0 land where one leg of the whole flight time lands (scipy's DOP853 both ways, different
-    step sequences): within 1 km after 120 days, whatever the split fraction."""
-    s0 = _s0(u)
+    """The leg splitting: two legs with dv2 = 0 land where one leg of the whole flight time lands (the same
+    right-hand side and integrator, different step sequences): within 1 km after 120 days, whatever the split
+    fraction."""
+    s0 = S0
     dv = np.array([[3e-4, -2e-4, 1e-4]] * 3)
     tau = np.full(3, 120.0 / u.T_d)
     one = I.propagate_to(u.mu, s0, dv, tau, 1e-12)
@@ -33,7 +32,7 @@ def test_local_solve_recovers_a_known_two_impulse_flyby(u):
     """A target placed where a known two-impulse flight (6 m/s, then 15 m/s at 40 % of 100 days) arrives, the
     'asteroid' crossing it at 5 km/s: SLSQP from a start 2-3 m/s and 2 days off reaches a flyby within 1 km at
     no more than the known 21 m/s."""
-    s0 = _s0(u)
+    s0 = S0
     kms = 1e-3 / u.V
     dv1 = np.array([6.0, 0.0, 0.0])
     dv2 = np.array([0.0, 9.0, 12.0])
@@ -53,9 +52,9 @@ def test_local_solve_recovers_a_known_two_impulse_flyby(u):
 
 def test_midcourse_starts_meet_the_track_with_the_first_impulse_held(u):
     """From a coarse trajectory that passes 0.0005 au (75,000 km) from a straight track, the mid-course Newton on dv2
-    alone closes the miss to below 10 km at 50 % and 70 % of the flight; at 30 % (24 days after the halo departure)
-    it need not, but the backtracking never leaves a start further off than it began."""
-    s0 = _s0(u)
+    alone closes the miss to below 10 km at 50 % and 70 % of the flight (at 30 %, 24 days after departure, it
+    need not: that start stays one, with its miss)."""
+    s0 = S0
     kms = 1e-3 / u.V
     dv1 = np.array([[4.0, 3.0, -2.0]]) * kms
     tau = 80.0 / u.T_d
@@ -65,8 +64,7 @@ def test_midcourse_starts_meet_the_track_with_the_first_impulse_held(u):
     vel = np.array([1.0, 0.5, -0.2]) * (3.0 / u.V) * (86400 / u.T_s) / np.linalg.norm([1.0, 0.5, -0.2])
     off = np.array([0.0, 0.0, 0.0005])
     tr = I.Track(t, (end + off)[None, :] + (t - t_enc)[:, None] * vel[None, :], np.repeat(vel[None, :], len(t), axis=0))
-    import pandas as pd
     rows = pd.DataFrame({"dvx": dv1[:, 0], "dvy": dv1[:, 1], "dvz": dv1[:, 2], "tau_d": [80.0], "t_enc_jd": [t_enc]})
     st = T.midcourse_starts(T.Leg(s0, tr, u, 150.0), rows, (0.3, 0.5, 0.7))
     assert len(st) == 3 and (st["miss_km"].to_numpy()[1:] < 10.0).all(), st
-    assert np.isfinite(st["miss_km"]).all() and (st["miss_km"] <= 0.0005 * u.L + 1.0).all(), st
+    assert np.allclose(st[["x0", "x1", "x2"]].to_numpy(), dv1 / kms) and np.allclose(st["x7"], 80.0)

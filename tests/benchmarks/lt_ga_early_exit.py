@@ -1,11 +1,14 @@
 """Evidence on an early exit of the low-thrust GAs (``low_thrust.ga_search(exit_gen=)``, 01 section 5's guess).
 
 The suboptimal guess runs a fixed-direction GA and, when that finds nothing, a linear-direction GA, each
-``ga_pop`` x ``ga_gen``. On the 2019 run about 150 of the ~515 rows find no guess at all, and those rows
-pay both GAs in full: about two thirds of the guess's CPU. An exit after generation g when no individual has
+``ga_pop`` x ``ga_gen``. On the 465d588 full run 148 of the 515 rows find no guess at all, and those rows
+pay both GAs in full: about two thirds of the guess's time. An exit after generation g when no individual has
 converged within the propellant changes nothing on a row whose GAs each found their first feasible
-individual in a generation <= g (such a GA runs to the end as before, evaluation for evaluation); it loses
-a row whose first feasible individual came later, and it saves CPU on the rows that find nothing.
+individual in a generation <= g (such a GA runs to the end as before, evaluation for evaluation); it
+changes a row whose first feasible individual came later (counted here as lost: a fixed-direction row may
+still get a linear-direction guess, so the count is an upper bound), and it saves CPU on the rows that
+find nothing (estimated: the run's guess wall time of those rows times the CPU share the exit saves on the
+sampled ones).
 
 This script reruns the stage's guess (``low_thrust.suboptimal`` with the run's settings, seeds, departure
 states and asteroid tracks, exit off) on a finished run's rows:
@@ -21,8 +24,8 @@ states and asteroid tracks, exit off) on a finished run's rows:
   whether a GA that will find nothing can be told from one that finds its guess late.
 
 Measured on the 465d588 full run (``--infeasible 16 --exit 1 2 3``): first feasible generation up to 8 of 8;
-an exit after g=3 loses 9 of 191 CR3BP and 8 of 176 ephemeris-model guesses and saves about 200 + 600 s of
-CPU; the late rows' traces overlap those of the rows without a guess (both at ``inf`` or 1.1-1.4 through
+an exit after g=3 changes up to 9 of 191 CR3BP and 8 of 176 ephemeris-model guesses and saves an estimated
+200 + 600 s; the late rows' traces overlap those of the rows without a guess (both at ``inf`` or 1.1-1.4 through
 generation 3). Not adopted: the stage runs every generation.
 
 Prints the histogram of first feasible generations, then per g the rows an exit at g would lose and the CPU
@@ -91,6 +94,13 @@ def _found(job):
             "trace_fixed": info["trace_fixed"], "trace_linear": info["trace_linear"]}
 
 
+def trace(t: dict) -> str:
+    """One GA's per-generation trace (``ga_search``) as text: smallest miss / tolerance, smallest thrust time /
+    the propellant's."""
+    return ("miss " + " ".join(f"{v:.3g}" for v in t.get("miss", [])) + " | need " +
+            " ".join(f"{v:.3g}" for v in t.get("need", []))) if t else "not run"
+
+
 def _none(job):
     key, exits = job
     out = {"key": key}
@@ -128,6 +138,9 @@ def main(argv=None) -> int:
         rng = np.random.default_rng(a.seed)
         pick = sorted(rng.choice(len(none), size=min(a.infeasible, len(none)), replace=False)) if none else []
         jobs_n = [(none[i], tuple(a.exit)) for i in pick]
+        if not jobs_f:
+            print(f"\n{model}: no row of the run has a guess; nothing to measure")
+            continue
         with mp.Pool(a.workers, initializer=_init, initargs=(str(a.run / "results"), str(config), model)) as pool:
             F = pd.DataFrame(pool.map(_found, jobs_f, chunksize=1))
             N = pd.DataFrame(pool.map(_none, jobs_n, chunksize=1)) if jobs_n else pd.DataFrame()
@@ -143,9 +156,6 @@ def main(argv=None) -> int:
         h = pd.Series(gen).value_counts().sort_index()
         print("  first feasible generation (fixed GA; linear GA for linear rows): " +
               ", ".join(f"g{g}: {n}" for g, n in h.items()))
-        def trace(t):
-            return ("miss " + " ".join(f"{v:.3g}" for v in t.get("miss", [])) + " | need " +
-                    " ".join(f"{v:.3g}" for v in t.get("need", []))) if t else "not run"
         print("  per generation: smallest miss / tolerance so far, smallest thrust time / propellant's so far")
         for (_, x), g in zip(F.iterrows(), gen):
             if g > 1:
@@ -156,7 +166,7 @@ def main(argv=None) -> int:
                   f"linear {trace(x['trace_linear'])}")
         for g in a.exit:
             lost = F[gen > g]
-            line = f"  exit after g={g}: loses {len(lost)} of {len(F)} guesses"
+            line = f"  exit after g={g}: changes (at most loses) {len(lost)} of {len(F)} guesses"
             if lost.size:
                 line += " (" + "; ".join(f"{k[0]} {k[2]} {k[3]} g{v}" for k, v in zip(lost['key'], gen[gen > g])) + ")"
             if not N.empty:
@@ -164,7 +174,7 @@ def main(argv=None) -> int:
                 total = float(lt_rows.loc[~found, "subopt_wall_s"].sum())
                 line += (f"; on {len(N)} sampled rows without a guess CPU {c0:.1f} -> {cg:.1f} s "
                          f"({100 * (1 - cg / c0):.0f} % saved; the run's {len(none)} such rows spent {total:.0f} s "
-                         f"of guess wall time, so about {total * (1 - cg / c0):.0f} s saved); "
+                         f"of guess wall time, so an estimated {total * (1 - cg / c0):.0f} s saved); "
                          f"guesses found there with the exit: {int(N[f'found_{g}'].sum())} (exit off: "
                          f"{int(N['found_0'].sum())})")
             print(line)

@@ -135,6 +135,15 @@ class Track:
         return self.d_spline(np.clip(t, self.t[0], self.t[-1]))
 
 
+def track_of(eph: pd.DataFrame, key, u: Units) -> Track:
+    """The synodic track of the ingest ephemeris block ``key`` (designation, CA TDB JD): heliocentric ECLIPJ2000
+    states mapped by :func:`synodic_positions` with the DE421 EMB at each epoch."""
+    b = eph[(eph["designation"] == key[0]) & (eph["ca_tdb_jd"] == key[1])].sort_values("tdb_jd")
+    emb = helio_ecl_state(3, ts.jd_to_et(b["tdb_jd"].to_numpy()))
+    X, Xd = synodic_positions(b[STATE].to_numpy(), emb, u.mu, rates=True)
+    return Track(b["tdb_jd"].to_numpy(), X, Xd * 86400.0)
+
+
 def fibonacci_sphere(n: int) -> np.ndarray:
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
@@ -368,10 +377,7 @@ def main(argv=None) -> int:
         for i, c in cands.iterrows():
             key = (c["designation"], float(c["ca_tdb_jd"]))
             if key not in tracks:
-                b = eph[(eph["designation"] == key[0]) & (eph["ca_tdb_jd"] == key[1])].sort_values("tdb_jd")
-                emb = helio_ecl_state(3, ts.jd_to_et(b["tdb_jd"].to_numpy()))
-                X, Xd = synodic_positions(b[STATE].to_numpy(), emb, u.mu, rates=True)
-                tracks[key] = Track(b["tdb_jd"].to_numpy(), X, Xd * 86400.0)
+                tracks[key] = track_of(eph, key, u)
             s0 = dep.loc[(c["lpoint"], int(c["departure_index"])), DEP].to_numpy(dtype=float)
             t0 = time.perf_counter()
             r = solve_candidate(s0, tracks[key], u, Search(dirs, a.magnitudes, a.tof_max_days, a.ceiling_ms, a.starts,

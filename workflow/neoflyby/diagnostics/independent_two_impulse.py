@@ -11,12 +11,15 @@ vector):
   the asteroid's track point at t_enc; minimise |dv1| + |dv2| (each norm smoothed by 1e-3 m/s so the
   objective is differentiable where an impulse vanishes). Unknowns x = (dv1 m/s (3), f2, dv2 m/s (3), tau
   days, t_enc offset days); bounds 0.02 <= f2 <= 0.98, 1 d <= tau <= the TOF limit, the offset within the
-  track. Feasible: miss < 1 km after a re-propagation at rtol 1e-12, |dv1| + |dv2| <= the ceiling.
+  track and within +-40 d of the start's epoch. Feasible: miss < 1 km after a re-propagation at rtol 1e-12, |dv1| + |dv2| <= the ceiling.
 * **Starts** (mid-course re-targeting): the coarse grid of :func:`.independent_search.coarse` (departure
-  impulses flown 150 days, their closest approach to the track); from each of the closest trajectories and
-  each mid-course fraction f2 of its flight time, the dv2 that meets the track point of its closest approach
-  at the same epoch (Newton on the three components of dv2 with a finite-difference Jacobian, all starts
-  together).
+  impulses flown for the TOF limit, their closest approach to the track); from each of the ``--starts``
+  closest trajectories and the closest of each impulse magnitude, and each mid-course fraction f2 of its
+  flight time, the dv2 that meets the track point of its closest approach at the same epoch (Newton on the
+  three components of dv2 with a finite-difference Jacobian, all starts together).
+* **Check in the stage's model**: a feasible design is also flown by the stage's own re-propagation and track
+  (``flyby_problem.reprop_miss_cr3bp``, as :func:`.independent_search.stage_model_miss`): a small miss there
+  means the stage's model has the flyby, so a stage verdict of infeasible is a miss of its search.
 * **Local solve**: scipy's SLSQP on the problem above from each start (the flyby constraint in units of
   1,000 km, its Jacobian by forward differences in dv1, f2, dv2 and tau - eight extra trajectories per
   evaluation, flown together - and the track's rate for t_enc).
@@ -40,10 +43,10 @@ from scipy.optimize import minimize
 
 from . import independent_search as I
 from . import missing, parser
-from .. import timescales as ts
 from ..artifacts import locate
+from ..config import load_config
 from ..constants import GM_EMB, GM_SUN
-from ..ephem.de421 import helio_ecl_state
+from ..flyby_problem import FlybyProblem, reprop_miss_cr3bp
 from ..io import read_parquet
 
 C_SCALE_KM = 1000.0     # the flyby constraint's unit in the local solve (km)
@@ -80,23 +83,25 @@ class Leg(NamedTuple):
     rtol: float = 1e-10
 
 
-def constraint(leg: Leg, X: np.ndarray, t_enc0, jac: bool = False):
+def constraint(leg: Leg, X: np.ndarray, t_enc0, jac: bool = False, cols=range(8)):
     """The flyby constraint (N, 3), units of :data:`C_SCALE_KM`, of the unknowns X (N, 9) of the module docstring
-    (t_enc = t_enc0 + X[:, 8], t_enc0 a TDB JD or one per row); with ``jac`` also its Jacobian (N, 3, 9) by forward
-    differences of steps :data:`FD` (the t_enc column from the track's rate), all flights in one system."""
+    (t_enc = t_enc0 + X[:, 8], t_enc0 a TDB JD or one per row); with ``jac`` also its Jacobian (N, 3, 9): the
+    columns ``cols`` (of the first eight) by forward differences of steps :data:`FD`, the t_enc column from the
+    track's rate, the other columns zero; all flights in one system."""
     n = len(X)
+    cols = list(cols) if jac else []
     te0 = np.broadcast_to(np.asarray(t_enc0, float), (n,))
-    Xs = np.concatenate([X] + [X + FD[j] * np.eye(9)[j] for j in range(8)]) if jac else X
+    Xs = np.concatenate([X] + [X + FD[j] * np.eye(9)[j] for j in cols])
     kms = 1e-3 / leg.u.V
     S = fly_two(leg.u.mu, leg.s0, Xs[:, 0:3] * kms, Xs[:, 3], Xs[:, 4:7] * kms, Xs[:, 7] / leg.u.T_d, leg.rtol)
-    te = np.tile(te0, 9 if jac else 1) + Xs[:, 8]
+    te = np.tile(te0, 1 + len(cols)) + Xs[:, 8]
     c_all = (S[:, :3] - leg.track(te)) * (leg.u.L / C_SCALE_KM)
     c = c_all[:n]
     if not jac:
         return c
-    J = np.empty((n, 3, 9))
-    for j in range(8):
-        J[:, :, j] = (c_all[(j + 1) * n:(j + 2) * n] - c) / FD[j]
+    J = np.zeros((n, 3, 9))
+    for k, j in enumerate(cols):
+        J[:, :, j] = (c_all[(k + 1) * n:(k + 2) * n] - c) / FD[j]
     J[:, :, 8] = -leg.track.rate(te[:n]) * (leg.u.L / C_SCALE_KM)
     return c, J
 
@@ -108,7 +113,8 @@ def midcourse_starts(leg: Leg, coarse_rows: pd.DataFrame, fractions, newton: int
     """Two-impulse starts: per coarse trajectory (dv1, closest approach tau and t_enc) and fraction f2, the dv2
     that meets the track at that epoch with tau held (Newton on dv2 from zero, all starts together, each step
     at most 50 m/s and halved until it shrinks the miss). Returns
-    the starts (columns x0..x8 of the scaled unknowns, t_enc0, miss_km after the Newton)."""
+    the starts: columns x0..x8 (the scaled unknowns), t_enc0 (TDB JD), miss_km after the Newton and dv_sum_ms
+    (|dv1| + |dv2|, m/s)."""
     u = leg.u
     rows = []
     for f in fractions:
@@ -119,7 +125,7 @@ def midcourse_starts(leg: Leg, coarse_rows: pd.DataFrame, fractions, newton: int
     X, te0 = A[:, :9].copy(), A[:, 9]
     c = constraint(leg, X, te0)
     for _ in range(newton):
-        _, J = constraint(leg, X, te0, jac=True)
+        _, J = constraint(leg, X, te0, jac=True, cols=range(4, 7))
         step = -np.einsum("nij,nj->ni", np.linalg.pinv(J[:, :, 4:7]), c)
         step *= np.minimum(1.0, 50.0 / np.maximum(np.linalg.norm(step, axis=1), 1e-12))[:, None]  # <= 50 m/s a step
         # backtracking per start: a step that does not shrink the miss is halved, up to five times
@@ -200,7 +206,8 @@ class Search(NamedTuple):
 
 def solve_candidate(leg: Leg, search: Search) -> dict:
     """The cheapest feasible two-impulse flyby of one candidate by the search of the module docstring, or the
-    closest result when none (``feasible`` False), with the start and solve counts."""
+    closest result when none (``feasible`` False), with the counts of starts, of those given to SLSQP (the
+    starts within ``start_miss_km`` and three times the ceiling) and of solves whose propagation failed."""
     g = I.coarse(leg.s0, leg.track, leg.u, search.dirs, search.mags_ms, search.tof_max_d)
     pick = pd.concat([g.nsmallest(search.n_coarse, "dist_nd"),
                       g.loc[g.groupby(g["dv_ms"].round(3))["dist_nd"].idxmin()]]).drop_duplicates()
@@ -214,7 +221,8 @@ def solve_candidate(leg: Leg, search: Search) -> dict:
         except RuntimeError:
             continue
     d = pd.DataFrame(sols)
-    out = {"n_starts": len(starts), "n_solved": len(usable), "coarse_min_dist_km": float(g["dist_nd"].min() * leg.u.L)}
+    out = {"n_starts": len(starts), "n_tried": len(usable), "n_failed": len(usable) - len(sols),
+           "coarse_min_dist_km": float(g["dist_nd"].min() * leg.u.L)}
     if d.empty:
         return {**out, "feasible": False}
     ok = d[(d["miss_km"] < search.miss_max_km) & (d["dv_ms"] <= search.ceiling_ms) &
@@ -227,12 +235,16 @@ def solve_candidate(leg: Leg, search: Search) -> dict:
     return {**out, "feasible": False, **r.to_dict()}
 
 
-def track_of(eph: pd.DataFrame, key, u: I.Units) -> I.Track:
-    """The synodic track of :mod:`.independent_search` for the ephemeris block ``key`` (designation, CA TDB JD)."""
-    b = eph[(eph["designation"] == key[0]) & (eph["ca_tdb_jd"] == key[1])].sort_values("tdb_jd")
-    emb = helio_ecl_state(3, ts.jd_to_et(b["tdb_jd"].to_numpy()))
-    X, Xd = I.synodic_positions(b[I.STATE].to_numpy(), emb, u.mu, rates=True)
-    return I.Track(b["tdb_jd"].to_numpy(), X, Xd * 86400.0)
+def stage_model_miss(dep_row: pd.Series, r: dict, u: I.Units, block: pd.DataFrame, mu: float) -> float:
+    """The bridge back to the stage: the independent two-impulse design flown by the stage's own re-propagation
+    (``flyby_problem.reprop_miss_cr3bp``) against the stage's own synodic track (``FlybyProblem.cr3bp(...)
+    .target``): its miss (km)."""
+    pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
+    dv1 = np.array([r[f"dv1_syn_{a}_ms"] for a in "xyz"]) * pr.dv_unit
+    dv2 = np.array([r[f"dv2_syn_{a}_ms"] for a in "xyz"]) * pr.dv_unit
+    P, _ = pr.target(r["t_enc_jd"])
+    _, miss = reprop_miss_cr3bp(pr.s0, dv1, pr.days(r["t_dv2_days"]), dv2, pr.days(r["tof_days"]), mu, P)
+    return miss * pr.L
 
 
 def main(argv=None) -> int:
@@ -257,6 +269,7 @@ def main(argv=None) -> int:
     dep = read_parquet(need[1]).set_index(["lpoint", "departure_index"])
     eph = read_parquet(need[2])
     u = I.Units(GM_SUN, GM_EMB)
+    mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
                     a.tof_max_days, a.miss_max_km)
     rows = []
@@ -269,20 +282,25 @@ def main(argv=None) -> int:
                 raise SystemExit(f"--rows {spec!r}: no such candidate in {need[0]}")
             for _, c in sel.iterrows():
                 key = (c["designation"], float(c["ca_tdb_jd"]))
-                leg = Leg(dep.loc[(lp, int(k)), I.DEP].to_numpy(dtype=float), track_of(eph, key, u), u, a.tof_max_days)
+                d = dep.loc[(lp, int(k))]
+                leg = Leg(d[I.DEP].to_numpy(dtype=float), I.track_of(eph, key, u), u, a.tof_max_days)
                 t0 = time.perf_counter()
                 r = solve_candidate(leg, search)
+                if r["feasible"]:
+                    r["stage_model_miss_km"] = stage_model_miss(d, r, u, I.eph_blocks(eph, key), mu_stage)
+                stage_ok = bool(c["feasible"]) or bool(c.get("ceiling_feasible", False))
                 rows.append({"designation": key[0], "ca_tdb_jd": key[1], "lpoint": lp, "departure_index": int(k),
-                             "stage_feasible": bool(c["feasible"]),
-                             "stage_dv_ms": float(c["dv_total_ms"]) if c["feasible"] else np.nan,
+                             "stage_feasible": bool(c["feasible"]), "stage_ceiling_feasible": stage_ok,
+                             "stage_dv_ms": float(c["dv_total_ms"]) if stage_ok else np.nan,
                              **{f"ind_{q}": v for q, v in r.items()}, "wall_s": time.perf_counter() - t0})
                 print(f"{key[0]} {lp} dep {k}: stage "
-                      f"{'%.2f m/s' % c['dv_total_ms'] if c['feasible'] else 'infeasible'}; independent two-impulse "
+                      f"{'%.2f m/s' % c['dv_total_ms'] if stage_ok else 'infeasible'}; independent two-impulse "
                       + (f"{r['dv_ms']:.2f} m/s ({r['dv1_ms']:.2f} + {r['dv2_ms']:.2f} at {r['t_dv2_days']:.1f} d), "
-                         f"{r['tof_days']:.2f} d, miss {r['miss_km']:.3f} km" if r["feasible"] else
+                         f"{r['tof_days']:.2f} d, miss {r['miss_km']:.3f} km (flown by the stage: "
+                         f"{r['stage_model_miss_km']:.3f} km)" if r["feasible"] else
                          "none within the limits" + (f" (closest: {r['dv_ms']:.1f} m/s, miss {r['miss_km']:.0f} km)"
                                                      if "dv_ms" in r else ""))
-                      + f" [{r['n_solved']} of {r['n_starts']} starts solved, {time.perf_counter() - t0:.0f} s]",
+                      + f" [{r['n_tried']} of {r['n_starts']} starts to SLSQP, {time.perf_counter() - t0:.0f} s]",
                       flush=True)
     if a.out:
         pd.DataFrame(rows).to_csv(a.out, index=False)

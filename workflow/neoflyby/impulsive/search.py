@@ -416,11 +416,12 @@ def midcourse_designs(st: Setup, dv1, tof: float, t2s, dv2s=None, max_iter: int 
     free-epoch CR3BP at the given track time ``t_enc`` (required there, refused in a fixed-epoch problem: the
     departure epoch then follows as t_enc - TOF). Newton on dv2 alone,
     dv2 <- dv2 - Phi_rv(tf, t2)^-1 (r_sc(tf) - r_ast(t_enc)), from ``dv2s`` (one start per t2; zero
-    without), until the miss is below ``st.tol`` - the mid-course correction a CR3BP design flown in the
-    n-body model needs. Returns the converged Solutions (source "midcourse"), polish starts. Why (issue 32,
-    design reference): where the polish of the mapped CR3BP impulses does not converge, the reference's
-    ephemeris designs of these problems have two impulses at the CR3BP TOF (2001 WN5 L1 departure 6: 7.18
-    m/s from a 2.54-m/s CR3BP design), which the stage's 60-evaluation GA did not find."""
+    without), until the miss is below ``st.tol``. Returns the converged Solutions within ``st.dv_max_ms``
+    (source "midcourse"), polish starts. Two uses (issue 32, design reference): the mid-course correction a
+    CR3BP design flown in the n-body model needs - where the polish of the mapped CR3BP impulses does not
+    converge, the reference's ephemeris designs have two impulses at the CR3BP TOF (2001 WN5 L1 departure 6:
+    7.18 m/s from a 2.54-m/s CR3BP design), which the stage's 60-evaluation GA did not find - and, in the
+    CR3BP, two-impulse designs from grid trajectories where nothing else converged (:func:`grid_midcourse`)."""
     if st.free_epoch and t_enc is None:
         raise ValueError("midcourse_designs: a free-epoch problem needs t_enc (a fixed-epoch problem has it from "
                          "the TOF)")
@@ -681,7 +682,6 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         cands += tilted_one_impulse(st, one_impulse_step_ms, tilt_rad)
     levels = sorted({float(x) for x in tof_levels}, reverse=True)
     grid_at = {}
-    n_mid = 0
     if grid is not None and int(grid[0]) > 0:
         # one flight per grid trajectory, ranked at the ceiling and at every level over its prefix: a level's
         # own closest trajectories reach families the ceiling's ranking passes over (2001 WN5 L1 departure 2:
@@ -691,13 +691,10 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         per_cap, _ = grid_one_impulse_caps(setups, int(grid[0]), grid[1], int(grid[2]), picks)
         cands += per_cap[0]
         grid_at = dict(zip(levels, per_cap[1:]))
-        if not cands:
-            mids = grid_midcourse(st, picks[0])
-            n_mid = len(mids)
-            cands += mids
+        if not cands:       # (a level's own grid solutions do not count here: the mid-course designs run too)
+            cands += grid_midcourse(st, picks[0])
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
-            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands),
-            "midcourse_starts": n_mid}
+            "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands:
         info["solve_wall_s"] = _time.perf_counter() - t0
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]

@@ -343,10 +343,12 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
     individual has converged within the propellant by then; a GA that has one runs all ``n_gen`` exactly as
     without the exit (same evaluations, same best), so the exit changes only the rows whose first feasible
     individual comes later. The stage does not use it (0): on the 465d588 full run
-    (``tests/benchmarks/lt_ga_early_exit.py``) an exit after generation 3 would save about 800 s of CPU on
-    the rows that find no guess but lose 17 of the 367 guesses found (first feasible generation up to 8 of
-    8), and neither the smallest miss nor the smallest thrust time of the converged individuals so far
-    separates those late rows from the rows that never find one.
+    (``tests/benchmarks/lt_ga_early_exit.py``) an exit after generation 3 would save about 800 s (estimated
+    from the rows' guess wall times and the CPU share saved on 16 sampled rows per model) on the rows that
+    find no guess, but change up to 17 of the 367 guesses found (their first feasible generation is 4 to 8 of
+    8; a fixed-direction row among them could still get a linear-direction guess), and neither the smallest
+    miss nor the smallest thrust time of the converged individuals so far separates those late rows from
+    the rows that never find one.
     Returns (best ArcSolution or None, evaluations, generation of the first feasible individual: 1-based,
     0 if none, trace: per generation the smallest miss over the tolerance of every individual so far
     (``miss``) and the smallest thrust-on time over the propellant's of every converged individual so far
