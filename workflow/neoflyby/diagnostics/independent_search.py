@@ -310,9 +310,23 @@ def stage_model_miss(dep_row: pd.Series, r: dict, u: Units, block: pd.DataFrame,
     so a stage verdict of 'infeasible' on it is a miss of the stage's search, not a difference of models."""
     pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
     dv = np.array([r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]) * pr.dv_unit
+    two = "dv2_syn_x_ms" in r        # a two-impulse design (independent_two_impulse): dv2 at t_dv2_days
+    dv2 = np.array([r[f"dv2_syn_{a}_ms"] for a in "xyz"]) * pr.dv_unit if two else np.zeros(3)
+    t2 = pr.days(r["t_dv2_days"]) if two else 0.0
     P, _ = pr.target(r["t_enc_jd"])
-    _, miss = reprop_miss_cr3bp(pr.s0, dv, 0.0, np.zeros(3), pr.days(r["tof_days"]), mu, P)
+    _, miss = reprop_miss_cr3bp(pr.s0, dv, t2, dv2, pr.days(r["tof_days"]), mu, P)
     return miss * pr.L
+
+
+def run_inputs(results, who: str):
+    """(impulsive CR3BP rows, departures indexed by (lpoint, departure_index), ephemerides) of a finished run's
+    ``results`` folder, or None (after naming what is missing) when an input is absent; ``who`` names the
+    diagnosis in that message."""
+    need = [locate(results, "impulsive_cr3bp"), locate(results, "departures"), locate(results, "ephemerides")]
+    if missing(who, need, "impulsive"):
+        return None
+    return (read_parquet(need[0]), read_parquet(need[1]).set_index(["lpoint", "departure_index"]),
+            read_parquet(need[2]))
 
 
 def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, seed: int) -> pd.DataFrame:
@@ -357,13 +371,10 @@ def main(argv=None) -> int:
     ap.add_argument("--limit", type=int, default=None, help="only the first N candidates (a quick look)")
     ap.add_argument("--out", type=Path, default=None, help="CSV of one row per candidate")
     a = ap.parse_args(argv)
-    R = a.results
-    need = [locate(R, "impulsive_cr3bp"), locate(R, "departures"), locate(R, "ephemerides")]
-    if missing("independent_search", need, "impulsive"):
+    inputs = run_inputs(a.results, "independent_search")
+    if inputs is None:
         return 2
-    cr = read_parquet(need[0])
-    dep = read_parquet(need[1]).set_index(["lpoint", "departure_index"])
-    eph = read_parquet(need[2])
+    cr, dep, eph = inputs
     cands = pick(cr, a.pairs, a.sample, a.feasible_asteroids, a.seed)
     if a.limit:
         cands = cands.head(a.limit)

@@ -18,7 +18,7 @@ vector):
   flight time, the dv2 that meets the track point of its closest approach at the same epoch (Newton on the
   three components of dv2 with a finite-difference Jacobian, all starts together).
 * **Check in the stage's model**: a feasible design is also flown by the stage's own re-propagation and track
-  (``flyby_problem.reprop_miss_cr3bp``, as :func:`.independent_search.stage_model_miss`): a small miss there
+  (:func:`.independent_search.stage_model_miss`, which flies both impulses): a small miss there
   means the stage's model has the flyby, so a stage verdict of infeasible is a miss of its search.
 * **Local solve**: scipy's SLSQP on the problem above from each start (the flyby constraint in units of
   1,000 km, its Jacobian by forward differences in dv1, f2, dv2 and tau - eight extra trajectories per
@@ -42,12 +42,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize
 
 from . import independent_search as I
-from . import missing, parser
-from ..artifacts import locate
+from . import parser
 from ..config import load_config
 from ..constants import GM_EMB, GM_SUN
-from ..flyby_problem import FlybyProblem, reprop_miss_cr3bp
-from ..io import read_parquet
 
 C_SCALE_KM = 1000.0     # the flyby constraint's unit in the local solve (km)
 SMOOTH_MS = 1e-3        # smoothing of each impulse norm in the objective (m/s)
@@ -235,18 +232,6 @@ def solve_candidate(leg: Leg, search: Search) -> dict:
     return {**out, "feasible": False, **r.to_dict()}
 
 
-def stage_model_miss(dep_row: pd.Series, r: dict, u: I.Units, block: pd.DataFrame, mu: float) -> float:
-    """The bridge back to the stage: the independent two-impulse design flown by the stage's own re-propagation
-    (``flyby_problem.reprop_miss_cr3bp``) against the stage's own synodic track (``FlybyProblem.cr3bp(...)
-    .target``): its miss (km)."""
-    pr = FlybyProblem.cr3bp(dep_row, block, mu, u.L)
-    dv1 = np.array([r[f"dv1_syn_{a}_ms"] for a in "xyz"]) * pr.dv_unit
-    dv2 = np.array([r[f"dv2_syn_{a}_ms"] for a in "xyz"]) * pr.dv_unit
-    P, _ = pr.target(r["t_enc_jd"])
-    _, miss = reprop_miss_cr3bp(pr.s0, dv1, pr.days(r["t_dv2_days"]), dv2, pr.days(r["tof_days"]), mu, P)
-    return miss * pr.L
-
-
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
@@ -261,13 +246,10 @@ def main(argv=None) -> int:
     ap.add_argument("--miss-max-km", type=float, default=1.0)
     ap.add_argument("--out", type=Path, default=None, help="CSV of one row per candidate")
     a = ap.parse_args(argv)
-    R = a.results
-    need = [locate(R, "impulsive_cr3bp"), locate(R, "departures"), locate(R, "ephemerides")]
-    if missing("independent_two_impulse", need, "impulsive"):
+    inputs = I.run_inputs(a.results, "independent_two_impulse")
+    if inputs is None:
         return 2
-    cr = read_parquet(need[0])
-    dep = read_parquet(need[1]).set_index(["lpoint", "departure_index"])
-    eph = read_parquet(need[2])
+    cr, dep, eph = inputs
     u = I.Units(GM_SUN, GM_EMB)
     mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
@@ -279,7 +261,7 @@ def main(argv=None) -> int:
             sel = cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
                      (cr["departure_index"] == int(k))]
             if sel.empty:
-                raise SystemExit(f"--rows {spec!r}: no such candidate in {need[0]}")
+                raise SystemExit(f"--rows {spec!r}: no such candidate in the impulsive CR3BP rows of {a.results}")
             for _, c in sel.iterrows():
                 key = (c["designation"], float(c["ca_tdb_jd"]))
                 d = dep.loc[(lp, int(k))]
@@ -287,7 +269,7 @@ def main(argv=None) -> int:
                 t0 = time.perf_counter()
                 r = solve_candidate(leg, search)
                 if r["feasible"]:
-                    r["stage_model_miss_km"] = stage_model_miss(d, r, u, I.eph_blocks(eph, key), mu_stage)
+                    r["stage_model_miss_km"] = I.stage_model_miss(d, r, u, I.eph_blocks(eph, key), mu_stage)
                 stage_ok = bool(c["feasible"]) or bool(c.get("ceiling_feasible", False))
                 rows.append({"designation": key[0], "ca_tdb_jd": key[1], "lpoint": lp, "departure_index": int(k),
                              "stage_feasible": bool(c["feasible"]), "stage_ceiling_feasible": stage_ok,
