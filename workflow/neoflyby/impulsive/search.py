@@ -645,9 +645,7 @@ def grid_midcourse(st: Setup, started: list) -> list:
     search (``neoflyby.diagnostics.independent_two_impulse``: its own dynamics, scipy's DOP853 and SLSQP, no
     stage code) found both from exactly such mid-course re-targetings of its closest grid trajectories."""
     out = []
-    for _, m, d, tof, t_ast in started:
-        if tof <= 0:
-            continue
+    for _, m, d, tof, t_ast in started:      # (a t2 outside (t0, t0 + tof) is skipped by midcourse_designs)
         t2s = [st.t0 + f * tof for f in MIDCOURSE_FRACTIONS]
         for sol in midcourse_designs(st, d * (m * st.dv_unit), tof, t2s, t_enc=t_ast):
             if _within(sol, st.tof_max):

@@ -327,15 +327,12 @@ def select_ephemeris(search_rows: pd.DataFrame, cr3bp: pd.DataFrame, dv_max_ms: 
     return out.reset_index(drop=True)
 
 
-MIDCOURSE_FRACTIONS = search.MIDCOURSE_FRACTIONS   # of the TOF: where warm_design tries a re-targeting second impulse
-
-
 def warm_design(st, c, p: dict, max_iter: int = 200):
     """Ephemeris-model solution continued from the CR3BP row ``c``: its impulses mapped to ECLIPJ2000 axes
     (the row's ``dv*_in_*`` columns), its t_dv2 and TOF, as the start of the polish (SLSQP on impulses, t_dv2
     and TOF under the flyby constraint; magnitudes free); where that fails, the mid-course re-targetings of
-    the mapped dv1 (:func:`neoflyby.impulsive.search.midcourse_designs` at :data:`MIDCOURSE_FRACTIONS` of the
-    TOF and at the row's own t_dv2) and their polish; then the primer-vector second impulse where it pays
+    the mapped dv1 (:func:`neoflyby.impulsive.search.midcourse_designs` at
+    :data:`neoflyby.impulsive.search.MIDCOURSE_FRACTIONS` of the TOF and at the row's own t_dv2) and their polish; then the primer-vector second impulse where it pays
     (:func:`neoflyby.impulsive.search.primer_polished`). Returns (Solution, info), or (None, info) when
     neither the polish nor a mid-course design ends on a flyby within the dV budget (the caller then runs the
     full search). A mid-course design is accepted without the GA search even where the GA might find a
@@ -355,8 +352,8 @@ def warm_design(st, c, p: dict, max_iter: int = 200):
     if sol is None or not sol.ok or sol.total_ms > st.dv_max_ms:
         # the mapped impulses do not polish to a flyby: keep dv1 and TOF, re-target with a mid-course impulse
         # (at the CR3BP design's own t_dv2 from its dv2, and at 0.3, 0.5, 0.7 of the TOF), then polish those
-        t2s = [st.t0 + f * tof for f in MIDCOURSE_FRACTIONS] + ([t2] if two else [])
-        dv2s = [np.zeros(3)] * len(MIDCOURSE_FRACTIONS) + ([dv2] if two else [])
+        t2s = [st.t0 + f * tof for f in search.MIDCOURSE_FRACTIONS] + ([t2] if two else [])
+        dv2s = [np.zeros(3)] * len(search.MIDCOURSE_FRACTIONS) + ([dv2] if two else [])
         mids = search.midcourse_designs(st, dv1, tof, t2s, dv2s)
         pol = [q for q in (search.polish(st, m, max_iter=max_iter) for m in mids) if q is not None and q.ok]
         for q in pol:

@@ -441,16 +441,16 @@ def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, all
     (0: none or not run), each GA's trace (:func:`ga_search`), seconds).
     """
     t_start = _time.perf_counter()
-    sol, n_fixed, g_fixed, m_fixed = ga_search(pr, start, seeds_days, pop_size, n_gen, seed, linear=False,
-                                               exit_gen=exit_gen)
+    sol, n_fixed, g_fixed, tr_fixed = ga_search(pr, start, seeds_days, pop_size, n_gen, seed, linear=False,
+                                                exit_gen=exit_gen)
     info = {"evaluations_fixed": n_fixed, "evaluations_linear": 0, "variant": "fixed" if sol is not None else "",
-            "first_gen_fixed": g_fixed, "first_gen_linear": 0, "trace_fixed": m_fixed, "trace_linear": {}}
+            "first_gen_fixed": g_fixed, "first_gen_linear": 0, "trace_fixed": tr_fixed, "trace_linear": {}}
     if sol is None and allow_linear:
-        sol, n_lin, g_lin, m_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True,
-                                             exit_gen=exit_gen)
+        sol, n_lin, g_lin, tr_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True,
+                                              exit_gen=exit_gen)
         info["evaluations_linear"] = n_lin
         info["first_gen_linear"] = g_lin
-        info["trace_linear"] = m_lin
+        info["trace_linear"] = tr_lin
         info["variant"] = "linear" if sol is not None else ""
     info["seconds"] = _time.perf_counter() - t_start
     return sol, info
