@@ -622,6 +622,39 @@ def test_each_tof_level_gets_the_grid_starts_ranked_within_it(departure, monkeyp
             assert sol.total_ms <= min(x.total_ms for x in g) + 1e-9
 
 
+def test_a_level_s_own_grid_design_survives_an_empty_ceiling(departure, monkeypatch):
+    """When nothing converges at the ceiling (no GA individual, no one-impulse minimum, no ceiling-ranked grid
+    start, no mid-course design) but a TOF level's own grid ranking does, that level keeps its design and the
+    ceiling gets it too (a shorter TOF satisfies the longer limit). Before, design_levels returned every level
+    empty as soon as the ceiling's pool was empty (issue 33). The ceiling's share is removed here by hand, so
+    the test reaches the branch whatever the constructed case's own ranking does."""
+    st, _ = _constructed(departure)
+    levels = [115.0 / U["T_days"], 130.0 / U["T_days"]]
+    grid = (40, [5, 10, 20, 30], 3)
+    real = search.grid_one_impulse_caps
+
+    def ceiling_blind(setups, *a):
+        picks = a[3] if len(a) > 3 else None
+        per_cap, n = real(setups, *a)
+        if picks is not None:
+            picks[0] = []                      # no mid-course re-targeting from the ceiling's ranking
+        return [[]] + per_cap[1:], n
+
+    monkeypatch.setattr(search, "grid_one_impulse_caps", ceiling_blind)
+    monkeypatch.setattr(search, "ga_search", lambda *a, **k: (None, 0, []))
+    monkeypatch.setattr(search, "one_impulse_min", lambda *a, **k: None)
+    per_level, _ = real([dataclasses.replace(st, tof_max=lv) for lv in levels], *grid)
+    assert any(per_level), "the constructed case must have a grid design within a level"
+    out = search.design_levels(st, search.Effort(8, 2, 2.0, False, 1, 0.0, grid), 7, tof_levels=levels)
+    for (sol, _), lv, g in zip(out, levels, per_level):
+        if g:
+            assert sol is not None and sol.tof <= lv * (1 + 1e-9)
+            assert sol.total_ms <= min(x.total_ms for x in g) + 1e-9
+    found = [sol for sol, _ in out[:-1] if sol is not None]
+    assert out[-1][0] is not None and out[-1][0].total_ms <= min(s.total_ms for s in found) + 1e-9
+    assert out[-1][0].tof <= st.tof_max * (1 + 1e-9)
+
+
 def test_stm_to_end_is_the_flight_sensitivity_to_a_velocity_change(departure):
     """corrector.stm_to_end composes Phi(tf, t_k) from pieces restarted at every sample; its position-velocity
     block must be the sensitivity of the encounter position to a velocity change at t_k, measured here by

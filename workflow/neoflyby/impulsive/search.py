@@ -668,7 +668,9 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
     neighbour's best already fits reuses it and its record (no work). Last, a cheaper design of a shorter
     level replaces a longer level's (it satisfies the longer limit too), so the cheapest dV never rises with
     the limit. Every returned design is within its level. ``effort.grid``: the grid starts of :func:`design` (at the
-    ceiling; their solutions join the pool the levels draw from)."""
+    ceiling; their solutions join the pool the levels draw from). When nothing converged at the ceiling but a
+    level's own grid ranking did, the levels are still solved and the ceiling gets the cheapest of theirs (not
+    polished at the ceiling); when neither converged, every entry is (None, info)."""
     t0 = _time.perf_counter()
     one_impulse_step_ms, do_polish, polish_basins = effort.one_impulse_step_ms, effort.polish, effort.polish_basins
     tilt_rad, grid = effort.tilt_rad, effort.grid
@@ -693,15 +695,17 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
             cands += grid_midcourse(st, picks[0])
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
             "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
-    if not cands:
+    if not cands and not any(grid_at.values()):
         info["solve_wall_s"] = _time.perf_counter() - t0
         return [(None, dict(info)) for _ in range(len(tof_levels) + 1)]
-    best = _best_of(cands, one)
-    if do_polish:
+    # nothing at the ceiling but a level's own grid ranking converged: the levels still run (their designs are
+    # carried up to the ceiling below), where before every level was returned empty (issue 33)
+    best = _best_of(cands, one) if cands else None
+    if do_polish and cands:
         best = primer_polished(st, cands, _polished(st, cands, best, info), info)
     info["solve_wall_s"] = _time.perf_counter() - t0
     solved = {float(st.tof_max): (best, info)}
-    pool = cands + [best]
+    pool = cands + ([best] if best is not None else [])
     above, above_info = best, info
     for level in levels:
         t1 = _time.perf_counter()
