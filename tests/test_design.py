@@ -643,6 +643,7 @@ def test_a_level_s_own_grid_design_survives_an_empty_ceiling(departure, monkeypa
     monkeypatch.setattr(search, "grid_one_impulse_caps", ceiling_blind)
     monkeypatch.setattr(search, "ga_search", lambda *a, **k: (None, 0, []))
     monkeypatch.setattr(search, "one_impulse_min", lambda *a, **k: None)
+    monkeypatch.setattr(search, "grid_midcourse", lambda *a, **k: [])   # however picks is passed
     per_level, _ = real([dataclasses.replace(st, tof_max=lv) for lv in levels], *grid)
     assert any(per_level), "the constructed case must have a grid design within a level"
     out = search.design_levels(st, search.Effort(8, 2, 2.0, False, 1, 0.0, grid), 7, tof_levels=levels)

@@ -39,6 +39,10 @@ def main(argv=None) -> int:
     ap.add_argument("--limit", type=int, default=0, help="at most this many candidates (0: all)")
     ap.add_argument("--save", type=Path, default=None, help="write today's rows (every TOF level) to this Parquet")
     a = ap.parse_args(argv)
+    if a.limit < 0:
+        ap.error(f"--limit {a.limit}: expected 0 (all) or a positive count")
+    import neoflyby
+    print(f"code: {Path(neoflyby.__file__).resolve().parent}", flush=True)
     cfg = validate_config(yaml.safe_load((a.config or a.run / "config" / "config.yaml").read_text()))
     p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
     try:

@@ -1,7 +1,8 @@
 """Row-memo fault test on a finished run (issue 32 point 3): a truncated and a tampered entry are detected,
 named in the log and recomputed, and the artifacts come out the same.
 
-    python tests/benchmarks/memo_fault.py RUN_DIR [--stage low_thrust_cr3bp] [--rule low_thrust_batch] [--cores 2]
+    python tests/benchmarks/memo_fault.py RUN_DIR [--stage low_thrust_cr3bp] [--rule low_thrust_batch]
+        [--artifact results/refine/low_thrust_cr3bp.parquet] [--cores 2]
 
 A copy of the finished run (as ``whatif.py`` makes it: ``results/``, ``resources/``, ``logs/``,
 ``benchmarks/``, Snakemake's metadata) is made beside it. In the copy, of the memo stage ``--stage``
@@ -31,6 +32,14 @@ import whatif  # noqa: E402  (the run copy and the memo counts, one definition)
 
 
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
+EXTRA_KEY = ("tof_level_days", "scenario", "case", "strategy")
+ARTIFACT = {   # memo stage -> the run-relative artifact holding its rows
+    "impulsive_cr3bp": "results/impulsive/cr3bp_search.parquet",
+    "impulsive_ephemeris": "results/impulsive/ephemeris_search.parquet",
+    **{f"{s}_{m}": f"results/refine/{s}_{m}.parquet" for s in ("low_thrust", "multi_impulse", "quasi_impulsive")
+       for m in ("cr3bp", "ephemeris")},
+    "navigation_baseline": "results/navigation/montecarlo.parquet",
+}
 
 
 def _first_row(value):
@@ -58,14 +67,15 @@ def current_entries(root: Path, artifact: Path) -> list[Path]:
     import pandas as pd
 
     art = pd.read_parquet(artifact)
-    by_key = {tuple(r[k] for k in KEY): r for r in art.to_dict("records")}
+    key = [c for c in KEY + list(EXTRA_KEY) if c in art.columns]   # a search row per TOF level, navigation per case
+    by_key = {tuple(r[k] for k in key): r for r in art.to_dict("records")}
     out = []
     for path in sorted(root.rglob("*.json")):
         head, _, body = path.read_bytes().partition(b"\n")
         row = _first_row(json.loads(body).get("value"))
-        if row is None or any(k not in row for k in KEY):
+        if row is None or any(k not in row for k in key):
             continue
-        ref = by_key.get(tuple(row[k] for k in KEY))
+        ref = by_key.get(tuple(row[k] for k in key))
         if ref is not None and all(_same(row[c], ref[c]) for c in row
                                    if c in ref and not c.endswith("wall_s")):
             out.append(path)
@@ -96,14 +106,18 @@ def main(argv=None) -> int:
     ap.add_argument("run", type=Path, help="checkout with a finished default run")
     ap.add_argument("--stage", default="low_thrust_cr3bp", help="memo stage folder under resources/rowmemo")
     ap.add_argument("--rule", default="low_thrust_batch", help="the rule that reads that memo")
-    ap.add_argument("--artifact", default="results/refine/low_thrust_cr3bp.parquet",
-                    help="run-relative artifact holding that memo's rows (picks entries the rerun reads)")
+    ap.add_argument("--artifact", default=None,
+                    help="run-relative artifact holding that memo's rows (picks entries the rerun reads; "
+                         "default: the stage's own, see ARTIFACT)")
     ap.add_argument("--cores", type=int, default=2)
     a = ap.parse_args(argv)
     run = a.run.resolve()
+    artifact = a.artifact or ARTIFACT.get(a.stage)
+    if artifact is None:
+        ap.error(f"--stage {a.stage}: no known artifact; give --artifact (known stages: {', '.join(ARTIFACT)})")
     work = run.parent / f"memofault_{run.name}_{a.stage}"
     whatif._copy_run(run, work)
-    cut, alt = damage(current_entries(work / "resources" / "rowmemo" / a.stage, run / a.artifact))
+    cut, alt = damage(current_entries(work / "resources" / "rowmemo" / a.stage, run / artifact))
     print(f"truncated {cut.relative_to(work)}\ntampered  {alt.relative_to(work)}", flush=True)
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(run / "Snakefile"), "--directory", str(work),
            "--configfile", str(run / "config" / "config.yaml"), "--cores", str(a.cores), "--forcerun", a.rule]

@@ -32,13 +32,14 @@
     grid impulses whose trajectories pass closest to the track). The CR3BP stage rerun on the whole catalogue with
     it (9819992): 258 rows and 62 pairs at <= 80 m/s, none lost, 3 rows cheaper (by up to 56.4 m/s), none dearer; of
     the study's 7 missing pairs 2010 XC15 L1 (5 rows, from 7.12 m/s), 1999 AN10 L1 (8 rows, from 5.92), 2015 BK509
-    L2 (39.62) and 2012 EY11 L2 (from 61.47) are found, 2005 WD L2 was already (33.15). The last two are
-    two-impulse flybys: an independent two-impulse search (neoflyby.diagnostics.independent_two_impulse: its own
-    CR3BP, scipy DOP853, mid-course re-targeting of its closest grid trajectories, scipy SLSQP; no stage code)
-    finds 2004 UE L2 departure 1 at 67.38 m/s and departure 2 at 80.88, and 2011 LJ19 L2 departure 3 at 87.18
-    (above 80 m/s; departures 0 and 3 of 2004 UE and 2 of 2011 LJ19 nothing within 100). With the stage's
-    mid-course starts from its grid trajectories (impulsive.search.grid_midcourse) the full run at 5fe0601 finds
-    2004 UE L2 1 at the same 67.38 m/s: 288 rows and 67 pairs at <= 80 m/s, 40 of the study's 41 pairs (2011
+    L2 (39.62) and 2012 EY11 L2 (from 61.47) are found, 2005 WD L2 was already (33.15). Of the last two missing
+    pairs, 2004 UE L2 is a two-impulse flyby: an independent two-impulse search
+    (neoflyby.diagnostics.independent_two_impulse: its own CR3BP, scipy DOP853, mid-course re-targeting of its
+    closest grid trajectories, scipy SLSQP; no stage code) finds departure 1 at 67.38 m/s and departure 2 at
+    80.88 (departures 0 and 3 nothing within 100 m/s). 2011 LJ19 L2 departure 3 is in effect one impulse
+    (87.17 + 0.00 m/s) at 87.18, the stage's own figure, above 80 m/s; departure 2 has nothing within 100.
+    With the stage's mid-course starts from its grid trajectories (impulsive.search.grid_midcourse) the full
+    run at 5fe0601 finds 2004 UE L2 1 at the same 67.38 m/s: 288 rows and 67 pairs at <= 80 m/s, 40 of the study's 41 pairs (2011
     LJ19 L2 only above 80 m/s) and 27 more: the study's count is below what its stated model and limits
     admit. On its 225 candidates (the 63 of the 7 pairs, 62 of 5 feasible
     asteroids, 100 seeded infeasible ones) the independent search finds 52 single-impulse rows, 7 of them in the
