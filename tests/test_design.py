@@ -633,17 +633,14 @@ def test_a_level_s_own_grid_design_survives_an_empty_ceiling(departure, monkeypa
     grid = (40, [5, 10, 20, 30], 3)
     real = search.grid_one_impulse_caps
 
-    def ceiling_blind(setups, *a):
-        picks = a[3] if len(a) > 3 else None
-        per_cap, n = real(setups, *a)
-        if picks is not None:
-            picks[0] = []                      # no mid-course re-targeting from the ceiling's ranking
+    def ceiling_blind(setups, *a, **k):
+        per_cap, n = real(setups, *a, **k)
         return [[]] + per_cap[1:], n
 
     monkeypatch.setattr(search, "grid_one_impulse_caps", ceiling_blind)
     monkeypatch.setattr(search, "ga_search", lambda *a, **k: (None, 0, []))
     monkeypatch.setattr(search, "one_impulse_min", lambda *a, **k: None)
-    monkeypatch.setattr(search, "grid_midcourse", lambda *a, **k: [])   # however picks is passed
+    monkeypatch.setattr(search, "grid_midcourse", lambda *a, **k: [])   # no mid-course design at the ceiling
     per_level, _ = real([dataclasses.replace(st, tof_max=lv) for lv in levels], *grid)
     assert any(per_level), "the constructed case must have a grid design within a level"
     out = search.design_levels(st, search.Effort(8, 2, 2.0, False, 1, 0.0, grid), 7, tof_levels=levels)
