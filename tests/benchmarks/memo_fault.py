@@ -71,8 +71,11 @@ def current_entries(root: Path, artifact: Path) -> list[Path]:
     by_key = {tuple(r[k] for k in key): r for r in art.to_dict("records")}
     out = []
     for path in sorted(root.rglob("*.json")):
-        head, _, body = path.read_bytes().partition(b"\n")
-        row = _first_row(json.loads(body).get("value"))
+        _, _, body = path.read_bytes().partition(b"\n")
+        try:
+            row = _first_row(json.loads(body).get("value"))
+        except (ValueError, AttributeError):        # an entry already bad: the rerun would reject it anyway
+            continue
         if row is None or any(k not in row for k in key):
             continue
         ref = by_key.get(tuple(row[k] for k in key))
