@@ -18,24 +18,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-import design_quality as dq  # noqa: E402  (read_table: a missing or unreadable file named, not a traceback)
-
-KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
-
+import design_quality as dq  # noqa: E402  (the run's search inputs, named when missing; the stage rerun)
 
 def main(argv=None) -> int:
-    from neoflyby.config import validate_config
     from neoflyby.impulsive import stage
-    from neoflyby.ingest.rulectx import window_tdb_jd
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", type=Path)
@@ -44,16 +37,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--config", type=Path, default=None, help="default: the run's config/config.yaml")
     a = ap.parse_args(argv)
-    cfg_path = a.config or a.run / "config" / "config.yaml"
-    if not cfg_path.is_file():
-        print(f"cr3bp_ab.py: {cfg_path} is missing (give --config or a run directory with config/)", file=sys.stderr)
-        return 2
-    cfg = validate_config(yaml.safe_load(cfg_path.read_text()))
-    p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
     try:
-        rows = dq.read_table(a.run / "results" / "impulsive" / "cr3bp_search.parquet", "the run's CR3BP search rows")
-        dep = dq.read_table(a.run / "results" / "cr3bp" / "departures.parquet", "halo departure points")
-        eph = dq.read_table(a.run / "results" / "ingest" / "ephemerides.parquet", "asteroid ephemerides")
+        cfg = dq.run_config(a.run, a.config)
+        rows, dep, eph = dq.run_search_inputs(a.run)
     except dq.InputError as e:
         print(f"cr3bp_ab.py: {e}", file=sys.stderr)
         return 2
@@ -62,12 +48,8 @@ def main(argv=None) -> int:
     ok = ceil[ceil["feasible"].astype(bool)]
     empty = ceil[ceil["reason"].astype(str) == stage.NOT_CONVERGED]
     pick = pd.concat([x.iloc[np.sort(rng.choice(len(x), size=min(n, len(x)), replace=False))]
-                      for x, n in ((ok, a.n_feasible), (empty, a.n_empty))])[KEY].reset_index(drop=True)
-    eph = eph[eph["designation"].isin(set(pick["designation"]))]
-    t = time.process_time()
-    out = stage.design_cr3bp(pick, dep, eph, p, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
-                             window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"]))
-    cpu = time.process_time() - t
+                      for x, n in ((ok, a.n_feasible), (empty, a.n_empty))])[dq.KEY].reset_index(drop=True)
+    out, cpu = dq.search_again(pick, dep, eph, cfg)
     out = out[np.isclose(out["tof_level_days"].astype(float), out["tof_level_days"].astype(float).max())]
     print(f"CR3BP search: {cpu:.1f} s of CPU for {len(pick)} candidates")
     for _, r in out.iterrows():

@@ -107,6 +107,44 @@ def read_table(path: Path, what: str) -> pd.DataFrame:
         raise InputError(f"{path}: unreadable Parquet ({type(e).__name__}: {e})") from e
 
 
+def run_search_inputs(run: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(CR3BP search rows of every TOF level, halo departure points, asteroid ephemerides) of the finished run
+    ``run``; an :class:`InputError` names a missing or unreadable file."""
+    res = Path(run) / "results"
+    return (read_table(res / "impulsive" / "cr3bp_search.parquet", "the run's CR3BP search rows"),
+            read_table(res / "cr3bp" / "departures.parquet", "halo departure points"),
+            read_table(res / "ingest" / "ephemerides.parquet", "asteroid ephemerides"))
+
+
+def run_config(run: Path, config: Path | None = None) -> dict:
+    """The validated configuration ``config``, or the run's own ``config/config.yaml`` without it; an
+    :class:`InputError` names a missing file."""
+    import yaml
+    from neoflyby.config import validate_config
+
+    path = Path(config) if config is not None else Path(run) / "config" / "config.yaml"
+    if not path.is_file():
+        raise InputError(f"{path}: missing (give --config, or a run directory with config/)")
+    return validate_config(yaml.safe_load(path.read_text()))
+
+
+def search_again(cands: pd.DataFrame, dep: pd.DataFrame, eph: pd.DataFrame, cfg: dict) -> tuple[pd.DataFrame, float]:
+    """Today's CR3BP stage (``neoflyby.impulsive.stage.design_cr3bp``, no reach screen) on the candidates
+    ``cands`` (key columns) with the impulsive search settings of the validated config ``cfg`` (its dV budget
+    and TOF limit are filters, not search settings): (search rows of every TOF level, CPU seconds)."""
+    import time
+
+    from neoflyby.impulsive import stage
+    from neoflyby.ingest.rulectx import window_tdb_jd
+
+    p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
+    t = time.process_time()
+    rows = stage.design_cr3bp(cands, dep, eph[eph["designation"].isin(set(cands["designation"]))], p,
+                              cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
+                              window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"]))
+    return rows, time.process_time() - t
+
+
 def bundle_inputs(inputs: Path, designations=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(departure points, asteroid ephemeris blocks - of ``designations`` only when given) of the reference's
     inputs bundle ``inputs``; its ephemerides are untracked, so a missing file is an :class:`InputError` that

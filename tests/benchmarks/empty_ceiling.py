@@ -16,21 +16,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-import pandas as pd
-import yaml
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-import design_quality as dq  # noqa: E402  (read_table, bundle_inputs, the key columns)
+import design_quality as dq  # noqa: E402  (the run's search inputs, the stage rerun, the key columns)
 
 
 def main(argv=None) -> int:
-    from neoflyby.config import validate_config
     from neoflyby.impulsive import stage
-    from neoflyby.ingest.rulectx import window_tdb_jd
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", type=Path, help="a finished run's directory")
@@ -43,13 +38,11 @@ def main(argv=None) -> int:
         ap.error(f"--limit {a.limit}: expected 0 (all) or a positive count")
     import neoflyby
     print(f"code: {Path(neoflyby.__file__).resolve().parent}", flush=True)
-    cfg = validate_config(yaml.safe_load((a.config or a.run / "config" / "config.yaml").read_text()))
-    p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
     try:
-        rows = dq.read_table(a.run / "results" / "impulsive" / "cr3bp_search.parquet", "the run's CR3BP search rows")
-        dep, eph = dq.bundle_inputs(a.run)
+        cfg = dq.run_config(a.run, a.config)
+        rows, dep, eph = dq.run_search_inputs(a.run)
     except dq.InputError as e:
-        print(f"empty_ceiling.py: {a.run} is not a finished run: {str(e).split(';')[0]}", file=sys.stderr)
+        print(f"empty_ceiling.py: {a.run} is not a finished run: {e}", file=sys.stderr)
         return 2
     key = dq.KEY
     empty = rows.groupby(key, sort=False)["reason"].agg(lambda r: bool((r.astype(str) == stage.NOT_CONVERGED).all()))
@@ -58,11 +51,7 @@ def main(argv=None) -> int:
         cands = cands.iloc[:a.limit]
     print(f"{len(cands)} of {rows[key].drop_duplicates().shape[0]} candidates of {a.run} were searched and found "
           f"nothing at any TOF level; searching them again", flush=True)
-    t_cpu = time.process_time()
-    now = stage.design_cr3bp(cands, dep, eph[eph["designation"].isin(set(cands["designation"]))], p,
-                             cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
-                             window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"]))
-    cpu = time.process_time() - t_cpu
+    now, cpu = dq.search_again(cands, dep, eph, cfg)
     print(f"the stage's search: {cpu:.0f} s of CPU for {len(cands)} candidates")
     if a.save is not None:
         now.to_parquet(a.save)

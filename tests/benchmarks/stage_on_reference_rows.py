@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
@@ -34,7 +33,6 @@ import design_quality as dq  # noqa: E402  (the reference's feasible rows and th
 def main(argv=None) -> int:
     from neoflyby.config import validate_config
     from neoflyby.impulsive import stage
-    from neoflyby.ingest.rulectx import window_tdb_jd
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--reference", required=True, type=Path, help="a frozen reference directory")
@@ -49,7 +47,6 @@ def main(argv=None) -> int:
                     help="CSV with designation, lpoint, departure_index: only these of the selected rows")
     a = ap.parse_args(argv)
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
-    p = {k: v for k, v in cfg["impulsive"].items() if k not in ("dv_max_ms", "tof_max_days")}
     dv_max, tof_max = float(cfg["impulsive"]["dv_max_ms"]), float(cfg["impulsive"]["tof_max_days"])
     ref = pd.concat([dq.read_table(a.reference / f, f) for f in ("cr3bp.parquet", "cr3bp_grid.parquet")
                      if (a.reference / f).exists()], ignore_index=True)
@@ -76,11 +73,7 @@ def main(argv=None) -> int:
     print(f"{len(best)} reference-feasible rows under {dv_max:g} m/s and {tof_max:g} d; the old run lost "
           f"{int(lost.sum())} and has {int(gap.sum())} beyond the tolerance; searching {len(todo)} again", flush=True)
     cands = todo[dq.KEY]
-    eph = eph[eph["designation"].isin(set(cands["designation"]))]
-    t_cpu = time.process_time()
-    rows = stage.design_cr3bp(cands, dep, eph, p, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
-                              window_tdb_jd(cfg["window"]["start_utc"], cfg["window"]["end_utc"]))
-    cpu = time.process_time() - t_cpu
+    rows, cpu = dq.search_again(cands, dep, eph, cfg)
     print(f"the stage's search: {cpu:.0f} s of CPU for {len(cands)} candidates ({cpu / max(1, len(cands)):.2f} s each)")
     if a.save is not None:
         rows.to_parquet(a.save)
