@@ -213,3 +213,34 @@ def test_the_propellant_budget_filters_the_rows_of_the_search_to_the_ceiling():
     assert "dv_budget_ms" not in key and "n_batches" not in key and key["search_dv_ceiling_ms"] == 80.0
     assert lts.memo_settings({**p, "dv_budget_ms": 70.0}) == key
     assert lts.memo_settings({**p, "search_dv_ceiling_ms": 90.0}) != key
+
+
+def test_a_validated_guess_below_the_collocation_is_the_row_s_design():
+    """The optimal problem relaxes the guess's, so the row keeps the cheaper of the two validated designs
+    (issue 33: run9's 2001 WN5 L1 dep. 1 had a 4.24 m/s guess and a 10.88 m/s collocation); a collocation
+    outside a bound or missing leaves the guess; a cheaper collocation within the bounds is kept."""
+    from neoflyby.refine import low_thrust_stage as lts
+
+    assert lts.keeps_guess(4.24, {"dv": 10.88, "fault": ""})
+    assert not lts.keeps_guess(4.24, {"dv": 4.20, "fault": ""})
+    assert lts.keeps_guess(40.0, {"dv": 4.20, "fault": "re-propagated miss 3 km"})
+    assert lts.keeps_guess(40.0, None)
+
+
+def test_bound_faults_and_the_bang_bang_share_of_a_profile():
+    """The bounds a validated profile must meet (miss, dry mass, thrust) each named, and the share of piece
+    ends at zero or full thrust: the two-arc guess is all full thrust; a half-throttle piece end counts out."""
+    from neoflyby.refine import low_thrust_stage as lts
+
+    seg, tf = _two_arc_profile()
+    pr, _ = _problem(seg, tf)
+    p = {"miss_max_km": 1.0}
+    assert lts._bound_fault(pr, seg, 0.5, pr.m_dry_kg + 1e-3, p) == ""
+    assert "miss 1.5 km" in lts._bound_fault(pr, seg, 1.5, pr.m_dry_kg + 1e-3, p)
+    assert lts._bound_fault(pr, seg, 0.5, pr.m_dry_kg - 1e-6, p) == "propellant bound violated"
+    hot = lt.Segments(seg.t0, seg.t1, seg.T0 * 1.01, seg.T1)
+    assert lts._bound_fault(pr, hot, 0.5, pr.m_dry_kg + 1e-3, p) == "thrust bound violated"
+    assert lts._bangbang_share(seg, TN) == 1.0
+    half = lt.Segments(seg.t0, seg.t1, seg.T0, np.array([seg.T1[0] * 0.5, seg.T1[1]]))
+    assert lts._bangbang_share(half, TN) == 0.75
+    assert lts._bangbang_share(lt.Segments(np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))), TN) == 1.0

@@ -32,8 +32,14 @@ early exit of the GA is safe, ``tests/benchmarks/lt_ga_early_exit.py``), ``ipopt
 ``collocation_attempts``: the solve is retried with a sparser arc mesh, then
 1.5x the intervals, when IPOPT or the trim fails or the validated dV exceeds
 the guess's by more than ``collocation_accept_over_guess_ms``; the cheapest
-validated attempt is kept, ``collocation_attempt_used``), ``bangbang_share`` (share of collocation
-points with throttle <= 1 % or >= 99 %), ``collocation_miss_km`` (forward
+validated attempt within the bounds is kept, ``collocation_attempt_used``, its dV ``collocation_dv_ms``).
+The row's design is the cheaper of that attempt and the validated guess (``source`` "collocation" or
+"suboptimal guess: ..." with ``collocation_attempt_used`` 0): the optimal control problem of section 5
+relaxes the guess's (free direction and throttle instead of fixed-direction full-thrust arcs), so its
+optimum is at most the guess's dV, and a collocation that ends above its own feasible guess (run9 at
+5fe0601: 9 CR3BP and 9 ephemeris rows by 0.1-41.6 m/s, and 9 rows where no attempt validated) has not
+reached it; the stage does not report the dearer design. ``bangbang_share`` (share of collocation
+points with throttle <= 1 % or >= 99 %; of the piece ends for a kept guess), ``collocation_miss_km`` (forward
 propagation of the interpolated controls before the trim),
 ``trim_iterations``; profiles as list columns ``{sub,opt}_seg_t0_days``,
 ``{sub,opt}_seg_t1_days`` (after departure), ``{sub,opt}_seg_T0_{x,y,z}_uN``,
@@ -163,8 +169,8 @@ _SEG = [f"{k}_seg_{c}" for k in ("sub", "opt") for c in
 RESULT_COLS = ("subopt_dv_ms", "subopt_m_final_kg", "subopt_thrust_on_days", "subopt_n_arcs", "subopt_tof_days",
                "subopt_miss_km", "subopt_iterations", "ipopt_iterations_all", "solve_all_wall_s",
                "collocation_attempts", "ipopt_iterations", "ipopt_status", "solve_wall_s", "collocation_intervals",
-               "collocation_attempt_used", "bangbang_share", "collocation_miss_km", "trim_iterations", "m_final_kg",
-               "thrust_on_days", "n_arcs", "peak_thrust_un", *_SEG)
+               "collocation_attempt_used", "collocation_dv_ms", "bangbang_share", "collocation_miss_km",
+               "trim_iterations", "m_final_kg", "thrust_on_days", "n_arcs", "peak_thrust_un", *_SEG)
 
 
 def low_thrust_rows(imp: pd.DataFrame, dm: DesignModel, departures: pd.DataFrame, eph: pd.DataFrame, p: dict,
@@ -243,26 +249,64 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
             last_reason = f"validated collocation solution misses by {trim.miss_after * ref['L']:.3g} km after the trim"
             continue
         miss, v, m_f, dv = _evaluate(pr, trim.segments, tf, sol.t_enc, ref, p)
-        if best is None or dv < best["dv"]:
-            best = dict(dv=dv, res=res, trim=trim, miss=miss, v=v, m_f=m_f, n=n, k=k)
-        if dv <= dv_s + p["collocation_accept_over_guess_ms"]:
+        cur = dict(dv=dv, res=res, trim=trim, miss=miss, v=v, m_f=m_f, n=n, k=k,
+                   fault=_bound_fault(pr, trim.segments, miss, m_f, p))
+        if best is None or (not cur["fault"], -dv) > (not best["fault"], -best["dv"]):
+            best = cur
+        if not cur["fault"] and dv <= dv_s + p["collocation_accept_over_guess_ms"]:
             break
-    base.update({"ipopt_iterations_all": iters, "solve_all_wall_s": solve_s, "collocation_attempts": k})
-    if best is None:
-        return {**base, "feasible": False, "reason": last_reason, "ipopt_status": res.status,
-                "ipopt_iterations": res.iterations, "solve_wall_s": res.solve_s}
-    res, trim, seg = best["res"], best["trim"], best["trim"].segments
-    base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_wall_s": res.solve_s,
-                 "collocation_intervals": best["n"], "collocation_attempt_used": best["k"],
-                 "bangbang_share": res.bangbang_share, "collocation_miss_km": trim.miss_before * ref["L"],
-                 "trim_iterations": trim.iterations})
-    miss, v, m_f, dv = best["miss"], best["v"], best["m_f"], best["dv"]
+    base.update({"ipopt_iterations_all": iters, "solve_all_wall_s": solve_s, "collocation_attempts": k,
+                 "ipopt_status": res.status, "ipopt_iterations": res.iterations, "solve_wall_s": res.solve_s})
+    if best is not None:
+        res, trim = best["res"], best["trim"]
+        base.update({"ipopt_iterations": res.iterations, "ipopt_status": res.status, "solve_wall_s": res.solve_s,
+                     "collocation_intervals": best["n"], "collocation_dv_ms": best["dv"],
+                     "collocation_miss_km": trim.miss_before * ref["L"], "trim_iterations": trim.iterations})
+        last_reason = best["fault"] or last_reason
     tmax = pr.thrust_n
+    if keeps_guess(dv_s, best):
+        seg, miss, v, m_f, dv = sol.segments, miss_s, v_s, m_s, dv_s
+        source = ("suboptimal guess: the collocation ended above it" if best is not None and not best["fault"]
+                  else f"suboptimal guess: no collocation attempt validated ({last_reason})")
+        base.update({"collocation_attempt_used": 0, "bangbang_share": _bangbang_share(seg, tmax)})
+        fault = _bound_fault(pr, seg, miss, m_f, p)
+    else:
+        seg, miss, v, m_f, dv = best["trim"].segments, best["miss"], best["v"], best["m_f"], best["dv"]
+        source, fault = "collocation", best["fault"]
+        base.update({"collocation_attempt_used": best["k"], "bangbang_share": best["res"].bangbang_share})
     peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
-    ok = miss < p["miss_max_km"] and m_f >= pr.m_dry_kg and peak <= tmax * (1 + 1e-9)
-    reason = "" if ok else (f"re-propagated miss {miss:.3g} km" if miss >= p["miss_max_km"] else
-                            "propellant bound violated" if m_f < pr.m_dry_kg else "thrust bound violated")
-    return {**base, "feasible": bool(ok), "reason": reason, "dv_total_ms": dv, "m_final_kg": m_f, "miss_km": miss,
-            "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
+    return {**base, "feasible": not fault, "reason": fault, "source": source, "dv_total_ms": dv, "m_final_kg": m_f,
+            "miss_km": miss, "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
             "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": peak * 1e6,
             **_profile_columns("opt", pr, seg, ref["time_unit_s"])}
+
+
+def keeps_guess(dv_guess_ms: float, best: dict | None) -> bool:
+    """True when a row's design is its validated suboptimal guess (dV ``dv_guess_ms``, m/s) rather than the
+    collocation's kept attempt ``best`` (``dv`` m/s, ``fault`` "" when within the bounds; None when no attempt
+    validated). The row is the cheapest validated design of the two steps: the optimal control problem
+    (01 section 5) relaxes the guess's (free thrust direction and throttle instead of fixed-direction
+    full-thrust arcs), so a guess below the collocation's validated design is the better design of it."""
+    return best is None or bool(best["fault"]) or dv_guess_ms < best["dv"]
+
+
+def _bound_fault(pr: lt.Problem, seg: lt.Segments, miss_km: float, m_final_kg: float, p: dict) -> str:
+    """Why a validated profile is not a design ("" when it is one): the re-propagated miss (km) at or above
+    ``miss_max_km``, the final mass (kg) below the dry mass, or a peak thrust (N) above the thruster's bound."""
+    peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
+    if miss_km >= p["miss_max_km"]:
+        return f"re-propagated miss {miss_km:.3g} km"
+    if m_final_kg < pr.m_dry_kg:
+        return "propellant bound violated"
+    if peak > pr.thrust_n * (1 + 1e-9):
+        return "thrust bound violated"
+    return ""
+
+
+def _bangbang_share(seg: lt.Segments, tmax_n: float) -> float:
+    """Share of the profile's piece ends with |T| <= 1 % or >= 99 % of ``tmax_n`` (N): the collocation's
+    throttle criterion applied to a piecewise profile (1.0 for the guess's full-thrust arcs)."""
+    if seg.n == 0:
+        return 1.0
+    g = np.concatenate([np.linalg.norm(seg.T0, axis=1), np.linalg.norm(seg.T1, axis=1)]) / tmax_n
+    return float(np.mean((g <= 0.01) | (g >= 0.99)))

@@ -54,11 +54,15 @@ def low_thrust_counts(out: pd.DataFrame) -> dict:
         n_lin = int((out["subopt_variant"] == "linear").sum())
         log.info("suboptimal guess for %d of %d (%d only with linearly varying directions); optimal %d",
                  n_sub, len(out), n_lin, n_ok)
-        if n_ok:
-            f = out[out["feasible"]]
+        f = out[out["feasible"].astype(bool)]
+        c = f[rs.collocation_designed(f)]
+        if len(f) > len(c):
+            log.info("%d of %d optimal rows keep the validated guess (the collocation ended above it or failed)",
+                     len(f) - len(c), len(f))
+        if len(c):
             log.info("IPOPT iterations median %d, solve time median %.2f s; bang-bang share median %.3f",
-                     int(np.median(f["ipopt_iterations"])), float(np.median(f["solve_wall_s"])),
-                     float(np.median(f["bangbang_share"])))
+                     int(np.median(c["ipopt_iterations"])), float(np.median(c["solve_wall_s"])),
+                     float(np.median(c["bangbang_share"])))
     return {"candidates": len(out), "subopt_feasible": n_sub, "feasible": n_ok}
 
 

@@ -88,16 +88,29 @@ def low_thrust_facts(model: str, imp: pd.DataFrame, lt: pd.DataFrame) -> dict:
     })
     if opt.any():
         f = lt[opt]
-        out.update({"bangbang_share_median": float(np.median(f["bangbang_share"])),
-                    "bangbang_share_min": float(f["bangbang_share"].min()),
-                    "ipopt_iterations_median": float(np.median(f["ipopt_iterations"])),
-                    "ipopt_iterations_p90": float(np.percentile(f["ipopt_iterations"], 90)),
-                    "ipopt_solve_wall_s_median": float(np.median(f["solve_wall_s"])),
-                    "ipopt_solve_wall_s_p90": float(np.percentile(f["solve_wall_s"], 90)),
-                    "collocation_miss_km_median": float(np.median(f["collocation_miss_km"])),
-                    "miss_km_max": float(f["miss_km"].max()),
+        out.update({"miss_km_max": float(f["miss_km"].max()),
                     "n_arcs_counts": {str(k): int(v) for k, v in f["n_arcs"].value_counts().sort_index().items()}})
+        # rows whose design is the validated guess (the collocation ended above it or failed) carry no
+        # collocation solve: the solver's figures are over the rows the collocation designed
+        c = f[collocation_designed(f)]
+        out["optimal_kept_guess"] = int(len(f) - len(c))
+        if len(c):
+            out.update({"bangbang_share_median": float(np.median(c["bangbang_share"])),
+                        "bangbang_share_min": float(c["bangbang_share"].min()),
+                        "ipopt_iterations_median": float(np.median(c["ipopt_iterations"])),
+                        "ipopt_iterations_p90": float(np.percentile(c["ipopt_iterations"], 90)),
+                        "ipopt_solve_wall_s_median": float(np.median(c["solve_wall_s"])),
+                        "ipopt_solve_wall_s_p90": float(np.percentile(c["solve_wall_s"], 90)),
+                        "collocation_miss_km_median": float(np.median(c["collocation_miss_km"]))})
     return out
+
+
+def collocation_designed(lt: pd.DataFrame) -> pd.Series:
+    """True for the low-thrust rows whose design is the collocation's (``source`` "collocation"; every row of
+    an artifact written before the stage could keep its guess)."""
+    if "source" not in lt.columns or lt["source"].isna().all():
+        return pd.Series(True, index=lt.index)
+    return lt["source"].eq("collocation")
 
 
 def per_departure(model: str, imp, multi, quasi, lt) -> pd.DataFrame:
