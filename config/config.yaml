@@ -208,6 +208,8 @@ navigation:
     vlim: [7, 9, 11, 13, 15]
     dv_budget_ms: [90, 100]
     doppler_days: 30
+    thruster_pct: [5]             # a 5 % (3-sigma) thruster instead of dv_magnitude_pct's 1 % (02 Table 2)
+    thruster_dv_budget_ms: [80, 90, 100, 110, 120]   # ... at each of these budgets (m/s)
 
 tours:
   # multi-asteroid tours of a spacecraft pair (03, NEACORE); the whole catalogue, not catalog.select

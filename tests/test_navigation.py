@@ -253,6 +253,10 @@ def test_navigation_diagnosis_covariance_matches_the_sampled_uncorrected_flyby(s
     assert f["b3"] >= max(f["sc3"], f["ast3"]) * (1 - 1e-9)
     assert f["dsn_gain"] >= 1.0 - 1e-9
     assert 0.0 <= f["inner"] <= 1.0
+    # the relative estimation error at the first asteroid observation: an observation never loses knowledge,
+    # and before it the knowledge of the miss is no better than the truth's spread without any TCM
+    assert np.isfinite(f["rel_first"]) and f["rel_first"] <= f["rel_before"] * (1 + 1e-9)
+    assert f["rel_before"] <= f["b3"] * (1 + 1e-6)
 
 
 def test_tcm2_bound_straight_line_agrees_with_the_stms_and_matches_the_sampled_deviation(synthetic_case):
@@ -321,3 +325,28 @@ def test_tcm_budget_has_one_definition():
     ref = Reference.__new__(Reference)
     ref.retarget_dv_ms = 2.5
     assert ref.tcm_budget_ms(110.0, 47.5) == 60.0
+
+
+def test_thruster_accuracy_scenarios_replace_the_magnitude_accuracy_only(synthetic_case):
+    """navigation.scenarios.thruster_pct (02 Table 2): one two-TCM scenario per (accuracy, budget), labelled
+    thruster<P>_dv<B>; the other scenarios' memo keys are those of runs before the key existed; the scenario's
+    settings differ from the run's in dv_magnitude_pct alone; and a 5 % thruster scatters the corrected flyby
+    more than the 1 % one on the same draws."""
+    from neoflyby.navigation import stage as ns
+
+    ref, s, _, p = synthetic_case
+    q = {**p, "scenarios": {**p["scenarios"], "thruster_pct": [5], "thruster_dv_budget_ms": [80, 110]}}
+    scs = ns.Scenario.sensitivity(q)
+    th = [x for x in scs if x.dv_magnitude_pct is not None]
+    assert [(x.label, x.budget_ms, x.dv_magnitude_pct) for x in th] == [("thruster5_dv80", 80, 5), ("thruster5_dv110", 110, 5)]
+    old = [x for x in ns.Scenario.sensitivity({**p, "scenarios": {k: v for k, v in p["scenarios"].items()
+                                                                   if not k.startswith("thruster")}})]
+    assert [x.key() for x in scs if x.dv_magnitude_pct is None] == [x.key() for x in old]
+    assert all(len(x.key()) == 7 for x in old) and th[0].key()[-1] == 5.0
+    diff = {k for k in set(p) | set(th[0].settings(p)) if th[0].settings(p).get(k) != p.get(k)}
+    assert diff == {"dv_magnitude_pct"} and old[0].settings(p) is p
+    P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)
+    one = mc.summarize(mc.simulate(mc.Model(ref, s, p, P_ast), "two_tcm", 2000, 3, 0.08))["bplane_sma_3sigma_km"]
+    five = mc.summarize(mc.simulate(mc.Model(ref, s, th[0].settings(p), P_ast), "two_tcm", 2000, 3, 0.08))[
+        "bplane_sma_3sigma_km"]
+    assert five > 1.2 * one, (one, five)

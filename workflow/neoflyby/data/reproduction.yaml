@@ -346,6 +346,16 @@
     two-TCM row's diagnosis (TCM1 is limited by what deep-space navigation knows); the remaining gap to 20 is not
     diagnosed further.
   diagnosis: "results/navigation/scenarios.parquet"
+- key: nav_thruster_accuracy
+  study: "02"
+  section: "Table 2, 5.3"
+  item: "dV budget a 5 % (3-sigma) thruster needs instead of the 1 % of the baseline"
+  criterion: "the smallest budget of the thruster scenarios whose count of accurate pairs by the study's criterion (3-sigma < 100 km) reaches the baseline scenario's (1 %, 80 m/s, same run count); agrees within 10 m/s; budget-respecting counts in brackets"
+  check: artifact
+  study_value: "about 110 m/s"
+  study_number: 110
+  agree_within: 10
+  diagnosis: "results/navigation/scenarios.parquet; python -m neoflyby.diagnostics.thruster_accuracy --results results --pct 1 5 --budgets 80 90 100 110 120 (consistency: the stage's Monte Carlo at other accuracies and budgets)"
 - key: ground_short_arc
   study: "02"
   section: "3.4, 5"

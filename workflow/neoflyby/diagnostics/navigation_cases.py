@@ -28,6 +28,10 @@ the model's covariances alone (no sampling, independent of the Monte Carlo):
   the last TCM2 candidate: when the first exceeds the budget, no timing of
   TCM2 keeps the tail of the runs within budget - the case's over-budget
   share is set by visibility, not by the guidance logic;
+* ``rel before/first`` - the B-plane 3-sigma relative estimation error (km;
+  the estimator's knowledge of the flyby miss, spacecraft and asteroid
+  together, no TCM) just before and just after the first asteroid
+  observation: the fall at detection the study reports;
 * the Monte Carlo's two-TCM and one-TCM 3-sigma (km), their ratio and the
   share of runs over the budget.
 
@@ -136,6 +140,15 @@ def case_facts(model) -> dict:
         out["dsn_gain"] = _sma3(Csc, P_no[:6, :6]) / max(_sma3(Csc, P_ds[:6, :6]), 1e-300)
     else:
         out["dsn_gain"] = np.nan
+    # the B-plane 3-sigma relative estimation error (knowledge of the flyby miss, spacecraft and asteroid
+    # together) just before and just after the first asteroid observation (02 section 5: it falls at detection)
+    first = s.obs_idx[s.kind == "asteroid"][:1]
+    if first.size and int(first[0]) > 0:
+        k1 = int(first[0])
+        out["rel_before"] = _sma3(model.C[k1 - 1], run(True, k1 - 1))
+        out["rel_first"] = _sma3(model.C[k1], run(True, k1))
+    else:
+        out["rel_before"] = out["rel_first"] = np.nan
     out["b3"] = B3 = _sma3(C_f, P_f)  # the no-TCM truth's B-plane 3-sigma (spacecraft and asteroid together)
     for tag, idx in (("first", s.tcm2_idx[:1]), ("last", s.tcm2_idx[-1:])):
         if idx.size:
@@ -157,8 +170,8 @@ def main(argv=None) -> int:
         return 2
     pn = yaml.safe_load(a.config.read_text())["navigation"]
     print(f"{'asteroid':22s} {'LP':2s} {'case':6s} {'vis h':>6s} {'budget':>6s} {'ast 3s':>9s} {'sc 3s':>8s} "
-          f"{'DSN gain':>8s} {'inner':>5s} {'dv3s first':>10s} {'dv3s last':>10s} {'2TCM 3s':>8s} {'1TCM 3s':>8s} {'ratio':>6s} "
-          f"{'over 2TCM':>9s}")
+          f"{'DSN gain':>8s} {'inner':>5s} {'dv3s first':>10s} {'dv3s last':>10s} {'rel before':>10s} {'rel first':>9s} "
+          f"{'2TCM 3s':>8s} {'1TCM 3s':>8s} {'ratio':>6s} {'over 2TCM':>9s}")
     rows = []
     for key, r, c, block, post in visible_cases(a.results, pn, ["bplane_sma_3sigma_km", "over_budget_share"],
                                                 a.only):
@@ -171,7 +184,8 @@ def main(argv=None) -> int:
         rows.append({"designation": des, "lpoint": lp, "case": case, "visible_h": s.visible_h, "budget_ms": budget,
                      **f, "two": two, "one": one, "over": over})
         print(f"{des:22s} {lp:2s} {case:6s} {s.visible_h:6.1f} {budget:6.1f} {f['ast3']:9.0f} {f['sc3']:8.0f} "
-              f"{f['dsn_gain']:8.2f} {f['inner']:5.2f} {f['dv3_first']:10.1f} {f['dv3_last']:10.1f} {two:8.1f} {one:8.1f} "
+              f"{f['dsn_gain']:8.2f} {f['inner']:5.2f} {f['dv3_first']:10.1f} {f['dv3_last']:10.1f} {f['rel_before']:10.0f} "
+              f"{f['rel_first']:9.0f} {two:8.1f} {one:8.1f} "
               f"{one / two:6.2f} {over:9.2f}")
     if not rows:
         print("no visible case")
@@ -186,6 +200,11 @@ def main(argv=None) -> int:
             print(f"visible {lo:g}-{hi:g} h: {int(m.sum())} cases, one/two-TCM 3-sigma ratio median "
                   f"{d.loc[m, 'ratio'].median():.2f} (min {d.loc[m, 'ratio'].min():.2f}, max "
                   f"{d.loc[m, 'ratio'].max():.2f}), deep-space navigation gain median {d.loc[m, 'dsn_gain'].median():.2f}")
+    fall = (d["rel_before"] / d["rel_first"]).dropna()
+    if len(fall):
+        print(f"relative estimation error at the first asteroid observation: falls by a factor median "
+              f"{fall.median():.1f} (p10 {fall.quantile(0.1):.1f}, p90 {fall.quantile(0.9):.1f}) over {len(fall)} cases; "
+              f"{int((fall >= 10).sum())} fall 10x or more")
     inner = d["inner"] > 0.5
     print(f"deep-space navigation gain median {d.loc[inner, 'dsn_gain'].median():.2f} in the {int(inner.sum())} cases "
           f"observing mostly Mercury/Venus/Mars, {d.loc[~inner, 'dsn_gain'].median():.2f} in the {int((~inner).sum())} "

@@ -19,12 +19,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from ..artifacts import locate
-from ..config import load_config
-from ..io import read_meta, read_parquet
 from ..navigation import stage as ns
+from . import nav_inputs
 
 
 def counts(rows, acc_km: float, share: float) -> tuple[int, int]:
@@ -43,27 +40,13 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=None, help="Monte Carlo runs per case (default: the run's)")
     a = ap.parse_args(argv)
 
-    r = Path(a.results)
-    files = {k: locate(r, v) for k, v in {"mc": "navigation_baseline", "imp": "impulsive_ephemeris",
-                                          "ground": "ground_campaign", "cat": "catalog", "eph": "ephemerides"}.items()}
-    for k, f in files.items():
-        if not f.is_file():
-            print(f"tcm1_threshold: {f} missing (a finished run's results/ is needed)", file=sys.stderr)
-            return 2
-
-    # the run's navigation settings; keys added to the configuration since the run take today's defaults
-    # (each new key's default keeps the behaviour the run had)
-    p = {**load_config()["navigation"], **dict(read_meta(files["mc"])["config"])}
-    mc = read_parquet(files["mc"])
+    inp = nav_inputs.load(a.results, "tcm1_threshold")
+    if inp is None:
+        return 2
+    p, mc, cases, post, cat, eph = inp
     acc, share = float(p["accurate_km"]), float(p["max_over_budget_share"])
     run_a, run_b = counts(mc[mc["strategy"] == "tcm1_threshold"], acc, share)
     print(f"run's artifact, threshold {p['tcm1_threshold_km']:g} km: {run_a} ({run_b}) accurate pairs")
-    imp = read_parquet(files["imp"])
-    cases = ns.analysed_cases(imp, p)
-    post = ns.post_from_table(read_parquet(files["ground"]))
-    cat = read_parquet(files["cat"])
-    eph = read_parquet(files["eph"])
-    eph = eph[eph["designation"].isin(set(cases["designation"]))]
     runs = int(a.runs or p["runs"])
     for thr in sorted(set([float(p["tcm1_threshold_km"])] + list(a.thresholds_km))):
         q = {**p, "tcm1_threshold_km": thr}

@@ -208,6 +208,7 @@ class Scenario:
     seed: int
     doppler_days: float | None = None
     label: str = "baseline"
+    dv_magnitude_pct: float | None = None    # the thruster's magnitude accuracy (% 3-sigma); None: the settings'
 
     @classmethod
     def baseline(cls, pn: dict) -> "Scenario":
@@ -216,20 +217,28 @@ class Scenario:
 
     @classmethod
     def sensitivity(cls, pn: dict) -> list["Scenario"]:
-        """The sensitivity scenarios of 02 (``navigation.scenarios``): each V_lim, each dV budget and the Doppler
-        case, two TCMs, at the scenarios' run count."""
+        """The sensitivity scenarios of 02 (``navigation.scenarios``): each V_lim, each dV budget, the Doppler
+        case and each thruster accuracy at each of its budgets, two TCMs, at the scenarios' run count."""
         sc = pn["scenarios"]
         # values as configured: the rows carry vlim and the budget with the config's types
         one = {"strategies": ("two_tcm",), "runs": sc["runs"], "seed": pn["seed"]}
         out = [cls(vlim=v, budget_ms=pn["dv_budget_ms"], label=f"vlim{v:g}", **one) for v in sc["vlim"]]
         out += [cls(vlim=pn["vlim"], budget_ms=b, label=f"dv{b:g}", **one) for b in sc["dv_budget_ms"]]
-        return out + [cls(vlim=pn["vlim"], budget_ms=pn["dv_budget_ms"], doppler_days=sc["doppler_days"],
-                          label="doppler", **one)]
+        out += [cls(vlim=pn["vlim"], budget_ms=pn["dv_budget_ms"], doppler_days=sc["doppler_days"],
+                    label="doppler", **one)]
+        return out + [cls(vlim=pn["vlim"], budget_ms=b, dv_magnitude_pct=pct, label=f"thruster{pct:g}_dv{b:g}", **one)
+                      for pct in sc.get("thruster_pct", []) for b in sc.get("thruster_dv_budget_ms", [])]
+
+    def settings(self, pn: dict) -> dict:
+        """The navigation settings ``pn`` under this scenario (its thruster accuracy in place of the settings')."""
+        return pn if self.dv_magnitude_pct is None else {**pn, "dv_magnitude_pct": self.dv_magnitude_pct}
 
     def key(self) -> list:
-        """The scenario's part of a case's memo key."""
-        return [list(self.strategies), int(self.runs), float(self.vlim), float(self.budget_ms), int(self.seed),
-                self.doppler_days, self.label]
+        """The scenario's part of a case's memo key (the thruster accuracy only where the scenario sets it, so the
+        keys of the other scenarios are those of runs before it)."""
+        k = [list(self.strategies), int(self.runs), float(self.vlim), float(self.budget_ms), int(self.seed),
+             self.doppler_days, self.label]
+        return k if self.dv_magnitude_pct is None else k + [float(self.dv_magnitude_pct)]
 
 
 def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, sc: Scenario, cache: dict | None = None,
@@ -266,6 +275,7 @@ def _case_rows(r: dict, block, post, pn: dict, sc: Scenario, cache) -> list:
     base = {c: r[c] for c in CASE_KEY} | {"departure_index": int(r["departure_index"]),
                                           "dv_nominal_ms": float(r["dv_total_ms"]), "vlim": sc.vlim,
                                           "dv_budget_ms": sc.budget_ms}
+    pn = sc.settings(pn)
     ref, s, model = case_model(pd.Series(r), block, post, pn, sc.vlim, sc.doppler_days, cache)
     base |= {"visible_h": s.visible_h, "planet_obs_share": s.planet_share, "retarget_dv_ms": ref.retarget_dv_ms,
              "n_obs": int(s.obs_idx.size), "n_tcm1_candidates": int(s.tcm1_idx.size),

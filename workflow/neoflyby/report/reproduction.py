@@ -245,12 +245,42 @@ def _scenario(name):
         s = sc[sc["scenario"] == name]
         if s.empty:
             raise Missing(f"scenario {name}")
-        acc = float(cfg.get("navigation", {}).get("accurate_km", 100.0))
-        pairs = s.groupby(["designation", "lpoint"])
-        head = int(pairs["best_sma_3sigma_km"].min().lt(acc).sum())
-        bud = int(s[s["outcome"].isin(["all", "min", "max"])].drop_duplicates(["designation", "lpoint"]).shape[0])
+        head, bud = _scenario_counts(s, float(cfg.get("navigation", {}).get("accurate_km", 100.0)))
         return f"{head} ({bud} within budget)", head
     return f
+
+
+def _scenario_counts(s: pd.DataFrame, acc: float) -> tuple[int, int]:
+    """(pairs accurate by the study's criterion, accurate and budget-respecting) of one scenario's outcomes."""
+    head = int(s.groupby(["designation", "lpoint"])["best_sma_3sigma_km"].min().lt(acc).sum())
+    bud = int(s[s["outcome"].isin(["all", "min", "max"])].drop_duplicates(["designation", "lpoint"]).shape[0])
+    return head, bud
+
+
+def _thruster(inp, cfg):
+    """The dV budget a less accurate thruster needs (02 Table 2, section 5.3): per budget of the thruster
+    scenarios the accurate pairs (study's criterion, budget-respecting in brackets); the number is the smallest
+    budget whose count by the study's criterion reaches the baseline scenario's (the run's accuracy and budget)."""
+    sc = _pq(inp, "navigation_scenarios")
+    nv = cfg.get("navigation", {})
+    acc = float(nv.get("accurate_km", 100.0))
+    pcts = list(nv.get("scenarios", {}).get("thruster_pct", []))
+    base = sc[sc["scenario"] == f"vlim{nv.get('vlim', 11):g}"]
+    if not pcts or base.empty:
+        raise Missing("thruster scenarios (navigation.scenarios.thruster_pct)")
+    b_head, b_bud = _scenario_counts(base, acc)
+    pct, parts, reach = pcts[0], [], None
+    for b in nv["scenarios"]["thruster_dv_budget_ms"]:
+        s = sc[sc["scenario"] == f"thruster{pct:g}_dv{b:g}"]
+        if s.empty:
+            raise Missing(f"scenario thruster{pct:g}_dv{b:g}")
+        head, bud = _scenario_counts(s, acc)
+        parts.append(f"{b:g} m/s {head} ({bud})")
+        if reach is None and head >= b_head:
+            reach = float(b)
+    return (f"{pct:g} % thruster: {', '.join(parts)}; baseline {nv.get('dv_magnitude_pct', 1):g} % at "
+            f"{nv.get('dv_budget_ms', 80):g} m/s: {b_head} ({b_bud}); reached at "
+            + (f"{reach:g} m/s" if reach is not None else "no budget tried")), reach
 
 
 # the study's short-arc asteroids and the encounter its navigation analysis flies (UTC date; None: the only one)
@@ -494,6 +524,7 @@ MEASURES: dict[str, Callable] = {
     "nav_scenario_dv90": _scenario("dv90"),
     "nav_scenario_dv100": _scenario("dv100"),
     "nav_scenario_doppler": _scenario("doppler"),
+    "nav_thruster_accuracy": _thruster,
     "ground_short_arc": _ground_short_arc,
     "tour_max_length": _tour_len,
     "tour_max_length_filtered": _tour_len,
