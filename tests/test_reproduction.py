@@ -103,3 +103,28 @@ def test_study_01_rows_from_a_small_design_table(tmp_path):
     assert n == 3.0 and "L1: 3 of 9 departure points, 10.0-55.2 m/s, 99.5-150.0 d" == text
     text, _ = rp.MEASURES["flyby_speeds"](inp, {})
     assert text.startswith("5.2-34.3 km/s (5 feasible rows)")
+
+
+def test_thruster_row_is_the_smallest_budget_that_recovers_the_baseline_count(tmp_path):
+    """nav_thruster_accuracy: the baseline scenario (the run's V_lim and budget) against each thruster scenario by
+    the study's criterion (best case 3-sigma < accurate_km); reached at the first budget whose count matches it,
+    infinite (so 'differs', not 'compare') when no budget tried does."""
+    def oc(label, sma):
+        return [{"scenario": label, "designation": f"A{i}", "lpoint": "L1", "best_sma_3sigma_km": v,
+                 "outcome": "all" if v < 100 else "none"} for i, v in enumerate(sma)]
+
+    rows = oc("vlim11", [50, 60, 70, 500]) + oc("thruster5_dv80", [50, 300, 400, 500]) + \
+        oc("thruster5_dv110", [50, 60, 99, 500])
+    pd.DataFrame(rows).to_parquet(tmp_path / "sc.parquet")
+    cfg = {"navigation": {"vlim": 11, "accurate_km": 100, "dv_magnitude_pct": 1, "dv_budget_ms": 80,
+                          "scenarios": {"thruster_pct": [5], "thruster_dv_budget_ms": [80, 110]}}}
+    spec = [r for r in rp.load_spec() if r["key"] == "nav_thruster_accuracy"]
+    inp = {"navigation_scenarios": str(tmp_path / "sc.parquet")}
+    text, num = rp.MEASURES["nav_thruster_accuracy"](inp, cfg)
+    assert num == 110 and "80 m/s 1 (1), 110 m/s 3 (3)" in text and "3 (3)" in text
+    assert rp.table(inp, cfg, spec).loc[0, "status"] == "agrees"
+    pd.DataFrame(oc("vlim11", [50, 60, 70, 500]) + oc("thruster5_dv80", [50, 300, 400, 500]) +
+                 oc("thruster5_dv110", [50, 160, 400, 500])).to_parquet(tmp_path / "sc.parquet")
+    text, num = rp.MEASURES["nav_thruster_accuracy"](inp, cfg)
+    assert num == float("inf") and "no budget tried" in text
+    assert rp.table(inp, cfg, spec).loc[0, "status"] == "differs"

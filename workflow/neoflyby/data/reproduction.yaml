@@ -355,6 +355,16 @@
   study_value: "about 110 m/s"
   study_number: 110
   agree_within: 10
+  finding: >-
+    Differs: no budget tried brings a 5 % thruster back to the baseline's count. Measured on the full run at
+    5fe0601 with 1,000 runs per case (python -m neoflyby.diagnostics.thruster_accuracy --results results, 112
+    analysed cases): at 1 % the accurate pairs (study's criterion, budget-respecting in brackets) are 23 (7) at 80
+    m/s and 24-25 (7-8) at 90-120; at 5 % 8 (3) at 80 m/s, 9 (3) at 90, 8 (3) at 100, 9 (4) at 110, 8 (4) at 120.
+    The budget hardly moves either count because the TCMs take the dV they need (per-case median TCM1 + TCM2 about
+    80 m/s at 1 % and 120 m/s at 5 %, above every budget; see the two-TCM row): the larger execution error of the
+    large corrections, not the budget, sets the accuracy. The study's 110 m/s presumes corrections that fit the
+    budget, which in the pipeline's model they mostly do not. The 'ours' column reads the run's thruster
+    scenarios (navigation.scenarios.thruster_pct).
   diagnosis: "results/navigation/scenarios.parquet; python -m neoflyby.diagnostics.thruster_accuracy --results results --pct 1 5 --budgets 80 90 100 110 120 (consistency: the stage's Monte Carlo at other accuracies and budgets)"
 - key: ground_short_arc
   study: "02"

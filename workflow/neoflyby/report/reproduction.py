@@ -260,7 +260,8 @@ def _scenario_counts(s: pd.DataFrame, acc: float) -> tuple[int, int]:
 def _thruster(inp, cfg):
     """The dV budget a less accurate thruster needs (02 Table 2, section 5.3): per budget of the thruster
     scenarios the accurate pairs (study's criterion, budget-respecting in brackets); the number is the smallest
-    budget whose count by the study's criterion reaches the baseline scenario's (the run's accuracy and budget)."""
+    budget whose count by the study's criterion reaches the baseline scenario's (the run's accuracy and budget),
+    infinite when no budget tried does."""
     sc = _pq(inp, "navigation_scenarios")
     nv = cfg.get("navigation", {})
     acc = float(nv.get("accurate_km", 100.0))
@@ -280,7 +281,8 @@ def _thruster(inp, cfg):
             reach = float(b)
     return (f"{pct:g} % thruster: {', '.join(parts)}; baseline {nv.get('dv_magnitude_pct', 1):g} % at "
             f"{nv.get('dv_budget_ms', 80):g} m/s: {b_head} ({b_bud}); reached at "
-            + (f"{reach:g} m/s" if reach is not None else "no budget tried")), reach
+            + (f"{reach:g} m/s" if reach is not None else "no budget tried")), \
+        (reach if reach is not None else float("inf"))
 
 
 # the study's short-arc asteroids and the encounter its navigation analysis flies (UTC date; None: the only one)
@@ -585,7 +587,8 @@ def table(inp: dict, cfg: dict, spec: list[dict] | None = None, empty: str | Non
     for r in spec if spec is not None else load_spec():
         try:
             ours, num = MEASURES[r["key"]](inp, cfg)
-            if num is not None and r.get("study_number") is not None and np.isfinite(num):
+            # an infinite number is a bound never reached (it differs); NaN means nothing to compare
+            if num is not None and r.get("study_number") is not None and not np.isnan(num):
                 status = "agrees" if _within(num, float(r["study_number"]), r.get("agree_within", 0)) else "differs"
             else:
                 status = "compare"
