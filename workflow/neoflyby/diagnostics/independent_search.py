@@ -329,6 +329,11 @@ def run_inputs(results, who: str):
             read_parquet(need[2]))
 
 
+# the study's (designation, L-point) pairs issue 33 found missing from the stage's reachable set
+DEFAULT_PAIRS = ("2010 XC15:L1", "1999 AN10:L1", "2005 WD:L2", "2015 BK509:L2", "2004 UE:L2", "2012 EY11:L2",
+                 "2011 LJ19:L2")
+
+
 def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, seed: int) -> pd.DataFrame:
     """The candidates of issue 33: every candidate of the named (designation, L-point) pairs, every candidate
     of ``feasible_asteroids`` asteroids with a feasible row (seeded choice) and ``n_infeasible`` seeded
@@ -355,8 +360,7 @@ def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
     ap = parser(__doc__)
-    ap.add_argument("--pairs", nargs="*", default=["2010 XC15:L1", "1999 AN10:L1", "2005 WD:L2", "2015 BK509:L2",
-                                                   "2004 UE:L2", "2012 EY11:L2", "2011 LJ19:L2"],
+    ap.add_argument("--pairs", nargs="*", default=list(DEFAULT_PAIRS),
                     help="(designation:L-point) pairs whose every candidate is searched (default: issue 33's seven)")
     ap.add_argument("--sample", type=int, default=100, help="seeded infeasible candidates of other asteroids")
     ap.add_argument("--feasible-asteroids", type=int, default=5, help="asteroids with a feasible row, all candidates")

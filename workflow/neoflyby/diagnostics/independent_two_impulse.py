@@ -26,6 +26,11 @@ vector):
 
     python -m neoflyby.diagnostics.independent_two_impulse --results RUN/results \\
         --rows "2007 VF8:L2:7" "2016 AJ193:L1:7" [--starts 12] [--fractions 0.3 0.5 0.7] [--out FILE.csv]
+    python -m neoflyby.diagnostics.independent_two_impulse --results RUN/results --sample 100 --out FILE.csv
+
+``--sample N`` adds the first N candidates of the seeded infeasible sample the one-impulse search draws
+(:func:`.independent_search.pick` with its defaults: the same candidates for both searches of one run), and
+the summary counts the candidates each side finds feasible.
 
 Units: m/s, days, km; synodic frame of :mod:`.independent_search`; epochs TDB Julian dates.
 """
@@ -42,6 +47,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize
 
 from . import independent_search as I
+from ..artifacts import PLAN_KEYS
 from . import parser
 from ..config import load_config
 from ..constants import GM_EMB, GM_SUN
@@ -236,7 +242,10 @@ def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
     ap = parser(__doc__)
-    ap.add_argument("--rows", nargs="+", required=True, help="designation:L-point:departure_index (substring match)")
+    ap.add_argument("--rows", nargs="+", default=[], help="designation:L-point:departure_index (substring match)")
+    ap.add_argument("--sample", type=int, default=0,
+                    help="also the first N of the one-impulse search's seeded infeasible sample (its pick() defaults)")
+    ap.add_argument("--seed", type=int, default=20261221, help="the sample's seed (the one-impulse search's default)")
     ap.add_argument("--directions", type=int, default=200)
     ap.add_argument("--magnitudes", type=float, nargs="+", default=[5, 10, 20, 30, 45, 60, 80, 100])
     ap.add_argument("--starts", type=int, default=12, help="closest coarse trajectories re-targeted per candidate")
@@ -254,38 +263,60 @@ def main(argv=None) -> int:
     mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
                     a.tof_max_days, a.miss_max_km)
+    if not a.rows and not a.sample:
+        raise SystemExit("give --rows, --sample N, or both")
+    parts = []
+    for spec in a.rows:
+        des, lp, k = spec.rsplit(":", 2)
+        sel = cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
+                 (cr["departure_index"] == int(k))]
+        if sel.empty:
+            raise SystemExit(f"--rows {spec!r}: no such candidate in the impulsive CR3BP rows of {a.results}")
+        parts.append(sel.assign(why=f"row {spec}"))
+    if a.sample:
+        one = I.pick(cr, I.DEFAULT_PAIRS, 100, 5, a.seed)     # the one-impulse search's candidates
+        parts.append(one[one["why"] == "infeasible sample"].head(a.sample))
+    cands = pd.concat(parts).drop_duplicates(list(PLAN_KEYS)).reset_index(drop=True)
     rows = []
+    t_all = time.perf_counter()
     with threadpool_limits(1):
-        for spec in a.rows:
-            des, lp, k = spec.rsplit(":", 2)
-            sel = cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
-                     (cr["departure_index"] == int(k))]
-            if sel.empty:
-                raise SystemExit(f"--rows {spec!r}: no such candidate in the impulsive CR3BP rows of {a.results}")
-            for _, c in sel.iterrows():
-                key = (c["designation"], float(c["ca_tdb_jd"]))
-                d = dep.loc[(lp, int(k))]
-                leg = Leg(d[I.DEP].to_numpy(dtype=float), I.track_of(eph, key, u), u, a.tof_max_days)
-                t0 = time.perf_counter()
-                r = solve_candidate(leg, search)
-                if r["feasible"]:
-                    r["stage_model_miss_km"] = I.stage_model_miss(d, r, u, I.eph_blocks(eph, key), mu_stage)
-                stage_ok = bool(c["feasible"]) or bool(c.get("ceiling_feasible", False))
-                rows.append({"designation": key[0], "ca_tdb_jd": key[1], "lpoint": lp, "departure_index": int(k),
-                             "stage_feasible": bool(c["feasible"]), "stage_ceiling_feasible": stage_ok,
-                             "stage_dv_ms": float(c["dv_total_ms"]) if stage_ok else np.nan,
-                             **{f"ind_{q}": v for q, v in r.items()}, "wall_s": time.perf_counter() - t0})
-                print(f"{key[0]} {lp} dep {k}: stage "
-                      f"{'%.2f m/s' % c['dv_total_ms'] if stage_ok else 'infeasible'}; independent two-impulse "
-                      + (f"{r['dv_ms']:.2f} m/s ({r['dv1_ms']:.2f} + {r['dv2_ms']:.2f} at {r['t_dv2_days']:.1f} d), "
-                         f"{r['tof_days']:.2f} d, miss {r['miss_km']:.3f} km (flown by the stage: "
-                         f"{r['stage_model_miss_km']:.3f} km)" if r["feasible"] else
-                         "none within the limits" + (f" (closest: {r['dv_ms']:.1f} m/s, miss {r['miss_km']:.0f} km)"
-                                                     if "dv_ms" in r else ""))
-                      + f" [{r['n_tried']} of {r['n_starts']} starts to SLSQP, {time.perf_counter() - t0:.0f} s]",
-                      flush=True)
+        for n, (_, c) in enumerate(cands.iterrows(), start=1):
+            lp, k = c["lpoint"], int(c["departure_index"])
+            key = (c["designation"], float(c["ca_tdb_jd"]))
+            d = dep.loc[(lp, int(k))]
+            leg = Leg(d[I.DEP].to_numpy(dtype=float), I.track_of(eph, key, u), u, a.tof_max_days)
+            t0 = time.perf_counter()
+            r = solve_candidate(leg, search)
+            if r["feasible"]:
+                r["stage_model_miss_km"] = I.stage_model_miss(d, r, u, I.eph_blocks(eph, key), mu_stage)
+            stage_ok = bool(c["feasible"]) or bool(c.get("ceiling_feasible", False))
+            rows.append({"designation": key[0], "ca_tdb_jd": key[1], "lpoint": lp, "departure_index": int(k),
+                         "why": c["why"], "stage_feasible": bool(c["feasible"]), "stage_ceiling_feasible": stage_ok,
+                         "stage_dv_ms": float(c["dv_total_ms"]) if stage_ok else np.nan,
+                         **{f"ind_{q}": v for q, v in r.items()}, "wall_s": time.perf_counter() - t0})
+            print(f"[{n}/{len(cands)} {time.perf_counter() - t_all:.0f} s] {key[0]} {lp} dep {k} ({c['why']}): stage "
+                  f"{'%.2f m/s' % c['dv_total_ms'] if stage_ok else 'infeasible'}; independent two-impulse "
+                  + (f"{r['dv_ms']:.2f} m/s ({r['dv1_ms']:.2f} + {r['dv2_ms']:.2f} at {r['t_dv2_days']:.1f} d), "
+                     f"{r['tof_days']:.2f} d, miss {r['miss_km']:.3f} km (flown by the stage: "
+                     f"{r['stage_model_miss_km']:.3f} km)" if r["feasible"] else
+                     "none within the limits" + (f" (closest: {r['dv_ms']:.1f} m/s, miss {r['miss_km']:.0f} km)"
+                                                 if "dv_ms" in r else ""))
+                  + f" [{r['n_tried']} of {r['n_starts']} starts to SLSQP, {time.perf_counter() - t0:.0f} s]",
+                  flush=True)
+    d = pd.DataFrame(rows)
     if a.out:
-        pd.DataFrame(rows).to_csv(a.out, index=False)
+        d.to_csv(a.out, index=False)
+    ind, st = d["ind_feasible"].astype(bool), d["stage_ceiling_feasible"].astype(bool)
+    both = d[ind & st]
+    print(f"\n{len(d)} candidates: independent two-impulse feasible {int(ind.sum())}, stage {int(st.sum())}; "
+          f"feasible here and not in the stage: {int((ind & ~st).sum())}; in the stage and not here: "
+          f"{int((st & ~ind).sum())}" + (f"; dV here - stage on {len(both)} both feasible: median "
+                                         f"{(both['ind_dv_ms'] - both['stage_dv_ms']).median():+.2f}, min "
+                                         f"{(both['ind_dv_ms'] - both['stage_dv_ms']).min():+.2f} m/s" if len(both) else ""))
+    for _, r in d[ind & ~st].iterrows():
+        print(f"  missed by the stage: {r['designation']} {r['lpoint']} dep {r['departure_index']} "
+              f"{r['ind_dv_ms']:.2f} m/s, {r['ind_tof_days']:.1f} d (flown by the stage: miss "
+              f"{r['ind_stage_model_miss_km']:.3f} km)")
     return 0
 
 
