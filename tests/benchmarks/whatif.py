@@ -5,7 +5,9 @@ Each what-if starts from a copy of the finished run (its ``results/``, ``resourc
 answers the question "from the finished default run" and the run itself is untouched. It runs
 ``snakemake --cores N --config CHANGE`` there and prints, per what-if: the wall time, the rules that ran (and
 how many jobs), and the rows the row memo served and computed (summed over the provenance counts of the
-artifacts the rerun wrote). With ``--keep`` the copy stays for ``neoflyby diff``.
+artifacts the rerun wrote). With ``--keep`` the copy stays for ``neoflyby diff``. With ``--touch`` the copy's outputs are first marked up to
+date (``snakemake --touch``): Snakemake reruns from any input whose modification time is newer than the run's
+outputs, so an input rewritten with the same content (a re-provisioned catalogue) would otherwise rerun all.
 
     python tests/benchmarks/whatif.py RUN_DIR "impulsive={dv_max_ms: 90}" "navigation={vlim: 13}" [--cores 2]
 
@@ -63,12 +65,17 @@ def _memo_counts(results: Path, since: float) -> dict:
     return tot
 
 
-def whatif(run: Path, change: str, cores: int, keep: bool) -> dict:
+def whatif(run: Path, change: str, cores: int, keep: bool, touch: bool = False) -> dict:
     label = re.sub(r"[^A-Za-z0-9]+", "_", change).strip("_")
     work = run.parent / f"whatif_{run.name}_{label}"
     _copy_run(run, work)
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(run / "Snakefile"), "--directory", str(work),
-           "--configfile", str(run / "config" / "config.yaml"), "--cores", str(cores), "--config", change]
+    base = [sys.executable, "-m", "snakemake", "--snakefile", str(run / "Snakefile"), "--directory", str(work),
+            "--configfile", str(run / "config" / "config.yaml"), "--cores", str(cores)]
+    if touch:      # the copy's outputs marked up to date against inputs rewritten since the run (same content)
+        t = subprocess.run(base + ["--touch"], capture_output=True, text=True)
+        if t.returncode != 0:
+            raise SystemExit(f"snakemake --touch in {work} failed (exit {t.returncode}):\n{t.stderr[-2000:]}")
+    cmd = base + ["--config", change]
     t0 = time.time()
     r = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.time() - t0
@@ -88,6 +95,9 @@ def main(argv=None) -> int:
     ap.add_argument("changes", nargs="+", help="Snakemake --config values, e.g. 'impulsive={dv_max_ms: 90}'")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--keep", action="store_true", help="keep each what-if's directory (for neoflyby diff)")
+    ap.add_argument("--touch", action="store_true",
+                    help="first mark the copy's outputs up to date (snakemake --touch): for a run whose inputs were "
+                         "rewritten since with the same content (a new mtime), which would otherwise rerun everything")
     a = ap.parse_args(argv)
     run = a.run.resolve()
     if not (run / "results").is_dir() or not (run / "Snakefile").is_file():
@@ -95,7 +105,7 @@ def main(argv=None) -> int:
         return 2
     print(f"{'what-if':42s} {'wall s':>8s} {'served':>7s} {'computed':>8s} {'bad':>4s}  rules (jobs)")
     for change in a.changes:
-        row = whatif(run, change, a.cores, a.keep)
+        row = whatif(run, change, a.cores, a.keep, a.touch)
         rules = ", ".join(f"{k} {v}" for k, v in row["rules"].items() if k != "all")
         print(f"{change:42s} {row['wall_s']:8.1f} {row['memo_served']:7d} {row['memo_computed']:8d} "
               f"{row['memo_rejected']:4d}  {rules}")
