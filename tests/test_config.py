@@ -135,6 +135,10 @@ def test_every_numeric_key_rejects_nan_inf_and_out_of_range_values_naming_the_ke
     ({"impulsive": {"tof_max_days": 160}}, ["impulsive.tof_max_days", "impulsive.search_tof_ceiling_days"]),
     ({"impulsive": {"tof_max_days": 90}}, ["impulsive.tof_max_days", "impulsive.tof_levels_days",
                                             "impulsive.search_tof_ceiling_days"]),
+    ({"navigation": {"scenarios": {"thruster_dv_budget_ms": [70, 100]}}},
+     ["navigation.dv_max_analysed_ms", "navigation.scenarios.thruster_dv_budget_ms"]),
+    ({"navigation": {"scenarios": {"thruster_dv_budget_ms": []}}},
+     ["navigation.scenarios.thruster_pct", "navigation.scenarios.thruster_dv_budget_ms"]),
 ])
 def test_cross_field_rules_and_dates_name_every_key(overlay, keys):
     cfg = copy.deepcopy(load_config())

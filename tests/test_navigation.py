@@ -329,9 +329,9 @@ def test_tcm_budget_has_one_definition():
 
 def test_thruster_accuracy_scenarios_replace_the_magnitude_accuracy_only(synthetic_case):
     """navigation.scenarios.thruster_pct (02 Table 2): one two-TCM scenario per (accuracy, budget), labelled
-    thruster<P>_dv<B>; the other scenarios' memo keys are those of runs before the key existed; the scenario's
-    settings differ from the run's in dv_magnitude_pct alone; and a 5 % thruster scatters the corrected flyby
-    more than the 1 % one on the same draws."""
+    thruster<P>_dv<B> and drawing the baseline V_lim scenario's errors; the other scenarios' memo key parts are
+    those of runs before the key existed; the scenario's settings differ from the run's in dv_magnitude_pct
+    alone; and a 5 % thruster scatters the corrected flyby more than the 1 % one on the same draws."""
     from neoflyby.navigation import stage as ns
 
     ref, s, _, p = synthetic_case
@@ -342,7 +342,7 @@ def test_thruster_accuracy_scenarios_replace_the_magnitude_accuracy_only(synthet
     old = [x for x in ns.Scenario.sensitivity({**p, "scenarios": {k: v for k, v in p["scenarios"].items()
                                                                    if not k.startswith("thruster")}})]
     assert [x.key() for x in scs if x.dv_magnitude_pct is None] == [x.key() for x in old]
-    assert all(len(x.key()) == 7 for x in old) and th[0].key()[-1] == 5.0
+    assert all(len(x.key()) == 7 for x in old) and th[0].key()[-2:] == [5.0, f"vlim{p['vlim']:g}"]
     diff = {k for k in set(p) | set(th[0].settings(p)) if th[0].settings(p).get(k) != p.get(k)}
     assert diff == {"dv_magnitude_pct"} and old[0].settings(p) is p
     P_ast = np.diag([50.0**2] * 3 + [1e-6] * 3)

@@ -97,7 +97,8 @@ def main(argv=None) -> int:
     ap.add_argument("--keep", action="store_true", help="keep each what-if's directory (for neoflyby diff)")
     ap.add_argument("--touch", action="store_true",
                     help="first mark the copy's outputs up to date (snakemake --touch): for a run whose inputs were "
-                         "rewritten since with the same content (a new mtime), which would otherwise rerun everything")
+                         "rewritten since with the same content (a new mtime), which would otherwise rerun everything; "
+                         "a real change of an input is hidden too, so only when the content is known unchanged")
     a = ap.parse_args(argv)
     run = a.run.resolve()
     if not (run / "results").is_dir() or not (run / "Snakefile").is_file():

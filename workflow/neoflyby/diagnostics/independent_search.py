@@ -332,6 +332,9 @@ def run_inputs(results, who: str):
 # the study's (designation, L-point) pairs issue 33 found missing from the stage's reachable set
 DEFAULT_PAIRS = ("2010 XC15:L1", "1999 AN10:L1", "2005 WD:L2", "2015 BK509:L2", "2004 UE:L2", "2012 EY11:L2",
                  "2011 LJ19:L2")
+DEFAULT_SAMPLE = 100              # seeded infeasible candidates of other asteroids
+DEFAULT_FEASIBLE_ASTEROIDS = 5    # asteroids with a feasible row whose every candidate is searched
+DEFAULT_SEED = 20261221
 
 
 def pick(cr: pd.DataFrame, pairs, n_infeasible: int, feasible_asteroids: int, seed: int) -> pd.DataFrame:
@@ -362,9 +365,10 @@ def main(argv=None) -> int:
     ap = parser(__doc__)
     ap.add_argument("--pairs", nargs="*", default=list(DEFAULT_PAIRS),
                     help="(designation:L-point) pairs whose every candidate is searched (default: issue 33's seven)")
-    ap.add_argument("--sample", type=int, default=100, help="seeded infeasible candidates of other asteroids")
-    ap.add_argument("--feasible-asteroids", type=int, default=5, help="asteroids with a feasible row, all candidates")
-    ap.add_argument("--seed", type=int, default=20261221)
+    ap.add_argument("--sample", type=int, default=DEFAULT_SAMPLE, help="seeded infeasible candidates of other asteroids")
+    ap.add_argument("--feasible-asteroids", type=int, default=DEFAULT_FEASIBLE_ASTEROIDS,
+                    help="asteroids with a feasible row, all candidates")
+    ap.add_argument("--seed", type=int, default=DEFAULT_SEED)
     ap.add_argument("--directions", type=int, default=400)
     ap.add_argument("--magnitudes", type=float, nargs="+", default=[1, 3, 6, 10, 15, 20, 30, 40, 55, 70, 85, 100],
                     help="impulse grid (m/s)")

@@ -245,7 +245,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", nargs="+", default=[], help="designation:L-point:departure_index (substring match)")
     ap.add_argument("--sample", type=int, default=0,
                     help="also the first N of the one-impulse search's seeded infeasible sample (its pick() defaults)")
-    ap.add_argument("--seed", type=int, default=20261221, help="the sample's seed (the one-impulse search's default)")
+    ap.add_argument("--sample-of", type=int, default=I.DEFAULT_SAMPLE,
+                    help="the size of that sample (the one-impulse search's --sample); N <= it")
+    ap.add_argument("--seed", type=int, default=I.DEFAULT_SEED, help="the sample's seed (the one-impulse search's)")
     ap.add_argument("--directions", type=int, default=200)
     ap.add_argument("--magnitudes", type=float, nargs="+", default=[5, 10, 20, 30, 45, 60, 80, 100])
     ap.add_argument("--starts", type=int, default=12, help="closest coarse trajectories re-targeted per candidate")
@@ -274,9 +276,14 @@ def main(argv=None) -> int:
             raise SystemExit(f"--rows {spec!r}: no such candidate in the impulsive CR3BP rows of {a.results}")
         parts.append(sel.assign(why=f"row {spec}"))
     if a.sample:
-        one = I.pick(cr, I.DEFAULT_PAIRS, 100, 5, a.seed)     # the one-impulse search's candidates
+        if a.sample > a.sample_of:
+            raise SystemExit(f"--sample {a.sample} is larger than the one-impulse sample it is taken from "
+                             f"(--sample-of {a.sample_of})")
+        one = I.pick(cr, I.DEFAULT_PAIRS, a.sample_of, I.DEFAULT_FEASIBLE_ASTEROIDS, a.seed)
         parts.append(one[one["why"] == "infeasible sample"].head(a.sample))
     cands = pd.concat(parts).drop_duplicates(list(PLAN_KEYS)).reset_index(drop=True)
+    if cands.empty:
+        raise SystemExit(f"no candidate to search in {a.results}")
     rows = []
     t_all = time.perf_counter()
     with threadpool_limits(1):

@@ -8,7 +8,8 @@ navigation rules, the run's settings from the provenance of ``navigation/monteca
 accurate (asteroid, L-point) pairs by the study's criterion (B-plane 3-sigma semi-major axis below
 ``accurate_km``), budget-respecting in brackets (over-budget share at most ``max_over_budget_share``). Each
 (accuracy, budget) uses the seeds of the stage's sensitivity scenario of it (``Scenario.sensitivity``: label
-``vlim<V>`` at the run's accuracy and budget, ``dv<B>`` at the run's accuracy, ``thruster<P>_dv<B>`` otherwise),
+``vlim<V>`` at the run's accuracy and budget, ``dv<B>`` at the run's accuracy, ``thruster<P>_dv<B>``
+otherwise, whose runs draw the errors of ``vlim<V>``),
 so at the scenarios' run count the rows are those of the run's ``nav_scenarios`` rules where the run has that
 scenario (``navigation.scenarios.thruster_pct``), and other accuracies and budgets extend them. The last line
 gives the smallest budget at which each accuracy reaches the baseline's count.
@@ -58,7 +59,7 @@ def main(argv=None) -> int:
                 else f"thruster{pct:g}_dv{b:g}"
             t0 = time.perf_counter()
             sc = ns.Scenario(("two_tcm",), runs, p["vlim"], b, p["seed"], label=label,
-                             dv_magnitude_pct=None if own else pct)
+                             dv_magnitude_pct=None if own else pct, draws=None if own else f"vlim{p['vlim']:g}")
             rows = ns.montecarlo_rows(cases, post, eph, cat, p, sc, cache=cache)
             n_a, n_b = counts(rows, acc, share)
             vis = rows[rows["visible"].astype(bool)]
@@ -69,9 +70,10 @@ def main(argv=None) -> int:
     base = table.get((float(p["dv_magnitude_pct"]), float(p["dv_budget_ms"])))
     if base is not None:
         for pct in a.pct:
-            need = [b for b in a.budgets if table[(pct, b)][1] >= base[1]]
-            print(f"accuracy {pct:g} %: the baseline's {base[1]} budget-respecting accurate pairs reached at "
-                  + (f"{min(need):g} m/s" if need else f"no budget up to {max(a.budgets):g} m/s"))
+            for i, what in ((0, "accurate pairs (study's criterion)"), (1, "budget-respecting accurate pairs")):
+                need = [b for b in a.budgets if table[(pct, b)][i] >= base[i]]
+                print(f"accuracy {pct:g} %: the baseline's {base[i]} {what} reached at "
+                      + (f"{min(need):g} m/s" if need else f"no budget up to {max(a.budgets):g} m/s"))
     return 0
 
 

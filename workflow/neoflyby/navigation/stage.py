@@ -209,6 +209,7 @@ class Scenario:
     doppler_days: float | None = None
     label: str = "baseline"
     dv_magnitude_pct: float | None = None    # the thruster's magnitude accuracy (% 3-sigma); None: the settings'
+    draws: str | None = None                 # the label the runs' seeds derive from; None: ``label``
 
     @classmethod
     def baseline(cls, pn: dict) -> "Scenario":
@@ -226,7 +227,10 @@ class Scenario:
         out += [cls(vlim=pn["vlim"], budget_ms=b, label=f"dv{b:g}", **one) for b in sc["dv_budget_ms"]]
         out += [cls(vlim=pn["vlim"], budget_ms=pn["dv_budget_ms"], doppler_days=sc["doppler_days"],
                     label="doppler", **one)]
-        return out + [cls(vlim=pn["vlim"], budget_ms=b, dv_magnitude_pct=pct, label=f"thruster{pct:g}_dv{b:g}", **one)
+        # the thruster scenarios draw the runs of the baseline-budget V_lim scenario (common random numbers):
+        # across accuracies and budgets only the setting changes, not the sampled errors
+        return out + [cls(vlim=pn["vlim"], budget_ms=b, dv_magnitude_pct=pct, label=f"thruster{pct:g}_dv{b:g}",
+                          draws=f"vlim{pn['vlim']:g}", **one)
                       for pct in sc.get("thruster_pct", []) for b in sc.get("thruster_dv_budget_ms", [])]
 
     def settings(self, pn: dict) -> dict:
@@ -234,11 +238,13 @@ class Scenario:
         return pn if self.dv_magnitude_pct is None else {**pn, "dv_magnitude_pct": self.dv_magnitude_pct}
 
     def key(self) -> list:
-        """The scenario's part of a case's memo key (the thruster accuracy only where the scenario sets it, so the
-        keys of the other scenarios are those of runs before it)."""
+        """The scenario's part of a case's memo key: the thruster accuracy and the draws' label only where the
+        scenario sets them, so the key parts of the other scenarios are those of runs before them (the memo's code
+        salt still changes with the navigation code)."""
         k = [list(self.strategies), int(self.runs), float(self.vlim), float(self.budget_ms), int(self.seed),
              self.doppler_days, self.label]
-        return k if self.dv_magnitude_pct is None else k + [float(self.dv_magnitude_pct)]
+        return k if self.dv_magnitude_pct is None and self.draws is None else \
+            k + [None if self.dv_magnitude_pct is None else float(self.dv_magnitude_pct), self.draws]
 
 
 def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, sc: Scenario, cache: dict | None = None,
@@ -286,7 +292,7 @@ def _case_rows(r: dict, block, post, pn: dict, sc: Scenario, cache) -> list:
     out = []
     for st in sc.strategies:
         t1 = _time.perf_counter()
-        o = mc.simulate(model, st, sc.runs, derive(sc.seed, sc.label, *[r[c] for c in CASE_KEY], st), budget_kms)
+        o = mc.simulate(model, st, sc.runs, derive(sc.seed, sc.draws or sc.label, *[r[c] for c in CASE_KEY], st), budget_kms)
         out.append(base | {"strategy": st, "visible": True, **mc.summarize(o),
                            "sim_wall_s": _time.perf_counter() - t1})
     out[-1]["case_wall_s"] = _time.perf_counter() - t_start

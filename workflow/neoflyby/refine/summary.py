@@ -60,9 +60,11 @@ def compare(model: str, imp: pd.DataFrame, multi: pd.DataFrame, quasi: pd.DataFr
                        sub["subopt_dv_ms"] - sub["dv_impulsive_ms"] if len(sub) else [],
                        sub["subopt_tof_days"] - sub["tof_impulsive_days"] if len(sub) else []))
     opt = _feasible(lt)
+    # what the optimiser gains on its guess: over the rows it designed (a kept guess has no gain to measure)
+    col = opt[collocation_designed(opt)] if len(opt) else opt
     rows.append(_stats("lt_optimal_vs_suboptimal", model, len(sub),
-                       opt["dv_total_ms"] - opt["subopt_dv_ms"] if len(opt) else [],
-                       opt["tof_days"] - opt["subopt_tof_days"] if len(opt) else []))
+                       col["dv_total_ms"] - col["subopt_dv_ms"] if len(col) else [],
+                       col["tof_days"] - col["subopt_tof_days"] if len(col) else []))
     rows.append(_stats("lt_optimal_vs_impulsive", model, len(imp_f),
                        opt["dv_total_ms"] - opt["dv_impulsive_ms"] if len(opt) else [],
                        opt["tof_days"] - opt["tof_impulsive_days"] if len(opt) else []))
@@ -90,18 +92,20 @@ def low_thrust_facts(model: str, imp: pd.DataFrame, lt: pd.DataFrame) -> dict:
         f = lt[opt]
         out.update({"miss_km_max": float(f["miss_km"].max()),
                     "n_arcs_counts": {str(k): int(v) for k, v in f["n_arcs"].value_counts().sort_index().items()}})
-        # rows whose design is the validated guess (the collocation ended above it or failed) carry no
-        # collocation solve: the solver's figures are over the rows the collocation designed
+        # the profile's figures are over the rows the collocation designed (a kept guess is full-thrust arcs);
+        # the solver's effort over every row with a validated collocation, kept or not
         c = f[collocation_designed(f)]
+        solved = f[f["collocation_dv_ms"].notna()] if "collocation_dv_ms" in f.columns else f
         out["optimal_kept_guess"] = int(len(f) - len(c))
         if len(c):
             out.update({"bangbang_share_median": float(np.median(c["bangbang_share"])),
-                        "bangbang_share_min": float(c["bangbang_share"].min()),
-                        "ipopt_iterations_median": float(np.median(c["ipopt_iterations"])),
-                        "ipopt_iterations_p90": float(np.percentile(c["ipopt_iterations"], 90)),
-                        "ipopt_solve_wall_s_median": float(np.median(c["solve_wall_s"])),
-                        "ipopt_solve_wall_s_p90": float(np.percentile(c["solve_wall_s"], 90)),
-                        "collocation_miss_km_median": float(np.median(c["collocation_miss_km"]))})
+                        "bangbang_share_min": float(c["bangbang_share"].min())})
+        if len(solved):
+            out.update({"ipopt_iterations_median": float(np.median(solved["ipopt_iterations"])),
+                        "ipopt_iterations_p90": float(np.percentile(solved["ipopt_iterations"], 90)),
+                        "ipopt_solve_wall_s_median": float(np.median(solved["solve_wall_s"])),
+                        "ipopt_solve_wall_s_p90": float(np.percentile(solved["solve_wall_s"], 90)),
+                        "collocation_miss_km_median": float(np.median(solved["collocation_miss_km"]))})
     return out
 
 
@@ -114,12 +118,17 @@ def collocation_designed(lt: pd.DataFrame) -> pd.Series:
 
 
 def per_departure(model: str, imp, multi, quasi, lt) -> pd.DataFrame:
-    """One row per candidate key with the dV and TOF of every thrusting model (NaN where infeasible)."""
+    """One row per candidate key with the dV and TOF of every thrusting model (NaN where infeasible), and
+    ``lt_optimal_by``: which low-thrust step designed the optimal row ("collocation", or "guess" where the stage
+    kept its validated guess, ``low_thrust_stage.keeps_guess``)."""
     base = _feasible(imp)[KEY + ["dv_total_ms", "tof_days"]].rename(
         columns={"dv_total_ms": "dv_impulsive_ms", "tof_days": "tof_impulsive_days"})
+    if len(lt):     # which step designed the optimal row: "collocation" or "guess" (kept, keeps_guess)
+        lt = lt.assign(lt_optimal_by=np.where(collocation_designed(lt), "collocation", "guess"))
     parts = [(multi, "dv_total_ms", "dv_intermediate_ms", None, None), (quasi, "dv_total_ms", "dv_quasi_ms", None, None),
              (lt, "subopt_dv_ms", "dv_lt_subopt_ms", "subopt_tof_days", "tof_lt_subopt_days"),
-             (lt, "dv_total_ms", "dv_lt_optimal_ms", "tof_days", "tof_lt_optimal_days")]
+             (lt, "dv_total_ms", "dv_lt_optimal_ms", "tof_days", "tof_lt_optimal_days"),
+             (lt, "lt_optimal_by", "lt_optimal_by", None, None)]
     for df, col, name, tcol, tname in parts:
         if not len(df):
             base[name] = np.nan

@@ -130,11 +130,19 @@ def _quasi(model):
     return f
 
 
+def _kept_guess(inp, model: str) -> int:
+    """Optimal low-thrust rows of ``model`` whose design is the stage's validated guess (per_departure.csv's
+    ``lt_optimal_by``; 0 for a run before that column)."""
+    t = _per_departure(inp, model)
+    return int((t["lt_optimal_by"] == "guess").sum()) if "lt_optimal_by" in t.columns else 0
+
+
 def _lt_vs_imp(model):
     def f(inp, cfg):
         d = _dv_diff(inp, model, "dv_lt_optimal_ms", "dv_impulsive_ms")
         return (f"{np.percentile(d, 5):+.1f} .. {np.percentile(d, 95):+.1f} m/s (median {d.median():+.1f}, "
-                f"min {d.min():+.1f}, max {d.max():+.1f}, {len(d)} rows)"), None
+                f"min {d.min():+.1f}, max {d.max():+.1f}, {len(d)} rows, {_kept_guess(inp, model)} of them the "
+                f"validated guess)"), None
     return f
 
 
@@ -152,11 +160,18 @@ def _lt_no_solution(inp, cfg):
 
 
 def _lt_sub_over_opt(inp, cfg):
+    """Suboptimal minus optimal low-thrust dV over the rows the collocation designed (a kept guess has no gain
+    to measure: it is left out and counted)."""
     parts = []
     for model in ("cr3bp", "ephemeris"):
-        d = _dv_diff(inp, model, "dv_lt_subopt_ms", "dv_lt_optimal_ms")
+        t = _per_departure(inp, model)
+        if "lt_optimal_by" in t.columns:
+            t = t[t["lt_optimal_by"] != "guess"]
+        d = (t["dv_lt_subopt_ms"] - t["dv_lt_optimal_ms"]).dropna()
+        if d.empty:
+            raise Missing(f"collocation-designed low-thrust {model} rows")
         parts.append(f"{model}: {100 * float((d < 10).mean()):.0f} % below 10 m/s (median {d.median():+.1f}, "
-                     f"{len(d)} rows)")
+                     f"{len(d)} collocation rows; {_kept_guess(inp, model)} kept guesses left out)")
     return "; ".join(parts), None
 
 
@@ -258,31 +273,35 @@ def _scenario_counts(s: pd.DataFrame, acc: float) -> tuple[int, int]:
 
 
 def _thruster(inp, cfg):
-    """The dV budget a less accurate thruster needs (02 Table 2, section 5.3): per budget of the thruster
-    scenarios the accurate pairs (study's criterion, budget-respecting in brackets); the number is the smallest
-    budget whose count by the study's criterion reaches the baseline scenario's (the run's accuracy and budget),
-    infinite when no budget tried does."""
+    """The dV budget a less accurate thruster needs (02 Table 2, section 5.3): per thruster accuracy and budget
+    of the thruster scenarios the accurate pairs (study's criterion, budget-respecting in brackets); the number
+    is, for the first accuracy, the smallest budget whose count by the study's criterion reaches the baseline
+    scenario's (the run's accuracy and budget), infinite when no budget tried does."""
     sc = _pq(inp, "navigation_scenarios")
     nv = cfg.get("navigation", {})
     acc = float(nv.get("accurate_km", 100.0))
-    pcts = list(nv.get("scenarios", {}).get("thruster_pct", []))
+    scn = nv.get("scenarios", {})
+    pcts, budgets = list(scn.get("thruster_pct", [])), sorted(scn.get("thruster_dv_budget_ms", []))
     base = sc[sc["scenario"] == f"vlim{nv.get('vlim', 11):g}"]
-    if not pcts or base.empty:
-        raise Missing("thruster scenarios (navigation.scenarios.thruster_pct)")
+    if not pcts or not budgets or base.empty:
+        raise Missing("thruster scenarios (navigation.scenarios.thruster_pct and thruster_dv_budget_ms)")
     b_head, b_bud = _scenario_counts(base, acc)
-    pct, parts, reach = pcts[0], [], None
-    for b in nv["scenarios"]["thruster_dv_budget_ms"]:
-        s = sc[sc["scenario"] == f"thruster{pct:g}_dv{b:g}"]
-        if s.empty:
-            raise Missing(f"scenario thruster{pct:g}_dv{b:g}")
-        head, bud = _scenario_counts(s, acc)
-        parts.append(f"{b:g} m/s {head} ({bud})")
-        if reach is None and head >= b_head:
-            reach = float(b)
-    return (f"{pct:g} % thruster: {', '.join(parts)}; baseline {nv.get('dv_magnitude_pct', 1):g} % at "
-            f"{nv.get('dv_budget_ms', 80):g} m/s: {b_head} ({b_bud}); reached at "
-            + (f"{reach:g} m/s" if reach is not None else "no budget tried")), \
-        (reach if reach is not None else float("inf"))
+    texts, first = [], None
+    for pct in pcts:
+        parts, reach = [], None
+        for b in budgets:
+            s = sc[sc["scenario"] == f"thruster{pct:g}_dv{b:g}"]
+            if s.empty:
+                raise Missing(f"scenario thruster{pct:g}_dv{b:g}")
+            head, bud = _scenario_counts(s, acc)
+            parts.append(f"{b:g} m/s {head} ({bud})")
+            if reach is None and head >= b_head:
+                reach = float(b)
+        texts.append(f"{pct:g} % thruster: {', '.join(parts)}; reached at "
+                     + (f"{reach:g} m/s" if reach is not None else "no budget tried"))
+        first = (reach if reach is not None else float("inf")) if first is None else first
+    return (f"{'; '.join(texts)}; baseline {nv.get('dv_magnitude_pct', 1):g} % at {nv.get('dv_budget_ms', 80):g} "
+            f"m/s: {b_head} ({b_bud})"), first
 
 
 # the study's short-arc asteroids and the encounter its navigation analysis flies (UTC date; None: the only one)
