@@ -244,3 +244,40 @@ def test_bound_faults_and_the_bang_bang_share_of_a_profile():
     half = lt.Segments(seg.t0, seg.t1, seg.T0, np.array([seg.T1[0] * 0.5, seg.T1[1]]))
     assert lts._bangbang_share(half, TN) == 0.75
     assert lts._bangbang_share(lt.Segments(np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))), TN) == 1.0
+
+
+def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
+    """low_thrust_stage._one with the guess and the collocation replaced (the GA by a known feasible two-arc
+    profile, IPOPT by a solve that never converges): the row is the validated guess - its dV, profile, source,
+    attempt 0 and the reason the guess was kept - and the validation re-flies it (miss, final mass)."""
+    from types import SimpleNamespace
+
+    from neoflyby.dynamics.thrust import G0
+    from neoflyby.refine import low_thrust_stage as lts
+
+    seg, tf = _two_arc_profile()
+    pr, y_end = _problem(seg, tf)
+    ref = {"L": L_KM, "time_unit_s": U["T_s"], "V_kms": L_KM / U["T_s"], "dirs": [np.ones(3)], "dv1_ms": 1.0,
+           "dv2_ms": 0.0, "t_dv2_days": 0.0, "tof0": tf, "t_enc0": 0.0}
+    sol = lt.ArcSolution(True, seg, np.zeros(4), tf, 0.0, 0.0, 3, float(y_end[6]), [(0.0, 1.0)], False)
+    info = {"variant": "fixed", "evaluations_fixed": 1, "evaluations_linear": 0, "seconds": 0.0,
+            "first_gen_fixed": 1, "first_gen_linear": 0}
+    failed = SimpleNamespace(ok=False, status="Stub_Failure", iterations=7, solve_s=0.0)
+    monkeypatch.setattr(lts, "build_problem", lambda *a: (pr, ref))
+    monkeypatch.setattr(lts.lt, "seeds_from_impulsive", lambda *a: [])
+    monkeypatch.setattr(lts.lt, "suboptimal", lambda *a, **k: (sol, info))
+    monkeypatch.setattr(lts.col, "optimise", lambda *a, **k: failed)
+    row = {"designation": "synthetic", "ca_tdb_jd": 0.0, "lpoint": "L2", "departure_index": 0,
+           "dv_total_ms": 1.0, "tof_days": 120.0, "departure_tdb_jd": 2460000.0}
+    p = {"isp_s": 2300.0, "miss_max_km": 1.0, "ga_pop": 4, "ga_gen": 1, "linear_direction": False,
+         "collocation_intervals": 20, "arc_mesh_share": 0.4, "ipopt_max_iter": 5, "ipopt_tol": 1e-9,
+         "collocation_accept_over_guess_ms": 0.1}
+    out = lts._one(row, None, None, None, p, 1)
+    assert out["feasible"] and out["source"] == "suboptimal guess" and out["collocation_attempt_used"] == 0
+    assert "no collocation attempt gave a design" in out["guess_kept_because"] and "Stub_Failure" in out["guess_kept_because"]
+    assert out["collocation_attempts"] == 3 and out["ipopt_iterations_all"] == 21
+    assert out["dv_total_ms"] == out["subopt_dv_ms"]
+    assert out["dv_total_ms"] == pytest.approx(2300.0 * G0 * np.log(4.0 / y_end[6]), rel=1e-9)
+    for c in ("t0_days", "t1_days", "T0_x_uN", "T1_z_uN"):
+        assert out[f"opt_seg_{c}"] == out[f"sub_seg_{c}"]
+    assert out["miss_km"] < 1e-6 and out["bangbang_share"] == 1.0 and out["peak_thrust_un"] == pytest.approx(100.0)

@@ -6,9 +6,10 @@ Picks, per model, every row of the run's ``refine/low_thrust_{model}`` whose sub
 the search ceiling and whose design was either infeasible or dearer than the guess by more than
 ``--over-ms``, plus ``--controls`` rows (seeded) where the collocation was cheaper; reruns
 ``low_thrust_stage.low_thrust_rows`` on their impulsive rows with the run's configuration, and prints the
-run's and today's dV, verdict and ``source`` per row, and whether the guess is the same (the GA and its
-seed are unchanged, so it must be). The controls must come back with the run's dV. This reruns the stage's
-own code: a consistency check, not an independent one.
+run's and today's dV, verdict and ``source`` per row. The checks: the guess is the same (the GA and its seed
+are unchanged), a row that was dearer than its guess has today the same collocation (``collocation_dv_ms`` =
+the run's dV: only the choice changed), and the controls come back with the run's dV. This reruns the
+stage's own code: a consistency check, not an independent one.
 
     python tests/benchmarks/lt_kept_guess.py RUN_DIR [--model cr3bp ephemeris] [--over-ms 0.1] [--controls 3]
 
@@ -89,15 +90,15 @@ def main(argv=None) -> int:
             bad += int(not same_guess)
             if r["kind"] == "control":
                 bad += int(not (r["ceiling_feasible"] and np.isclose(r["dv_total_ms"], r["dv_total_ms_run"], atol=1e-6)))
-            elif not (r["ceiling_feasible"] and r["dv_total_ms"] <= r["subopt_dv_ms"] + 1e-9):
-                bad += 1
+            elif r["kind"] == "above guess":     # the same collocation as in the run; only the choice changed
+                bad += int(not np.isclose(r["collocation_dv_ms"], r["dv_total_ms_run"], atol=1e-6))
         picked = both[both["kind"] != "control"]
         gain = (picked["dv_total_ms_run"] - picked["dv_total_ms"])[picked["ceiling_feasible_run"].astype(bool)]
         print(f"picked rows: {int(picked['ceiling_feasible'].sum())}/{len(picked)} designs today "
               f"({int((~picked['ceiling_feasible_run'].astype(bool)).sum())} had none); dV lower by "
               + (f"median {gain.median():.2f}, max {gain.max():.2f} m/s" if len(gain) else "-"))
-    print("\nverdict:", "OK" if bad == 0 else f"{bad} row(s) not as expected (a changed guess, a control that moved, "
-          "or a picked row not at or below its guess)")
+    print("\nverdict:", "OK" if bad == 0 else f"{bad} row(s) not as expected (a changed guess, a changed "
+          "collocation, or a control that moved)")
     return 0 if bad == 0 else 1
 
 

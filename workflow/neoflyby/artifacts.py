@@ -229,7 +229,8 @@ REGISTRY: tuple[Artifact, ...] = (
                     "arc_t_days": "day after departure", "dv_total_ms": "m/s (rocket equation on the mass used)",
                     "m_final_kg": "kg"}, required=("dv_total_ms",)),
     Artifact("low_thrust_{model}", "results/refine/low_thrust_{model}.parquet", "refine",
-             "optimal (collocation) and suboptimal low-thrust designs per impulsive row", keys=PLAN_KEYS,
+             "optimal (the cheaper of collocation and validated guess) and suboptimal low-thrust designs per "
+             "impulsive row", keys=PLAN_KEYS,
              sort_by=PLAN_SORT,
              units={"dv_total_ms": "m/s (rocket equation on the propellant used)", "m_final_kg": "kg",
                     "opt_seg_T0_x_uN": "uN, propagation-frame axes (synodic CR3BP / ECLIPJ2000)",

@@ -23,22 +23,26 @@ recomputes no row (the memo's key holds the ceiling, not the budget), and a run
 from empty with that budget gives the same rows.
 
 Columns, besides the contract (``feasible``/``dv_total_ms``/... describe the
-optimal solution after validation): ``subopt_*`` for step 1 (feasible,
+row's design after validation: the cheaper of the collocation and the validated guess, below): ``subopt_*``
+for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
 encounter, GA evaluations, seconds, ``subopt_first_gen_{fixed,linear}``: the generation of each GA's first
 individual converged within the propellant, 1-based, 0 for none or a GA not run: the evidence that no
 early exit of the GA is safe, ``tests/benchmarks/lt_ga_early_exit.py``), ``ipopt_iterations``, ``ipopt_status``,
 ``solve_wall_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
 ``collocation_attempts``: the solve is retried with a sparser arc mesh, then
-1.5x the intervals, when IPOPT or the trim fails or the validated dV exceeds
-the guess's by more than ``collocation_accept_over_guess_ms``; the cheapest
-validated attempt within the bounds is kept, ``collocation_attempt_used``, its dV ``collocation_dv_ms``).
-The row's design is the cheaper of that attempt and the validated guess (``source`` "collocation" or
-"suboptimal guess: ..." with ``collocation_attempt_used`` 0): the optimal control problem of section 5
-relaxes the guess's (free direction and throttle instead of fixed-direction full-thrust arcs), so its
-optimum is at most the guess's dV, and a collocation that ends above its own feasible guess (run9 at
-5fe0601: 9 CR3BP and 9 ephemeris rows by 0.1-41.6 m/s, and 9 rows where no attempt validated) has not
-reached it; the stage does not report the dearer design. ``bangbang_share`` (share of collocation
+1.5x the intervals, when IPOPT or the trim fails, the validated profile breaks a bound, or its dV exceeds
+the guess's by more than ``collocation_accept_over_guess_ms`` (an attempt within that margin above the guess
+ends the retries); the cheapest validated attempt within the bounds is kept, ``collocation_attempt_used``,
+its dV ``collocation_dv_ms``; ``ipopt_status`` is IPOPT's own status of the kept, else the last, solve: a
+solve IPOPT finished can still fail the trim). The row's design is the cheaper of that attempt and the
+validated guess (:func:`keeps_guess`; ``source`` "collocation" or "suboptimal guess", then
+``collocation_attempt_used`` 0 and ``guess_kept_because`` says why): the optimal control problem of
+section 5 relaxes the guess's (free direction and throttle instead of fixed-direction full-thrust arcs),
+so its optimum is at most the guess's dV, and a collocation that ends above its own feasible guess has not
+reached it (in the rows of the full run at 5fe0601: 9 CR3BP and 9 ephemeris rows by 0.1-41.6 m/s, and 9
+where the guess was feasible and no attempt gave a design); the stage does not report the dearer design.
+``bangbang_share`` (share of collocation
 points with throttle <= 1 % or >= 99 %; of the piece ends for a kept guess), ``collocation_miss_km`` (forward
 propagation of the interpolated controls before the trim),
 ``trim_iterations``; profiles as list columns ``{sub,opt}_seg_t0_days``,
@@ -169,7 +173,7 @@ _SEG = [f"{k}_seg_{c}" for k in ("sub", "opt") for c in
 RESULT_COLS = ("subopt_dv_ms", "subopt_m_final_kg", "subopt_thrust_on_days", "subopt_n_arcs", "subopt_tof_days",
                "subopt_miss_km", "subopt_iterations", "ipopt_iterations_all", "solve_all_wall_s",
                "collocation_attempts", "ipopt_iterations", "ipopt_status", "solve_wall_s", "collocation_intervals",
-               "collocation_attempt_used", "collocation_dv_ms", "bangbang_share", "collocation_miss_km",
+               "collocation_attempt_used", "collocation_dv_ms", "guess_kept_because", "bangbang_share", "collocation_miss_km",
                "trim_iterations", "m_final_kg", "thrust_on_days", "n_arcs", "peak_thrust_un", *_SEG)
 
 
@@ -232,7 +236,8 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     # step 2: collocation, then validation by forward propagation with the interpolated controls
     P, _ = pr.target(sol.t_enc)
     # attempts: the configured mesh, a sparser arc mesh, 1.5x the intervals (each a cached solver); the next
-    # attempt runs when IPOPT fails, the trim fails, or the validated result costs more than the guess
+    # attempt runs when IPOPT fails, the trim fails, the validated profile breaks a bound, or it costs more
+    # than the guess by more than collocation_accept_over_guess_ms
     n_int = p["collocation_intervals"]
     attempts = [(n_int, p["arc_mesh_share"]), (n_int, 0.2), (int(round(1.5 * n_int)), p["arc_mesh_share"])]
     iters, solve_s, best, last_reason = 0, 0.0, None, ""
@@ -266,18 +271,19 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     tmax = pr.thrust_n
     if keeps_guess(dv_s, best):
         seg, miss, v, m_f, dv = sol.segments, miss_s, v_s, m_s, dv_s
-        source = ("suboptimal guess: the collocation ended above it" if best is not None and not best["fault"]
-                  else f"suboptimal guess: no collocation attempt validated ({last_reason})")
-        base.update({"collocation_attempt_used": 0, "bangbang_share": _bangbang_share(seg, tmax)})
+        why = (f"the collocation ended {best['dv'] - dv_s:.3g} m/s above it" if best is not None and not best["fault"]
+               else f"no collocation attempt gave a design ({last_reason})")
+        base.update({"source": "suboptimal guess", "guess_kept_because": why, "collocation_attempt_used": 0,
+                     "bangbang_share": _bangbang_share(seg, tmax)})
         fault = _bound_fault(pr, seg, miss, m_f, p)
     else:
         seg, miss, v, m_f, dv = best["trim"].segments, best["miss"], best["v"], best["m_f"], best["dv"]
-        source, fault = "collocation", best["fault"]
-        base.update({"collocation_attempt_used": best["k"], "bangbang_share": best["res"].bangbang_share})
-    peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
-    return {**base, "feasible": not fault, "reason": fault, "source": source, "dv_total_ms": dv, "m_final_kg": m_f,
+        fault = best["fault"]
+        base.update({"source": "collocation", "guess_kept_because": "", "collocation_attempt_used": best["k"],
+                     "bangbang_share": best["res"].bangbang_share})
+    return {**base, "feasible": not fault, "reason": fault, "dv_total_ms": dv, "m_final_kg": m_f,
             "miss_km": miss, "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
-            "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": peak * 1e6,
+            "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": _peak(seg) * 1e6,
             **_profile_columns("opt", pr, seg, ref["time_unit_s"])}
 
 
@@ -293,14 +299,18 @@ def keeps_guess(dv_guess_ms: float, best: dict | None) -> bool:
 def _bound_fault(pr: lt.Problem, seg: lt.Segments, miss_km: float, m_final_kg: float, p: dict) -> str:
     """Why a validated profile is not a design ("" when it is one): the re-propagated miss (km) at or above
     ``miss_max_km``, the final mass (kg) below the dry mass, or a peak thrust (N) above the thruster's bound."""
-    peak = float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
     if miss_km >= p["miss_max_km"]:
         return f"re-propagated miss {miss_km:.3g} km"
     if m_final_kg < pr.m_dry_kg:
         return "propellant bound violated"
-    if peak > pr.thrust_n * (1 + 1e-9):
+    if _peak(seg) > pr.thrust_n * (1 + 1e-9):
         return "thrust bound violated"
     return ""
+
+
+def _peak(seg: lt.Segments) -> float:
+    """Largest thrust magnitude (N) at a piece end of a profile (0 for no piece)."""
+    return float(max(np.linalg.norm(seg.T0, axis=1).max(), np.linalg.norm(seg.T1, axis=1).max())) if seg.n else 0.0
 
 
 def _bangbang_share(seg: lt.Segments, tmax_n: float) -> float:
