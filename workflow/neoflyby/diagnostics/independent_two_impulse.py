@@ -310,9 +310,11 @@ def main(argv=None) -> int:
                                                  if "dv_ms" in r else ""))
                   + f" [{r['n_tried']} of {r['n_starts']} starts to SLSQP, {time.perf_counter() - t0:.0f} s]",
                   flush=True)
+            if a.out:      # after every candidate (whole file replaced), so an interrupted search keeps what it found
+                tmp = Path(f"{a.out}.part")
+                pd.DataFrame(rows).to_csv(tmp, index=False)
+                tmp.replace(a.out)
     d = pd.DataFrame(rows)
-    if a.out:
-        d.to_csv(a.out, index=False)
     ind, st = d["ind_feasible"].astype(bool), d["stage_ceiling_feasible"].astype(bool)
     both = d[ind & st]
     print(f"\n{len(d)} candidates: independent two-impulse feasible {int(ind.sum())}, stage {int(st.sum())}; "
