@@ -120,16 +120,22 @@
   section: "5, 6.4"
   item: "optimal low-thrust dV minus impulsive dV, CR3BP (p5 .. p95, m/s)"
   criterion: "5th-95th percentile of dV_LT,optimal - dV_impulsive over the rows with both; read against the study's range"
-  check: artifact
+  check: consistency
   study_value: "-20 .. +15 m/s"
   finding: >-
-    Differs at the top end. In run4 (62c7dc7) 160 of the 208 CR3BP rows have a validated optimal low-thrust flyby;
-    its dV minus the impulsive dV has 5-95 % +0.1 .. +23.4 m/s (median +3.5, max +33.4); 85 % lie inside the study's
-    -20 .. +15. Every row below 20 m/s impulsive is within +15 (median +0.7); the 24 above +15 are 20-60 m/s
-    impulsive rows. This reads the stage's own output (low_thrust_gap bins it): nothing yet shows the collocation
-    reached the optimum - the mesh refinement (2x, 4x) and the free encounter epoch of issue 33 are not built - so
-    the excess is not yet attributed to the physics.
-  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
+    Differs at the top end. In the full run at 5fe0601 with the low-thrust stage rerun at a8ae95b's rule (a row
+    keeps the cheaper of its validated guess and its collocation): 204 of the 288 CR3BP rows have a low-thrust
+    design; dV minus impulsive 5-95 % +0.1 .. +26.5 m/s (median +4.4, max +33.4), 35 above +15, all of them 20-60
+    m/s impulsive. 63 rows are the validated guess (58 where the collocation ended above it, 9 of them by 0.1-22.5
+    m/s, and 5 where no attempt gave a design). The optimum was checked on the design reference's 92 low-thrust rows
+    (tests/benchmarks/lt_refinement.py; the stage's own collocation with a longer GA, a mesh of 2x and 4x the
+    intervals and the encounter epoch searched with the departure held: a consistency check): the mesh moves the
+    optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most 0.0625 d,
+    and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or encounter-
+    epoch artefact of the collocation; it belongs to the problem as posed (the impulsive design's departure state
+    and epoch, a 100 uN thruster from departure). No row is more than 3.1 m/s below its impulsive design, where the
+    study reaches -20: not diagnosed.
+  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; python tests/benchmarks/lt_refinement.py tests/benchmarks/reference/build --run . (consistency); python tests/benchmarks/lt_kept_guess.py . (consistency)"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
   section: "5, 6.4"
@@ -138,12 +144,12 @@
   check: artifact
   study_value: "+-15 m/s"
   finding: >-
-    Differs at the top end. In run4 (62c7dc7) 144 of the 186 ephemeris-model rows have a validated optimal low-
-    thrust flyby; dV minus impulsive 5-95 % -1.9 .. +20.6 m/s (median +3.2, range -21.5 .. +31.0); 85 % within +-15
-    m/s. The excess grows with the impulsive dV (median +0.4 m/s below 20 m/s, +6.1 for 20-40, +12.2 for 40-60) and
-    the 21 rows above +15 are 20-60 m/s impulsive. As for the CR3BP row: the stage's own output, the optimum not yet
-    checked by mesh refinement or a free encounter epoch (issue 33). The rows without a low-thrust design are
-    counted in the next row.
+    Differs at the top end. In the same run (5fe0601, low thrust at a8ae95b's rule) 188 of the 270 ephemeris-model
+    rows have a low-thrust design; dV minus impulsive 5-95 % +0.1 .. +21.8 m/s (median +3.6, range -19.7 .. +31.0),
+    27 above +15. 22 rows are the validated guess (18 where the collocation ended above it, 9 of them by 0.1-41.6
+    m/s: 2010 XC15 L1 departure 5 had 44.70 against a 3.08 m/s guess; 4 where no attempt gave a design). The mesh
+    and epoch check of the CR3BP row was not run in this model (the design reference's ephemeris low-thrust part is
+    not built). The rows without a low-thrust design are counted in the next row.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_suboptimal_over_optimal
   study: "01"
@@ -153,8 +159,10 @@
   check: artifact
   study_value: "generally less than 10 m/s"
   finding: >-
-    Agrees: in run4 (62c7dc7) 100 % of the 160 CR3BP and 94 % of the 144 ephemeris-model optimal low-thrust rows
-    are within 10 m/s of their suboptimal guess (medians +0.1 and +0.7 m/s).
+    Agrees: in the full run at 5fe0601 (low thrust at a8ae95b's rule) 99 % of the 141 CR3BP and 99 % of the 166
+    ephemeris-model rows designed by the collocation are within 10 m/s of their suboptimal guess (medians +0.3 and
+    +0.7 m/s). The 63 and 22 rows whose design is the guess itself (the collocation ended above it or gave none) are
+    left out: they have no gain to measure.
   diagnosis: "results/refine/low_thrust_*.parquet"
 - key: lt_no_solution_share
   study: "01"
@@ -166,12 +174,13 @@
   study_number: 15
   agree_within: 5
   finding: >-
-    Differs since the search to the 100-m/s ceiling: in run4 (62c7dc7) 48 of 208 CR3BP rows (23 %) and 42 of 186
-    ephemeris-model rows (23 %) have no low-thrust design, all 20-80 m/s impulsive (none below 20 m/s; 47 of the 48
-    CR3BP ones at 40-80 m/s). With the 80-m/s search of the 41-pair run the shares were 15 % and 18 %, as the study's:
-    the rows the ceiling search added are the expensive ones, where the 100 uN thruster's spread manoeuvre leaves no
-    design within 80 m/s of propellant. Whether the collocation misses designs there is the open low-thrust check of
-    issue 33.
+    Differs since the search to the 100-m/s ceiling: in the full run at 5fe0601 (low thrust at a8ae95b's rule) 84 of
+    288 CR3BP rows (29 %) and 82 of 270 ephemeris-model rows (30 %) have no low-thrust design, all 40-80 m/s
+    impulsive, and every one for want of a suboptimal guess within the propellant and TOF limits: since the stage
+    keeps a validated guess the collocation is no longer a cause (before, 5 CR3BP and 4 ephemeris rows with a
+    feasible guess had no design). With the 80-m/s search of the 41-pair run the shares were 15 % and 18 %, as the
+    study's: the rows the ceiling search added are the expensive ones, where the 100 uN thruster's spread manoeuvre
+    leaves no design within 80 m/s of propellant.
   diagnosis: "results/refine/per_departure.csv (dv_lt_optimal_ms empty where no design)"
 - key: nav_cases_analysed
   study: "02"
@@ -356,15 +365,14 @@
   study_number: 110
   agree_within: 10
   finding: >-
-    Differs: no budget tried brings a 5 % thruster back to the baseline's count. Measured on the full run at
-    5fe0601 with 1,000 runs per case (python -m neoflyby.diagnostics.thruster_accuracy --results results, 112
-    analysed cases): at 1 % the accurate pairs (study's criterion, budget-respecting in brackets) are 23 (7) at 80
-    m/s and 24-25 (7-8) at 90-120; at 5 % 8 (3) at 80 m/s, 9 (3) at 90, 8 (3) at 100, 9 (4) at 110, 8 (4) at 120.
-    The budget hardly moves either count because the TCMs take the dV they need (per-case median TCM1 + TCM2 about
-    80 m/s at 1 % and 120 m/s at 5 %, above every budget; see the two-TCM row): the larger execution error of the
-    large corrections, not the budget, sets the accuracy. The study's 110 m/s presumes corrections that fit the
-    budget, which in the pipeline's model they mostly do not. The 'ours' column reads the run's thruster
-    scenarios (navigation.scenarios.thruster_pct).
+    Differs: no budget tried brings a 5 % thruster back to the baseline's count. The run's thruster scenarios (1,000
+    runs per case, the errors of the baseline V_lim 11 scenario: only the accuracy and the budget change) give 8
+    accurate pairs by the study's criterion at every budget from 80 to 120 m/s (3 budget-respecting at 80-100, 4 at
+    110-120), against 23 (7) at 1 % and 80 m/s. The budget hardly moves either count because the TCMs take the dV
+    they need (per-case median TCM1 + TCM2 about 80 m/s at 1 % and 120 m/s at 5 %, thruster_accuracy on the run at
+    5fe0601, with other draws: 8-9 at 5 %, 23-25 at 1 %): the execution error of the large corrections, not the
+    budget, sets the accuracy. The study's 110 m/s presumes corrections that fit the budget, which in the pipeline's
+    model they mostly do not (see the two-TCM row).
   diagnosis: "results/navigation/scenarios.parquet; python -m neoflyby.diagnostics.thruster_accuracy --results results --pct 1 5 --budgets 80 90 100 110 120 (consistency: the stage's Monte Carlo at other accuracies and budgets)"
 - key: ground_short_arc
   study: "02"
