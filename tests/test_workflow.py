@@ -384,7 +384,10 @@ def test_navigation_artifacts_follow_the_contract(run):
         assert two < c[c.strategy == "no_tcm"].bplane_sma_3sigma_km.iloc[0]
     sc = pd.read_parquet(wd / "results/navigation/scenarios.parquet")
     assert {"designation", "lpoint", "scenario", "outcome"} <= set(sc.columns)
-    assert set(sc.scenario) == {"vlim7", "vlim9", "vlim11", "vlim13", "vlim15", "dv90", "dv100", "doppler"}
+    thr = cfg["navigation"]["scenarios"]
+    assert set(sc.scenario) == {"vlim7", "vlim9", "vlim11", "vlim13", "vlim15", "dv90", "dv100", "doppler"} | {
+        f"thruster{p:g}_dv{b:g}" for p in thr.get("thruster_pct", []) for b in thr.get("thruster_dv_budget_ms", [])}
+    assert {f"thruster5_dv{b}" for b in (80, 90, 100, 110, 120)} <= set(sc.scenario)   # config/config.yaml: they ran
     assert set(sc.outcome) <= {"all", "min", "max", "none", "not_visible", "large_apriori"}
 
 
