@@ -23,6 +23,7 @@ impulsive:
 low_thrust:
   ga_pop: 8
   ga_gen: 3
+  ga_gen_cr3bp: 3
   collocation_intervals: 40
   ipopt_max_iter: 300
   n_batches: 2

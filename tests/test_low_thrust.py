@@ -272,7 +272,7 @@ def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
     p = {"isp_s": 2300.0, "miss_max_km": 1.0, "ga_pop": 4, "ga_gen": 1, "linear_direction": False,
          "collocation_intervals": 20, "arc_mesh_share": 0.4, "ipopt_max_iter": 5, "ipopt_tol": 1e-9,
          "collocation_accept_over_guess_ms": 0.1}
-    out = lts._one(row, None, None, None, p, 1)
+    out = lts._one(row, SimpleNamespace(name="cr3bp"), None, None, p, 1)
     assert out["feasible"] and out["source"] == "suboptimal guess" and out["collocation_attempt_used"] == 0
     assert "no collocation attempt gave a design" in out["guess_kept_because"] and "Stub_Failure" in out["guess_kept_because"]
     assert out["collocation_attempts"] == 3 and out["ipopt_iterations_all"] == 21
@@ -281,3 +281,13 @@ def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
     for c in ("t0_days", "t1_days", "T0_x_uN", "T1_z_uN"):
         assert out[f"opt_seg_{c}"] == out[f"sub_seg_{c}"]
     assert out["miss_km"] < 1e-6 and out["bangbang_share"] == 1.0 and out["peak_thrust_un"] == pytest.approx(100.0)
+
+
+def test_the_cr3bp_guess_has_its_own_generations():
+    """ga_gen_cr3bp sets the CR3BP guess's generations, ga_gen the ephemeris model's; settings written before
+    the key give the CR3BP guess ga_gen, as before."""
+    from neoflyby.refine import low_thrust_stage as lts
+
+    assert lts.ga_generations({"ga_gen": 8, "ga_gen_cr3bp": 16}, "cr3bp") == 16
+    assert lts.ga_generations({"ga_gen": 8, "ga_gen_cr3bp": 16}, "ephemeris") == 8
+    assert lts.ga_generations({"ga_gen": 8}, "cr3bp") == 8

@@ -1255,6 +1255,8 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
     sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
                               max(1, p["ga_gen"] * a.budget), row_seed(a.seed, r), allow_linear=p["linear_direction"])
+    # (--budget x ga_gen in both models, as the chunks built at 4da429a: the stage's ga_gen_cr3bp is judged
+    # against this, so the reference does not follow it)
     cnt.calls += info["evaluations_fixed"] + info["evaluations_linear"]
     day_s = ref["time_unit_s"] / 86400.0
     track_day = 1.0 if pr.cr3bp else 86400.0

@@ -3,7 +3,7 @@ collocation ends near its guess, so the guess's basin sets the optimum).
 
 Reruns today's low-thrust CR3BP stage (``low_thrust_stage.low_thrust_rows``, the run's configuration) on the
 run's feasible impulsive rows of the reference sample's candidates, once per ``--gen`` value of
-``low_thrust.ga_gen`` (the NSGA-II generations of each guess), and judges each result as
+the CR3BP guess's NSGA-II generations (``low_thrust.ga_gen_cr3bp``), and judges each result as
 ``design_quality.py`` judges a run (recall, pairs lost, dV gap, within-tolerance share, verdict), with the CPU
 seconds of the stage. The run's own rows are judged first, as the baseline. This reruns the stage's own code:
 a consistency check, not an independent one.
@@ -56,15 +56,16 @@ def main(argv=None) -> int:
     best = dq.reference_best(ref, *budget)
     dm = DesignModel.of("cr3bp", cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"], dict(cfg["ephemeris_model"]))
     eph = eph[eph["designation"].isin(set(imp["designation"]))]
+    gen0 = lts.ga_generations(p0, "cr3bp")
     print(f"{len(imp)} impulsive rows of the {len(sample)} sampled candidates; budget {budget[0]:g} m/s, "
-          f"{budget[1]:g} d; run's ga_gen {p0['ga_gen']}, ga_pop {p0['ga_pop']}")
+          f"{budget[1]:g} d; run's CR3BP generations {gen0}, ga_pop {p0['ga_pop']}")
     print(f"{'ga_gen':>14} {'CPU s':>8} {'recall':>9} {'lost':>5} {'median':>8} {'p95':>8} {'max':>8} "
           f"{'within':>9} {'cheaper':>7}  verdict")
     run_rows = read_parquet(a.run / artifacts.path("low_thrust_cr3bp"))
     j = dq.judge(best, dq.run_feasible(run_rows, sample, *budget))
-    print(line(f"run ({p0['ga_gen']})", j, dq.verdict(j)[0], None), flush=True)
+    print(line(f"run ({gen0})", j, dq.verdict(j)[0], None), flush=True)
     for g in a.gen:
-        p = {**p0, "ga_gen": g}
+        p = {**p0, "ga_gen": g, "ga_gen_cr3bp": g}
         c0 = time.process_time()
         out = lts.low_thrust_rows(imp, dm, dep, eph, p, p["seed"])
         cpu = time.process_time() - c0

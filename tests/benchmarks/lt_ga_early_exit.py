@@ -72,7 +72,7 @@ def _guess(key, exit_gen: int):
     """(info of the stage's guess for the impulsive row ``key`` with the exit at ``exit_gen``, m_final kg or
     NaN, CPU s)."""
     from neoflyby.refine import low_thrust as lt
-    from neoflyby.refine.low_thrust_stage import build_problem
+    from neoflyby.refine.low_thrust_stage import build_problem, ga_generations
     from neoflyby.seeds import row_seed
 
     r = _CTX["imp"].loc[key].copy()
@@ -81,7 +81,8 @@ def _guess(key, exit_gen: int):
     pr, ref = build_problem(r, _CTX["dm"], _CTX["dep"], _CTX["groups"][(r["designation"], r["ca_tdb_jd"])], p)
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
     c0 = time.process_time()
-    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"], p["ga_gen"],
+    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
+                              ga_generations(p, _CTX["model"]),
                               row_seed(p["seed"], r), allow_linear=p["linear_direction"], exit_gen=exit_gen)
     return info, (float(sol.m_final_kg) if sol is not None else np.nan), time.process_time() - c0
 

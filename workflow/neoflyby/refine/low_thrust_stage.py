@@ -213,8 +213,8 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     day_s = ref["time_unit_s"] / 86400.0
     ga_seed = row_seed(seed, r)
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"], p["ga_gen"], ga_seed,
-                              allow_linear=p["linear_direction"])
+    sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
+                              ga_generations(p, dm.name), ga_seed, allow_linear=p["linear_direction"])
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
                  info["evaluations_linear"], "subopt_wall_s": info["seconds"],
                  "subopt_first_gen_fixed": info["first_gen_fixed"], "subopt_first_gen_linear": info["first_gen_linear"]})
@@ -285,6 +285,14 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
             "miss_km": miss, "v_flyby_kms": v, "thrust_on_days": seg.thrust_time(0.01, tmax) * day_s,
             "n_arcs": len(seg.arcs(0.01, tmax)), "peak_thrust_un": _peak(seg) * 1e6,
             **_profile_columns("opt", pr, seg, ref["time_unit_s"])}
+
+
+def ga_generations(p: dict, model: str) -> int:
+    """NSGA-II generations of the guess in ``model`` ("cr3bp" or "ephemeris"): ``ga_gen_cr3bp`` for the CR3BP
+    (settings before that key: ``ga_gen``), ``ga_gen`` for the ephemeris model. The CR3BP value is set by the
+    design reference (issue 32 point 1): the collocation ends near its guess, so the guess's basin sets the
+    optimum; the ephemeris model's low-thrust part of the reference is not built, so its value is unjudged."""
+    return int(p.get("ga_gen_cr3bp", p["ga_gen"])) if model == "cr3bp" else int(p["ga_gen"])
 
 
 def keeps_guess(dv_guess_ms: float, best: dict | None) -> bool:
