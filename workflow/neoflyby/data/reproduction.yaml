@@ -124,18 +124,18 @@
   check: consistency
   study_value: "-20 .. +15 m/s"
   finding: >-
-    Differs at the top end. In the full run at 5fe0601 with the low-thrust stage rerun at a8ae95b's rule (a row
-    keeps the cheaper of its validated guess and its collocation): 204 of the 288 CR3BP rows have a low-thrust
-    design; dV minus impulsive 5-95 % +0.1 .. +26.5 m/s (median +4.4, max +33.4), 35 above +15, all of them 20-60
-    m/s impulsive. 63 rows are the validated guess (58 where the collocation ended above it, 9 of them by 0.1-22.5
-    m/s, and 5 where no attempt gave a design). The optimum was checked on the design reference's 92 low-thrust rows
-    (tests/benchmarks/lt_refinement.py; the stage's own collocation with a longer GA, a mesh of 2x and 4x the
-    intervals and the encounter epoch searched with the departure held: a consistency check): the mesh moves the
-    optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most 0.0625 d,
-    and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or encounter-
-    epoch artefact of the collocation; it belongs to the problem as posed (the impulsive design's departure state
-    and epoch, a 100 uN thruster from departure). No row is more than 3.1 m/s below its impulsive design, where the
-    study reaches -20: not diagnosed.
+    Differs at the top end. In the full run at 5fe0601 with the CR3BP low-thrust stage rerun at a5daab3 (a row keeps
+    the cheaper of its validated guess and its collocation; 16 GA generations): 205 of the 288 CR3BP rows have a
+    low-thrust design; dV minus impulsive 5-95 % +0.1 .. +26.5 m/s (median +3.7, max +33.1), 33 above +15, all of
+    them 20-60 m/s impulsive. 71 rows are the validated guess (65 where the collocation ended above it, 7 of them by
+    0.1-42.2 m/s, and 6 where no attempt gave a design). The optimum was checked on the design reference's 92 low-
+    thrust rows (tests/benchmarks/lt_refinement.py; the stage's own collocation with a 10x longer GA, a mesh of 2x
+    and 4x the intervals and the encounter epoch searched with the departure held: a consistency check): the mesh
+    moves the optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most
+    0.0625 d, and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or
+    encounter-epoch artefact of the collocation; it belongs to the problem as posed (the impulsive design's
+    departure state and epoch, a 100 uN thruster from departure). No row is more than 3.1 m/s below its impulsive
+    design, where the study reaches -20: not diagnosed.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; python tests/benchmarks/lt_refinement.py tests/benchmarks/reference/build --run . (consistency); python tests/benchmarks/lt_kept_guess.py . (consistency)"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
@@ -160,10 +160,11 @@
   check: artifact
   study_value: "generally less than 10 m/s"
   finding: >-
-    Agrees: in the full run at 5fe0601 (low thrust at a8ae95b's rule) 99 % of the 141 CR3BP and 99 % of the 166
-    ephemeris-model rows designed by the collocation are within 10 m/s of their suboptimal guess (medians +0.3 and
-    +0.7 m/s). The 63 and 22 rows whose design is the guess itself (the collocation ended above it or gave none) are
-    left out: they have no gain to measure.
+    Agrees: in the full run at 5fe0601 with low thrust rerun at today's rule 99 % of the 134 CR3BP rows (a5daab3, 16
+    GA generations) and 99 % of the 166 ephemeris-model rows (a8ae95b's rule, 8 generations) designed by the
+    collocation are within 10 m/s of their suboptimal guess (medians +0.3 and +0.7 m/s). The 71 and 22 rows whose
+    design is the guess itself (the collocation ended above it or gave none) are left out: they have no gain to
+    measure.
   diagnosis: "results/refine/low_thrust_*.parquet"
 - key: lt_no_solution_share
   study: "01"
@@ -175,10 +176,10 @@
   study_number: 15
   agree_within: 5
   finding: >-
-    Differs since the search to the 100-m/s ceiling: in the full run at 5fe0601 (low thrust at a8ae95b's rule) 84 of
-    288 CR3BP rows (29 %) and 82 of 270 ephemeris-model rows (30 %) have no low-thrust design, all 40-80 m/s
-    impulsive, and every one for want of a suboptimal guess within the propellant and TOF limits: since the stage
-    keeps a validated guess the collocation is no longer a cause (before, 5 CR3BP and 4 ephemeris rows with a
+    Differs since the search to the 100-m/s ceiling: in the full run at 5fe0601 with low thrust rerun at today's
+    rule 83 of 288 CR3BP rows (29 %) and 82 of 270 ephemeris-model rows (30 %) have no low-thrust design, all 40-80
+    m/s impulsive, and every one for want of a suboptimal guess within the propellant and TOF limits: since the
+    stage keeps a validated guess the collocation is no longer a cause (before, 5 CR3BP and 4 ephemeris rows with a
     feasible guess had no design). With the 80-m/s search of the 41-pair run the shares were 15 % and 18 %, as the
     study's: the rows the ceiling search added are the expensive ones, where the 100 uN thruster's spread manoeuvre
     leaves no design within 80 m/s of propellant.
