@@ -16,7 +16,8 @@ with rule_logging(sm.log[0], f"low_thrust {model} batch {p.batch}") as log:
              p.n_batches)
     settings = dict(p.settings)
     # shards change no row, the budget is a filter over the rows (low_thrust_stage.apply_budget)
-    memo = rules.memo(p, f"low_thrust_{model}", low_thrust_stage.memo_settings(settings), low_thrust_stage)
+    memo = rules.memo(p, f"low_thrust_{model}", low_thrust_stage.memo_settings(settings, model),
+                      low_thrust_stage)
     dm = DesignModel.of(model, p.mu, p.length_unit_km, dict(p.ephemeris_model))
     out = low_thrust_stage.low_thrust_rows(part, dm, dep, eph, settings, settings["seed"],
                                            memo=memo) if len(part) else part.iloc[:0]

@@ -265,14 +265,16 @@ def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
     failed = SimpleNamespace(ok=False, status="Stub_Failure", iterations=7, solve_s=0.0)
     monkeypatch.setattr(lts, "build_problem", lambda *a: (pr, ref))
     monkeypatch.setattr(lts.lt, "seeds_from_impulsive", lambda *a: [])
-    monkeypatch.setattr(lts.lt, "suboptimal", lambda *a, **k: (sol, info))
+    gens = []
+    monkeypatch.setattr(lts.lt, "suboptimal", lambda *a, **k: (gens.append(a[4]), (sol, info))[1])
     monkeypatch.setattr(lts.col, "optimise", lambda *a, **k: failed)
     row = {"designation": "synthetic", "ca_tdb_jd": 0.0, "lpoint": "L2", "departure_index": 0,
            "dv_total_ms": 1.0, "tof_days": 120.0, "departure_tdb_jd": 2460000.0}
-    p = {"isp_s": 2300.0, "miss_max_km": 1.0, "ga_pop": 4, "ga_gen": 1, "linear_direction": False,
+    p = {"isp_s": 2300.0, "miss_max_km": 1.0, "ga_pop": 4, "ga_gen": 1, "ga_gen_cr3bp": 2, "linear_direction": False,
          "collocation_intervals": 20, "arc_mesh_share": 0.4, "ipopt_max_iter": 5, "ipopt_tol": 1e-9,
          "collocation_accept_over_guess_ms": 0.1}
     out = lts._one(row, SimpleNamespace(name="cr3bp"), None, None, p, 1)
+    assert gens == [2]      # the CR3BP guess's own generations (ga_gen_cr3bp)
     assert out["feasible"] and out["source"] == "suboptimal guess" and out["collocation_attempt_used"] == 0
     assert "no collocation attempt gave a design" in out["guess_kept_because"] and "Stub_Failure" in out["guess_kept_because"]
     assert out["collocation_attempts"] == 3 and out["ipopt_iterations_all"] == 21
@@ -291,3 +293,8 @@ def test_the_cr3bp_guess_has_its_own_generations():
     assert lts.ga_generations({"ga_gen": 8, "ga_gen_cr3bp": 16}, "cr3bp") == 16
     assert lts.ga_generations({"ga_gen": 8, "ga_gen_cr3bp": 16}, "ephemeris") == 8
     assert lts.ga_generations({"ga_gen": 8}, "cr3bp") == 8
+    # the memo key of a model holds its own count only: the other model's count recomputes none of its rows
+    base = {"ga_gen": 8, "ga_gen_cr3bp": 16, "dv_budget_ms": 80.0, "seed": 1}
+    for model, other in (("cr3bp", "ga_gen"), ("ephemeris", "ga_gen_cr3bp")):
+        assert lts.memo_settings({**base, other: 3}, model) == lts.memo_settings(base, model)
+    assert lts.memo_settings({**base, "ga_gen_cr3bp": 3}, "cr3bp") != lts.memo_settings(base, "cr3bp")

@@ -36,7 +36,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", type=Path)
     ap.add_argument("--reference", type=Path, required=True, help="a (provisional) frozen design reference")
-    ap.add_argument("--gen", type=int, nargs="+", default=[16, 24], help="low_thrust.ga_gen values to try")
+    ap.add_argument("--gen", type=int, nargs="+", default=[16, 24],
+                    help="CR3BP guess generations to try (low_thrust.ga_gen_cr3bp)")
     a = ap.parse_args(argv)
     logging.getLogger("neoflyby").setLevel(logging.WARNING)
 
@@ -59,7 +60,7 @@ def main(argv=None) -> int:
     gen0 = lts.ga_generations(p0, "cr3bp")
     print(f"{len(imp)} impulsive rows of the {len(sample)} sampled candidates; budget {budget[0]:g} m/s, "
           f"{budget[1]:g} d; run's CR3BP generations {gen0}, ga_pop {p0['ga_pop']}")
-    print(f"{'ga_gen':>14} {'CPU s':>8} {'recall':>9} {'lost':>5} {'median':>8} {'p95':>8} {'max':>8} "
+    print(f"{'generations':>14} {'CPU s':>8} {'recall':>9} {'lost':>5} {'median':>8} {'p95':>8} {'max':>8} "
           f"{'within':>9} {'cheaper':>7}  verdict")
     run_rows = read_parquet(a.run / artifacts.path("low_thrust_cr3bp"))
     j = dq.judge(best, dq.run_feasible(run_rows, sample, *budget))

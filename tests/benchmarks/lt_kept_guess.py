@@ -90,15 +90,17 @@ def main(argv=None) -> int:
             bad += int(not same_guess)
             if r["kind"] == "control":
                 bad += int(not (r["ceiling_feasible"] and np.isclose(r["dv_total_ms"], r["dv_total_ms_run"], atol=1e-6)))
-            elif r["kind"] == "above guess":     # the same collocation as in the run; only the choice changed
-                bad += int(not np.isclose(r["collocation_dv_ms"], r["dv_total_ms_run"], atol=1e-6))
+            else:     # a design at or below its guess, and for a dearer row the run's collocation reproduced
+                bad += int(not (r["ceiling_feasible"] and r["dv_total_ms"] <= r["subopt_dv_ms"] + 1e-9))
+                if r["kind"] == "above guess":
+                    bad += int(not np.isclose(r["collocation_dv_ms"], r["dv_total_ms_run"], atol=1e-6))
         picked = both[both["kind"] != "control"]
         gain = (picked["dv_total_ms_run"] - picked["dv_total_ms"])[picked["ceiling_feasible_run"].astype(bool)]
         print(f"picked rows: {int(picked['ceiling_feasible'].sum())}/{len(picked)} designs today "
               f"({int((~picked['ceiling_feasible_run'].astype(bool)).sum())} had none); dV lower by "
               + (f"median {gain.median():.2f}, max {gain.max():.2f} m/s" if len(gain) else "-"))
     print("\nverdict:", "OK" if bad == 0 else f"{bad} row(s) not as expected (a changed guess, a changed "
-          "collocation, or a control that moved)")
+          "collocation, a picked row without a design at or below its guess, or a control that moved)")
     return 0 if bad == 0 else 1
 
 

@@ -43,7 +43,7 @@
     LJ19 L2 only above 80 m/s) and 27 more: the study's count is below what its stated model and limits
     admit. On its 225 candidates (the 63 of the 7 pairs, 62 of 5 feasible
     asteroids, 100 seeded infeasible ones) the independent search finds 52 single-impulse rows, 7 of them in the
-    infeasible sample; the stage without the grid starts had 20 of the 52, with 8 of them 49; the three it still
+    infeasible sample; the stage without the grid starts had 20 of the 52, with 8 grid starts 49; the three it still
     missed then (1999 AN10 L1 dep. 5 at 2.42 m/s, 2005 WD L2 dep. 0 at 72.87, 2005 RX3 L1 dep. 5 at 75.35) and
     1999 AN10 L1 dep. 1 (62.68 where the independent search has 6.76) are found at the independent search's dV
     by the full run at 5fe0601, with 16 grid starts and the mid-course starts. The 'ours' column is computed

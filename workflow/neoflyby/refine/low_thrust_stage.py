@@ -83,11 +83,15 @@ def m_dry_kg(p: dict, dv_ms: float | None = None) -> float:
     return float(p["mass_kg"] * np.exp(-dv / (p["isp_s"] * thrust.G0)))
 
 
-def memo_settings(p: dict) -> dict:
-    """The low-thrust settings that change a row (the memo's key): all but the shard count and the budget,
-    with the search ceiling spelt out."""
+def memo_settings(p: dict, model: str | None = None) -> dict:
+    """The low-thrust settings that change a row of ``model`` (the memo's key): all but the shard count and
+    the budget, with the search ceiling spelt out; with ``model``, the two generation keys replaced by the
+    model's own count (:func:`ga_generations`), so a change of the other model's count recomputes no row."""
     out = {k: v for k, v in p.items() if k not in ("n_batches", "dv_budget_ms")}
     out["search_dv_ceiling_ms"] = search_ceiling_ms(p)
+    if model is not None:
+        out = {k: v for k, v in out.items() if k not in ("ga_gen", "ga_gen_cr3bp")}
+        out["ga_generations"] = ga_generations(p, model)
     return out
 
 
