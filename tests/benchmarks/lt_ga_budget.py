@@ -15,6 +15,7 @@ Units: m/s, days, CPU seconds. RUN_DIR holds ``results/`` and ``config/config.ya
 
 from __future__ import annotations
 
+import neoflyby  # noqa: F401  first: it pins the CPU kernels before numpy loads (neoflyby._cpu_kernels)
 import argparse
 import logging
 import sys

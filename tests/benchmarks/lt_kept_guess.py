@@ -18,6 +18,7 @@ Units: m/s. RUN_DIR holds ``results/`` and ``config/config.yaml`` of the finishe
 
 from __future__ import annotations
 
+import neoflyby  # noqa: F401  first: it pins the CPU kernels before numpy loads (neoflyby._cpu_kernels)
 import argparse
 import logging
 import sys
