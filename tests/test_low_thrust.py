@@ -238,6 +238,8 @@ def test_bound_faults_and_the_bang_bang_share_of_a_profile():
     assert lts._bound_fault(pr, seg, 0.5, pr.m_dry_kg + 1e-3, p) == ""
     assert "miss 1.5 km" in lts._bound_fault(pr, seg, 1.5, pr.m_dry_kg + 1e-3, p)
     assert lts._bound_fault(pr, seg, 0.5, pr.m_dry_kg - 1e-6, p) == "propellant bound violated"
+    assert "miss nan km" in lts._bound_fault(pr, seg, float("nan"), pr.m_dry_kg + 1e-3, p)   # a failed flight
+    assert lts._bound_fault(pr, seg, 0.5, float("nan"), p) == "propellant bound violated"
     hot = lt.Segments(seg.t0, seg.t1, seg.T0 * 1.01, seg.T1)
     assert lts._bound_fault(pr, hot, 0.5, pr.m_dry_kg + 1e-3, p) == "thrust bound violated"
     assert lts._bangbang_share(seg, TN) == 1.0

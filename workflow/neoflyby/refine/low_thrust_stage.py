@@ -311,11 +311,12 @@ def keeps_guess(dv_guess_ms: float, best: dict | None) -> bool:
 def _bound_fault(pr: lt.Problem, seg: lt.Segments, miss_km: float, m_final_kg: float, p: dict) -> str:
     """Why a validated profile is not a design ("" when it is one): the re-propagated miss (km) at or above
     ``miss_max_km``, the final mass (kg) below the dry mass, or a peak thrust (N) above the thruster's bound."""
-    if miss_km >= p["miss_max_km"]:
+    # written as "not within" so that a NaN (a failed re-propagation) is a fault, as in the checks before
+    if not miss_km < p["miss_max_km"]:
         return f"re-propagated miss {miss_km:.3g} km"
-    if m_final_kg < pr.m_dry_kg:
+    if not m_final_kg >= pr.m_dry_kg:
         return "propellant bound violated"
-    if _peak(seg) > pr.thrust_n * (1 + 1e-9):
+    if not _peak(seg) <= pr.thrust_n * (1 + 1e-9):
         return "thrust bound violated"
     return ""
 
