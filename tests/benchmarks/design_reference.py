@@ -1169,7 +1169,7 @@ def mesh_refined(pr, seg, tf, t_enc, ref, p, levels, tol_ms, cnt):
     propagation of the interpolated controls, m/s) moves by less than ``tol_ms`` between two levels.
     Returns (best validated dict or None, [dV per level, NaN where a level failed], converged)."""
     from neoflyby.refine import collocation as col
-    from neoflyby.refine.low_thrust_stage import _evaluate
+    from neoflyby.refine.low_thrust_stage import _bound_fault, _evaluate
 
     P, _ = pr.target(t_enc)
     dvs, last, best, guess = [], None, None, seg
@@ -1188,11 +1188,8 @@ def mesh_refined(pr, seg, tf, t_enc, ref, p, levels, tol_ms, cnt):
         miss, v, m_f, dv = _evaluate(pr, trim.segments, tf, t_enc, ref, p)
         dvs.append(dv)
         seg_ = trim.segments
-        peak = float(max(np.linalg.norm(seg_.T0, axis=1).max(), np.linalg.norm(seg_.T1, axis=1).max())) \
-            if seg_.n else 0.0
         cur = {"dv": dv, "miss_km": miss, "v_flyby_kms": v, "m_final_kg": m_f, "intervals": n,
-               "ok": miss < p["miss_max_km"] and m_f >= pr.m_dry_kg and peak <= pr.thrust_n * (1 + 1e-9),
-               "bangbang_share": res.bangbang_share}
+               "ok": not _bound_fault(pr, seg_, miss, m_f, p), "bangbang_share": res.bangbang_share}
         if best is None or (cur["ok"], -dv) > (best["ok"], -best["dv"]):
             best = cur
         guess = seg_
