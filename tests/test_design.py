@@ -773,6 +773,36 @@ def test_grid_midcourse_retargets_the_free_epoch_encounter_of_a_grid_trial(depar
         assert miss * L < 1.0
 
 
+def test_grid_midcourse_polishes_a_retargeting_dearer_than_the_ceiling(departure):
+    """A mid-course re-targeting dearer than the ceiling is a polish start, not a design (issue 33: 2011 LJ19
+    L2 departure 4, 98.94 m/s by the independent two-impulse search, where every re-targeting of the stage
+    was above its 100-m/s ceiling and was dropped). Here a 40-m/s grid trial turned 0.3 rad off the
+    constructing impulse re-targets at 65-94 m/s, above a 40-m/s ceiling; the designs made of it end within
+    the ceiling and the TOF limit and meet the track within 1 km by the plain wrappers. A trial whose
+    re-targetings are all dearer than MIDCOURSE_START_FACTOR times the ceiling gives nothing."""
+    st, _ = _constructed(departure)
+    st = dataclasses.replace(st, dv_max_ms=40.0)
+    tof = 110.0 / U["T_days"]
+    vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
+    e, th = dc.angles_of(vdir)
+    bent = dc.dv_vector(1.0, e + 0.38, th - 0.08)
+    t2s = [st.t0 + f * tof for f in search.MIDCOURSE_FRACTIONS]
+    wide = dataclasses.replace(st, dv_max_ms=1e6)
+    raw = search.midcourse_designs(wide, bent * 40.0 * st.dv_unit, tof, t2s, t_enc=2460000.0)
+    assert raw and all(r.total_ms > st.dv_max_ms for r in raw)              # none is a design by itself
+    assert not search.midcourse_designs(st, bent * 40.0 * st.dv_unit, tof, t2s, t_enc=2460000.0)
+    sols = search.grid_midcourse(st, [(0.0, 40.0, bent, tof, 2460000.0)])
+    assert sols
+    for sol in sols:
+        assert sol.source == "midcourse polish" and sol.total_ms <= st.dv_max_ms
+        assert sol.tof <= st.tof_max * (1 + 1e-9)
+        Pt, _ = hermite(st.ast_t, st.ast_X, st.ast_V, sol.t_enc)
+        _, miss = reprop_miss_cr3bp(st.s0, sol.dv1, sol.t2, sol.dv2, sol.tof, MU, Pt)
+        assert miss * L < 1.0
+    low = dataclasses.replace(st, dv_max_ms=min(r.total_ms for r in raw) / search.MIDCOURSE_START_FACTOR - 1.0)
+    assert search.grid_midcourse(low, [(0.0, 40.0, bent, tof, 2460000.0)]) == []
+
+
 def test_grid_picks_feed_the_midcourse_in_their_own_layout(departure):
     """The trials grid_one_impulse_caps hands out through ``picks`` are what grid_midcourse reads: per setup the
     started trials (closest distance, |dv1| m/s, unit direction, TOF model time, track time), each within its

@@ -632,6 +632,7 @@ def _polished(st: Setup, starts: list, best: Solution | None, info: dict) -> Sol
 
 
 MIDCOURSE_FRACTIONS = (0.3, 0.5, 0.7)   # of the TOF: where a re-targeting second impulse is tried
+MIDCOURSE_START_FACTOR = 3.0            # mid-course re-targetings up to this x the ceiling start a polish
 
 
 def grid_midcourse(st: Setup, started: list) -> list:
@@ -643,13 +644,29 @@ def grid_midcourse(st: Setup, started: list) -> list:
     36.77 + 21.99 at 53.6 d) and 2016 AJ193 L1 departure 7 (61.45 m/s) have no one-impulse design within the
     ceiling and the stage's GA converged nowhere there, so no start existed; the independent two-impulse
     search (``neoflyby.diagnostics.independent_two_impulse``: its own dynamics, scipy's DOP853 and SLSQP, no
-    stage code) found both from exactly such mid-course re-targetings of its closest grid trajectories."""
+    stage code) found both from exactly such mid-course re-targetings of its closest grid trajectories.
+
+    A re-targeting dearer than the ceiling but within :data:`MIDCOURSE_START_FACTOR` times it is not a design
+    but still a start: its SLSQP polish (:func:`polish`: both impulses, their epoch, the TOF and the encounter
+    epoch free) is kept when it ends within the ceiling and the TOF limit. Why (issue 33): the independent
+    two-impulse search found 2011 LJ19 L2 departure 4 at 98.94 m/s (38.22 + 60.73 at 79.9 d, 122.1 d) where
+    the stage had nothing below its 100-m/s ceiling; every re-targeting of the stage was dearer than the
+    ceiling and was dropped before a polish. Polished, the 17th cheapest of its 27 (184.5 m/s) ends at the
+    independent optimum (98.94 m/s), so the starts are not cut to the cheapest few; 3x covers the dearest
+    start that reached a design on the sample measured (``tests/benchmarks/midcourse_starts.py``)."""
+    wide = replace(st, dv_max_ms=MIDCOURSE_START_FACTOR * st.dv_max_ms)
     out = []
     for _, m, d, tof, t_ast in started:      # (a t2 outside (t0, t0 + tof) is skipped by midcourse_designs)
         t2s = [st.t0 + f * tof for f in MIDCOURSE_FRACTIONS]
-        for sol in midcourse_designs(st, d * (m * st.dv_unit), tof, t2s, t_enc=t_ast):
-            if _within(sol, st.tof_max):
-                out.append(sol)
+        for sol in midcourse_designs(wide, d * (m * st.dv_unit), tof, t2s, t_enc=t_ast):
+            if sol.total_ms <= st.dv_max_ms + 1e-9:
+                if _within(sol, st.tof_max):
+                    out.append(sol)
+                continue
+            pol = polish(st, sol)      # (None unless within the ceiling; the TOF limit is its bound)
+            if pol is not None and _within(pol, st.tof_max):
+                pol.source = "midcourse polish"
+                out.append(pol)
     return out
 
 
