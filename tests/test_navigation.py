@@ -350,3 +350,27 @@ def test_thruster_accuracy_scenarios_replace_the_magnitude_accuracy_only(synthet
     five = mc.summarize(mc.simulate(mc.Model(ref, s, th[0].settings(p), P_ast), "two_tcm", 2000, 3, 0.08))[
         "bplane_sma_3sigma_km"]
     assert five > 1.2 * one, (one, five)
+import numpy as np
+import pytest
+from neoflyby.navigation import knowledge as kn
+
+def test_detection_fall_matches_the_information_form_of_the_least_squares_update(synthetic_case):
+    """navigation.knowledge.detection_fall (the Monte Carlo table's rel_3s_*_detection_km): the B-plane 3-sigma
+    knowledge just before and at the first asteroid observation, against the study's own update equation
+    (02 section 4.2: P_new = (P_old^-1 + sum T^T Q^-1 T)^-1), evaluated in the a priori's whitened coordinates
+    without any truncation, from the no-observation covariance at the same epoch: within 1 % (the model's
+    information blocks drop eigen-directions below 1e-14 of the largest: 0.6 % at detection here). One grid
+    step apart the two values differ by 3 %, so a wrong index fails; the knowledge never worsens."""
+    from neoflyby.navigation import knowledge as kn
+
+    _, s, model, _ = synthetic_case
+    before, at = kn.detection_fall(model)
+    k1 = int(s.obs_idx[s.kind == "asteroid"][0])
+    for k, got in ((k1 - 1, before), (k1, at)):
+        P = kn.covariance_at(model, k, False)
+        J, _, _ = model.block(0, k, k)
+        D = np.sqrt(np.diag(P))
+        Pe = np.linalg.inv(np.linalg.inv(P / np.outer(D, D)) + J * np.outer(D, D)) * np.outer(D, D)
+        exact = kn.bplane_sma3(model.C[k], Pe)
+        assert abs(got / exact - 1) < 0.01, (k, got, exact)
+    assert at <= before * (1 + 1e-9) and before / at > 1.02

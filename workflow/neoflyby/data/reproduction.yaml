@@ -273,6 +273,18 @@
     first candidate once its budget is spent, so the tail is a mixture of the early and late firings. Not
     diagnosed further.
   diagnosis: "results/navigation/montecarlo.parquet (miss_p997_km / bplane_sma_3sigma_km)"
+- key: nav_detection_fall
+  study: "02"
+  section: "5"
+  item: "fall of the relative estimation error at the first detection of the asteroid"
+  criterion: "median over the visible analysed cases of the B-plane 3-sigma relative estimation error (the estimator's knowledge of the flyby miss; every observation processed, no TCM) just before the first asteroid observation over that just after it; agrees within 50 % of the study's about 10x"
+  check: artifact
+  study_value: "about 10x at the first detection (as issue 33 reads the study's results)"
+  study_number: 10
+  agree_within: "50 %"
+  finding: >-
+    Differs: to be measured on the run.
+  diagnosis: "results/navigation/montecarlo.parquet (rel_3s_before_detection_km / rel_3s_at_detection_km); python -m neoflyby.diagnostics.navigation_cases --results RUN/results (per case)"
 - key: nav_planet_visibility
   study: "02"
   section: "4.1"

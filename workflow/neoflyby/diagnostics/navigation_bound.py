@@ -44,7 +44,8 @@ from . import missing, parser
 from ..config import load_config
 from ..navigation import montecarlo as mc, stage as ns
 from ..seeds import derive
-from .navigation_cases import NEEDS, covariance_at, visible_cases
+from ..navigation.knowledge import covariance_at
+from .navigation_cases import NEEDS, visible_cases
 
 
 def _major(C, P):
@@ -56,7 +57,7 @@ def _major(C, P):
 
 def knowledge_at(model, k_to: int) -> np.ndarray:
     """Estimator covariance (12 x 12) at grid index ``k_to`` with every scheduled observation up to it processed
-    (:func:`neoflyby.diagnostics.navigation_cases.covariance_at`); no TCM."""
+    (:func:`neoflyby.navigation.knowledge.covariance_at`); no TCM."""
     return covariance_at(model, k_to, True)
 
 

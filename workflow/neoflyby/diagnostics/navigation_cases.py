@@ -52,42 +52,7 @@ from ..artifacts import locate
 from . import missing, parser
 from ..io import read_parquet
 from ..navigation import stage as ns
-from ..navigation.montecarlo import cov_update
-
-
-def _sma3(C, P):
-    """3-sigma semi-major axis (km) of the B-plane projection C P C^T."""
-    w = np.linalg.eigvalsh(0.5 * (C @ P @ C.T + (C @ P @ C.T).T))
-    return 3.0 * float(np.sqrt(max(w[-1], 0.0)))
-
-
-def covariance_at(model, k_to: int, observe: bool) -> np.ndarray:
-    """Estimator covariance (12 x 12; spacecraft and asteroid, km, km/s) of a case's
-    :class:`neoflyby.navigation.montecarlo.Model` at grid index ``k_to``, from the Monte Carlo's own a priori
-    (initial errors, asteroid a priori, the nominal manoeuvres' execution errors), with every scheduled
-    observation up to ``k_to`` processed (``observe``) or none; no TCM."""
-    ref, p = model.ref, model.p
-    sr, sv = p["initial_pos_3sigma_km"] / 3.0, p["initial_vel_3sigma_kms"] / 3.0
-    P = np.zeros((12, 12))
-    P[:3, :3] = np.eye(3) * sr**2 / 3.0
-    P[3:6, 3:6] = np.eye(3) * sv**2 / 3.0
-    phi_0f = ref.phi_ast[0]
-    Pa0 = phi_0f @ model.P_ast_tf @ phi_0f.T
-    P[6:, 6:] = 0.5 * (Pa0 + Pa0.T)
-    P = P + model.q_man(ref.dv1[None, :])[0]
-    k2 = int(np.argmin(np.abs(ref.times_s - ref.t2))) if ref.t2 is not None else None
-    k_prev = 0
-    for k in sorted({kk for kk in (k2, k_to) if kk is not None and kk <= k_to}):
-        F = model.phi12(k, k_prev)
-        P = F @ P @ F.T
-        if observe:
-            _, L, _ = model.block(k_prev, k, k)
-            if L.shape[1]:
-                P = cov_update(P[None], L)[0][0]
-        if k == k2 and ref.dv2 is not None:
-            P = P + model.q_man(ref.dv2[None, :])[0]
-        k_prev = k
-    return P
+from ..navigation.knowledge import bplane_sma3 as _sma3, covariance_at, detection_fall
 
 
 NEEDS = ("navigation_baseline", "ground_campaign", "impulsive_ephemeris", "ephemerides", "catalog")   # registry
@@ -142,13 +107,7 @@ def case_facts(model) -> dict:
         out["dsn_gain"] = np.nan
     # the B-plane 3-sigma relative estimation error (knowledge of the flyby miss, spacecraft and asteroid
     # together) just before and just after the first asteroid observation (02 section 5: it falls at detection)
-    first = s.obs_idx[s.kind == "asteroid"][:1]
-    if first.size and int(first[0]) > 0:
-        k1 = int(first[0])
-        out["rel_before"] = _sma3(model.C[k1 - 1], run(True, k1 - 1))
-        out["rel_first"] = _sma3(model.C[k1], run(True, k1))
-    else:
-        out["rel_before"] = out["rel_first"] = np.nan
+    out["rel_before"], out["rel_first"] = detection_fall(model)
     out["b3"] = B3 = _sma3(C_f, P_f)  # the no-TCM truth's B-plane 3-sigma (spacecraft and asteroid together)
     for tag, idx in (("first", s.tcm2_idx[:1]), ("last", s.tcm2_idx[-1:])):
         if idx.size:

@@ -24,6 +24,7 @@ from ..dynamics import nbody
 from ..rowmemo import RowMemo, row_part
 from ..runlog import Progress
 from . import ground as gr
+from . import knowledge
 from . import montecarlo as mc
 from . import reference
 from . import schedule as sch
@@ -36,7 +37,8 @@ from ..dynamics.nbody import sample_orbit
 # tests/test_workflow.py checks them against a full run's tables
 BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "departure_index", "dv_nominal_ms", "vlim",
                        "dv_budget_ms", "visible_h", "planet_obs_share", "retarget_dv_ms", "n_obs", "n_tcm1_candidates",
-                       "n_tcm2_candidates", "strategy", "visible", *mc.SUMMARY_COLS, "sim_wall_s", "case_wall_s"]
+                       "n_tcm2_candidates", "rel_3s_before_detection_km", "rel_3s_at_detection_km", "strategy",
+                       "visible", *mc.SUMMARY_COLS, "sim_wall_s", "case_wall_s"]
 SCENARIO_EMPTY_COLS = ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome", "best_sma_3sigma_km",
                        "min_over_budget_share", "cases_visible"]
 
@@ -288,6 +290,9 @@ def _case_rows(r: dict, block, post, pn: dict, sc: Scenario, cache) -> list:
              "n_tcm2_candidates": int(s.tcm2_idx.size)}
     if s.visible_h <= pn["min_visible_h"]:
         return [base | {"strategy": "", "visible": False}]
+    # what the estimator knows of the flyby miss just before and at the first asteroid observation (02 section
+    # 5: the relative navigation's knowledge falls at detection), from the model's covariances (no sampling)
+    base["rel_3s_before_detection_km"], base["rel_3s_at_detection_km"] = knowledge.detection_fall(model)
     budget_kms = ref.tcm_budget_ms(sc.budget_ms, r["dv_total_ms"]) * 1e-3
     out = []
     for st in sc.strategies:

@@ -226,6 +226,22 @@ def _nav_planets(inp, cfg):
     return f"median {100 * s.median():.0f} % (lowest {100 * s.min():.0f} %, {len(s)} cases)", 100.0 * float(s.min())
 
 
+def _nav_detection_fall(inp, cfg):
+    """Median over the visible analysed cases of the fall of the B-plane 3-sigma relative estimation error at
+    the first asteroid observation (the knowledge just before it over the knowledge at it; the Monte Carlo
+    table's per-case facts, from the linear model's covariances)."""
+    m, two, _, _ = _nav_base(inp, cfg)
+    if "rel_3s_at_detection_km" not in m.columns:
+        raise Missing("navigation_baseline columns rel_3s_before_detection_km, rel_3s_at_detection_km")
+    c = two.drop_duplicates(["designation", "ca_tdb_jd", "lpoint", "case"])
+    f = (c["rel_3s_before_detection_km"] / c["rel_3s_at_detection_km"]).replace([np.inf, -np.inf], np.nan).dropna()
+    if not len(f):
+        return "no visible case with an asteroid observation", None
+    return (f"median {f.median():.0f}x (p10 {f.quantile(0.1):.0f}x, p90 {f.quantile(0.9):.0f}x) over {len(f)} cases; "
+            f"{int((f >= 10).sum())} fall 10x or more (before: median {c['rel_3s_before_detection_km'].median():,.0f} km, "
+            f"at: {c['rel_3s_at_detection_km'].median():,.0f} km)"), float(f.median())
+
+
 def _nav_tcm2(inp, cfg):
     """Median executed TCM2 of the accurate two-TCM cases (m/s): the largest over the budget-respecting ones,
     and over all accurate ones."""
@@ -539,6 +555,7 @@ MEASURES: dict[str, Callable] = {
     "nav_p997_within_5pct": _nav_p997,
     "nav_planet_visibility": _nav_planets,
     "nav_tcm2_executed": _nav_tcm2,
+    "nav_detection_fall": _nav_detection_fall,
     "nav_tcm1_timing": _nav_tcm1_timing,
     "nav_scenario_vlim7": _scenario("vlim7"),
     "nav_scenario_vlim15": _scenario("vlim15"),
