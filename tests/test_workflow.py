@@ -418,6 +418,33 @@ def test_tours_and_mass_artifacts_follow_the_contract(run):
         assert set(pd.read_parquet(res / "tours" / f"{name}.parquet").designation) == set(facts["members"])
 
 
+def test_a_tour_search_without_a_validated_tour_names_the_first_candidate_s_sequence(run):
+    """When no (sequence, transfer) candidate converges (IPOPT held to one iteration here), the reference-tour
+    stage does not stop the run (a thinned catalogue, issue 32 point 5, had no tour among its 6 candidates): it
+    writes an empty node table with the full one's columns and types, facts with validated False, the reason
+    and every attempt, and the first candidate's sequence, which is what the mass and approach rules then read."""
+    from neoflyby.tours import members
+    from neoflyby.tours.reference_stage import reference_tour
+
+    wd, _, cfg = run
+    res = wd / "results" / "tours"
+    seq = pd.read_parquet(res / "sequences.parquet")
+    full = pd.read_parquet(res / "reference_tour.parquet")
+    q = dict(cfg["tours"]["reference_tour"], ipopt_max_iter=1, max_candidates=2)
+    df, facts = reference_tour(seq, pd.read_parquet(res / "catalog.parquet"),
+                               pd.read_parquet(res / "initial_orbits.parquet"), q)
+    assert df.empty and list(df.columns) == list(full.columns) and dict(df.dtypes) == dict(full.dtypes)
+    assert facts["validated"] is False and "no converged, validated" in facts["status"]
+    assert facts["tried"] and all(t["status"] not in ("Solve_Succeeded",) for t in facts["tried"])
+    ranked = members.ranked(seq)
+    top = ranked.loc[facts["tried"][0]["rank"]]                  # the first candidate in the stage's order
+    assert facts["members"] == list(top["members"]) and facts["initial_orbit_id"] == top["initial_orbit_id"]
+    picked = members.reference(seq, facts)
+    assert list(picked["members"]) == list(top["members"]) and picked["start_tdb_jd"] == top["start_tdb_jd"]
+    with pytest.raises(ValueError, match="names no sequence"):
+        members.reference(seq, {"validated": False, "status": "x"})
+
+
 def test_changing_the_mass_fit_reruns_the_mass_estimates_only(run):
     wd, p, _ = run
     r = _smk(wd, p, "-n", "--config", "mass={flyby: {n_noise_runs: 3}}")

@@ -375,6 +375,8 @@ def _ref_tour(inp, cfg):
     facts = _meta(inp, "reference_tour").get("facts", {})
     if not facts:
         raise Missing("reference_tour facts")
+    if not facts.get("validated", True):
+        return f"no validated reference tour ({facts.get('status', '?')})", None
     dv = facts.get("dv_total_kms")
     n = len(facts.get("members", [])) or facts.get("n_asteroids")
     imp = facts.get("dv_impulsive_kms") or facts.get("impulsive_dv_kms")

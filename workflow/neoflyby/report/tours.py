@@ -59,6 +59,12 @@ def _reference_tour(page: Page, inp: dict):
         return
     rt = read_parquet(inp["reference_tour"])
     f = read_meta(inp["reference_tour"]).get("facts", {})
+    if not f.get("validated", True):
+        named = ", ".join(f.get("members", [])) or "none"
+        page.missing(f"No validated low-thrust reference tour: {f.get('status', '?')}. The mass and approach "
+                     f"sections use the best-ranked sequence's impulsive geometry ({named}).")
+        page.table(pd.DataFrame(f.get("tried", [])), "reference_candidates", page.cap("reference_candidates"))
+        return
     p = page.work / "reference_tour.png"
     figures.reference_tour(rt, p)
     page.figure(p, page.cap(

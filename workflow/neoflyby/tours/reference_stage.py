@@ -8,7 +8,8 @@ cost including that transfer (its Fig. 9 proxy); a transfer whose proxy
 exceeds ``proxy_max_share`` of the engine's T/m x duration is not tried. The
 first candidate whose collocation converges and whose controls close on the
 flown trajectory within ``validation_max_km`` wins
-(:func:`neoflyby.tours.reference_tour.closed`).
+(:func:`neoflyby.tours.reference_tour.closed`); when none does, the run goes
+on with an empty node table and facts that say so (:func:`unvalidated`).
 
 Frame heliocentric ecliptic J2000 (planar), km, km/s, kg; TDB Julian days.
 """
@@ -33,7 +34,8 @@ log = logging.getLogger("neoflyby")
 
 def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q: dict):
     """(node table, facts) of the reference tour from the sequences, the tour catalogue and the initial orbits;
-    ``q``: the ``tours.reference_tour`` settings. Raises RuntimeError when no candidate converges and closes."""
+    ``q``: the ``tours.reference_tour`` settings. When no candidate converges and closes: an empty node table
+    and facts that say so (:func:`unvalidated`)."""
     orbits = orbits.set_index("initial_orbit_id")
     # candidates: the best-ranked sequences, each with every transfer duration, ordered as the study does -
     # most asteroids, most large ones, then the lowest impulsive cost including an Earth -> IO Lambert
@@ -118,8 +120,7 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
             continue
         tried.append(entry)
     if best is None:
-        raise RuntimeError(f"no converged, validated low-thrust reference tour among {len(cands)} candidates "
-                           f"(tours.reference_tour.max_candidates x transfers_per_sequence): {tried}")
+        return unvalidated(ranked, cands, tried, n_skipped)
     days, res, tour, nlp, cl = best
     thr = res.throttle
     tmax = q["thrust_1au_mn"] * (AU_KM / np.hypot(res.state[:, 0], res.state[:, 1])) ** 2
@@ -131,7 +132,7 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
     # thrust-arc durations (trapezoid on the node grid)
     dt = np.diff(res.t_jd)
     on = (thr[:-1] > q["arc_throttle"]) | (thr[1:] > q["arc_throttle"])
-    facts = {"members": list(tour["members"]), "start_tdb_jd": float(tour["start_tdb_jd"]),
+    facts = {"validated": True, "status": "validated", "members": list(tour["members"]), "start_tdb_jd": float(tour["start_tdb_jd"]),
              "initial_orbit_id": int(tour["initial_orbit_id"]), "m0_deg": float(tour["m0_deg"]), "transfer_days": days, "dv_total_kms": res.dv_kms,
              "propellant_kg": res.propellant_kg, "duration_days": float(res.t_jd[-1] - res.t_jd[0]),
              "launch_utc": str(df.utc.iat[0]), "thrust_days": float(dt[on].sum()),
@@ -145,3 +146,30 @@ def reference_tour(seq: pd.DataFrame, cat: pd.DataFrame, orbits: pd.DataFrame, q
              "without the Earth transfer), thrusting %.0f days", facts["launch_utc"], facts["duration_days"],
              res.dv_kms, tour["dv_total_kms"], facts["thrust_days"])
     return df, facts
+
+
+NODE_COLUMNS = ["t_tdb_jd", "utc", "phase", "x_km", "y_km", "vx_kms", "vy_kms", "mass_kg", "ux", "uy", "throttle",
+                "thrust_mn", "arc"]
+
+
+def unvalidated(ranked: pd.DataFrame, cands: list, tried: list, n_skipped: int):
+    """(empty node table, facts) when no candidate converged and closed (or none was left to try): the run goes
+    on, and the facts say so (``validated`` False, ``status`` the reason, ``tried`` every attempt). A thinned or
+    small catalogue is not bad input (issue 32 point 5: ``tours.catalog_stride: 4`` had no tour among its 6
+    candidates and stopped the run). The facts still name a sequence (members, start, initial orbit, m0): the
+    first candidate in the stage's order (most asteroids, most large ones, lowest impulsive cost with the
+    Earth transfer), or the best-ranked sequence when the thrust screen left none; the mass and approach rules
+    use its impulsive tree-search geometry, as they use the reference tour's. With no sequence at all they
+    name none, and those rules say so."""
+    status = (f"no converged, validated low-thrust reference tour among {len(cands)} candidates "
+              f"(tours.reference_tour.max_candidates x transfers_per_sequence; {n_skipped} left out by the "
+              f"thrust-capability screen)")
+    log.warning("%s: the tours' downstream rules use the best-ranked sequence's impulsive geometry", status)
+    facts = {"validated": False, "status": status, "tried": tried}
+    if len(ranked):
+        top = ranked.loc[cands[0][3]] if cands else ranked.iloc[0]     # the first candidate the stage would fly
+        facts |= {"members": list(top["members"]), "start_tdb_jd": float(top["start_tdb_jd"]),
+                  "initial_orbit_id": int(top["initial_orbit_id"]), "m0_deg": float(top["m0_deg"]),
+                  "impulsive_dv_kms": float(top["dv_total_kms"])}
+    dtypes = {"utc": "str", "arc": "str", "phase": "int64"}
+    return pd.DataFrame({c: pd.Series(dtype=dtypes.get(c, "float64")) for c in NODE_COLUMNS}), facts
