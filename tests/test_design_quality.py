@@ -254,7 +254,8 @@ def test_findings_are_run_rows_the_front_does_not_match(dr):
     at most 0.01 m/s dearer and no longer (a front extension at a shorter TOF counts; an equal or dominated
     row does not); ephemeris rows match a reference problem by departure epoch, and a cheaper row at an
     epoch the reference did not solve is counted, not adopted; rows of candidates outside the sample and
-    infeasible or above-ceiling rows are ignored."""
+    infeasible or above-ceiling rows are ignored; ceiling_feasible (a design above the budget) is read
+    where present; low-thrust rows are compared by dV alone."""
     ref = pd.DataFrame(front("A", "L1", 0, [(10.0, 140.0), (30.0, 100.0)]) + front("B", "L2", 1, []))
     run = pd.DataFrame([
         runrow("A", "L1", 0, 10.005, 140.0),     # matched within 0.01 m/s: not a finding
@@ -279,3 +280,16 @@ def test_findings_are_run_rows_the_front_does_not_match(dr):
     rows, other = dr.finding_rows(erun, eref, "ephemeris", 0.01)
     assert rows["dv_total_ms"].tolist() == [8.0] and other == 1
     assert rows["cr3bp_tof_days"].tolist() == [140.0] and rows["cr3bp_source"].tolist() == ["reference"]
+    # a stage that searches to a ceiling: a design above the budget is ceiling_feasible, not feasible, and is
+    # a finding all the same (2011 LJ19 L2 dep. 4 at 98.94 m/s, issue 33)
+    crun = pd.DataFrame([{**runrow("B", "L2", 1, 95.0, 130.0, feasible=False), "ceiling_feasible": True},
+                         {**runrow("B", "L2", 1, 5.0, 130.0, feasible=False), "ceiling_feasible": False}])
+    rows, _ = dr.finding_rows(crun, ref, "cr3bp", 0.01)
+    assert rows["dv_total_ms"].tolist() == [95.0]
+    # low thrust: one design per problem, its TOF the guess's: only the dV is compared (a dearer row at a
+    # shorter TOF is no finding; a cheaper one at a longer TOF is)
+    lref = pd.DataFrame(front("A", "L1", 0, [(10.0, 120.0)]))
+    lrun = pd.DataFrame([runrow("A", "L1", 0, 10.5, 100.0), runrow("A", "L1", 0, 9.5, 140.0)])
+    rows, _ = dr.finding_rows(lrun, lref, "low_thrust_cr3bp", 0.01)
+    assert rows["dv_total_ms"].tolist() == [9.5]
+    assert dr.finding_rows(lrun, lref, "cr3bp", 0.01)[0]["dv_total_ms"].tolist() == [10.5, 9.5]

@@ -325,6 +325,41 @@ def test_low_thrust_solutions_reach_the_asteroid_within_bounds(run):
     assert n_checked >= 1
 
 
+def test_the_reference_s_low_thrust_refly_reproduces_every_stored_design(run):
+    """design_reference.reflown_low_thrust (the findings' check of a low-thrust run row): each feasible row of
+    the test run, its stored profile (the collocation's, or the guess's where the row kept it) flown from its
+    impulsive row's departure, gives back the stored dV within 1e-3 m/s, a miss within the bound and no bound
+    fault (the opt_seg profile is the row's design, the guess's where the row kept it); the guess's own
+    profile (sub_seg) gives the guess's dV where it differs from the row's."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("design_reference", ROOT / "tests/benchmarks/design_reference.py")
+    dr = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = dr
+    spec.loader.exec_module(dr)
+    wd, _, cfg = run
+    res = wd / "results"
+    n = n_sub = 0
+    for base in ("cr3bp", "ephemeris"):
+        lt = pd.read_parquet(res / f"refine/low_thrust_{base}.parquet")
+        imp = pd.read_parquet(res / f"impulsive/{base}.parquet")
+        p, pe, _ = dr.low_thrust_settings(res, base)
+        dep, groups = dr.problem_inputs(res, lt["designation"])
+        for _, r in lt[lt["feasible"].astype(bool)].iterrows():
+            fl = dr.reflown_low_thrust(r, base, imp, dep, groups, cfg["cr3bp"]["mu"], cfg["cr3bp"]["length_unit_km"],
+                                       p, pe)
+            assert fl["fault"] == "" and fl["miss_km"] < p["miss_max_km"], (base, r["designation"], fl)
+            assert abs(fl["dv_ms"] - r["dv_total_ms"]) <= 1e-3, (base, r["designation"], fl, r["dv_total_ms"])
+            n += 1
+            if r.get("subopt_feasible") and abs(r["subopt_dv_ms"] - r["dv_total_ms"]) > 0.01:
+                # the guess's own profile gives the guess's dV, not the row's: the check tells profiles apart
+                fs = dr.reflown_low_thrust(r, base, imp, dep, groups, cfg["cr3bp"]["mu"],
+                                           cfg["cr3bp"]["length_unit_km"], p, pe, prefix="sub")
+                assert abs(fs["dv_ms"] - r["subopt_dv_ms"]) <= 1e-3 and abs(fs["dv_ms"] - r["dv_total_ms"]) > 1e-3
+                n_sub += 1
+    assert n > 0 and n_sub > 0, (n, n_sub)
+
+
 def test_report_is_self_contained(run):
     """index.html links only files inside results/report (figures, CSVs), every one of which exists."""
     import re

@@ -1023,7 +1023,9 @@ def cmd_freeze(a) -> int:
 
 
 # -------------------------------------------------------------------------------------------- findings
-FINDING_MODELS = {"cr3bp": "impulsive_cr3bp", "ephemeris": "impulsive_ephemeris"}
+FINDING_MODELS = {"cr3bp": "impulsive_cr3bp", "ephemeris": "impulsive_ephemeris",
+                  "low_thrust_cr3bp": "low_thrust_cr3bp", "low_thrust_ephemeris": "low_thrust_ephemeris"}
+LT_FINDING_BASE = {"low_thrust_cr3bp": "cr3bp", "low_thrust_ephemeris": "ephemeris"}
 
 
 def dominated(dv_ms: float, tof_days: float, front: pd.DataFrame, tol_ms: float) -> bool:
@@ -1033,11 +1035,15 @@ def dominated(dv_ms: float, tof_days: float, front: pd.DataFrame, tol_ms: float)
 
 def finding_rows(run: pd.DataFrame, ref: pd.DataFrame, model: str, tol_ms: float) -> tuple[pd.DataFrame, int]:
     """The run's feasible rows (within the ceiling) that no reference design of the same problem matches
-    (:func:`dominated` with ``tol_ms``): the same candidate key, and in the ephemeris model the same
+    (:func:`dominated` with ``tol_ms``; for the low-thrust models by dV alone, whatever the TOF): the same
+    candidate key, and in the ephemeris model the same
     departure epoch as one of the reference's problems (``cr3bp_departure_tdb_jd`` within 1e-6 d), whose
     CR3BP columns the row then takes. Returns (rows, count of cheaper rows of the candidate at a departure
     epoch the reference did not solve - another problem, not adopted)."""
-    f = run[run["feasible"].astype(bool) & (run["dv_total_ms"] <= DV_CEILING_MS + DV_TOL_MS)
+    # a stage that searches to a ceiling marks its designs above the budget ceiling_feasible (feasible is the
+    # budget's filter): every design up to the reference's ceiling is a candidate finding
+    ok = run["ceiling_feasible"] if "ceiling_feasible" in run.columns else run["feasible"]
+    f = run[ok.fillna(False).astype(bool) & (run["dv_total_ms"] <= DV_CEILING_MS + DV_TOL_MS)
             & (run["tof_days"] <= TOF_CEILING_DAYS + TOF_TOL_DAYS)]
     found = ref[ref["found"].astype(bool)]
     out, other = [], 0
@@ -1058,7 +1064,9 @@ def finding_rows(run: pd.DataFrame, ref: pd.DataFrame, model: str, tol_ms: float
                 r[c] = probs.iloc[0][c]
         elif not (ref[KEY] == r[KEY]).all(axis=1).any():
             continue                                     # not a sampled candidate
-        if same.empty or not dominated(r["dv_total_ms"], r["tof_days"], same, tol_ms):
+        # low thrust: the TOF is the guess's, not a searched axis (one design per problem), so only the dV counts
+        tof = np.inf if model in LT_FINDING_BASE else r["tof_days"]
+        if same.empty or not dominated(r["dv_total_ms"], tof, same, tol_ms):
             out.append(r)
     return pd.DataFrame(out), other
 
@@ -1081,6 +1089,39 @@ def reflown_miss_km(row, model: str, dep: pd.DataFrame, groups: dict, cfg: dict)
     return float(np.linalg.norm(pr.final_state()[:3] - P)) * float(pr.L)
 
 
+def reflown_low_thrust(row, base: str, imp: pd.DataFrame, dep: pd.DataFrame, groups: dict, mu: float, L: float,
+                       p: dict, pe: dict, prefix: str = "opt") -> dict:
+    """A stored low-thrust run row re-flown: its thrust profile (the ``opt_seg_*`` list columns: the row's
+    design, the guess's profile where the row kept its guess; ``prefix`` "sub": the suboptimal guess's
+    ``sub_seg_*``) integrated from the departure state of the run's
+    impulsive row of the same candidate (``low_thrust_stage.build_problem``: the CR3BP or the n-body model
+    of ``pe``) to its TOF, against the asteroid's track at its encounter epoch (``_evaluate``), and judged by
+    the stage's bounds (``_bound_fault``: miss, dry mass, peak thrust). Returns miss_km, dv_ms (from the
+    final mass), m_final_kg, v_flyby_kms and fault ("" when within the bounds). The stage's propagator and
+    checks: a consistency check of the stored design, not an independent one."""
+    from neoflyby import timescales as ts
+    from neoflyby.flyby_problem import DesignModel
+    from neoflyby.refine.low_thrust_stage import _bound_fault, _evaluate, build_problem, segments_from_row
+
+    key = (row["designation"], row["ca_tdb_jd"])
+    if key not in groups:
+        raise InputError(f"no ephemeris block for {key[0]} at TDB JD {key[1]} in the run's ephemerides")
+    same = imp
+    for k in KEY:
+        same = same[same[k] == row[k]]
+    if same.empty:
+        raise InputError(f"no impulsive row of {row['designation']} {row['lpoint']} dep {int(row['departure_index'])} "
+                         f"in the run's impulsive_{base} table: the low-thrust row cannot be re-flown")
+    pr, ref = build_problem(same.iloc[0], DesignModel.of(base, mu, L, pe), dep, groups[key], p)
+    seg = segments_from_row(row, prefix, pr, ref["time_unit_s"])
+    tof = row["subopt_tof_days"] if prefix == "sub" else row["tof_days"]
+    tf = pr.t0 + float(tof) * 86400.0 / ref["time_unit_s"]
+    t_enc = float(row["encounter_tdb_jd"]) if pr.cr3bp else float(ts.jd_to_et(float(row["encounter_tdb_jd"])))
+    miss, v, m_f, dv = _evaluate(pr, seg, tf, t_enc, ref, p)
+    return {"miss_km": miss, "dv_ms": dv, "m_final_kg": m_f, "v_flyby_kms": v,
+            "fault": _bound_fault(pr, seg, miss, m_f, p)}
+
+
 def cmd_findings(a) -> int:
     """Adopt a run's designs that beat the frozen reference (issue 32 point 1: such rows are findings, and
     the reference gets updated with the reason): for each ``--models`` stage, the run's feasible rows that no
@@ -1088,7 +1129,9 @@ def cmd_findings(a) -> int:
     impulses (:func:`reflown_miss_km`) and kept when its miss is below the run's ``miss_max_km``, written
     to ``OUT/{model}_findings_{run file sha256[:12]}.parquet`` with the reference's columns, ``source``
     "finding: ..." and the ``--reason`` in its metadata. ``freeze`` appends these files to the model's
-    table. Rows at a departure epoch the reference did not solve are counted, not adopted."""
+    table. Rows at a departure epoch the reference did not solve are counted, not adopted. Low-thrust rows
+    (``low_thrust_cr3bp``, ``low_thrust_ephemeris``) are re-flown from their stored thrust profile
+    (:func:`reflown_low_thrust`) and kept when within the stage's bounds with the stored dV."""
     ref_dir, out = Path(a.reference), Path(a.out)
     cfg = run_settings(a.results)
     for model in a.models:
@@ -1105,20 +1148,36 @@ def cmd_findings(a) -> int:
             continue
         dep, groups = problem_inputs(a.results, rows["designation"])
         keep, tag = [], file_sha256(f)[:12]
+        base = LT_FINDING_BASE.get(model)
+        if base:
+            p, pe, _ = low_thrust_settings(a.results, base)
+            imp = read_table(artifact_file(a.results, f"impulsive_{base}"), f"the run's impulsive {base} rows")
         for _, r in rows.iterrows():
-            miss = reflown_miss_km(r, model, dep, groups, cfg)
-            ok = miss < float(cfg["settings"]["miss_max_km"])
+            if base:
+                fl = reflown_low_thrust(r, base, imp, dep, groups, float(cfg["mu"]), float(cfg["length_unit_km"]),
+                                        p, pe)
+                # the stored dV is the re-flown one (the stage validates the same way): a moved dV is a fault
+                miss, ok = fl["miss_km"], not fl["fault"] and abs(fl["dv_ms"] - r["dv_total_ms"]) <= 1e-3
+                why = fl["fault"] or (f"re-flown dV {fl['dv_ms']:.3f} m/s" if not ok else "")
+            else:
+                miss = reflown_miss_km(r, model, dep, groups, cfg)
+                ok, why = miss < float(cfg["settings"]["miss_max_km"]), ""
             print(f"  {r['designation']} {r['lpoint']} dep {int(r['departure_index'])}: {r['dv_total_ms']:.3f} m/s, "
-                  f"{r['tof_days']:.2f} d, re-flown miss {miss:.3g} km {'adopted' if ok else 'REJECTED'}")
+                  f"{r['tof_days']:.2f} d, re-flown miss {miss:.3g} km {'adopted' if ok else 'REJECTED ' + why}")
             if ok:
                 rec = {k: r[k] for k in KEY + ROW_COLS + [c for c in VEC_COLS if c in r.index]}
                 rec.update(found=True, miss_km=miss, source=f"finding: {FINDING_MODELS[model]} {tag}")
                 if model == "ephemeris":
                     rec.update({c: r[c] for c in EPH_EXTRA})
                     rec.update({c: r[c] for c in r.index if c.startswith("dep_")})
+                if base:
+                    rec.update(m_final_kg=fl["m_final_kg"], v_flyby_kms=fl["v_flyby_kms"],
+                               bangbang_share=r.get("bangbang_share", np.nan),
+                               impulsive_dv_total_ms=r.get("dv_impulsive_ms", np.nan),
+                               impulsive_tof_days=r.get("tof_impulsive_days", np.nan))
                 keep.append(rec)
         if keep:
-            df = rows_frame(keep, EPH_EXTRA if model == "ephemeris" else ())
+            df = rows_frame(keep, EPH_EXTRA if model == "ephemeris" else LT_EXTRA if base else ())
             path = out / f"{model}_findings_{tag}.parquet"
             write_atomic(df, path, {"what": "run designs that beat the reference", "model": model,
                                     "reason": a.reason, "run_file": str(f), "run_file_sha256": file_sha256(f),
