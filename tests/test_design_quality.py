@@ -293,3 +293,8 @@ def test_findings_are_run_rows_the_front_does_not_match(dr):
     rows, _ = dr.finding_rows(lrun, lref, "low_thrust_cr3bp", 0.01)
     assert rows["dv_total_ms"].tolist() == [9.5]
     assert dr.finding_rows(lrun, lref, "cr3bp", 0.01)[0]["dv_total_ms"].tolist() == [10.5, 9.5]
+    # the low-thrust ephemeris model: fixed-epoch problems, matched by departure epoch like the impulsive ones
+    erun = pd.DataFrame([{**runrow("A", "L1", 0, 9.5, 140.0), "departure_tdb_jd": 2460000.5 - 120.0},
+                         {**runrow("A", "L1", 0, 9.0, 140.0), "departure_tdb_jd": 2460000.5 - 140.0}])
+    rows, other = dr.finding_rows(erun, lref, "low_thrust_ephemeris", 0.01)
+    assert rows["dv_total_ms"].tolist() == [9.5] and other == 1

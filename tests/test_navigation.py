@@ -350,9 +350,7 @@ def test_thruster_accuracy_scenarios_replace_the_magnitude_accuracy_only(synthet
     five = mc.summarize(mc.simulate(mc.Model(ref, s, th[0].settings(p), P_ast), "two_tcm", 2000, 3, 0.08))[
         "bplane_sma_3sigma_km"]
     assert five > 1.2 * one, (one, five)
-import numpy as np
-import pytest
-from neoflyby.navigation import knowledge as kn
+
 
 def test_detection_fall_matches_the_information_form_of_the_least_squares_update(synthetic_case):
     """navigation.knowledge.detection_fall (the Monte Carlo table's rel_3s_*_detection_km): the B-plane 3-sigma

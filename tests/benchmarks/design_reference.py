@@ -1062,6 +1062,17 @@ def finding_rows(run: pd.DataFrame, ref: pd.DataFrame, model: str, tol_ms: float
             r = r.copy()
             for c in EPH_EXTRA:
                 r[c] = probs.iloc[0][c]
+        elif model == "low_thrust_ephemeris":
+            # a fixed-epoch problem: the reference's rows depart at its impulsive design's epoch; a run row
+            # from another epoch (the run's own impulsive design) is another problem, counted, not adopted
+            if not (ref[KEY] == r[KEY]).all(axis=1).any():
+                continue
+            at = same[(same["departure_tdb_jd"] - r["departure_tdb_jd"]).abs() <= 1e-6]
+            if at.empty:
+                if not same.empty and not dominated(r["dv_total_ms"], np.inf, same, tol_ms):
+                    other += 1
+                continue
+            same = at
         elif not (ref[KEY] == r[KEY]).all(axis=1).any():
             continue                                     # not a sampled candidate
         # low thrust: the TOF is the guess's, not a searched axis (one design per problem), so only the dV counts

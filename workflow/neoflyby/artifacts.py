@@ -292,7 +292,8 @@ REGISTRY: tuple[Artifact, ...] = (
              units={"cov_00": "km^2 (rows/cols x,y,z km; vx,vy,vz km/s; ECLIPJ2000)",
                     "epoch_tdb_jd": "TDB Julian date"}, required=_COV),
     Artifact("reference_tour", "results/tours/reference_tour.parquet", "tours",
-             "the closed low-thrust reference tour, heliocentric ecliptic plane states", keys=("t_tdb_jd",),
+             "the closed low-thrust reference tour, heliocentric ecliptic plane states (no row when none validated: facts "
+             "validated false)", keys=("t_tdb_jd",),
              units={"mass_kg": "kg", "thrust_mn": "mN", "vx_kms": "km/s", "x_km": "km"},
              required=("x_km", "y_km", "vx_kms", "vy_kms", "mass_kg", "thrust_mn")),
     # mass (03 section 5)

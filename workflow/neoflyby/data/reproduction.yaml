@@ -283,7 +283,7 @@
   study_number: 10
   agree_within: "50 %"
   finding: >-
-    Differs: to be measured on the run.
+    Not yet measured on a full run.
   diagnosis: "results/navigation/montecarlo.parquet (rel_3s_before_detection_km / rel_3s_at_detection_km); python -m neoflyby.diagnostics.navigation_cases --results RUN/results (per case)"
 - key: nav_planet_visibility
   study: "02"

@@ -635,7 +635,7 @@ MIDCOURSE_FRACTIONS = (0.3, 0.5, 0.7)   # of the TOF: where a re-targeting secon
 MIDCOURSE_START_FACTOR = 3.0            # mid-course re-targetings up to this x the ceiling start a polish
 
 
-def grid_midcourse(st: Setup, started: list) -> list:
+def grid_midcourse(st: Setup, started: list, polish_starts: bool = True) -> list:
     """Two-impulse designs from the grid trajectories that started the one-impulse corrector (``started``: the
     trials of :func:`grid_one_impulse_caps` at the ceiling): each keeps its grid impulse and re-targets the
     track point of its closest approach, at the same TOF, with a second impulse at each of
@@ -653,7 +653,8 @@ def grid_midcourse(st: Setup, started: list) -> list:
     the stage had nothing below its 100-m/s ceiling; every re-targeting of the stage was dearer than the
     ceiling and was dropped before a polish. Polished, the 17th cheapest of its 27 (184.5 m/s) ends at the
     independent optimum (98.94 m/s), so the starts are not cut to the cheapest few; 3x covers the dearest
-    start that reached a design on the sample measured (``tests/benchmarks/midcourse_starts.py``)."""
+    start that reached a design on the sample measured (``tests/benchmarks/midcourse_starts.py``).
+    ``polish_starts`` False (``impulsive.polish`` off): the re-targetings above the ceiling are dropped."""
     wide = replace(st, dv_max_ms=MIDCOURSE_START_FACTOR * st.dv_max_ms)
     out = []
     for _, m, d, tof, t_ast in started:      # (a t2 outside (t0, t0 + tof) is skipped by midcourse_designs)
@@ -662,6 +663,8 @@ def grid_midcourse(st: Setup, started: list) -> list:
             if sol.total_ms <= st.dv_max_ms + 1e-9:
                 if _within(sol, st.tof_max):
                     out.append(sol)
+                continue
+            if not polish_starts:
                 continue
             pol = polish(st, sol)      # (None unless within the ceiling; the TOF limit is its bound)
             if pol is not None and _within(pol, st.tof_max):
@@ -709,7 +712,7 @@ def design_levels(st: Setup, effort: Effort, seed: int, seeds=None, tof_levels=(
         cands += per_cap[0]
         grid_at = dict(zip(levels, per_cap[1:]))
         if not cands:       # (a level's own grid solutions do not count here: the mid-course designs run too)
-            cands += grid_midcourse(st, picks[0])
+            cands += grid_midcourse(st, picks[0], do_polish)
     info = {"n_eval": n_eval, "ga_total_ms": ga.total_ms if ga else np.nan,
             "one_impulse_ms": one.total_ms if one else np.nan, "polish_gain_ms": 0.0, "polish_starts": len(cands)}
     if not cands and not any(grid_at.values()):

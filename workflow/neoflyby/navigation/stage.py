@@ -271,7 +271,7 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, sc: Scenario, ca
         prog.update()
     df = pd.DataFrame(out)
     if len(df):      # cases none of which is visible have no statistics: the columns are there, empty (NaN)
-        for c in mc.SUMMARY_COLS:
+        for c in (*mc.SUMMARY_COLS, "rel_3s_before_detection_km", "rel_3s_at_detection_km"):
             if c not in df.columns:
                 df[c] = np.nan
     return df

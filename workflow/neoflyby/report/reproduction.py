@@ -237,7 +237,7 @@ def _nav_detection_fall(inp, cfg):
     f = (c["rel_3s_before_detection_km"] / c["rel_3s_at_detection_km"]).replace([np.inf, -np.inf], np.nan).dropna()
     if not len(f):
         return "no visible case with an asteroid observation", None
-    return (f"median {f.median():.0f}x (p10 {f.quantile(0.1):.0f}x, p90 {f.quantile(0.9):.0f}x) over {len(f)} cases; "
+    return (f"median {f.median():.1f}x (p10 {f.quantile(0.1):.1f}x, p90 {f.quantile(0.9):.0f}x) over {len(f)} cases; "
             f"{int((f >= 10).sum())} fall 10x or more (before: median {c['rel_3s_before_detection_km'].median():,.0f} km, "
             f"at: {c['rel_3s_at_detection_km'].median():,.0f} km)"), float(f.median())
 

@@ -28,8 +28,8 @@ def reference(seq: pd.DataFrame, facts: dict) -> pd.Series:
     """The sequence the reference_tour rule optimised (from its artifact's ``facts``), or, when no low-thrust
     tour validated (``facts['validated']`` False), the best-ranked sequence it names instead."""
     if "members" not in facts:
-        raise ValueError(f"the reference_tour artifact names no sequence ({facts.get('status', 'no status')}): "
-                         "the tree search kept no sequence to fly by")
+        raise ValueError(f"results/tours/reference_tour.parquet names no sequence in its facts "
+                         f"({facts.get('status', 'no status')}): the tree search kept no sequence to fly by")
     m = seq[(seq["initial_orbit_id"] == facts["initial_orbit_id"]) &
             (np.isclose(seq["start_tdb_jd"], facts["start_tdb_jd"])) & (np.isclose(seq["m0_deg"], facts["m0_deg"]))]
     m = m[[list(x) == list(facts["members"]) for x in m["members"]]]
