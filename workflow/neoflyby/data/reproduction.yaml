@@ -134,8 +134,14 @@
     moves the optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most
     0.0625 d, and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or
     encounter-epoch artefact of the collocation; it belongs to the problem as posed (the impulsive design's
-    departure state and epoch, a 100 uN thruster from departure). No row is more than 3.1 m/s below its impulsive
-    design, where the study reaches -20: not diagnosed.
+    departure state and epoch, a 100 uN thruster from departure). The low end: no row is more than 3.1 m/s below
+    its impulsive design, where the study reaches -20. A finite-thrust flight is the limit of many small impulses,
+    so its dV cannot be below the cheapest impulsive design of the same problem with any number of impulses: a row
+    20 m/s below its impulsive design needs that design 20 m/s above the best impulsive one. The CR3BP designs
+    here are within the design reference's tolerance (design_quality.py PASS), hence -3.1. In the ephemeris model,
+    where the impulsive design carried over from the CR3BP can be far from its best, the same run reaches -19.7
+    (1998 HH49 L2 departure 1: 2.34 m/s in the CR3BP, 32.35 after the transition, 12.63 with low thrust). The
+    study's -20 in the CR3BP is consistent with impulsive designs about 20 m/s above the best its model admits.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; python tests/benchmarks/lt_refinement.py tests/benchmarks/reference/build --run . (consistency); python tests/benchmarks/lt_kept_guess.py . (consistency)"
 - key: lt_optimal_vs_impulsive_ephemeris
   study: "01"
@@ -150,7 +156,10 @@
     27 above +15. 22 rows are the validated guess (18 where the collocation ended above it, 9 of them by 0.1-41.6
     m/s: 2010 XC15 L1 departure 5 had 44.70 against a 3.08 m/s guess; 4 where no attempt gave a design). The mesh
     and epoch check of the CR3BP row was not run in this model (the design reference's ephemeris low-thrust part is
-    not built). The rows without a low-thrust design are counted in the next row.
+    not built). The low end, -19.7 m/s, is 1998 HH49 L2 departure 1, whose impulsive design (32.35 m/s, warm-started
+    from the CR3BP's 2.34) is far above what the model admits: the low-thrust flight, the limit of many impulses,
+    shows a design at 12.63 exists (the CR3BP row explains why that bound holds). The rows without a low-thrust
+    design are counted in the next row.
   diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
 - key: lt_suboptimal_over_optimal
   study: "01"
