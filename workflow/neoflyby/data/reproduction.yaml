@@ -292,7 +292,14 @@
   study_number: 10
   agree_within: "50 %"
   finding: >-
-    Not yet measured on a full run.
+    Differs: the error falls far more than 10x. On run9 (5fe0601) with the function the stage now calls
+    (navigation.knowledge.detection_fall, through neoflyby.diagnostics.navigation_cases): median 59.3x (p10 13.3,
+    p90 2,558) over 56 visible cases, 52 of them 10x or more. Just after the first observation the relative error
+    is 35-802 km (median 162) whatever it was before, so the fall is set by the knowledge before detection (median
+    12,140 km; the log of the fall correlates with its log at 0.94): the deep-space navigation's knowledge of the
+    spacecraft and the asteroid's a priori. The study's about 10x would need about 1,600 km before detection,
+    some 8x better than here - the weak deep-space navigation of the navigation rows (in 35 of the 56 cases its
+    planets are mostly the outer ones, 4-30 au away: about 40,000 km per angle at the study's 0.0033 deg).
   diagnosis: "results/navigation/montecarlo.parquet (rel_3s_before_detection_km / rel_3s_at_detection_km); python -m neoflyby.diagnostics.navigation_cases --results RUN/results (per case)"
 - key: nav_planet_visibility
   study: "02"
