@@ -46,8 +46,12 @@
     infeasible sample; the stage without the grid starts had 20 of the 52, with 8 grid starts 49; the three it still
     missed then (1999 AN10 L1 dep. 5 at 2.42 m/s, 2005 WD L2 dep. 0 at 72.87, 2005 RX3 L1 dep. 5 at 75.35) and
     1999 AN10 L1 dep. 1 (62.68 where the independent search has 6.76) are found at the independent search's dV
-    by the full run at 5fe0601, with 16 grid starts and the mid-course starts. The 'ours' column is computed
-    from the run the report is built on.
+    by the full run at 5fe0601, with 16 grid starts and the mid-course starts. The independent two-impulse search
+    found 2011 LJ19 L2 departure 4 at 98.94 m/s where that run had nothing below 100: its mid-course
+    re-targetings were all dearer than the ceiling and dropped before a polish. With them as polish starts
+    (ab05a5f) the full run from empty finds it at 98.94, 19 rows more up to the ceiling (330 -> 349) and 2005 LW3
+    L2 departure 0 at 11.69 m/s (99.41 before): 289 rows and still 67 pairs at <= 80 m/s. The 'ours' column is
+    computed from the run the report is built on.
   diagnosis: "python -m neoflyby.diagnostics.independent_search --results results --out search.csv; python -m neoflyby.diagnostics.independent_two_impulse --results results --rows '2004 UE:L2:1' '2004 UE:L2:2' '2011 LJ19:L2:3'; python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 (consistency)"
 - key: ephemeris_survival
   study: "01"
