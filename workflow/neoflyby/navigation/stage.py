@@ -32,13 +32,15 @@ from . import schedule as sch
 from ..seeds import derive
 from ..dynamics.nbody import sample_orbit
 
+# the per-case knowledge of the flyby miss just before and at the first asteroid observation (knowledge.detection_fall)
+DETECTION_COLS = ("rel_3s_before_detection_km", "rel_3s_at_detection_km")
 # the columns of a Monte Carlo table without any case (no feasible ephemeris-model flyby in the run)
 # every column of the Monte Carlo tables (the rows of _case_rows and outcome): an empty batch writes them all;
 # tests/test_workflow.py checks them against a full run's tables
 BASELINE_EMPTY_COLS = ["designation", "ca_tdb_jd", "lpoint", "case", "departure_index", "dv_nominal_ms", "vlim",
                        "dv_budget_ms", "visible_h", "planet_obs_share", "retarget_dv_ms", "n_obs", "n_tcm1_candidates",
-                       "n_tcm2_candidates", "rel_3s_before_detection_km", "rel_3s_at_detection_km", "strategy",
-                       "visible", *mc.SUMMARY_COLS, "sim_wall_s", "case_wall_s"]
+                       "n_tcm2_candidates", *DETECTION_COLS, "strategy", "visible", *mc.SUMMARY_COLS, "sim_wall_s",
+                       "case_wall_s"]
 SCENARIO_EMPTY_COLS = ["scenario", "designation", "ca_tdb_jd", "lpoint", "outcome", "best_sma_3sigma_km",
                        "min_over_budget_share", "cases_visible"]
 
@@ -271,7 +273,7 @@ def montecarlo_rows(cases, ground_post, eph, catalog, pn: dict, sc: Scenario, ca
         prog.update()
     df = pd.DataFrame(out)
     if len(df):      # cases none of which is visible have no statistics: the columns are there, empty (NaN)
-        for c in (*mc.SUMMARY_COLS, "rel_3s_before_detection_km", "rel_3s_at_detection_km"):
+        for c in (*mc.SUMMARY_COLS, *DETECTION_COLS):
             if c not in df.columns:
                 df[c] = np.nan
     return df
@@ -292,7 +294,7 @@ def _case_rows(r: dict, block, post, pn: dict, sc: Scenario, cache) -> list:
         return [base | {"strategy": "", "visible": False}]
     # what the estimator knows of the flyby miss just before and at the first asteroid observation (02 section
     # 5: the relative navigation's knowledge falls at detection), from the model's covariances (no sampling)
-    base["rel_3s_before_detection_km"], base["rel_3s_at_detection_km"] = knowledge.detection_fall(model)
+    base |= dict(zip(DETECTION_COLS, knowledge.detection_fall(model)))
     budget_kms = ref.tcm_budget_ms(sc.budget_ms, r["dv_total_ms"]) * 1e-3
     out = []
     for st in sc.strategies:
