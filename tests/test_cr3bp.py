@@ -139,3 +139,30 @@ def test_richardson_guess_is_close_for_small_orbits():
     s, th, it = halo_mod.correct(g, MU)
     # third order: x0 within 1 % of gamma (~15,000 km), period within 0.2 %; a wrong coefficient sign fails this
     assert abs(s[0] - g[0]) < 1e-4 and abs(2 * th - T) / T < 2e-3 and it <= 6
+
+
+def test_a_halo_the_family_does_not_reach_is_refused_naming_the_extents():
+    """Twice the default size about L2 (1,000,000 x 3,000,000 x 1,600,000 km): the third-order guess at that
+    amplitude led the corrector off the family (before: a one-year heliocentric orbit in a run, or a
+    'no x-z plane crossing' error here); now the family is continued from a guess at 0.3 gamma and the
+    request is refused with the key to change. 1.5 times the default size is reached: a closed halo about
+    the point, period 170-181 d, within 2 gamma of it."""
+    with pytest.raises(ValueError, match=r"halo\.extents_km"):
+        halo_mod.halo_for_extents("L2", MU, L, (1000000.0, 3000000.0, 1600000.0))
+    for lp in ("L1", "L2"):
+        h = halo_mod.halo_for_extents(lp, MU, L, (750000.0, 2250000.0, 1200000.0))
+        xL, g = cr3bp.collinear_point(lp, MU)
+        assert h.closure_err < 1e-10 and 170.0 < h.period * 365.25 / (2 * np.pi) < 181.0
+        assert np.linalg.norm(h.samples[:, :3] - [xL, 0, 0], axis=1).max() < 2 * g
+        assert 1.1 < h.extents_nd[2] * L / 800000.0 < 1.9      # larger than the default's z range
+
+
+def test_an_orbit_that_is_no_halo_about_the_point_is_refused():
+    """The symmetric corrector accepts any x-z-symmetric periodic orbit: a circle about the Sun of radius
+    1 (non-dimensional) passes it, and must not pass the halo stage."""
+    t = np.linspace(0.0, 2 * np.pi, 401)
+    X = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t), -np.sin(t), np.cos(t), np.zeros_like(t)])
+    h = halo_mod.Halo(lpoint="L2", family="northern", mu=MU, state0=X[0], period=2 * np.pi,
+                      corrector_iterations=1, extents_nd=X[:, :3].max(0) - X[:, :3].min(0), samples=X)
+    with pytest.raises(ValueError, match="not a halo about L2"):
+        halo_mod.check_about_the_point(h, "L2", MU, L, (1.0, 2.0, 3.0))

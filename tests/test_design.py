@@ -390,6 +390,25 @@ def test_cr3bp_batches_share_the_searched_candidates():
         cr3bp_batch(cands, reach_rows.iloc[1:], 4, 0)
 
 
+
+def test_an_empty_candidate_table_gives_empty_batches_not_a_merge_error():
+    """A selection the prune stage empties (no candidate) gives an empty reach table whose key keeps the
+    candidates' types, and empty CR3BP batches: before, the reach table's key columns came out as object and
+    the batches' merge on ``ca_tdb_jd`` (float64 against object) raised."""
+    import pandas as pd
+    from neoflyby.impulsive.stage import KEY, cr3bp_batch, reach_table
+
+    cands = pd.DataFrame({"designation": pd.Series([], dtype=str), "ca_tdb_jd": pd.Series([], dtype=float),
+                          "lpoint": pd.Series([], dtype=str), "departure_index": pd.Series([], dtype="int64"),
+                          "dv_ms": pd.Series([], dtype=float)})
+    p = {"reach": {"enabled": True, "screen": True, "factor": 1.5, "n_check": 10}}
+    reach_rows = reach_table(cands, pd.DataFrame(columns=["lpoint", "departure_index"]), pd.DataFrame(
+        columns=["designation", "ca_tdb_jd"]), p, MU, L)
+    assert len(reach_rows) == 0 and reach_rows["ca_tdb_jd"].dtype == np.float64
+    assert reach_rows["departure_index"].dtype == np.int64
+    for b in range(2):
+        part = cr3bp_batch(cands, reach_rows, 2, b)
+        assert len(part) == 0 and list(part.columns[:4]) == KEY
 def test_interleaved_batches_partition_the_rows_and_split_every_cluster():
     """batch_interleaved: every row in exactly one batch, sizes within one, and a run of consecutive rows (one
     asteroid's dear candidates) spread over all batches instead of filling one."""

@@ -174,9 +174,16 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
     if family not in ("northern", "southern"):
         raise ValueError(f"family must be 'northern' or 'southern', not {family!r}")
     # Richardson's amplitude is about half the z range; the class does not matter
-    # here because the requested family is taken by mirroring at the end
-    guess, _ = richardson_guess(mu, lpoint, 0.5 * target[2], 1)
+    # here because the requested family is taken by mirroring at the end. Above RICHARDSON_MAX_AZ (in units
+    # of gamma) the third-order guess is too far off for the corrector, which can then converge on an orbit
+    # that is no halo at all (a z range of 1.6 million km about L2 gave a one-year heliocentric orbit): the
+    # guess is made at that amplitude and the family continued from it (``solve`` below), its z0 scaled.
+    gamma = richardson_coefficients(mu, lpoint)["gamma"]
+    az = 0.5 * target[2]
+    az_guess = min(az, RICHARDSON_MAX_AZ * gamma)
+    guess, _ = richardson_guess(mu, lpoint, az_guess, 1)
     s, th, it = correct(guess, mu)
+    z_scale = az / az_guess
     cache = {}
 
     def solve(z0):
@@ -188,7 +195,14 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
             for z in np.linspace(s[2], z0, n_steps + 1)[1:]:
                 trial = s.copy()
                 trial[2] = z
-                s_c, th_c, it_c = correct(trial, mu)
+                try:
+                    s_c, th_c, it_c = correct(trial, mu)
+                except RuntimeError as e:
+                    raise ValueError(f"{lpoint} halo family: the continuation to the z range asked for "
+                                     f"({target[2] * length_unit_km:.0f} km) stopped at z0 = "
+                                     f"{s[2] * length_unit_km:.0f} km ({e}): the family, continued in z0, does "
+                                     f"not reach the extents {list(extents_km)} km (a fold in z0 or its "
+                                     f"end); choose smaller halo.extents_km") from e
                 s = s_c
             t = np.linspace(0.0, 2 * th_c, 801)
             X = cr3bp.sample(s_c, t, mu)
@@ -201,12 +215,37 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
         rel = np.where(w > 0, ext / np.where(w > 0, target, 1.0) - 1.0, 0.0)
         return float(np.sum(w * rel**2))
 
-    z_start = s[2]
+    z_start = s[2] * z_scale
     lo, hi = sorted((0.6 * z_start, 1.4 * z_start))
     res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9})
     s_best, th_best, it_best, _ = solve(res.x)
     h = analyse(lpoint, s_best, th_best, mu, it_best)
+    check_about_the_point(h, lpoint, mu, length_unit_km, extents_km)
     return h if h.family == family else mirror(h)
+
+
+RICHARDSON_MAX_AZ = 0.3     # largest z amplitude (units of gamma) at which the third-order guess is used directly
+MAX_REACH_GAMMA = 2.0       # a halo of the family stays within this many gamma of its libration point
+
+
+def check_about_the_point(h: Halo, lpoint: str, mu: float, length_unit_km: float, extents_km) -> None:
+    """Refuse a corrected orbit that is not a halo about ``lpoint``: one that goes farther than
+    ``MAX_REACH_GAMMA`` times the point's distance from the smaller primary (gamma) from the point, or
+    crosses to the other side of that primary. The symmetric corrector only asks for a periodic orbit
+    symmetric about the x-z plane, which a heliocentric orbit also is. Raises ValueError naming the extents
+    asked for (km)."""
+    xL, g = cr3bp.collinear_point(lpoint, mu)
+    X = h.samples[:, :3]
+    reach = float(np.max(np.linalg.norm(X - np.array([xL, 0.0, 0.0]), axis=1)))
+    side = np.sign(xL - (1.0 - mu))
+    crosses = bool(np.any(np.sign(X[:, 0] - (1.0 - mu)) != side))
+    if reach > MAX_REACH_GAMMA * g or crosses:
+        raise ValueError(
+            f"{lpoint}: the orbit corrected for the extents {list(extents_km)} km is not a halo about {lpoint}: "
+            f"it goes {reach * length_unit_km:.4g} km from the point (a halo stays within {MAX_REACH_GAMMA:g} "
+            f"gamma = {MAX_REACH_GAMMA * g * length_unit_km:.4g} km)"
+            + (" and crosses to the other side of the Earth-Moon barycentre" if crosses else "")
+            + f", period {h.period:.4g} (non-dimensional); choose smaller halo.extents_km")
 
 
 def mirror(h: Halo) -> Halo:

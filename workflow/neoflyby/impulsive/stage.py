@@ -135,6 +135,10 @@ def reach_table(cands: pd.DataFrame, departures: pd.DataFrame, eph: pd.DataFrame
             prog.update()
         del cl
     out = pd.DataFrame(rows, columns=KEY + ["reach_km", "reach_gap_km", "reach_ratio"])
+    # no candidate (a selection the prune stage empties): the key keeps the candidates' types, so that the
+    # batches' merge on it does not meet object columns
+    out = out.astype({**cands[KEY].dtypes.to_dict(), "reach_km": float, "reach_gap_km": float,
+                      "reach_ratio": float})
     out["screened"] = bool(r["screen"]) & (out["reach_ratio"] > float(r["factor"]))
     return out.sort_values(KEY).reset_index(drop=True)
 
