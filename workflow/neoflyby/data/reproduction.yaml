@@ -133,7 +133,7 @@
     low-thrust design; dV minus impulsive 5-95 % +0.1 .. +26.5 m/s (median +3.7, max +33.1), 33 above +15, all of
     them 20-60 m/s impulsive. 71 rows are the validated guess (65 where the collocation ended above it, 7 of them by
     0.1-42.2 m/s, and 6 where no attempt gave a design). The optimum was checked on the design reference's 92 low-
-    thrust rows (tests/benchmarks/lt_refinement.py; the stage's own collocation with a 10x longer GA, a mesh of 2x
+    thrust rows (tests/benchmarks/lt_refinement.py; the stage's own guess at its GA generations and collocation, a mesh of 2x
     and 4x the intervals and the encounter epoch searched with the departure held: a consistency check): the mesh
     moves the optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most
     0.0625 d, and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or
