@@ -68,3 +68,25 @@ def test_midcourse_starts_meet_the_track_with_the_first_impulse_held(u):
     st = T.midcourse_starts(T.Leg(s0, tr, u, 150.0), rows, (0.3, 0.5, 0.7))
     assert len(st) == 3 and (st["miss_km"].to_numpy()[1:] < 10.0).all(), st
     assert np.allclose(st[["x0", "x1", "x2"]].to_numpy(), dv1 / kms) and np.allclose(st["x7"], 80.0)
+
+
+def test_a_stored_design_flown_here_meets_its_track_and_a_perturbed_one_does_not(u):
+    """``fly_stage_design`` reads a stage-style row (synodic impulses in m/s, second-impulse day, TOF, encounter
+    TDB JD): a known two-impulse flight placed on a straight track is met within 1 m; the same row with the
+    second impulse 0.1 m/s off misses by more than 100 km; a one-impulse row (NaN second impulse) flies as
+    the single-leg flight."""
+    kms = 1e-3 / u.V
+    dv1, dv2, tau_d, f2 = np.array([6.0, 0.0, 0.0]), np.array([0.0, 9.0, 12.0]), 100.0, 0.4
+    hit = T.fly_two(u.mu, S0, dv1[None] * kms, np.array([f2]), dv2[None] * kms, np.array([tau_d / u.T_d]), 1e-12)[0, :3]
+    t_enc = 2460100.0
+    t = t_enc + np.arange(-40, 40, 1 / 6)
+    vel = np.array([0.0, -1.0, 0.0]) * (5.0 / u.V) * (86400 / u.T_s)
+    tr = I.Track(t, hit[None, :] + (t - t_enc)[:, None] * vel[None, :], np.repeat(vel[None, :], len(t), axis=0))
+    row = {**{f"dv1_syn_{a}_ms": v for a, v in zip("xyz", dv1)}, **{f"dv2_syn_{a}_ms": v for a, v in zip("xyz", dv2)},
+           "t_dv2_days": f2 * tau_d, "tof_days": tau_d, "encounter_tdb_jd": t_enc}
+    assert T.fly_stage_design(row, S0, tr, u) < 1e-3
+    assert T.fly_stage_design({**row, "dv2_syn_x_ms": 0.1}, S0, tr, u) > 100.0
+    one = I.propagate_to(u.mu, S0, dv1[None] * kms, np.array([tau_d / u.T_d]), 1e-12)[0, :3]
+    tr1 = I.Track(t, one[None, :] + (t - t_enc)[:, None] * vel[None, :], np.repeat(vel[None, :], len(t), axis=0))
+    nan2 = {**row, **{f"dv2_syn_{a}_ms": np.nan for a in "xyz"}, "t_dv2_days": np.nan}
+    assert T.fly_stage_design(nan2, S0, tr1, u) < 1e-3

@@ -23,6 +23,7 @@ run directory holding it; artifacts are found through ``neoflyby.artifacts``):
     python tests/benchmarks/design_reference.py inputs RESULTS_DIR [--sample S] [--out tests/benchmarks/reference/inputs]
     python tests/benchmarks/design_reference.py low-thrust {cr3bp,ephemeris} DIR_OR_PARQUET --results RESULTS_DIR
         --out DIR [--chunk K] [--of N] [--levels 1 2 4] [--mesh-tol-ms 0.05] [--enc-step-days 0.5]
+        [--per-band 8 --sample-seed 20261224]
 
 ``inputs`` copies what the other subcommands read from a run - the departure points, the sampled
 asteroids' ephemeris blocks, the design and low-thrust rows of the sampled candidates with their
@@ -1361,6 +1362,21 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
 
 
 LT_EXTRA = ("impulsive_dv_total_ms", "impulsive_tof_days")
+DV_BANDS_MS = (0, 10, 20, 40, 60, 80, 100)     # impulsive-dV bands of a stratified low-thrust sample (m/s)
+
+
+def stratified(todo: pd.DataFrame, per_band: int, seed: int) -> pd.DataFrame:
+    """``per_band`` problems of each impulsive-dV band of :data:`DV_BANDS_MS` (right-closed, m/s), drawn
+    without replacement by ``numpy.random.default_rng(seed)`` band after band in ascending order, each band's
+    draw in its rows' order; all of a band with fewer (issue 33: the refinement table on a stratified sample
+    when the whole low-thrust part is not built)."""
+    band = pd.cut(todo["dv_total_ms"], list(DV_BANDS_MS))
+    rng = np.random.default_rng(seed)
+    pick = []
+    for _, g in todo.groupby(band, observed=True, sort=True):
+        idx = rng.choice(len(g), size=min(per_band, len(g)), replace=False)
+        pick.append(g.iloc[np.sort(idx)])
+    return pd.concat(pick).reset_index(drop=True) if pick else todo.iloc[:0]
 
 
 def cmd_low_thrust(a) -> int:
@@ -1371,6 +1387,8 @@ def cmd_low_thrust(a) -> int:
             raise InputError(f"{a.source}: no ephemeris_chunk_*.parquet files")
         src = pd.concat([read_table(f) for f in files], ignore_index=True)
     todo = impulsive_starts(src, a.model)
+    if a.per_band:
+        todo = stratified(todo, a.per_band, a.sample_seed)
     cfg = run_settings(a.results)
     p, pe, where = low_thrust_settings(a.results, a.model)
     print(f"{len(todo)} low-thrust {a.model} problems from {a.source}; settings from {where}", flush=True)
@@ -1496,6 +1514,9 @@ def parser() -> argparse.ArgumentParser:
                     help="first step of the encounter-epoch search (days, e.g. 0.5; 0: the guess's encounter only)")
     lt.add_argument("--enc-min-step-days", type=float, default=0.0625, help="last step of that search (days)")
     lt.add_argument("--enc-max-evals", type=int, default=16, help="collocations of that search at most")
+    lt.add_argument("--per-band", type=int, default=0,
+                    help="only this many problems per impulsive-dV band (0-10-20-40-60-80-100 m/s; 0: all)")
+    lt.add_argument("--sample-seed", type=int, default=20261224, help="seed of that stratified draw")
     lt.set_defaults(func=cmd_low_thrust, budget=1)
     return ap
 

@@ -158,13 +158,21 @@
     Differs at the top end. In the same run (5fe0601, low thrust at a8ae95b's rule) 188 of the 270 ephemeris-model
     rows have a low-thrust design; dV minus impulsive 5-95 % +0.1 .. +21.8 m/s (median +3.6, range -19.7 .. +31.0),
     27 above +15. 22 rows are the validated guess (18 where the collocation ended above it, 9 of them by 0.1-41.6
-    m/s: 2010 XC15 L1 departure 5 had 44.70 against a 3.08 m/s guess; 4 where no attempt gave a design). The mesh
-    and epoch check of the CR3BP row was not run in this model (the design reference's ephemeris low-thrust part is
-    not built). The low end, -19.7 m/s, is 1998 HH49 L2 departure 1, whose impulsive design (32.35 m/s, warm-started
+    m/s: 2010 XC15 L1 departure 5 had 44.70 against a 3.08 m/s guess; 4 where no attempt gave a design). The low end, -19.7 m/s, is 1998 HH49 L2 departure 1, whose impulsive design (32.35 m/s, warm-started
     from the CR3BP's 2.34) is far above what the model admits: the low-thrust flight, the limit of many impulses,
     shows a design at 12.63 exists (the CR3BP row explains why that bound holds). The rows without a low-thrust
-    design are counted in the next row.
-  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results"
+    design are counted in the next row. The mesh and epoch check in this model (issue 33; a consistency check: the
+    reference's low-thrust procedure, the stage's guess and collocation at 1x, 2x, 4x the mesh and the encounter
+    epoch searched, on 8 problems per impulsive-dV band of the 167 in the 61 built ephemeris reference chunks): 31
+    designs for 29 of the 48 problems; none for the other 19 (all 16 above 60 m/s impulsive, 3 of 40-60), and
+    the run has none for the 11 of them within its 80 m/s budget either; the mesh moves the
+    optimum by a median 0.003 m/s, 3 rows by more than 0.5 (all below 10 m/s impulsive, where the run's row is its
+    validated guess, at or below the refined collocation); the epoch search moves 3 rows by at most 0.25 d; TOF low
+    thrust - impulsive at most 0.25 d (the study: about +-0.3 d); 6 rows above +15 after the refinement, 5 of them
+    32-44 m/s impulsive and the sixth (2001 WN5 L1 departure 2, +37.5) the reference's collocation where the run
+    keeps a guess 1.5 m/s above its impulsive design. The run's rows of these problems lie within -0.04 m/s
+    (median) and +0.96 m/s (max) of the refined optimum: the default mesh is converged in this model too.
+  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; python tests/benchmarks/design_reference.py low-thrust ephemeris tests/benchmarks/reference/build --results REF_INPUTS --out DIR --of 8 --per-band 8 --enc-step-days 0.5, then python tests/benchmarks/lt_refinement.py DIR --model ephemeris --run . --rows (consistency)"
 - key: lt_suboptimal_over_optimal
   study: "01"
   section: "5, 6.4"

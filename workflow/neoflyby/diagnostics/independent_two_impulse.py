@@ -28,6 +28,14 @@ vector):
         --rows "2007 VF8:L2:7" "2016 AJ193:L1:7" [--starts 12] [--fractions 0.3 0.5 0.7] [--out FILE.csv]
     python -m neoflyby.diagnostics.independent_two_impulse --results RUN/results --sample 100 --out FILE.csv
 
+``--fly SPEC ...`` flies instead the stage's own designs of those candidates (their stored synodic impulses,
+second-impulse epoch, TOF and encounter epoch; every row feasible to the ceiling) through this module's model
+and track, and prints the miss at the encounter: a design the independent search does not find but that
+meets the asteroid here exists in a model that shares no code with the stage (a miss of the independent
+search's starts, not a stage artefact).
+
+    python -m neoflyby.diagnostics.independent_two_impulse --results RUN/results --fly "2005 LW3:L2:0"
+
 ``--sample N`` adds the first N candidates of the seeded infeasible sample the one-impulse search draws
 (:func:`.independent_search.pick` with its defaults: the same candidates for both searches of one run), and
 the summary counts the candidates each side finds feasible.
@@ -238,11 +246,50 @@ def solve_candidate(leg: Leg, search: Search) -> dict:
     return {**out, "feasible": False, **r.to_dict()}
 
 
+def fly_stage_design(r, s0: np.ndarray, track: I.Track, u: I.Units, rtol: float = 1e-12) -> float:
+    """Miss (km) at the stored encounter epoch of the stage's design ``r`` (a row of the impulsive CR3BP table:
+    ``dv1_syn_*_ms``, ``dv2_syn_*_ms`` (NaN for one impulse), ``t_dv2_days``, ``tof_days``,
+    ``encounter_tdb_jd``) flown from the departure state ``s0`` (non-dimensional synodic) by :func:`fly_two`
+    against ``track``."""
+    kms = 1e-3 / u.V
+    dv1 = np.array([[r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]], float) * kms
+    dv2 = np.array([[r["dv2_syn_x_ms"], r["dv2_syn_y_ms"], r["dv2_syn_z_ms"]]], float) * kms
+    two = bool(np.all(np.isfinite(dv2))) and np.isfinite(r["t_dv2_days"])
+    f2 = np.array([float(r["t_dv2_days"]) / float(r["tof_days"]) if two else 0.5])
+    S = fly_two(u.mu, s0, dv1, f2, dv2 if two else np.zeros((1, 3)), np.array([float(r["tof_days"]) / u.T_d]), rtol)
+    return float(np.linalg.norm(S[0, :3] - track(float(r["encounter_tdb_jd"]))) * u.L)
+
+
+def fly_stage_rows(cr: pd.DataFrame, dep: pd.DataFrame, eph: pd.DataFrame, u: I.Units, specs) -> pd.DataFrame:
+    """:func:`fly_stage_design` for every ceiling-feasible row of the candidates ``specs``
+    (designation:L-point:departure_index, substring match), one line printed per row."""
+    ok = cr["ceiling_feasible"].astype(bool) if "ceiling_feasible" in cr.columns else cr["feasible"].astype(bool)
+    out = []
+    for spec in specs:
+        des, lp, k = spec.rsplit(":", 2)
+        sel = cr[ok & cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
+                 (cr["departure_index"] == int(k))]
+        if sel.empty:
+            raise SystemExit(f"--fly {spec!r}: no design feasible to the ceiling in the impulsive CR3BP rows")
+        for _, r in sel.iterrows():
+            key = (r["designation"], float(r["ca_tdb_jd"]))
+            miss = fly_stage_design(r, dep.loc[(lp, int(k))][I.DEP].to_numpy(dtype=float), I.track_of(eph, key, u), u)
+            out.append({"designation": key[0], "lpoint": lp, "departure_index": int(k),
+                        "dv_total_ms": float(r["dv_total_ms"]), "stage_miss_km": float(r["miss_km"]),
+                        "independent_miss_km": miss})
+            print(f"{key[0]} {lp} dep {k}: stage {r['dv_total_ms']:.2f} m/s ({r['dv1_ms']:.2f} + "
+                  f"{r['dv2_ms']:.2f} at {r['t_dv2_days']:.1f} d), TOF {r['tof_days']:.2f} d, {r['source']}; "
+                  f"stage miss {r['miss_km']:.3f} km, flown here {miss:.3f} km", flush=True)
+    return pd.DataFrame(out)
+
+
 def main(argv=None) -> int:
     from threadpoolctl import threadpool_limits
 
     ap = parser(__doc__)
     ap.add_argument("--rows", nargs="+", default=[], help="designation:L-point:departure_index (substring match)")
+    ap.add_argument("--fly", nargs="+", default=[],
+                    help="designation:L-point:departure_index: fly the stage's designs here instead of searching")
     ap.add_argument("--sample", type=int, default=0,
                     help="also the first N of the one-impulse search's seeded infeasible sample (its pick() defaults)")
     ap.add_argument("--sample-of", type=int, default=I.DEFAULT_SAMPLE,
@@ -262,6 +309,11 @@ def main(argv=None) -> int:
         return 2
     cr, dep, eph = inputs
     u = I.Units(GM_SUN, GM_EMB)
+    if a.fly:
+        d = fly_stage_rows(cr, dep, eph, u, a.fly)
+        if a.out:
+            d.to_csv(a.out, index=False)
+        return 0
     mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
                     a.tof_max_days, a.miss_max_km)
