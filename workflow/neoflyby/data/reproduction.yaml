@@ -50,9 +50,23 @@
     found 2011 LJ19 L2 departure 4 at 98.94 m/s where that run had nothing below 100: its mid-course
     re-targetings were all dearer than the ceiling and dropped before a polish. With them as polish starts
     (ab05a5f) the full run from empty finds it at 98.94, 19 rows more up to the ceiling (330 -> 349) and 2005 LW3
-    L2 departure 0 at 11.69 m/s (99.41 before): 289 rows and still 67 pairs at <= 80 m/s. The 'ours' column is
-    computed from the run the report is built on.
-  diagnosis: "python -m neoflyby.diagnostics.independent_search --results results --out search.csv; python -m neoflyby.diagnostics.independent_two_impulse --results results --rows '2004 UE:L2:1' '2004 UE:L2:2' '2011 LJ19:L2:3'; python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 (consistency)"
+    L2 departure 0 at 11.69 m/s (99.41 before): 289 rows and still 67 pairs at <= 80 m/s. The independent
+    two-impulse search agrees on 2015 DG200 L1 departure 0 (70.50) but finds nothing within 100 m/s for LW3 (closest
+    108.4; its mid-course fractions are 0.3, 0.5, 0.7 and the stage's design puts dv2 at 0.78 of the flight); flown
+    through the independent module's own model and track (--fly), the stage's LW3 design (7.48 + 4.21 m/s at
+    117.3 d, 150 d) meets the asteroid within 0.001 km, so it exists in a model sharing no code with the stage.
+    The last of the 7 pairs, 2011 LJ19 L2, under the study's other assumptions (the stage on the asteroid alone,
+    up to the CR3BP search; each design flown independently within 0.03 km): with the reach screen off the same two
+    rows (87.18, 98.94: the screen hides nothing); with 36 departure points instead of 9, departure 11 of 36
+    (between the 9-point departures 2 and 3) at 77.19 m/s (74.95 + 2.24, 150 d; the independent search: 77.19),
+    within 80; with a larger halo (the family's nearest to 1.5x the default extents, 625,000 x 1,903,000 x
+    1,351,000 km) departure 4 at 47.36 (independent: 47.36), 5 at 64.88 and 3 at 71.47 m/s; with a smaller one (the
+    family's nearest to half the extents, 440,000 x 1,393,000 x 320,000 km) nothing within 100 m/s; twice the
+    extents are not reached by the family's continuation in z0 and are now refused by the halo stage (they had
+    given a one-year heliocentric orbit). So the departure-point sampling or the halo size admits LJ19 L2 within
+    80 m/s, the study's model at its stated 9 points and halo does not. The 'ours' column is computed from the run
+    the report is built on.
+  diagnosis: "python -m neoflyby.diagnostics.independent_search --results results --out search.csv; python -m neoflyby.diagnostics.independent_two_impulse --results results --rows '2004 UE:L2:1' '2004 UE:L2:2' '2011 LJ19:L2:3'; python -m neoflyby.diagnostics.independent_two_impulse --results results --fly '2005 LW3:L2:0'; python -m neoflyby.diagnostics.search_completeness --results results --sample 100 --budget 10 (consistency); the LJ19 variants: snakemake --until impulsive_cr3bp with catalog.select [2011 LJ19], halo.lpoints [L2] and departures.n_points 36, or halo.extents_km [750000, 2250000, 1200000] / [250000, 750000, 400000] with impulsive.reach.screen false"
 - key: ephemeris_survival
   study: "01"
   section: "4.1, 6.2"
