@@ -56,7 +56,8 @@
     through the independent module's own model and track (--fly), the stage's LW3 design (7.48 + 4.21 m/s at
     117.3 d, 150 d) meets the asteroid within 0.001 km, so it exists in a model sharing no code with the stage.
     The last of the 7 pairs, 2011 LJ19 L2, under the study's other assumptions (the stage on the asteroid alone,
-    up to the CR3BP search; each design flown independently within 0.03 km): with the reach screen off the same two
+    up to the CR3BP search; its designs within 80 m/s flown by the independent module (--fly) meet the asteroid within
+    0.001 km): with the reach screen off the same two
     rows (87.18, 98.94: the screen hides nothing); with 36 departure points instead of 9, departure 11 of 36
     (between the 9-point departures 2 and 3) at 77.19 m/s (74.95 + 2.24, 150 d; the independent search: 77.19),
     within 80; with a larger halo (the family's nearest to 1.5x the default extents, 625,000 x 1,903,000 x
