@@ -166,3 +166,17 @@ def test_an_orbit_that_is_no_halo_about_the_point_is_refused():
                       corrector_iterations=1, extents_nd=X[:, :3].max(0) - X[:, :3].min(0), samples=X)
     with pytest.raises(ValueError, match="not a halo about L2"):
         halo_mod.check_about_the_point(h, "L2", MU, L, (1.0, 2.0, 3.0))
+
+
+def test_an_orbit_near_the_point_that_crosses_the_barycentre_is_refused():
+    """Within 2 gamma of L2 but across the plane x = 1 - mu (a circle of radius 0.5 gamma about the EMB): the
+    crossing test alone refuses it."""
+    xL, g = cr3bp.collinear_point("L2", MU)
+    t = np.linspace(0.0, 2 * np.pi, 401)
+    c = np.array([1.0 - MU, 0.0, 0.0])
+    X = np.column_stack([c[0] + 0.5 * g * np.cos(t), 0.5 * g * np.sin(t), np.zeros_like(t), np.zeros((len(t), 3))])
+    assert np.linalg.norm(X[:, :3] - [xL, 0, 0], axis=1).max() < 2 * g
+    h = halo_mod.Halo(lpoint="L2", family="northern", mu=MU, state0=X[0], period=2 * np.pi,
+                      corrector_iterations=1, extents_nd=X[:, :3].max(0) - X[:, :3].min(0), samples=X)
+    with pytest.raises(ValueError, match="crosses"):
+        halo_mod.check_about_the_point(h, "L2", MU, L, (1.0, 2.0, 3.0))

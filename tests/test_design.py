@@ -390,7 +390,6 @@ def test_cr3bp_batches_share_the_searched_candidates():
         cr3bp_batch(cands, reach_rows.iloc[1:], 4, 0)
 
 
-
 def test_an_empty_candidate_table_gives_empty_batches_not_a_merge_error():
     """A selection the prune stage empties (no candidate) gives an empty reach table whose key keeps the
     candidates' types, and empty CR3BP batches: before, the reach table's key columns came out as object and
@@ -409,6 +408,8 @@ def test_an_empty_candidate_table_gives_empty_batches_not_a_merge_error():
     for b in range(2):
         part = cr3bp_batch(cands, reach_rows, 2, b)
         assert len(part) == 0 and list(part.columns[:4]) == KEY
+
+
 def test_interleaved_batches_partition_the_rows_and_split_every_cluster():
     """batch_interleaved: every row in exactly one batch, sizes within one, and a run of consecutive rows (one
     asteroid's dear candidates) spread over all batches instead of filling one."""

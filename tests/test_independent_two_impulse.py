@@ -90,3 +90,7 @@ def test_a_stored_design_flown_here_meets_its_track_and_a_perturbed_one_does_not
     tr1 = I.Track(t, one[None, :] + (t - t_enc)[:, None] * vel[None, :], np.repeat(vel[None, :], len(t), axis=0))
     nan2 = {**row, **{f"dv2_syn_{a}_ms": np.nan for a in "xyz"}, "t_dv2_days": np.nan}
     assert T.fly_stage_design(nan2, S0, tr1, u) < 1e-3
+    stage_one = {**row, **{f"dv2_syn_{a}_ms": 0.0 for a in "xyz"}, "t_dv2_days": np.nan}   # the stage's form
+    assert T.fly_stage_design(stage_one, S0, tr1, u) < 1e-3
+    with pytest.raises(ValueError, match="outside the flight"):
+        T.fly_stage_design({**row, "t_dv2_days": tau_d}, S0, tr, u)

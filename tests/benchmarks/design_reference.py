@@ -1370,7 +1370,8 @@ def stratified(todo: pd.DataFrame, per_band: int, seed: int) -> pd.DataFrame:
     without replacement by ``numpy.random.default_rng(seed)`` band after band in ascending order, each band's
     draw in its rows' order; all of a band with fewer (issue 33: the refinement table on a stratified sample
     when the whole low-thrust part is not built)."""
-    band = pd.cut(todo["dv_total_ms"], list(DV_BANDS_MS))
+    edges = list(DV_BANDS_MS[:-1]) + [DV_BANDS_MS[-1] + DV_TOL_MS]     # best_under's ceiling tolerance
+    band = pd.cut(todo["dv_total_ms"], edges)
     rng = np.random.default_rng(seed)
     pick = []
     for _, g in todo.groupby(band, observed=True, sort=True):

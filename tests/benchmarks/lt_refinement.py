@@ -16,8 +16,8 @@ departure held (``enc_offset_days``). This script reads that table and prints, p
 
 With ``--run RUN_DIR`` it adds the run's low-thrust row of each candidate (dV and ``source``) beside it.
 
-The refinement runs the stage's own guess and collocation (the guess at ``--budget`` x the stage's GA
-generations, 1 unless the build's ``args`` metadata says otherwise; a finer mesh; a moved epoch): this is a
+The refinement runs the stage's own guess and collocation (the guess at ``--budget`` x ``low_thrust.ga_gen``
+generations, 1 x 8 unless the build's ``args`` metadata says otherwise; a finer mesh; a moved epoch): this is a
 consistency check of the stage's optimum, not an independent one.
 
     python tests/benchmarks/lt_refinement.py REFERENCE_DIR [--model cr3bp] [--run RUN_DIR] [--rows]

@@ -17,7 +17,10 @@ All states are non-dimensional synodic (see :mod:`neoflyby.dynamics.cr3bp`).
    chosen to minimise the sum of squared *relative* errors of the three
    extents (x, y, z ranges of the orbit); each extent's error is reported.
    Natural-parameter continuation from the Richardson guess at the
-   configured z amplitude, then a bounded scalar minimisation over z0.
+   configured z amplitude (at most RICHARDSON_MAX_AZ = 0.3 gamma; above it the
+   guess is made there and the family continued, its z0 scaled), then a
+   bounded scalar minimisation over z0. An orbit that is not a halo about the
+   point (farther than 2 gamma from it, or across the EMB's x) is refused.
 4. Monodromy matrix from the full-period STM; its eigenvalues; the stability
    index nu = (|lambda_max| + 1/|lambda_max|) / 2.
 
@@ -202,7 +205,7 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
                                      f"({target[2] * length_unit_km:.0f} km) stopped at z0 = "
                                      f"{s[2] * length_unit_km:.0f} km ({e}): the family, continued in z0, does "
                                      f"not reach the extents {list(extents_km)} km (a fold in z0 or its "
-                                     f"end); choose smaller halo.extents_km") from e
+                                     f"end); choose smaller extents (halo.extents_km in the config)") from e
                 s = s_c
             t = np.linspace(0.0, 2 * th_c, 801)
             X = cr3bp.sample(s_c, t, mu)
@@ -231,7 +234,7 @@ MAX_REACH_GAMMA = 2.0       # a halo of the family stays within this many gamma 
 def check_about_the_point(h: Halo, lpoint: str, mu: float, length_unit_km: float, extents_km) -> None:
     """Refuse a corrected orbit that is not a halo about ``lpoint``: one that goes farther than
     ``MAX_REACH_GAMMA`` times the point's distance from the smaller primary (gamma) from the point, or
-    crosses to the other side of that primary. The symmetric corrector only asks for a periodic orbit
+    crosses the plane x = 1 - mu through that primary (the EMB) to the other point's side. The symmetric corrector only asks for a periodic orbit
     symmetric about the x-z plane, which a heliocentric orbit also is. Raises ValueError naming the extents
     asked for (km)."""
     xL, g = cr3bp.collinear_point(lpoint, mu)
@@ -245,7 +248,7 @@ def check_about_the_point(h: Halo, lpoint: str, mu: float, length_unit_km: float
             f"it goes {reach * length_unit_km:.4g} km from the point (a halo stays within {MAX_REACH_GAMMA:g} "
             f"gamma = {MAX_REACH_GAMMA * g * length_unit_km:.4g} km)"
             + (" and crosses to the other side of the Earth-Moon barycentre" if crosses else "")
-            + f", period {h.period:.4g} (non-dimensional); choose smaller halo.extents_km")
+            + f", period {h.period:.4g} (non-dimensional); choose smaller extents (halo.extents_km in the config)")
 
 
 def mirror(h: Halo) -> Halo:

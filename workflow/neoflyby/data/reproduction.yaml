@@ -148,7 +148,7 @@
     low-thrust design; dV minus impulsive 5-95 % +0.1 .. +26.5 m/s (median +3.7, max +33.1), 33 above +15, all of
     them 20-60 m/s impulsive. 71 rows are the validated guess (65 where the collocation ended above it, 7 of them by
     0.1-42.2 m/s, and 6 where no attempt gave a design). The optimum was checked on the design reference's 92 low-
-    thrust rows (tests/benchmarks/lt_refinement.py; the stage's own guess at its GA generations and collocation, a mesh of 2x
+    thrust rows (tests/benchmarks/lt_refinement.py; the stage's own guess at 8 GA generations and collocation, a mesh of 2x
     and 4x the intervals and the encounter epoch searched with the departure held: a consistency check): the mesh
     moves the optimum by a median 0.001 m/s (p95 0.07, 2 rows above 0.5), the epoch search moves 7 rows by at most
     0.0625 d, and the 9 reference rows above +15 stay above +15 after it. The excess is therefore not a mesh or
@@ -187,7 +187,7 @@
     32-44 m/s impulsive and the sixth (2001 WN5 L1 departure 2, +37.5) the reference's collocation where the run
     keeps a guess 1.5 m/s above its impulsive design. The run's rows of these problems lie within -0.04 m/s
     (median) and +0.96 m/s (max) of the refined optimum: the default mesh is converged in this model too.
-  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; python tests/benchmarks/design_reference.py low-thrust ephemeris tests/benchmarks/reference/build --results REF_INPUTS --out DIR --of 8 --per-band 8 --enc-step-days 0.5, then python tests/benchmarks/lt_refinement.py DIR --model ephemeris --run . --rows (consistency)"
+  diagnosis: "python -m neoflyby.diagnostics.low_thrust_gap --results results; the draw and build of tests/benchmarks/reference/README.md (design_reference.py low-thrust ephemeris on chunks 0-60, --of 8 --per-band 8 --enc-step-days 0.5), then python tests/benchmarks/lt_refinement.py DIR --model ephemeris --run . --rows (consistency)"
 - key: lt_suboptimal_over_optimal
   study: "01"
   section: "5, 6.4"

@@ -248,13 +248,17 @@ def solve_candidate(leg: Leg, search: Search) -> dict:
 
 def fly_stage_design(r, s0: np.ndarray, track: I.Track, u: I.Units, rtol: float = 1e-12) -> float:
     """Miss (km) at the stored encounter epoch of the stage's design ``r`` (a row of the impulsive CR3BP table:
-    ``dv1_syn_*_ms``, ``dv2_syn_*_ms`` (NaN for one impulse), ``t_dv2_days``, ``tof_days``,
-    ``encounter_tdb_jd``) flown from the departure state ``s0`` (non-dimensional synodic) by :func:`fly_two`
-    against ``track``."""
+    ``dv1_syn_*_ms``, ``dv2_syn_*_ms`` (m/s, synodic axes), ``t_dv2_days`` (days after departure; NaN for one
+    impulse, whose ``dv2`` the stage stores as zero), ``tof_days``, ``encounter_tdb_jd`` (TDB JD)) flown from
+    the departure state ``s0`` (non-dimensional synodic) by :func:`fly_two` against ``track``. A second
+    impulse outside the flight (t_dv2 <= 0 or >= TOF) is refused, as the stage refuses it."""
     kms = 1e-3 / u.V
     dv1 = np.array([[r["dv1_syn_x_ms"], r["dv1_syn_y_ms"], r["dv1_syn_z_ms"]]], float) * kms
     dv2 = np.array([[r["dv2_syn_x_ms"], r["dv2_syn_y_ms"], r["dv2_syn_z_ms"]]], float) * kms
     two = bool(np.all(np.isfinite(dv2))) and np.isfinite(r["t_dv2_days"])
+    if two and not 0.0 < float(r["t_dv2_days"]) < float(r["tof_days"]):
+        raise ValueError(f"t_dv2_days = {r['t_dv2_days']} is outside the flight (0, tof_days = {r['tof_days']}): "
+                         f"the second impulse is not flown")
     f2 = np.array([float(r["t_dv2_days"]) / float(r["tof_days"]) if two else 0.5])
     S = fly_two(u.mu, s0, dv1, f2, dv2 if two else np.zeros((1, 3)), np.array([float(r["tof_days"]) / u.T_d]), rtol)
     return float(np.linalg.norm(S[0, :3] - track(float(r["encounter_tdb_jd"]))) * u.L)
