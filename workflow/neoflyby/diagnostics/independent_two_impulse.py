@@ -264,19 +264,32 @@ def fly_stage_design(r, s0: np.ndarray, track: I.Track, u: I.Units, rtol: float 
     return float(np.linalg.norm(S[0, :3] - track(float(r["encounter_tdb_jd"]))) * u.L)
 
 
+def candidate_rows(cr: pd.DataFrame, spec: str) -> pd.DataFrame:
+    """The impulsive CR3BP rows of the candidate ``spec`` = designation:L-point:departure_index (designation
+    by substring), as ``--rows`` and ``--fly`` name them."""
+    des, lp, k = spec.rsplit(":", 2)
+    return cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
+              (cr["departure_index"] == int(k))]
+
+
+def write_csv_atomic(d: pd.DataFrame, out: Path) -> None:
+    """``d`` to ``out`` through ``out.part`` and a rename, so an interrupted write leaves no half file."""
+    tmp = Path(f"{out}.part")
+    d.to_csv(tmp, index=False)
+    tmp.replace(out)
+
+
 def fly_stage_rows(cr: pd.DataFrame, dep: pd.DataFrame, eph: pd.DataFrame, u: I.Units, specs) -> pd.DataFrame:
     """:func:`fly_stage_design` for every ceiling-feasible row of the candidates ``specs``
     (designation:L-point:departure_index, substring match), one line printed per row."""
     ok = cr["ceiling_feasible"].astype(bool) if "ceiling_feasible" in cr.columns else cr["feasible"].astype(bool)
     out = []
     for spec in specs:
-        des, lp, k = spec.rsplit(":", 2)
-        sel = cr[ok & cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
-                 (cr["departure_index"] == int(k))]
+        sel = candidate_rows(cr[ok], spec)
         if sel.empty:
             raise SystemExit(f"--fly {spec!r}: no design feasible to the ceiling in the impulsive CR3BP rows")
         for _, r in sel.iterrows():
-            key = (r["designation"], float(r["ca_tdb_jd"]))
+            key, lp, k = (r["designation"], float(r["ca_tdb_jd"])), r["lpoint"], int(r["departure_index"])
             miss = fly_stage_design(r, dep.loc[(lp, int(k))][I.DEP].to_numpy(dtype=float), I.track_of(eph, key, u), u)
             out.append({"designation": key[0], "lpoint": lp, "departure_index": int(k),
                         "dv_total_ms": float(r["dv_total_ms"]), "stage_miss_km": float(r["miss_km"]),
@@ -316,7 +329,7 @@ def main(argv=None) -> int:
     if a.fly:
         d = fly_stage_rows(cr, dep, eph, u, a.fly)
         if a.out:
-            d.to_csv(a.out, index=False)
+            write_csv_atomic(d, a.out)
         return 0
     mu_stage = float(load_config(a.config)["cr3bp"]["mu"])     # the stage's mu (the run's configuration)
     search = Search(I.fibonacci_sphere(a.directions), a.magnitudes, a.starts, tuple(a.fractions), a.ceiling_ms,
@@ -325,9 +338,7 @@ def main(argv=None) -> int:
         raise SystemExit("give --rows, --sample N, or both")
     parts = []
     for spec in a.rows:
-        des, lp, k = spec.rsplit(":", 2)
-        sel = cr[cr["designation"].str.contains(des, regex=False) & (cr["lpoint"] == lp) &
-                 (cr["departure_index"] == int(k))]
+        sel = candidate_rows(cr, spec)
         if sel.empty:
             raise SystemExit(f"--rows {spec!r}: no such candidate in the impulsive CR3BP rows of {a.results}")
         parts.append(sel.assign(why=f"row {spec}"))
@@ -367,9 +378,7 @@ def main(argv=None) -> int:
                   + f" [{r['n_tried']} of {r['n_starts']} starts to SLSQP, {time.perf_counter() - t0:.0f} s]",
                   flush=True)
             if a.out:      # after every candidate (whole file replaced), so an interrupted search keeps what it found
-                tmp = Path(f"{a.out}.part")
-                pd.DataFrame(rows).to_csv(tmp, index=False)
-                tmp.replace(a.out)
+                write_csv_atomic(pd.DataFrame(rows), a.out)
     d = pd.DataFrame(rows)
     ind, st = d["ind_feasible"].astype(bool), d["stage_ceiling_feasible"].astype(bool)
     both = d[ind & st]
