@@ -181,7 +181,7 @@ def halo_for_extents(lpoint: str, mu: float, length_unit_km: float, extents_km, 
     # of gamma) the third-order guess is too far off for the corrector, which can then converge on an orbit
     # that is no halo at all (a z range of 1.6 million km about L2 gave a one-year heliocentric orbit): the
     # guess is made at that amplitude and the family continued from it (``solve`` below), its z0 scaled.
-    gamma = richardson_coefficients(mu, lpoint)["gamma"]
+    _, gamma = cr3bp.collinear_point(lpoint, mu)
     az = 0.5 * target[2]
     az_guess = min(az, RICHARDSON_MAX_AZ * gamma)
     guess, _ = richardson_guess(mu, lpoint, az_guess, 1)
@@ -234,9 +234,9 @@ MAX_REACH_GAMMA = 2.0       # a halo of the family stays within this many gamma 
 def check_about_the_point(h: Halo, lpoint: str, mu: float, length_unit_km: float, extents_km) -> None:
     """Refuse a corrected orbit that is not a halo about ``lpoint``: one that goes farther than
     ``MAX_REACH_GAMMA`` times the point's distance from the smaller primary (gamma) from the point, or
-    crosses the plane x = 1 - mu through that primary (the EMB) to the other point's side. The symmetric corrector only asks for a periodic orbit
-    symmetric about the x-z plane, which a heliocentric orbit also is. Raises ValueError naming the extents
-    asked for (km)."""
+    crosses the plane x = 1 - mu through that primary (the EMB) to the other point's side. The symmetric
+    corrector only asks for a periodic orbit symmetric about the x-z plane, which a heliocentric orbit also
+    is. Raises ValueError naming the extents asked for (km)."""
     xL, g = cr3bp.collinear_point(lpoint, mu)
     X = h.samples[:, :3]
     reach = float(np.max(np.linalg.norm(X - np.array([xL, 0.0, 0.0]), axis=1)))
