@@ -275,22 +275,31 @@ def refine_closest(Y, grid, n, bi, bj, ast_t, ast_X, ast_V):
 
 
 @njit(cache=True)
-def closest_on_track_caps(D, dv1, t_caps, n_sc, T):
-    """:func:`closest_on_track` of a one-impulse trajectory (``dv1`` at t0) for several end times at once:
-    the trajectory is flown once to ``t_caps[-1]`` on ``n_sc`` samples, and for each ``t_caps[k]`` (ascending,
-    model time) the closest pair is searched among the samples up to it and refined as
-    :func:`closest_on_track` refines it. The capped trajectories are prefixes of the longest, so one flight
-    serves every cap; the samples of a shorter cap are the longest one's (spacing (t_caps[-1] - t0) /
-    (n_sc - 1)), not a fresh ``n_sc`` over the cap. Returns arrays (spacecraft time, asteroid time,
-    distance), one entry per cap."""
+def grid_flight(D, dv1, t_max, n_sc):
+    """States (n_sc, 6) of the one-impulse trajectory (``dv1`` added to the departure velocity at t0) at the
+    ``n_sc`` times ``np.linspace(t0, t_max, n_sc)`` (model units; ``D``: :data:`Dynamics`). The flight of
+    :func:`closest_on_track_caps`; it depends on the departure, the impulse and the samples only, not on the
+    asteroid, so the search keeps it per departure point (``search.grid_flights``)."""
     model, ctx, t0, s0, rtol, atol = D.model, D.ctx, D.t0, D.s0, D.rtol, D.atol
-    ast_t, ast_X, ast_V = T.t, T.X, T.V
-    t_max = t_caps[-1]
     grid = np.linspace(t0, t_max, n_sc)
     y = np.zeros(6)
     y[:] = s0
     y[3:6] += dv1
     Y, _, _ = dop853.propagate_grid(model, ctx, t0, y, grid, rtol, atol, abs(t_max - t0), 5_000_000)
+    return Y
+
+
+@njit(cache=True)
+def closest_on_flight_caps(Y, t0, t_caps, T):
+    """The closest approach of a flown trajectory ``Y`` (:func:`grid_flight` from ``t0`` to ``t_caps[-1]``, its
+    rows at ``np.linspace(t0, t_caps[-1], len(Y))``) to the asteroid track ``T`` within each end time
+    ``t_caps[k]`` (ascending, model time): the closest sample pair among the samples up to the cap, refined
+    as :func:`closest_on_track` refines it. Returns arrays (spacecraft time, asteroid time, distance), one
+    entry per cap."""
+    ast_t, ast_X, ast_V = T.t, T.X, T.V
+    n_sc = Y.shape[0]
+    t_max = t_caps[-1]
+    grid = np.linspace(t0, t_max, n_sc)
     nc = t_caps.size
     tsc = np.empty(nc)
     tast = np.empty(nc)
@@ -303,6 +312,19 @@ def closest_on_track_caps(D, dv1, t_caps, n_sc, T):
         bi, bj, _ = nearest_pair(Y[:n], ast_X)
         tsc[k], tast[k], dist[k] = refine_closest(Y, grid, n, bi, bj, ast_t, ast_X, ast_V)
     return tsc, tast, dist
+
+
+@njit(cache=True)
+def closest_on_track_caps(D, dv1, t_caps, n_sc, T):
+    """:func:`closest_on_track` of a one-impulse trajectory (``dv1`` at t0) for several end times at once:
+    the trajectory is flown once to ``t_caps[-1]`` on ``n_sc`` samples (:func:`grid_flight`), and for each
+    ``t_caps[k]`` (ascending, model time) the closest pair is searched among the samples up to it and refined
+    as :func:`closest_on_track` refines it (:func:`closest_on_flight_caps`). The capped trajectories are
+    prefixes of the longest, so one flight serves every cap; the samples of a shorter cap are the longest
+    one's (spacing (t_caps[-1] - t0) / (n_sc - 1)), not a fresh ``n_sc`` over the cap. Returns arrays
+    (spacecraft time, asteroid time, distance), one entry per cap."""
+    Y = grid_flight(D, dv1, t_caps[-1], n_sc)
+    return closest_on_flight_caps(Y, D.t0, t_caps, T)
 
 
 @njit(cache=True)

@@ -34,7 +34,9 @@ impulses, t_dv2 and TOF are free.
 
 from __future__ import annotations
 
+import hashlib
 import time as _time
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -474,7 +476,7 @@ def grid_one_impulse(st: Setup, n_dirs: int, mags_ms, n_best: int) -> tuple[list
     (``corrector.closest_on_track``; the CR3BP, where the encounter epoch is free - in a fixed-epoch model
     the closest approach would not rank the starts, so the function refuses one), and
     the ``n_best`` closest start the corrector at their magnitude, direction and TOF. Returns (converged
-    solutions, trajectories flown).
+    solutions, grid trajectories ranked).
 
     Why (issue 33): the scan and the GA start every correction along the departure's unstable direction (or
     four directions tilted 0.2 rad from it), and a family of flybys whose impulse points elsewhere is never
@@ -514,12 +516,58 @@ def _one_per_family(st: Setup, trials: list, n_best: int) -> list:
     return keep + rest[:n_best - len(keep)]
 
 
+GRID_CACHE_MB = 512.0   # grid flights kept per process (least recently used dropped first)
+_GRID_FLIGHTS: OrderedDict = OrderedDict()
+
+
+def _flight_key(st: Setup, atol, dirs: np.ndarray, mags: list, t_max: float) -> tuple:
+    """What a grid flight depends on: the model, its context (DE421 tables by their layout record and size;
+    frame matrix, bodies, GMs and parameters by value), the departure (t0, s0), the tolerances, the samples
+    (t_max, n_sc), the velocity unit and the impulses (directions, magnitudes) - not the asteroid."""
+    ctx = st.ctx
+    tables = hashlib.sha256(np.ascontiguousarray(ctx[0]).tobytes()).hexdigest() + repr(np.shape(ctx[1]))
+    return (int(st.model), tables, tuple(np.ascontiguousarray(c).tobytes() for c in ctx[3:]), float(st.t0),
+            np.asarray(st.s0, dtype=float).tobytes(), float(st.rtol), np.asarray(atol, dtype=float).tobytes(),
+            float(t_max), int(st.n_sc), float(st.dv_unit), np.ascontiguousarray(dirs).tobytes(),
+            np.asarray(mags, dtype=float).tobytes())
+
+
+def grid_flights(st: Setup, dirs: np.ndarray, mags: list, t_max: float) -> np.ndarray:
+    """The grid trajectories of :func:`grid_one_impulse_caps` (``corrector.grid_flight`` of the impulse
+    ``d * m`` for every magnitude ``m`` of ``mags`` (m/s), then every unit direction ``d`` of ``dirs``, from
+    the departure of ``st`` to model time ``t_max`` on ``st.n_sc`` samples), shape (len(mags) * len(dirs),
+    n_sc, 6), model units. A grid trajectory depends on the departure point, not on the asteroid, so every
+    candidate of one departure point (2019 run: about 26 searched candidates on each of 18 points) ranks
+    the same flights: they are flown once per process and kept (:data:`GRID_CACHE_MB`; the key,
+    :func:`_flight_key`, holds everything the flight depends on, so a kept array is bit-identical to a fresh
+    flight). The array is shared: callers must not write into it."""
+    atol = st.atol[:6]
+    key = _flight_key(st, atol, dirs, mags, t_max)
+    Y = _GRID_FLIGHTS.get(key)
+    if Y is not None:
+        _GRID_FLIGHTS.move_to_end(key)
+        return Y
+    D = st.dynamics(atol)
+    Y = np.empty((len(mags) * len(dirs), int(st.n_sc), 6))
+    i = 0
+    for m in mags:
+        for d in dirs:
+            Y[i] = dc.grid_flight(D, d * (m * st.dv_unit), t_max, int(st.n_sc))
+            i += 1
+    Y.setflags(write=False)
+    _GRID_FLIGHTS[key] = Y
+    while sum(v.nbytes for v in _GRID_FLIGHTS.values()) > GRID_CACHE_MB * 1e6 and len(_GRID_FLIGHTS) > 1:
+        _GRID_FLIGHTS.popitem(last=False)
+    return Y
+
+
 def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int, picks: list | None = None) -> tuple[list, int]:
     """:func:`grid_one_impulse` for several TOF limits at once: ``setups`` differ only in ``tof_max`` (model
     time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once, to the longest
     limit, and ranked per limit over its prefix (``corrector.closest_on_track_caps``; with one setup exactly
     :func:`grid_one_impulse`'s ranking); the ``n_best`` closest of each limit start the corrector in that
-    limit's setup. Returns (one list of converged solutions per setup, trajectories flown); ``picks``, a list,
+    limit's setup (the flights: :func:`grid_flights`, once per departure point and process). Returns (one list of
+    converged solutions per setup, grid trajectories ranked); ``picks``, a list,
     receives per setup the started trials (closest distance, |dv1| m/s, unit direction, TOF model time and
     track time of the closest approach)."""
     st = setups[0]
@@ -530,16 +578,15 @@ def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int, picks
         raise ValueError("grid_one_impulse_caps: the setups must differ only in tof_max")
     order = np.argsort([s.tof_max for s in setups], kind="stable")
     caps = np.array([st.t0 + setups[i].tof_max for i in order])
-    D = st.dynamics(st.atol[:6])
     T = st.track()
     trials = [[] for _ in setups]
     dirs = fibonacci_directions(int(n_dirs))
+    mags = [m for m in mags_ms if not m > st.dv_max_ms + 1e-9]
+    Y = grid_flights(st, dirs, mags, float(caps[-1]))
     n = 0
-    for m in mags_ms:
-        if m > st.dv_max_ms + 1e-9:
-            continue
+    for m in mags:
         for d in dirs:
-            tsc, tast, dmin = dc.closest_on_track_caps(D, d * (m * st.dv_unit), caps, st.n_sc, T)
+            tsc, tast, dmin = dc.closest_on_flight_caps(Y[n], st.t0, caps, T)
             n += 1
             for k, i in enumerate(order):
                 trials[i].append((float(dmin[k]), float(m), d, float(tsc[k] - st.t0), float(tast[k])))
