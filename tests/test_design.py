@@ -616,43 +616,61 @@ def test_closest_on_track_caps_equals_a_fresh_flight_to_each_cap(departure):
         search.grid_one_impulse_caps([st, dataclasses.replace(st, dv_max_ms=20.0)], 10, [5], 1)
 
 
-def test_grid_flights_are_kept_per_departure_and_equal_fresh_flights(departure, monkeypatch):
+@pytest.fixture
+def empty_grid_cache():
+    """The search's per-process grid flights emptied before and after the test."""
+    search._GRID_FLIGHTS.clear()
+    yield
+    search._GRID_FLIGHTS.clear()
+
+
+def test_grid_flights_are_kept_per_departure_and_equal_fresh_flights(departure, monkeypatch, empty_grid_cache):
     """The grid trajectories of a departure point are flown once per process (``search.grid_flights``) and
     the kept array is bit-identical to fresh flights (``corrector.grid_flight``; the ranking on it is the
     whole-flight ``closest_on_track_caps``); a second candidate of the same departure point (another
-    asteroid track) is served without a flight and gets the ranking and solutions an empty cache gives it;
-    a changed departure state, tolerance or impulse set is another entry, never a served one."""
+    asteroid track) is served the same array without a flight and gets the ranking and solutions an empty
+    cache gives it; a change of anything the flight depends on (departure state, tolerances, samples,
+    velocity unit, model parameters, end time, impulse set) is another entry, flown afresh, never a served one."""
     vdir = departure[[f"unstable_dir_{c}" for c in ("vx", "vy", "vz")]].to_numpy(dtype=float)
     st = _constructed_flyby(departure, 10e-3 / U["V_kms"] * vdir / np.linalg.norm(vdir), 90.0)
     other = _constructed_flyby(departure, 12e-3 / U["V_kms"] * vdir / np.linalg.norm(vdir), 80.0)
     assert not np.array_equal(other.ast_X, st.ast_X) and np.array_equal(other.s0, st.s0)
-    search._GRID_FLIGHTS.clear()
     dirs, mags, t_max = search.fibonacci_directions(20), [5.0, 10.0], float(st.t0 + st.tof_max)
+
+    def fresh(s, dirs=dirs, mags=mags, t_max=t_max):
+        D = s.dynamics(s.atol[:6])
+        return np.stack([dc.grid_flight(D, d * (m * s.dv_unit), t_max, s.n_sc) for m in mags for d in dirs])
+
     Y = search.grid_flights(st, dirs, mags, t_max)
+    assert np.array_equal(Y, fresh(st)) and not Y.flags.writeable
     D, T = st.dynamics(st.atol[:6]), st.track()
     for i, (m, d) in enumerate((m, d) for m in mags for d in dirs):
-        assert np.array_equal(Y[i], dc.grid_flight(D, d * (m * st.dv_unit), t_max, st.n_sc))
         whole = dc.closest_on_track_caps(D, d * (m * st.dv_unit), np.array([t_max]), st.n_sc, T)
         assert [float(x[0]) for x in whole] == [float(x[0]) for x in dc.closest_on_flight_caps(Y[i], st.t0,
                                                                                            np.array([t_max]), T)]
-    assert not Y.flags.writeable
     flown = []
     real = dc.grid_flight
     monkeypatch.setattr(dc, "grid_flight", lambda *a: flown.append(1) or real(*a))
+    assert search.grid_flights(other, dirs, mags, t_max) is Y and not flown
     (warm,), n = search.grid_one_impulse_caps([other], 20, mags, 4)
     assert not flown and n == 40                      # served: the same departure point, another asteroid
     search._GRID_FLIGHTS.clear()
     (cold,), _ = search.grid_one_impulse_caps([other], 20, mags, 4)
     assert len(flown) == 40
     assert [(x.total_ms, x.tof, x.t_enc) for x in warm] == [(x.total_ms, x.tof, x.t_enc) for x in cold]
-    for changed in (dataclasses.replace(st, s0=st.s0 + 1e-9), dataclasses.replace(st, rtol=1e-11)):
+    mu2 = float(st.ctx[6][0]) * (1 + 1e-9)
+    changed = [(dataclasses.replace(st, s0=st.s0 + 1e-9), {}), (dataclasses.replace(st, rtol=1e-11), {}),
+               (dataclasses.replace(st, atol=st.atol * 2.0), {}), (dataclasses.replace(st, n_sc=st.n_sc - 40), {}),
+               (dataclasses.replace(st, dv_unit=st.dv_unit * (1 + 1e-9)), {}),
+               (dataclasses.replace(st, ctx=models.make_ctx(params=[mu2])), {}),
+               (st, {"t_max": t_max * (1 - 1e-3)}), (st, {"dirs": search.fibonacci_directions(21)}),
+               (st, {"mags": [5.0]})]
+    for s_, kw in changed:
         flown.clear()
-        search.grid_flights(changed, dirs, mags, t_max)
-        assert len(flown) == 40
-    flown.clear()
-    search.grid_flights(st, dirs, [5.0], t_max)
-    assert len(flown) == 20
-    search._GRID_FLIGHTS.clear()
+        got = search.grid_flights(s_, **{"dirs": dirs, "mags": mags, "t_max": t_max, **kw})
+        args = {"dirs": dirs, "mags": mags, "t_max": t_max, **kw}
+        assert len(flown) == len(args["dirs"]) * len(args["mags"]), kw
+        assert np.array_equal(got, fresh(s_, **args)), kw
 
 
 def test_each_tof_level_gets_the_grid_starts_ranked_within_it(departure, monkeypatch):

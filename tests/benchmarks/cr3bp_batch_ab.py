@@ -2,8 +2,10 @@
 of two checkouts on exactly what a batch job computes (issue 32 point 4): the batch's candidates
 (``stage.cr3bp_batch``: every n-th in key order, the reach screen's verdicts of the run), their departure points
 and asteroid tracks, the run's ``impulsive`` settings, no row memo. Prints the CPU and wall seconds of
-``stage.design_cr3bp`` (the kernels loaded by a first candidate before the clock starts) and, with ``--out``,
-writes the rows so that two checkouts can be compared with ``neoflyby diff`` or ``row_diff.py``.
+``stage.design_cr3bp`` (the kernels loaded by a first candidate before the clock starts, its grid flights
+dropped again) and the candidates feasible at the ceiling's TOF level; with ``--out`` it writes the rows (one
+per candidate and TOF level) so that two checkouts can be compared row by row with ``row_diff.py OLD NEW``
+(every column but the wall timers; the key includes ``tof_level_days``).
 
     PYTHONPATH=CHECKOUT/workflow python tests/benchmarks/cr3bp_batch_ab.py RUN_DIR --batch 7 [--out rows.parquet]
 
@@ -60,8 +62,9 @@ def main(argv=None) -> int:
     out = stage.design_cr3bp(part, dep, eph, dict(p), mu, L, w)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"{neoflyby.__file__}: batch {a.batch}/{p['n_batches']}: {len(part)} candidates ({len(searched)} searched): "
-          f"{cpu:.1f} s CPU, {wall:.1f} s wall; feasible at the ceiling "
-          f"{int(out['ceiling_feasible'].sum()) if 'ceiling_feasible' in out else int(out['feasible'].sum())}")
+          f"{cpu:.1f} s CPU, {wall:.1f} s wall; {len(out)} rows (candidates x TOF levels), "
+          f"{int(out.loc[out['tof_level_days'] == out['tof_level_days'].max(), 'feasible'].sum())} candidates "
+          f"feasible at the ceiling's level")
     if a.out:
         write_parquet(out, a.out, {"artifact": "impulsive_cr3bp_search", "batch": a.batch})
         print(f"wrote {a.out}")

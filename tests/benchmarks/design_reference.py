@@ -606,7 +606,7 @@ def cr3bp_grid_search(st, p: dict, a, tof_caps, n_basins: int, day: float, polis
     cnt.phase("grid starts")
     per_cap, n = search.grid_one_impulse_caps([sc for _, sc in setups], a.grid_directions, a.grid_magnitudes,
                                               a.grid_best)
-    cnt.calls += n
+    cnt.calls += n          # grid trajectories ranked (flown once per process and departure point since 19c2e2a)
     for (cap, _), sols in zip(setups, per_cap):
         tag = "" if cap >= TOF_CEILING_DAYS else f" tof<={cap:g}"
         for sol in sols:

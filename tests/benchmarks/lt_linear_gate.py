@@ -1,9 +1,11 @@
 """Evidence on a gate for the low-thrust guess's linear-direction GA (01 section 5; issue 32 point 4): rejected.
 
 The suboptimal guess runs a fixed-direction GA and, where it finds nothing, a linear-direction GA of the same
-budget (``low_thrust.suboptimal``). On the full run at ab05a5f the linear GA ran on 174 of the 560 rows, found
-a guess on 13, and cost 2.6-4.5 times the fixed GA on the rows where it found nothing (about 2,000 s of the
-stage's 4,590 s of CPU). The gate measured here would run it only where the fixed GA came close: its
+budget (``low_thrust.suboptimal``). On the full run at ab05a5f the linear GA ran on 180 of the 560 rows (90
+per model), found a guess on 13, and on the 167 where it found nothing the run's guess took 4.6-4.7 times the
+CPU of the fixed GA alone (the run's guess wall time against this rerun's fixed-GA CPU): about 2,200 s of the
+stage's 4,590 s of CPU went to linear GAs that found nothing. The gate measured here would run it only where
+the fixed GA came close: its
 smallest need (thrust-on time of a converged individual over the time the propellant allows; the last entry
 of ``ga_search``'s trace; inf when no individual converged) at most a threshold.
 
@@ -94,7 +96,12 @@ def summary(d: pd.DataFrame, model: str) -> None:
     print(f"{model}: {len(d)} rows without a fixed-direction guess; the linear GA found {len(lin)}; "
           f"{int(d['rerun_fixed_found'].sum())} reruns differ from the run")
     print(f"  linear successes' fixed need: {', '.join(f'{v:.3f}' for v in sorted(lin['need']))}")
-    print(f"  rows where nothing was found: need inf on {int(np.isinf(none['need']).sum())} of {len(none)}")
+    print(f"  rows where nothing was found: need inf on {int(np.isinf(none['need']).sum())} of {len(none)}; the run's "
+          f"guess wall time on them {none['run_guess_wall_s'].sum():.0f} s, the fixed GA's CPU here "
+          f"{none['fixed_cpu_s'].sum():.0f} s (x{none['run_guess_wall_s'].sum() / max(none['fixed_cpu_s'].sum(), 1e-9):.2f})")
+    print("  linear successes: " + "; ".join(f"{a} {b} {int(c)} need {n:.3f}, {v:.2f} m/s" for a, b, c, n, v in
+                                             lin[["designation", "lpoint", "departure_index", "need", "run_dv_ms"]]
+                                             .itertuples(index=False)))
     print("  threshold  skipped  run guess wall s  fixed CPU s  linear guesses lost")
     for g in THRESHOLDS:
         s = none[~(none["need"] <= g)]

@@ -2,7 +2,8 @@
 timers: the row-level companion of `neoflyby diff`, which compares within tolerances.
 
 Usage: python tests/benchmarks/row_diff.py OLD.parquet NEW.parquet
-(both keyed by designation, ca_tdb_jd, lpoint, departure_index, with feasible and dv_total_ms)
+(both keyed by designation, ca_tdb_jd, lpoint, departure_index - and tof_level_days where both have it: the
+CR3BP search's rows, one per TOF level - with feasible and dv_total_ms)
 """
 import sys
 import pandas as pd, numpy as np
@@ -11,6 +12,8 @@ if len(sys.argv) < 3:
 A, B = sys.argv[1], sys.argv[2]
 a = pd.read_parquet(A); b = pd.read_parquet(B)
 k = ['designation', 'ca_tdb_jd', 'lpoint', 'departure_index']
+if 'tof_level_days' in a.columns and 'tof_level_days' in b.columns:
+    k.append('tof_level_days')
 a = a.set_index(k).sort_index(); b = b.set_index(k).sort_index()
 assert a.index.equals(b.index)
 cols = [c for c in a.columns if 'wall' not in c]

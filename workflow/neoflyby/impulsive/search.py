@@ -516,7 +516,9 @@ def _one_per_family(st: Setup, trials: list, n_best: int) -> list:
     return keep + rest[:n_best - len(keep)]
 
 
-GRID_CACHE_MB = 512.0   # grid flights kept per process (least recently used dropped first)
+GRID_CACHE_MB = 512.0   # grid flights kept per process (least recently used dropped first): the stage's grid is
+                        # 600 x 301 samples, 8.7 MB per departure point (18 points: 156 MB); the design
+                        # reference's 400 x 11 grid 64 MB per point
 _GRID_FLIGHTS: OrderedDict = OrderedDict()
 
 
@@ -534,9 +536,10 @@ def _flight_key(st: Setup, atol, dirs: np.ndarray, mags: list, t_max: float) -> 
 
 def grid_flights(st: Setup, dirs: np.ndarray, mags: list, t_max: float) -> np.ndarray:
     """The grid trajectories of :func:`grid_one_impulse_caps` (``corrector.grid_flight`` of the impulse
-    ``d * m`` for every magnitude ``m`` of ``mags`` (m/s), then every unit direction ``d`` of ``dirs``, from
-    the departure of ``st`` to model time ``t_max`` on ``st.n_sc`` samples), shape (len(mags) * len(dirs),
-    n_sc, 6), model units. A grid trajectory depends on the departure point, not on the asteroid, so every
+    ``d * (m * st.dv_unit)`` - model velocity units, the model's frame (CR3BP: synodic, non-dimensional) - for
+    every magnitude ``m`` of ``mags`` (m/s), then every unit direction ``d`` of ``dirs``, from the departure
+    of ``st`` to model time ``t_max`` on ``st.n_sc`` samples), shape (len(mags) * len(dirs), n_sc, 6), model
+    units (positions, velocities). A grid trajectory depends on the departure point, not on the asteroid, so every
     candidate of one departure point (2019 run: about 26 searched candidates on each of 18 points) ranks
     the same flights: they are flown once per process and kept (:data:`GRID_CACHE_MB`; the key,
     :func:`_flight_key`, holds everything the flight depends on, so a kept array is bit-identical to a fresh
@@ -563,13 +566,12 @@ def grid_flights(st: Setup, dirs: np.ndarray, mags: list, t_max: float) -> np.nd
 
 def grid_one_impulse_caps(setups: list, n_dirs: int, mags_ms, n_best: int, picks: list | None = None) -> tuple[list, int]:
     """:func:`grid_one_impulse` for several TOF limits at once: ``setups`` differ only in ``tof_max`` (model
-    time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once, to the longest
-    limit, and ranked per limit over its prefix (``corrector.closest_on_track_caps``; with one setup exactly
-    :func:`grid_one_impulse`'s ranking); the ``n_best`` closest of each limit start the corrector in that
-    limit's setup (the flights: :func:`grid_flights`, once per departure point and process). Returns (one list of
-    converged solutions per setup, grid trajectories ranked); ``picks``, a list,
-    receives per setup the started trials (closest distance, |dv1| m/s, unit direction, TOF model time and
-    track time of the closest approach)."""
+    time; e.g. ``dataclasses.replace(st, tof_max=...)``). Each grid trajectory is flown once per process and
+    departure point, to the longest limit (:func:`grid_flights`), and ranked per limit over its prefix
+    (``corrector.closest_on_flight_caps``; with one setup exactly :func:`grid_one_impulse`'s ranking); the
+    ``n_best`` closest of each limit start the corrector in that limit's setup. Returns (one list of converged
+    solutions per setup, grid trajectories ranked); ``picks``, a list, receives per setup the started trials
+    (closest distance, |dv1| m/s, unit direction, TOF model time and track time of the closest approach)."""
     st = setups[0]
     if not st.free_epoch:
         raise ValueError("grid_one_impulse: the grid starts rank by the closest approach to the track, which "
