@@ -200,6 +200,46 @@ def test_main_reads_budget_from_provenance(dq, tmp_path, ref, run):
     assert dq.main([str(tmp_path / "run" / "results"), "--reference", str(refdir)]) == 2
 
 
+def test_reference_is_checked_against_its_manifest(dq, tmp_path, ref, run):
+    """A frozen reference's files are checked against MANIFEST.json before anything is judged: a changed
+    byte or a missing listed file is refused with the file named (exit 2); no manifest is said to be a
+    provisional freeze."""
+    refdir = tmp_path / "reference"
+    refdir.mkdir()
+    ref.to_parquet(refdir / "cr3bp.parquet")
+    _write(tmp_path / "run" / "results" / "impulsive" / "cr3bp.parquet", run,
+           {"settings": {"dv_max_ms": 100.0, "tof_max_days": 150.0}})
+    out = io.StringIO()
+    dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out)
+    assert "no MANIFEST.json (a provisional freeze" in out.getvalue()
+    f = refdir / "cr3bp.parquet"
+    (refdir / "MANIFEST.json").write_text(json.dumps({"frozen_utc": "2026-12-25T00:00:00Z", "files": {
+        "cr3bp.parquet": {"sha256": dq.file_sha256(f), "rows": len(ref)}}}))
+    out = io.StringIO()
+    assert dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out) == {"cr3bp": "FAIL"}
+    assert "frozen 2026-12-25T00:00:00Z, 1 files checked" in out.getvalue()
+    data = bytearray(f.read_bytes())
+    data[len(data) // 2] ^= 1
+    f.write_bytes(bytes(data))
+    with pytest.raises(dq.InputError, match="cr3bp.parquet: sha256 differs"):
+        dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=io.StringIO())
+    assert dq.main([str(tmp_path / "run" / "results"), "--reference", str(refdir)]) == 2
+    f.unlink()
+    with pytest.raises(dq.InputError, match="listed in .*MANIFEST.json but missing"):
+        dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=io.StringIO())
+
+
+def test_the_committed_reference_matches_its_manifest(dq):
+    """The frozen reference in the repository (tests/benchmarks/reference) is the one its MANIFEST.json
+    records: every listed file there with its sha256 and row count."""
+    refdir = SCRIPT.parent / "reference"
+    m = json.loads((refdir / "MANIFEST.json").read_text())
+    assert {"cr3bp.parquet", "ephemeris.parquet", "low_thrust_cr3bp.parquet"} <= set(m["files"])
+    assert "files checked" in dq.reference_identity(refdir)
+    for name, rec in m["files"].items():
+        assert pq.read_metadata(refdir / name).num_rows == rec["rows"], name
+
+
 def test_budget_keys_of_both_provenance_layouts(dq):
     st = dq.STAGES[0]
     assert dq.config_value({"settings": {"dv_max_ms": 80}}, "dv_max_ms") == 80

@@ -32,6 +32,7 @@ Units: m/s for dV, days for TOF, TDB Julian dates for epochs. The exit code is 0
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 from dataclasses import dataclass
@@ -379,11 +380,44 @@ def report(stage: Stage, path: Path, budget: tuple, n_sample: int, j: dict, unju
 
 
 # ------------------------------------------------------------------------------------------------- main
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def reference_identity(reference: Path) -> str:
+    """One line naming the reference judged against: its ``MANIFEST.json`` (written by ``design_reference.py
+    freeze``) hash and freeze time, after every file it lists is checked against its recorded sha256 and row
+    count (:class:`InputError` naming the file when one differs or is missing: a changed reference is not the
+    frozen one). A directory without a manifest is a provisional freeze, said so."""
+    mf = reference / "MANIFEST.json"
+    if not mf.exists():
+        return f"reference {reference}: no MANIFEST.json (a provisional freeze, not the frozen reference)"
+    try:
+        m = json.loads(mf.read_text())
+        files = m["files"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise InputError(f"{mf}: unreadable manifest ({type(e).__name__}: {e})") from e
+    for name, rec in sorted(files.items()):
+        f = reference / name
+        if not f.exists():
+            raise InputError(f"{f}: listed in {mf} but missing")
+        if file_sha256(f) != rec.get("sha256"):
+            raise InputError(f"{f}: sha256 differs from {mf} (the reference was changed after its freeze; "
+                             "re-freeze it with design_reference.py freeze, with the reason in the commit)")
+    return (f"reference {reference}: MANIFEST.json sha256 {file_sha256(mf)[:16]}, frozen {m.get('frozen_utc', '?')}, "
+            f"{len(files)} files checked")
+
+
 def evaluate(results, reference: Path, stages, dv_max=None, tof_max=None, n_list: int = 20, out=sys.stdout) -> dict:
     """Judge every stage of ``stages`` the reference holds; returns {stage name: verdict}."""
     reference = Path(reference)
     if not reference.is_dir():
         raise InputError(f"{reference}: no reference directory (build it with tests/benchmarks/design_reference.py)")
+    print(reference_identity(reference), file=out)
     verdicts = {}
     ref_cr = None
     if (reference / "cr3bp.parquet").exists():
