@@ -147,7 +147,8 @@ low_thrust:
   tof_max_days: 150
   miss_max_km: 1.0
   ga_pop: 16                # NSGA-II over (arc-1 duration, arc-2 duration, arc-2 start)
-  ga_gen: 8                 # ... generations of the ephemeris-model guess (an overlay changing both models sets both keys)
+  ga_gen: 16                # ... generations of the ephemeris-model guess (an overlay changing both models sets both keys);
+                            # 8 fails the design reference's bar there too (tests/benchmarks/lt_ga_budget.py --model ephemeris)
   ga_gen_cr3bp: 16          # ... of the CR3BP guess: 8 fails the design reference's bar (tests/benchmarks/lt_ga_budget.py)
   seed: 20190505            # per-candidate seeds derive from this and the candidate key
   linear_direction: true    # retry with linearly varying directions when fixed directions fail

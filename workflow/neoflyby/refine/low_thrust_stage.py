@@ -293,9 +293,10 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
 
 def ga_generations(p: dict, model: str) -> int:
     """NSGA-II generations of the guess in ``model`` ("cr3bp" or "ephemeris"): ``ga_gen_cr3bp`` for the CR3BP
-    (settings before that key: ``ga_gen``), ``ga_gen`` for the ephemeris model. The CR3BP value is set by the
-    design reference (issue 32 point 1): the collocation ends near its guess, so the guess's basin sets the
-    optimum; the ephemeris model's low-thrust part of the reference is not built, so its value is unjudged."""
+    (settings before that key: ``ga_gen``), ``ga_gen`` for the ephemeris model. Both defaults (16) are set by
+    the design reference (issue 32 point 1): the collocation ends near its guess, so the guess's basin sets the
+    optimum, and 8 generations failed the reference's within-tolerance bar in both models (the ephemeris model
+    on the reference's 48-problem low-thrust draw; ``tests/benchmarks/lt_ga_budget.py --model cr3bp|ephemeris``)."""
     return int(p.get("ga_gen_cr3bp", p["ga_gen"])) if model == "cr3bp" else int(p["ga_gen"])
 
 
