@@ -218,6 +218,10 @@ def test_reference_is_checked_against_its_manifest(dq, tmp_path, ref, run):
     out = io.StringIO()
     assert dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out) == {"cr3bp": "FAIL"}
     assert "frozen 2026-12-25T00:00:00Z, 1 files checked" in out.getvalue()
+    ref.to_parquet(refdir / "ephemeris.parquet")          # a judged table the manifest does not list
+    with pytest.raises(dq.InputError, match=r"\['ephemeris.parquet'\] lie beside .* but are not in it"):
+        dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=io.StringIO())
+    (refdir / "ephemeris.parquet").unlink()
     data = bytearray(f.read_bytes())
     data[len(data) // 2] ^= 1
     f.write_bytes(bytes(data))

@@ -26,7 +26,8 @@ and judged on the reference's sample only:
   max(0.5 m/s, 2 %) on >= 95 % of the rows feasible in both, and the median gap <= 0.2 m/s.
 
 Units: m/s for dV, days for TOF, TDB Julian dates for epochs. The exit code is 0 whatever the verdicts;
-2 when an input is missing or unreadable (the message names the file; the other stages are still judged).
+2 when an input is missing or unreadable (the message names the file; the other stages are still judged), and
+when the reference's files differ from its ``MANIFEST.json`` (then nothing is judged).
 """
 
 from __future__ import annotations
@@ -388,24 +389,36 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+JUDGED_FILES = ("cr3bp.parquet", "cr3bp_grid.parquet", "ephemeris.parquet", "low_thrust_cr3bp.parquet",
+                "low_thrust_ephemeris.parquet")
+
+
 def reference_identity(reference: Path) -> str:
     """One line naming the reference judged against: its ``MANIFEST.json`` (written by ``design_reference.py
-    freeze``) hash and freeze time, after every file it lists is checked against its recorded sha256 and row
-    count (:class:`InputError` naming the file when one differs or is missing: a changed reference is not the
-    frozen one). A directory without a manifest is a provisional freeze, said so."""
+    freeze``) hash and freeze time, after every file it lists is checked against its recorded sha256
+    (:class:`InputError` naming the file when one differs or is missing, and when a table this script judges
+    lies there unlisted: a changed reference is not the frozen one). A directory without a manifest is a
+    provisional freeze, said so - refused for the repository's own reference (``tests/benchmarks/reference``),
+    whose manifest is committed."""
     mf = reference / "MANIFEST.json"
     if not mf.exists():
+        if reference.resolve() == (HERE / "reference").resolve():
+            raise InputError(f"{mf}: missing - the committed reference's manifest (git checkout it)")
         return f"reference {reference}: no MANIFEST.json (a provisional freeze, not the frozen reference)"
     try:
         m = json.loads(mf.read_text())
         files = m["files"]
-    except (ValueError, KeyError, TypeError) as e:
+        recs = sorted((str(k), str(v["sha256"])) for k, v in files.items())
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
         raise InputError(f"{mf}: unreadable manifest ({type(e).__name__}: {e})") from e
-    for name, rec in sorted(files.items()):
+    unlisted = [n for n in JUDGED_FILES if (reference / n).exists() and n not in files]
+    if unlisted:
+        raise InputError(f"{reference}: {unlisted} lie beside {mf} but are not in it (not the frozen reference)")
+    for name, sha in recs:
         f = reference / name
         if not f.exists():
             raise InputError(f"{f}: listed in {mf} but missing")
-        if file_sha256(f) != rec.get("sha256"):
+        if file_sha256(f) != sha:
             raise InputError(f"{f}: sha256 differs from {mf} (the reference was changed after its freeze; "
                              "re-freeze it with design_reference.py freeze, with the reason in the commit)")
     return (f"reference {reference}: MANIFEST.json sha256 {file_sha256(mf)[:16]}, frozen {m.get('frozen_utc', '?')}, "

@@ -1322,9 +1322,10 @@ def low_thrust_candidate(r, model: str, dep, groups, mu, L, p, pe, a) -> list[di
     cnt.phase("suboptimal")
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
     sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
-                              max(1, p["ga_gen"] * a.budget), row_seed(a.seed, r), allow_linear=p["linear_direction"])
-    # (--budget x ga_gen in both models, as the chunks built at 4da429a: the stage's ga_gen_cr3bp is judged
-    # against this, so the reference does not follow it)
+                              max(1, int(a.ga_gen) * a.budget), row_seed(a.seed, r), allow_linear=p["linear_direction"])
+    # (--budget x --ga-gen in both models, 8 as in the chunks built at 4da429a and e44d93d/affc260, which read the
+    # config's ga_gen then: the stage's generation counts are judged against this, so the reference does not
+    # follow them - a config change must not change the rows of a part half built)
     cnt.calls += info["evaluations_fixed"] + info["evaluations_linear"]
     day_s = ref["time_unit_s"] / 86400.0
     track_day = 1.0 if pr.cr3bp else 86400.0
@@ -1518,6 +1519,9 @@ def parser() -> argparse.ArgumentParser:
     lt.add_argument("--per-band", type=int, default=0,
                     help="only this many problems per impulsive-dV band (0-10-20-40-60-80-100 m/s; 0: all)")
     lt.add_argument("--sample-seed", type=int, default=20261224, help="seed of that stratified draw")
+    lt.add_argument("--ga-gen", type=int, default=8,
+                    help="NSGA-II generations of the guess, times --budget (the frozen parts: 8, the config's ga_gen "
+                         "when they were built; the stage's own counts, 16 since 2026-12-25, are judged against them)")
     lt.set_defaults(func=cmd_low_thrust, budget=1)
     return ap
 

@@ -62,6 +62,7 @@ def main(argv=None) -> int:
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     p, pe = cfg["impulsive"], cfg["ephemeris_model"]
     dv_max, tof_max = float(p["dv_max_ms"]), float(p["tof_max_days"])
+    print(dq.reference_identity(a.reference))        # the reference's files checked against its MANIFEST.json
     ref_cr = pd.concat([dq.read_table(a.reference / f, f) for f in ("cr3bp.parquet", "cr3bp_grid.parquet")
                         if (a.reference / f).exists()], ignore_index=True)
     ref_eph = dq.read_table(a.reference / "ephemeris.parquet", "ephemeris-model reference")

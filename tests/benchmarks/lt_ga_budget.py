@@ -53,6 +53,7 @@ def main(argv=None) -> int:
     from neoflyby.refine import low_thrust_stage as lts
 
     m = a.model
+    print(dq.reference_identity(a.reference))        # the reference's files checked against its MANIFEST.json
     ref = dq.read_table(a.reference / f"low_thrust_{m}.parquet", f"low-thrust {m} reference")
     cfg, feas, dep, eph = stage_inputs(a.run / "results", a.run / "config" / "config.yaml", m)
     sample = ref[KEY].drop_duplicates()

@@ -48,6 +48,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     cfg = validate_config(yaml.safe_load(a.config.read_text()))
     dv_max, tof_max = float(cfg["impulsive"]["dv_max_ms"]), float(cfg["impulsive"]["tof_max_days"])
+    print(dq.reference_identity(a.reference))        # the reference's files checked against its MANIFEST.json
     ref = pd.concat([dq.read_table(a.reference / f, f) for f in ("cr3bp.parquet", "cr3bp_grid.parquet")
                      if (a.reference / f).exists()], ignore_index=True)
     best = dq.reference_best(ref, dv_max, tof_max)
