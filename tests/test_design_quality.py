@@ -177,12 +177,19 @@ def _write(path, df, config):
     pq.write_table(t, path)
 
 
-def test_main_reads_budget_from_provenance(dq, tmp_path, ref, run):
+def _reference_and_run(tmp_path, ref, run):
+    """A reference folder holding ``ref`` as its CR3BP table and a run's results/ holding ``run`` as its CR3BP
+    rows, searched at 100 m/s and 150 d (their provenance); returns the reference folder."""
     refdir = tmp_path / "reference"
     refdir.mkdir()
     ref.to_parquet(refdir / "cr3bp.parquet")
     _write(tmp_path / "run" / "results" / "impulsive" / "cr3bp.parquet", run,
            {"settings": {"dv_max_ms": 100.0, "tof_max_days": 150.0}})
+    return refdir
+
+
+def test_main_reads_budget_from_provenance(dq, tmp_path, ref, run):
+    refdir = _reference_and_run(tmp_path, ref, run)
     out = io.StringIO()
     v = dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out)
     text = out.getvalue()
@@ -204,11 +211,7 @@ def test_reference_is_checked_against_its_manifest(dq, tmp_path, ref, run):
     """A frozen reference's files are checked against MANIFEST.json before anything is judged: a changed
     byte or a missing listed file is refused with the file named (exit 2); no manifest is said to be a
     provisional freeze."""
-    refdir = tmp_path / "reference"
-    refdir.mkdir()
-    ref.to_parquet(refdir / "cr3bp.parquet")
-    _write(tmp_path / "run" / "results" / "impulsive" / "cr3bp.parquet", run,
-           {"settings": {"dv_max_ms": 100.0, "tof_max_days": 150.0}})
+    refdir = _reference_and_run(tmp_path, ref, run)
     out = io.StringIO()
     dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out)
     assert "no MANIFEST.json (a provisional freeze" in out.getvalue()
