@@ -540,10 +540,10 @@ def grid_flights(st: Setup, dirs: np.ndarray, mags: list, t_max: float) -> np.nd
     every magnitude ``m`` of ``mags`` (m/s), then every unit direction ``d`` of ``dirs``, from the departure
     of ``st`` to model time ``t_max`` on ``st.n_sc`` samples), shape (len(mags) * len(dirs), n_sc, 6), model
     units (positions, velocities). A grid trajectory depends on the departure point, not on the asteroid, so every
-    candidate of one departure point (2019 run: about 26 searched candidates on each of 18 points) ranks
-    the same flights: they are flown once per process and kept (:data:`GRID_CACHE_MB`; the key,
-    :func:`_flight_key`, holds everything the flight depends on, so a kept array is bit-identical to a fresh
-    flight). The array is shared: callers must not write into it."""
+    candidate of one departure point ranks the same flights (2019 run: about 26 searched candidates on each
+    of the 18 points, about 3 per point in each of the 8 batch jobs): they are flown once per process and kept
+    (:data:`GRID_CACHE_MB`; the key, :func:`_flight_key`, holds everything the flight depends on, so a kept
+    array is bit-identical to a fresh flight). The array is shared, so it is read-only."""
     atol = st.atol[:6]
     key = _flight_key(st, atol, dirs, mags, t_max)
     Y = _GRID_FLIGHTS.get(key)
