@@ -14,6 +14,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from neoflyby.io import file_sha256
+
 SCRIPT = Path(__file__).resolve().parent / "benchmarks" / "design_quality.py"
 
 
@@ -217,7 +219,7 @@ def test_reference_is_checked_against_its_manifest(dq, tmp_path, ref, run):
     assert "no MANIFEST.json (a provisional freeze" in out.getvalue()
     f = refdir / "cr3bp.parquet"
     (refdir / "MANIFEST.json").write_text(json.dumps({"frozen_utc": "2026-12-25T00:00:00Z", "files": {
-        "cr3bp.parquet": {"sha256": dq.file_sha256(f), "rows": len(ref)}}}))
+        "cr3bp.parquet": {"sha256": file_sha256(f), "rows": len(ref)}}}))
     out = io.StringIO()
     assert dq.evaluate(tmp_path / "run" / "results", refdir, ["cr3bp"], out=out) == {"cr3bp": "FAIL"}
     assert "frozen 2026-12-25T00:00:00Z, 1 files checked" in out.getvalue()

@@ -33,7 +33,6 @@ when the reference's files differ from its ``MANIFEST.json`` (then nothing is ju
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import sys
 from dataclasses import dataclass
@@ -381,16 +380,8 @@ def report(stage: Stage, path: Path, budget: tuple, n_sample: int, j: dict, unju
 
 
 # ------------------------------------------------------------------------------------------------- main
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-JUDGED_FILES = ("cr3bp.parquet", "cr3bp_grid.parquet", "ephemeris.parquet", "low_thrust_cr3bp.parquet",
-                "low_thrust_ephemeris.parquet")
+GRID_FILE = "cr3bp_grid.parquet"       # the CR3BP reference's grid-start supplement, judged with cr3bp.parquet
+JUDGED_FILES = tuple(s.reference for s in STAGES) + (GRID_FILE,)
 
 
 def reference_identity(reference: Path) -> str:
@@ -400,6 +391,8 @@ def reference_identity(reference: Path) -> str:
     lies there unlisted: a changed reference is not the frozen one). A directory without a manifest is a
     provisional freeze, said so - refused for the repository's own reference (``tests/benchmarks/reference``),
     whose manifest is committed."""
+    from neoflyby.io import file_sha256
+
     mf = reference / "MANIFEST.json"
     if not mf.exists():
         if reference.resolve() == (HERE / "reference").resolve():
@@ -435,8 +428,8 @@ def evaluate(results, reference: Path, stages, dv_max=None, tof_max=None, n_list
     ref_cr = None
     if (reference / "cr3bp.parquet").exists():
         ref_cr = read_table(reference / "cr3bp.parquet", "CR3BP reference")
-        if (reference / "cr3bp_grid.parquet").exists():      # the grid-start supplement (design_reference cr3bp-grid)
-            ref_cr = pd.concat([ref_cr, read_table(reference / "cr3bp_grid.parquet", "CR3BP reference, grid starts")],
+        if (reference / GRID_FILE).exists():      # the grid-start supplement (design_reference cr3bp-grid)
+            ref_cr = pd.concat([ref_cr, read_table(reference / GRID_FILE, "CR3BP reference, grid starts")],
                                ignore_index=True)
     for stage in STAGES:
         if stage.name not in stages:
