@@ -152,6 +152,8 @@ low_thrust:
   ga_gen_cr3bp: 16          # ... of the CR3BP guess: 8 fails the design reference's bar (tests/benchmarks/lt_ga_budget.py)
   seed: 20190505            # per-candidate seeds derive from this and the candidate key
   linear_direction: true    # retry with linearly varying directions when fixed directions fail
+  linear_exit_gen: 8        # ... which stops after 8 generations without a feasible individual (0: never); the latest
+                            # first feasible generation of a linear guess in the full run at 83c08cb was 6 (tests/benchmarks/lt_linear_exit.py)
   sweep_piece_days: 1.0     # linear-direction arcs are flown as constant pieces of at most this
   corrector_stall_iters: 8  # the guess's corrector gives up after 8 iterations without a new smallest miss (0: off)
   collocation_intervals: 100  # Hermite-Simpson intervals over the flight

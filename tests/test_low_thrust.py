@@ -268,15 +268,18 @@ def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
     monkeypatch.setattr(lts, "build_problem", lambda *a: (pr, ref))
     monkeypatch.setattr(lts.lt, "seeds_from_impulsive", lambda *a: [])
     gens = []
-    monkeypatch.setattr(lts.lt, "suboptimal", lambda *a, **k: (gens.append(a[4]), (sol, info))[1])
+    exits = []
+    monkeypatch.setattr(lts.lt, "suboptimal",
+                        lambda *a, **k: (gens.append(a[4]), exits.append(k["linear_exit_gen"]), (sol, info))[2])
     monkeypatch.setattr(lts.col, "optimise", lambda *a, **k: failed)
     row = {"designation": "synthetic", "ca_tdb_jd": 0.0, "lpoint": "L2", "departure_index": 0,
            "dv_total_ms": 1.0, "tof_days": 120.0, "departure_tdb_jd": 2460000.0}
     p = {"isp_s": 2300.0, "miss_max_km": 1.0, "ga_pop": 4, "ga_gen": 1, "ga_gen_cr3bp": 2, "linear_direction": False,
          "collocation_intervals": 20, "arc_mesh_share": 0.4, "ipopt_max_iter": 5, "ipopt_tol": 1e-9,
-         "collocation_accept_over_guess_ms": 0.1}
+         "collocation_accept_over_guess_ms": 0.1, "linear_exit_gen": 5}
     out = lts._one(row, SimpleNamespace(name="cr3bp"), None, None, p, 1)
     assert gens == [2]      # the CR3BP guess's own generations (ga_gen_cr3bp)
+    assert exits == [5]     # low_thrust.linear_exit_gen reaches the linear GA
     assert out["feasible"] and out["source"] == "suboptimal guess" and out["collocation_attempt_used"] == 0
     assert "no collocation attempt gave a design" in out["guess_kept_because"] and "Stub_Failure" in out["guess_kept_because"]
     assert out["collocation_attempts"] == 3 and out["ipopt_iterations_all"] == 21
@@ -300,3 +303,31 @@ def test_the_cr3bp_guess_has_its_own_generations():
     for model, other in (("cr3bp", "ga_gen"), ("ephemeris", "ga_gen_cr3bp")):
         assert lts.memo_settings({**base, other: 3}, model) == lts.memo_settings(base, model)
     assert lts.memo_settings({**base, "ga_gen_cr3bp": 3}, "cr3bp") != lts.memo_settings(base, "cr3bp")
+
+
+def test_an_exit_stops_only_a_ga_without_a_feasible_individual_and_the_linear_exit_only_the_linear_ga():
+    """``ga_search(exit_gen=)``: a GA whose seed is the known two-arc flyby (feasible in generation 1) runs all
+    its generations with the exit as without it (same evaluations, same best); a GA aimed 0.03 au (4.5 million
+    km) off, out of reach of the propellant (80 m/s over at most 150 days moves the end point by about 520,000
+    km), stops after the exit's generation. ``suboptimal(linear_exit_gen=)``
+    applies the exit to the linear-direction GA alone. The trace's CPU clock grows by generation."""
+    import dataclasses
+
+    seg, tf = _two_arc_profile()
+    pr, _ = _problem(seg, tf)
+    start = lt.Start([thrust_vec(0.3, 1.0), thrust_vec(-0.2, 2.5)], tf, 10.0)
+    seeds = [[6.0, 5.0, 40.0]]
+    full = lt.ga_search(pr, start, seeds, 4, 3, 7, linear=False)
+    cut = lt.ga_search(pr, start, seeds, 4, 3, 7, linear=False, exit_gen=1)
+    assert full[0] is not None and full[2] == 1
+    assert cut[1] == full[1] and cut[2] == 1 and cut[0].m_final_kg == full[0].m_final_kg
+    np.testing.assert_array_equal(cut[0].ang, full[0].ang)
+    assert len(full[3]["cpu_s"]) == 3 and np.all(np.diff(full[3]["cpu_s"]) >= 0) and full[3]["cpu_s"][0] > 0
+    far = dataclasses.replace(pr, ast_X=pr.ast_X + np.array([0.03, 0.0, 0.0]), stall_iters=3)
+    none_full = lt.ga_search(far, start, seeds, 4, 3, 7, linear=False)
+    none_cut = lt.ga_search(far, start, seeds, 4, 3, 7, linear=False, exit_gen=1)
+    assert none_full[0] is None and none_cut[0] is None and none_cut[2] == 0
+    assert len(none_full[3]["miss"]) == 3 and len(none_cut[3]["miss"]) == 1 and none_cut[1] < none_full[1]
+    sol, info = lt.suboptimal(far, start, seeds, 4, 3, 7, allow_linear=True, linear_exit_gen=1)
+    assert sol is None and info["variant"] == ""
+    assert len(info["trace_fixed"]["miss"]) == 3 and len(info["trace_linear"]["miss"]) == 1

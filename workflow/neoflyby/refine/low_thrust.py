@@ -351,8 +351,9 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
     the rows that never find one.
     Returns (best ArcSolution or None, evaluations, generation of the first feasible individual: 1-based,
     0 if none, trace: per generation the smallest miss over the tolerance of every individual so far
-    (``miss``) and the smallest thrust-on time over the propellant's of every converged individual so far
-    (``need``; > 1: over the propellant)).
+    (``miss``), the smallest thrust-on time over the propellant's of every converged individual so far
+    (``need``; > 1: over the propellant) and the process CPU seconds since the GA began (``cpu_s``: what an
+    exit after that generation would have spent; it reads the clock only)).
     """
     dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
     from pymoo.algorithms.moo.nsga2 import NSGA2
@@ -363,7 +364,7 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
     dt_max_days = (pr.m0_kg - pr.m_dry_kg) / (c_mdot * pr.thrust_n) / pr.day
     tof_max_days = pr.tof_max / pr.day
     state = {"best": None, "warm": {}, "n": 0, "gen": 0, "first_gen": 0, "miss": np.inf, "need": np.inf,
-             "trace": {"miss": [], "need": []}}
+             "trace": {"miss": [], "need": [], "cpu_s": []}}
 
     def evaluate(x):
         state["n"] += 1
@@ -400,6 +401,7 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
                 out["F"] = [2.0 * dt_max_days + min(sol.miss / max(pr.tol, 1e-300), 1e6) ** 0.1]
             out["G"] = [float(x[0] + x[1]) - dt_max_days]
 
+    cpu0 = _time.process_time()
     rng = np.random.default_rng(seed)
     X = np.column_stack([rng.uniform(0.05, 1.0, pop_size) * dt_max_days, rng.uniform(0, 1.0, pop_size) * dt_max_days,
                          rng.uniform(0, 0.98, pop_size) * tof_max_days])
@@ -415,6 +417,7 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
         alg.next()
         state["trace"]["miss"].append(state["miss"])
         state["trace"]["need"].append(state["need"])
+        state["trace"]["cpu_s"].append(_time.process_time() - cpu0)
         if exit_gen > 0 and state["best"] is None and state["gen"] >= exit_gen:
             break
     return state["best"], state["n"], state["first_gen"], state["trace"]
@@ -433,9 +436,11 @@ def seeds_from_impulsive(pr: Problem, dv1_ms, dv2_ms, t_dv2_days, factors=(1.0, 
     return np.array(out)
 
 
-def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen: int = 0):
+def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen: int = 0,
+               linear_exit_gen: int | None = None):
     """Fixed-direction GA, then (if it finds nothing and ``allow_linear``) the linear-direction GA, from the
-    impulsive design ``start`` (:class:`Start`); ``exit_gen`` the early exit of each (:func:`ga_search`).
+    impulsive design ``start`` (:class:`Start`); ``exit_gen`` the early exit of each (:func:`ga_search`),
+    ``linear_exit_gen`` the linear GA's own (None: ``exit_gen``; 0: none).
 
     Returns (ArcSolution or None, info dict with evaluations, variant, first feasible generation of each GA
     (0: none or not run), each GA's trace (:func:`ga_search`), seconds).
@@ -447,7 +452,7 @@ def suboptimal(pr: Problem, start: Start, seeds_days, pop_size, n_gen, seed, all
             "first_gen_fixed": g_fixed, "first_gen_linear": 0, "trace_fixed": tr_fixed, "trace_linear": {}}
     if sol is None and allow_linear:
         sol, n_lin, g_lin, tr_lin = ga_search(pr, start, seeds_days, pop_size, n_gen, seed + 1, linear=True,
-                                              exit_gen=exit_gen)
+                                              exit_gen=exit_gen if linear_exit_gen is None else linear_exit_gen)
         info["evaluations_linear"] = n_lin
         info["first_gen_linear"] = g_lin
         info["trace_linear"] = tr_lin

@@ -218,7 +218,8 @@ def _one(r, dm: DesignModel, dep, eph_block, p, seed):
     ga_seed = row_seed(seed, r)
     seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
     sol, info = lt.suboptimal(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
-                              ga_generations(p, dm.name), ga_seed, allow_linear=p["linear_direction"])
+                              ga_generations(p, dm.name), ga_seed, allow_linear=p["linear_direction"],
+                              linear_exit_gen=int(p.get("linear_exit_gen", 0)))
     base.update({"subopt_variant": info["variant"], "subopt_evaluations": info["evaluations_fixed"] +
                  info["evaluations_linear"], "subopt_wall_s": info["seconds"],
                  "subopt_first_gen_fixed": info["first_gen_fixed"], "subopt_first_gen_linear": info["first_gen_linear"]})
