@@ -67,6 +67,8 @@ def without(rows: pd.DataFrame, lost: pd.DataFrame) -> pd.DataFrame:
 
 
 def part1(run: Path, reference: Path, model: str, exits) -> pd.DataFrame:
+    from neoflyby.refine import low_thrust_stage as lts
+
     rows = pd.read_parquet(run / "results" / "refine" / f"low_thrust_{model}.parquet")
     cfg = dq.run_config(run)
     p = cfg["low_thrust"]
@@ -84,7 +86,7 @@ def part1(run: Path, reference: Path, model: str, exits) -> pd.DataFrame:
                     if np.isfinite(r.get("dv_total_ms", np.nan)) else f"{_name(r)} g{int(r['subopt_first_gen_linear'])}"
                     for _, r in found.sort_values("subopt_first_gen_linear").iterrows()))
     if len(g):
-        print(f"  (largest {g.max()}, of {lts_generations(p, model)} generations)")
+        print(f"  (largest {g.max()}, of {lts.ga_generations(p, model)} generations)")
     j0 = dq.judge(best, dq.run_feasible(rows, sample, *budget))
     print(f"  {'exit':>5} {'lost':>5} {'in ref':>6} {'recall':>9} {'pairs':>5} {'median':>8} {'p95':>8} {'within':>8}"
           f"  verdict")
@@ -98,11 +100,6 @@ def part1(run: Path, reference: Path, model: str, exits) -> pd.DataFrame:
               f"{j['gap_median']:+8.3f} {j['gap_p95']:+8.3f} {100 * j['within_share']:7.1f}%  {dq.verdict(j)[0]}"
               + (f"  lost: {', '.join(_name(r) for _, r in lost.iterrows())}" if len(lost) else ""))
     return rows
-
-
-def lts_generations(p: dict, model: str) -> int:
-    from neoflyby.refine import low_thrust_stage as lts
-    return lts.ga_generations(p, model)
 
 
 def part2(run: Path, model: str, rows: pd.DataFrame, n: int, exits) -> None:

@@ -342,8 +342,10 @@ def ga_search(pr: Problem, start: Start, seeds_days, pop_size: int, n_gen: int, 
     ``exit_gen`` > 0: the GA stops after that many generations (the initial population is generation 1) if no
     individual has converged within the propellant by then; a GA that has one runs all ``n_gen`` exactly as
     without the exit (same evaluations, same best), so the exit changes only the rows whose first feasible
-    individual comes later. The stage does not use it (0): on the 465d588 full run
-    (``tests/benchmarks/lt_ga_early_exit.py``) an exit after generation 3 would save about 800 s (estimated
+    individual comes later. The stage uses it for the linear-direction GA only (``low_thrust.linear_exit_gen``,
+    8 of 16: the latest first feasible generation of a linear guess on the full run at 83c08cb was 6,
+    ``tests/benchmarks/lt_linear_exit.py``), not for the fixed-direction GA: on the 465d588 full run
+    (``tests/benchmarks/lt_ga_early_exit.py``) an exit of both after generation 3 would save about 800 s (estimated
     from the rows' guess wall times and the CPU share saved on 16 sampled rows per model) on the rows that
     find no guess, but change up to 17 of the 367 guesses found (their first feasible generation is 4 to 8 of
     8; a fixed-direction row among them could still get a linear-direction guess), and neither the smallest
