@@ -280,6 +280,8 @@ def test_a_row_that_keeps_its_guess_reports_the_guess_everywhere(monkeypatch):
     out = lts._one(row, SimpleNamespace(name="cr3bp"), None, None, p, 1)
     assert gens == [2]      # the CR3BP guess's own generations (ga_gen_cr3bp)
     assert exits == [5]     # low_thrust.linear_exit_gen reaches the linear GA
+    lts._one(row, SimpleNamespace(name="cr3bp"), None, None, {k: v for k, v in p.items() if k != "linear_exit_gen"}, 1)
+    assert exits == [5, 0]  # settings written before the key: no exit, as they ran
     assert out["feasible"] and out["source"] == "suboptimal guess" and out["collocation_attempt_used"] == 0
     assert "no collocation attempt gave a design" in out["guess_kept_because"] and "Stub_Failure" in out["guess_kept_because"]
     assert out["collocation_attempts"] == 3 and out["ipopt_iterations_all"] == 21

@@ -60,9 +60,9 @@ def _seed_first_suboptimal(lt, flag):
     """lt.suboptimal that flies the impulsive seeds first and runs the GA only when none converges."""
     ga = lt.suboptimal
 
-    def suboptimal(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen=0):
+    def suboptimal(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear=True, exit_gen=0, linear_exit_gen=None):
         if not flag["seed_first"]:
-            return ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen)
+            return ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen, linear_exit_gen)
         dirs, tof0, t_enc0 = start.dirs, start.tof0, start.t_enc0
         t0 = time.perf_counter()
         c_mdot = pr.ctx[6][2 if pr.cr3bp else 4]
@@ -75,8 +75,8 @@ def _seed_first_suboptimal(lt, flag):
                 continue
             arcs = lt._arcs_of(pr, x)
             w = warm.get(len(arcs))
-            start = (w.ang, w.tof, w.t_enc) if w is not None else (lt._guess_angles(arcs, dirs, False), tof0, t_enc0)
-            sol = lt.correct_arcs(pr, arcs, *start, False)
+            x0 = (w.ang, w.tof, w.t_enc) if w is not None else (lt._guess_angles(arcs, dirs, False), tof0, t_enc0)
+            sol = lt.correct_arcs(pr, arcs, *x0, False)
             if not sol.ok and w is not None:
                 sol = lt.correct_arcs(pr, arcs, lt._guess_angles(arcs, dirs, False), tof0, t_enc0, False)
             if sol.ok and sol.m_final_kg >= pr.m_dry_kg:
@@ -86,7 +86,7 @@ def _seed_first_suboptimal(lt, flag):
             return best, {"evaluations_fixed": len(S), "evaluations_linear": 0, "variant": "seed",
                           "first_gen_fixed": 0, "first_gen_linear": 0, "seconds": time.perf_counter() - t0}
         flag["ran_ga"] = True
-        sol, info = ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen)
+        sol, info = ga(pr, start, seeds_days, pop_size, n_gen, seed, allow_linear, exit_gen, linear_exit_gen)
         info["seconds"] += time.perf_counter() - t0
         return sol, info
     return suboptimal

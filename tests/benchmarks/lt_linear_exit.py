@@ -5,11 +5,12 @@ budget (``low_thrust.suboptimal``). An exit after generation k (``ga_search(exit
 no individual converged within the propellant by then, and leaves a GA that has one untouched (same
 evaluations, same best). So its effect on a finished run's rows follows from the rows alone, without a rerun:
 a row whose guess came from the linear GA with its first feasible individual after generation k
-(``subopt_first_gen_linear`` > k) loses its design; every other row is the same.
+(``subopt_first_gen_linear`` > k) loses its design; every other row keeps its verdict and design (a row
+without a guess changes only its GA evaluations and guess wall time).
 
 Part 1 (no rerun) prints per model: the linear GAs the run ran and found a guess in, the generation of their
-first feasible individual, and per k the run's feasible rows lost, those of them in the design reference's
-sample, and the design-quality verdict of the run's rows with those rows removed (``design_quality.judge``
+first feasible individual, and per k the run's feasible rows lost, those of them feasible in the design
+reference within the budget, and the design-quality verdict of the run's rows with those rows removed (``design_quality.judge``
 against the frozen reference, the run's budget and TOF limit).
 
 Part 2 (``--measure N``, a rerun): the linear GA of N rows per model whose guess the run did not find (every
@@ -54,8 +55,8 @@ def _name(r) -> str:
 
 def rows_lost(rows: pd.DataFrame, k: int) -> pd.DataFrame:
     """The feasible rows whose guess an exit of the linear GA after generation ``k`` would remove."""
-    lin = rows["subopt_variant"].eq("linear") & rows["feasible"].astype(bool)
-    return rows[lin & (rows["subopt_first_gen_linear"].astype(int) > k)]
+    lin = rows[rows["subopt_variant"].eq("linear") & rows["feasible"].astype(bool)]
+    return lin[lin["subopt_first_gen_linear"].astype(int) > k]
 
 
 def without(rows: pd.DataFrame, lost: pd.DataFrame) -> pd.DataFrame:

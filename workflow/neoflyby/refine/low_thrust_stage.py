@@ -27,8 +27,9 @@ row's design after validation: the cheaper of the collocation and the validated 
 for step 1 (feasible,
 variant ``fixed``/``linear``, dv, m_final, thrust-on days, arcs, TOF,
 encounter, GA evaluations, seconds, ``subopt_first_gen_{fixed,linear}``: the generation of each GA's first
-individual converged within the propellant, 1-based, 0 for none or a GA not run: the evidence that no
-early exit of the GA is safe, ``tests/benchmarks/lt_ga_early_exit.py``), ``ipopt_iterations``, ``ipopt_status``,
+individual converged within the propellant, 1-based, 0 for none or a GA not run: the evidence for the
+linear GA's exit, ``low_thrust.linear_exit_gen``, ``tests/benchmarks/lt_linear_exit.py``, and against one of
+the fixed GA, ``tests/benchmarks/lt_ga_early_exit.py``), ``ipopt_iterations``, ``ipopt_status``,
 ``solve_wall_s`` (IPOPT wall time of the kept solve; ``*_all`` sum over the
 ``collocation_attempts``: the solve is retried with a sparser arc mesh, then
 1.5x the intervals, when IPOPT or the trim fails, the validated profile breaks a bound, or its dV exceeds
