@@ -48,6 +48,25 @@ def stage_inputs(results: Path, config: Path, model: str):
     return cfg, feas, table("departures"), table("ephemerides")
 
 
+def guess_inputs(feas, key_row, dm, dep_i, groups, p: dict):
+    """(impulsive row, low-thrust Problem, GA seeds in days, :class:`~neoflyby.refine.low_thrust.Start`) of the
+    stage's guess for the row of ``feas`` (the context of ``refine.stage.feasible_with_context``) whose key is
+    ``key_row``'s, as ``low_thrust_stage._one`` builds them; exits naming the key unless exactly one row has it."""
+    from neoflyby.refine import low_thrust as lt
+    from neoflyby.refine import low_thrust_stage as lts
+
+    same = feas
+    for c in ("designation", "ca_tdb_jd", "lpoint", "departure_index"):
+        same = same[same[c] == key_row[c]]
+    if len(same) != 1:
+        raise SystemExit(f"{key_row['designation']} {key_row['lpoint']} dep {int(key_row['departure_index'])}: "
+                         f"{len(same)} impulsive rows of the key in the run's table, expected 1")
+    r = same.iloc[0]
+    pr, ref = lts.build_problem(r, dm, dep_i, groups[(r["designation"], r["ca_tdb_jd"])], p)
+    seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
+    return r, pr, seeds, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", type=Path, default=Path("results"))

@@ -44,7 +44,7 @@ import pandas as pd  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import design_quality as dq  # noqa: E402
-from bench_low_thrust import stage_inputs  # noqa: E402
+from bench_low_thrust import guess_inputs, stage_inputs  # noqa: E402
 
 KEY = ["designation", "ca_tdb_jd", "lpoint", "departure_index"]
 
@@ -122,16 +122,8 @@ def part2(run: Path, model: str, rows: pd.DataFrame, n: int, exits) -> None:
     shares, ratios = {k: [] for k in exits}, []
     print(f"  rerun of the linear GA on {len(sel)} of the {len(nothing)} rows without a guess:")
     for _, k in sel.iterrows():
-        same = feas
-        for c in KEY:
-            same = same[same[c] == k[c]]
-        if len(same) != 1:
-            raise SystemExit(f"{_name(k)}: {len(same)} impulsive rows of the key in the run's table, expected 1")
-        r = same.iloc[0]
-        pr, ref = lts.build_problem(r, dm, depi, groups[(r["designation"], r["ca_tdb_jd"])], p)
-        seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-        best, _, _, trace = lt.ga_search(pr, lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"]), seeds, p["ga_pop"],
-                                         gens, row_seed(p["seed"], r) + 1, linear=True)
+        r, pr, seeds, start = guess_inputs(feas, k, dm, depi, groups, p)
+        best, _, _, trace = lt.ga_search(pr, start, seeds, p["ga_pop"], gens, row_seed(p["seed"], r) + 1, linear=True)
         if best is not None:
             raise SystemExit(f"{_name(k)}: the rerun linear GA found a guess, the run's did not: not the run's GA")
         cpu = np.asarray(trace["cpu_s"], float)

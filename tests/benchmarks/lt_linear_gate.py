@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_low_thrust import stage_inputs  # noqa: E402  (the rule's inputs of a finished run)
+from bench_low_thrust import guess_inputs, stage_inputs  # noqa: E402  (the rule's inputs of a finished run)
 
 THRESHOLDS = (1.1, 1.2, 1.3, 1.5, 2.0)
 
@@ -66,16 +66,7 @@ def fixed_ga_needs(run: Path, model: str, part: int, of: int) -> pd.DataFrame:
     feas, groups, depi = feasible_with_context(feas, eph, dep)
     out = []
     for _, k in sel.iterrows():
-        same = feas
-        for c in key:
-            same = same[same[c] == k[c]]
-        if len(same) != 1:
-            raise SystemExit(f"{k['designation']} {k['lpoint']} dep {k['departure_index']}: {len(same)} impulsive "
-                             "rows of the key in the run's table, expected 1")
-        r = same.iloc[0]
-        pr, ref = lts.build_problem(r, dm, depi, groups[(r["designation"], r["ca_tdb_jd"])], p)
-        seeds = lt.seeds_from_impulsive(pr, ref["dv1_ms"], ref["dv2_ms"], ref["t_dv2_days"])
-        start = lt.Start(ref["dirs"], ref["tof0"], ref["t_enc0"])
+        r, pr, seeds, start = guess_inputs(feas, k, dm, depi, groups, p)
         c0 = time.process_time()
         best, _, _, trace = lt.ga_search(pr, start, seeds, p["ga_pop"], lts.ga_generations(p, model),
                                          row_seed(p["seed"], r), linear=False)
